@@ -1,0 +1,84 @@
+"""The lab's typed errors.
+
+Every error says what was asked, what was wrong and what to do. They all derive from
+:class:`FlightLabError`, so a caller (and the command line) can catch the family at once.
+"""
+from __future__ import annotations
+
+__all__ = [
+    "FlightLabError",
+    "UnknownAircraftError",
+    "AircraftLoadError",
+    "CgOutOfRangeError",
+    "WeightOutOfRangeError",
+    "TrimError",
+    "FlightConditionError",
+    "RecordError",
+    "MissingChannelsError",
+    "ColumnMapError",
+    "SignalError",
+    "InsufficientDataError",
+    "ModelFileError",
+]
+
+
+class FlightLabError(Exception):
+    """Base class of every error the lab raises on purpose."""
+
+
+class UnknownAircraftError(FlightLabError, LookupError):
+    """An aircraft name that is neither a lab model nor a shipped JSBSim aircraft."""
+
+
+class AircraftLoadError(FlightLabError):
+    """JSBSim could not load an aircraft that exists on disk."""
+
+
+class CgOutOfRangeError(FlightLabError, ValueError):
+    """A cg position the aircraft cannot reach by moving its ballast or fuel."""
+
+
+class WeightOutOfRangeError(FlightLabError, ValueError):
+    """A weight the aircraft cannot be loaded to."""
+
+
+class FlightConditionError(FlightLabError, ValueError):
+    """A flight condition that is malformed or physically impossible (e.g. below stall)."""
+
+
+class TrimError(FlightLabError):
+    """A trim that did not converge. Carries the condition, residuals and the likely reason."""
+
+    def __init__(self, message: str, *, condition=None, residuals=None, reason: str | None = None):
+        super().__init__(message)
+        self.condition = condition
+        self.residuals = residuals
+        self.reason = reason
+
+
+class RecordError(FlightLabError, ValueError):
+    """A flight record that is malformed."""
+
+
+class MissingChannelsError(RecordError):
+    """A record or table lacks channels the analysis asked for."""
+
+    def __init__(self, message: str, missing=()):
+        super().__init__(message)
+        self.missing = tuple(missing)
+
+
+class ColumnMapError(RecordError):
+    """A foreign-record column map that is malformed or does not fit its data."""
+
+
+class SignalError(FlightLabError, ValueError):
+    """An input signal specification that is malformed."""
+
+
+class InsufficientDataError(FlightLabError, ValueError):
+    """Too few points, too short or too noisy a record for the analysis asked."""
+
+
+class ModelFileError(FlightLabError, ValueError):
+    """A linear-model or parameter file that is malformed."""
