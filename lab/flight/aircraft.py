@@ -1,0 +1,567 @@
+"""Aircraft: loading by name, geometry, mass properties, and mass & balance (weight and cg as h).
+
+The lab's own JSBSim root (:func:`lab.flight.jsbsim_io.lab_root`) is searched before the fleet shipped
+with the ``jsbsim`` wheel. A lab aircraft may carry a ``lab.toml`` beside its XML that says how h is
+referenced (the leading edge of its mean aerodynamic chord), which point masses are ballast and
+payload, and which lab properties (tab, stick force, elevator mode) it provides.
+
+cg position ``h`` is a fraction of the mean chord c̄ from the leading edge of the MAC (Cook §1).
+For stock aircraft, whose XML does not give that leading edge, the aerodynamic reference point
+AERORP is taken as the quarter-chord point: h = 0.25 + (x_cg − x_AERORP)/c̄. JSBSim's structural
+x axis points aft, so a larger x is further aft and a larger h.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .. import units as U
+from ..errors import (
+    AircraftLoadError,
+    CgOutOfRangeError,
+    UnknownAircraftError,
+    WeightOutOfRangeError,
+)
+from . import jsbsim_io
+
+__all__ = [
+    "AircraftInfo",
+    "Geometry",
+    "MassProperties",
+    "Aircraft",
+    "list_aircraft",
+    "find_aircraft",
+]
+
+_LENGTH_TO_M = {"IN": U.IN_TO_M, "FT": U.FT_TO_M, "M": 1.0, "CM": 0.01, "MM": 0.001}
+_MASS_TO_KG = {"LBS": U.LB_TO_KG, "KG": 1.0, "SLUG": U.SLUG_TO_KG}
+
+
+@lru_cache(maxsize=1)
+def _fleet() -> dict:
+    with resources.files("lab.data").joinpath("fleet.toml").open("rb") as f:
+        return tomllib.load(f).get("aircraft", {})
+
+
+@dataclass(frozen=True)
+class AircraftInfo:
+    """One aircraft the lab can load.
+
+    Attributes
+    ----------
+    name : str
+        Name as given to :meth:`Aircraft.load`.
+    source : {"lab", "jsbsim"}
+        The lab's own root or the shipped fleet.
+    xml_path : Path
+    description : str
+    trims : bool
+        False when the aircraft is known not to trim as shipped.
+    """
+
+    name: str
+    source: str
+    xml_path: Path
+    description: str = ""
+    trims: bool = True
+
+
+def _aircraft_in(root: Path, source: str) -> dict[str, AircraftInfo]:
+    out = {}
+    adir = root / "aircraft"
+    if not adir.is_dir():
+        return out
+    for d in sorted(adir.iterdir()):
+        xml = d / f"{d.name}.xml"
+        if not xml.is_file():
+            continue
+        desc, trims = "", True
+        if source == "lab":
+            meta = _lab_meta(d)
+            desc = meta.get("description", "")
+            trims = bool(meta.get("trims", True))
+        else:
+            f = _fleet().get(d.name, {})
+            desc = f.get("note", "")
+            trims = bool(f.get("trims", True))
+        out[d.name] = AircraftInfo(d.name, source, xml, desc, trims)
+    return out
+
+
+def _lab_meta(aircraft_dir: Path) -> dict:
+    p = aircraft_dir / "lab.toml"
+    if not p.is_file():
+        return {}
+    with p.open("rb") as f:
+        return tomllib.load(f)
+
+
+def list_aircraft() -> list[AircraftInfo]:
+    """Every loadable aircraft: the lab's own first (in ``lab.toml`` ``order``), then the shipped fleet."""
+    lab = _aircraft_in(jsbsim_io.lab_root(), "lab")
+    shipped = _aircraft_in(jsbsim_io.shipped_root(), "jsbsim")
+    lab_sorted = sorted(lab.values(), key=lambda a: (_lab_meta(a.xml_path.parent).get("order", 100), a.name))
+    return lab_sorted + [a for n, a in shipped.items() if n not in lab]
+
+
+def find_aircraft(name: str) -> AircraftInfo:
+    """Resolve an aircraft name (lab root first, then the shipped fleet).
+
+    Raises
+    ------
+    UnknownAircraftError
+        Listing the closest known names.
+    """
+    known = {a.name: a for a in reversed(list_aircraft())}  # lab entries win
+    if name in known:
+        return known[name]
+    lower = {n.lower(): n for n in known}
+    if name.lower() in lower:
+        return known[lower[name.lower()]]
+    close = difflib.get_close_matches(name, list(known), n=5, cutoff=0.5)
+    close += [n for n in known if name.lower() in n.lower() and n not in close]
+    hint = f" Closest names: {', '.join(close[:6])}." if close else ""
+    raise UnknownAircraftError(
+        f"unknown aircraft {name!r}: it is neither in the lab's root ({jsbsim_io.lab_root() / 'aircraft'}) "
+        f"nor in the shipped JSBSim fleet.{hint} Run `flightlab aircraft` to list them all."
+    )
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Reference geometry [SI].
+
+    Attributes
+    ----------
+    S_m2, b_m, cbar_m : float
+        Wing reference area, span and mean aerodynamic chord.
+    x_aerorp_m : float
+        Aerodynamic reference point, structural x (aft positive) [m].
+    x_lemac_m : float
+        Leading edge of the MAC used for h [m]; AERORP − c̄/4 for stock aircraft.
+    h_reference : str
+        How h is referenced, in words (every report states it).
+    x_extent_m : (float, float)
+        Fore and aft limits of the structure as far as the XML locates anything [m]; ballast stations.
+    """
+
+    S_m2: float
+    b_m: float
+    cbar_m: float
+    x_aerorp_m: float
+    x_lemac_m: float
+    h_reference: str
+    x_extent_m: tuple[float, float]
+
+    @property
+    def aspect_ratio(self) -> float:
+        return self.b_m**2 / self.S_m2
+
+    def h_of_x(self, x_m: float) -> float:
+        """cg fraction of c̄ for a structural x station [m]."""
+        return (x_m - self.x_lemac_m) / self.cbar_m
+
+    def x_of_h(self, h: float) -> float:
+        """Structural x station [m] of a cg fraction h of c̄."""
+        return self.x_lemac_m + h * self.cbar_m
+
+
+@dataclass(frozen=True)
+class MassProperties:
+    """Mass properties at the current loading [SI]."""
+
+    mass_kg: float
+    weight_N: float
+    x_cg_m: float
+    y_cg_m: float
+    z_cg_m: float
+    cg_h: float
+    Ixx_kg_m2: float
+    Iyy_kg_m2: float
+    Izz_kg_m2: float
+    Ixz_kg_m2: float
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class _MassItem:
+    kind: str  # "pointmass" | "tank"
+    index: int
+    name: str
+    capacity_kg: float  # math.inf for point masses
+    role: str  # "ballast" | "payload" | "both"
+
+    def props(self) -> tuple[str, str]:
+        if self.kind == "pointmass":
+            return (f"inertia/pointmass-weight-lbs[{self.index}]", f"inertia/pointmass-location-X-inches[{self.index}]")
+        return (f"propulsion/tank[{self.index}]/contents-lbs", f"propulsion/tank[{self.index}]/x-position")
+
+
+def _parse_xml(xml_path: Path) -> dict:
+    """What the lab needs from an aircraft XML that JSBSim does not expose as properties."""
+    tree = ET.parse(xml_path)
+    root = tree.getroot()
+    xs = []
+    for loc in root.iter("location"):
+        x = loc.find("x")
+        if x is None or x.text is None:
+            continue
+        try:
+            xs.append(float(x.text) * _LENGTH_TO_M.get(loc.get("unit", "IN").upper(), U.IN_TO_M))
+        except ValueError:
+            pass
+    pointmasses = []
+    mb = root.find("mass_balance")
+    if mb is not None:
+        for i, pm in enumerate(mb.findall("pointmass")):
+            pointmasses.append(pm.get("name", f"pointmass{i}"))
+    tanks = []
+    drains: dict[int, float] = {}
+    prop = root.find("propulsion")
+    engines = []
+    if prop is not None:
+        for t in prop.findall("tank"):
+            dl = t.find("drain_location")
+            if dl is not None and dl.find("x") is not None:
+                drains[len(tanks)] = float(dl.find("x").text) * _LENGTH_TO_M.get(dl.get("unit", "IN").upper(), U.IN_TO_M)
+            cap = t.find("capacity")
+            cap_kg = math.inf
+            if cap is not None and cap.text:
+                cap_kg = float(cap.text) * _MASS_TO_KG.get(cap.get("unit", "LBS").upper(), U.LB_TO_KG)
+            tanks.append((t.get("type", "FUEL"), cap_kg))
+        for e in prop.findall("engine"):
+            th = e.find("thruster")
+            engines.append({"file": e.get("file", ""), "thruster": th.get("file", "") if th is not None else ""})
+    return {"x_extent_m": (min(xs), max(xs)) if xs else (0.0, 0.0), "pointmasses": pointmasses,
+            "tanks": tanks, "tank_drain_x_m": drains, "engines": engines}
+
+
+def _engine_type(root: Path, aircraft_dir: Path, file: str) -> str:
+    for cand in (aircraft_dir / "Engines" / f"{file}.xml", root / "engine" / f"{file}.xml"):
+        if cand.is_file():
+            tag = ET.parse(cand).getroot().tag
+            return tag.replace("_engine", "")
+    return "unknown"
+
+
+class Aircraft:
+    """A loaded JSBSim aircraft: the simulator instance plus what the lab knows about it.
+
+    Use :meth:`load`. The underlying ``jsbsim.FGFDMExec`` is :attr:`fdm`; :meth:`reload` rebuilds it
+    (e.g. after a failed trim left NaNs) and re-applies the loading.
+
+    Parameters are SI throughout; JSBSim's imperial properties are converted here.
+    """
+
+    def __init__(self, info: AircraftInfo):
+        self.info = info
+        self.name = info.name
+        self._root = jsbsim_io.lab_root() if info.source == "lab" else jsbsim_io.shipped_root()
+        self.meta = _lab_meta(info.xml_path.parent) if info.source == "lab" else {}
+        self.fleet_entry = _fleet().get(self.name, {}) if info.source == "jsbsim" else {}
+        self._xml = _parse_xml(info.xml_path)
+        self.engine_types = [_engine_type(self._root, info.xml_path.parent, e["file"]) for e in self._xml["engines"]]
+        self._loading: dict[str, float | None] = {"weight_kg": None, "cg_h": None}
+        self.fdm = None
+        self._build()
+        self.geometry = self._read_geometry()
+        self._items = self._mass_items()
+        self._drain_x_m = {i: self.fdm[f"propulsion/tank[{i}]/x-position"] * U.IN_TO_M
+                           for i in range(len(self._xml["tanks"]))}
+        for i, dx in self._xml["tank_drain_x_m"].items():
+            self._drain_x_m[i] = dx
+        self._default_items = {id(it): self._item_state(it) for it in self._items}
+
+    # ------------------------------------------------------------------ loading
+    @classmethod
+    def load(cls, name: str) -> "Aircraft":
+        """Load an aircraft by name (lab root first, then the shipped fleet).
+
+        Raises
+        ------
+        UnknownAircraftError, AircraftLoadError
+        """
+        return cls(find_aircraft(name))
+
+    def _build(self) -> None:
+        aircraft_path = self.info.xml_path.parent.parent
+        self.fdm = jsbsim_io.new_exec(self._root, self.name, aircraft_path=aircraft_path)
+        self._pm = self.fdm.get_property_manager()
+        for prop, value in self.fleet_entry.get("set", {}).items():
+            self.fdm[prop] = value
+        for prop, value in self.meta.get("set", {}).items():
+            self.fdm[prop] = value
+        self.fdm.run_ic()
+
+    def reload(self) -> None:
+        """Rebuild the simulator (fresh ``FGFDMExec``) and re-apply the current loading."""
+        self._build()
+        wt, h = self._loading["weight_kg"], self._loading["cg_h"]
+        if wt is not None or h is not None:
+            self.set_loading(weight_kg=wt, cg_h=h)
+
+    def has(self, prop: str) -> bool:
+        """Whether the simulator has property ``prop``."""
+        return self._pm.hasNode(prop)
+
+    def node(self, prop: str):
+        """The JSBSim property node (fast get/set) of an existing property.
+
+        Raises
+        ------
+        KeyError
+            When the property does not exist (JSBSim would silently create it on write).
+        """
+        if not self._pm.hasNode(prop):
+            raise KeyError(f"aircraft {self.name!r} has no property {prop!r}")
+        return self._pm.get_node(prop)
+
+    @property
+    def engine_count(self) -> int:
+        return self.fdm.get_propulsion().get_num_engines()
+
+    @property
+    def is_lab_model(self) -> bool:
+        return self.info.source == "lab"
+
+    @property
+    def has_stick_force(self) -> bool:
+        return self.has("fcs/stick-force-N")
+
+    @property
+    def has_tab(self) -> bool:
+        return self.has("fcs/tab-cmd-rad")
+
+    @property
+    def yaw_damper(self) -> bool:
+        return bool(self.fleet_entry.get("yaw_damper", self.meta.get("yaw_damper", False)))
+
+    # ------------------------------------------------------------------ geometry
+    def _read_geometry(self) -> Geometry:
+        f = self.fdm
+        S = f["metrics/Sw-sqft"] * U.FT_TO_M**2
+        b = f["metrics/bw-ft"] * U.FT_TO_M
+        c = f["metrics/cbarw-ft"] * U.FT_TO_M
+        x_rp = f["metrics/aero-rp-x-in"] * U.IN_TO_M
+        ref = self.meta.get("reference", {})
+        if "x_lemac_m" in ref:
+            x_le = float(ref["x_lemac_m"])
+            how = ref.get("h_reference", "h from the leading edge of the mean aerodynamic chord (lab model, exact)")
+        else:
+            x_le = x_rp - 0.25 * c
+            how = "h = 0.25 + (x_cg - x_AERORP)/cbar: AERORP taken as the quarter-chord point (stock JSBSim aircraft)"
+        ext = tuple(self.meta.get("mass_balance", {}).get("station_range_m", self._xml["x_extent_m"]))
+        return Geometry(S, b, c, x_rp, x_le, how, (float(ext[0]), float(ext[1])))
+
+    # ------------------------------------------------------------------ mass & balance
+    def _mass_items(self) -> list[_MassItem]:
+        mbmeta = self.meta.get("mass_balance", {})
+        items: list[_MassItem] = []
+        if mbmeta:
+            for role in ("ballast", "payload"):
+                for spec in mbmeta.get(role, []):
+                    if "pointmass" in spec:
+                        i = int(spec["pointmass"])
+                        items.append(_MassItem("pointmass", i, self._xml["pointmasses"][i], math.inf, role))
+                    else:
+                        i = int(spec["tank"])
+                        items.append(_MassItem("tank", i, f"tank{i}", self._xml["tanks"][i][1], role))
+            return items
+        if self._xml["pointmasses"]:
+            return [_MassItem("pointmass", i, n, math.inf, "both") for i, n in enumerate(self._xml["pointmasses"])]
+        return [_MassItem("tank", i, f"tank{i} ({t})", cap, "both") for i, (t, cap) in enumerate(self._xml["tanks"])]
+
+    def _item_state(self, it: _MassItem) -> tuple[float, float]:
+        """(mass [kg], effective x [m]) of a mass item.
+
+        A JSBSim tank's fuel cg slides from its drain location to its location as it fills
+        (FGTank: x = x_drain + (x_tank − x_drain)·contents/capacity); the effective x is that.
+        """
+        wp, xp = it.props()
+        m = self.fdm[wp] * U.LB_TO_KG
+        x = self.fdm[xp] * U.IN_TO_M
+        if it.kind == "tank" and math.isfinite(it.capacity_kg) and it.capacity_kg > 0:
+            d = self._drain_x_m[it.index]
+            x = d + (x - d) * m / it.capacity_kg
+        return m, x
+
+    def _set_item(self, it: _MassItem, mass_kg: float | None = None, x_m: float | None = None) -> None:
+        """Set a mass item's mass [kg] and/or effective x [m] (see :meth:`_item_state`)."""
+        wp, xp = it.props()
+        if mass_kg is not None:
+            self.fdm[wp] = mass_kg * U.KG_TO_LB
+        if x_m is not None:
+            if it.kind == "tank" and math.isfinite(it.capacity_kg) and it.capacity_kg > 0:
+                m = self.fdm[wp] * U.LB_TO_KG
+                if m <= 0:
+                    return
+                d = self._drain_x_m[it.index]
+                x_m = d + (x_m - d) * it.capacity_kg / m
+            self.fdm[xp] = x_m * U.M_TO_FT * 12.0
+
+    def mass_properties(self) -> MassProperties:
+        """Mass, weight, cg and inertia at the current loading [SI] (after the next ``run_ic``)."""
+        f = self.fdm
+        m = f["inertia/mass-slugs"] * U.SLUG_TO_KG
+        x = f["inertia/cg-x-in"] * U.IN_TO_M
+        k = U.SLUG_FT2_TO_KG_M2
+        return MassProperties(
+            mass_kg=m, weight_N=f["inertia/weight-lbs"] * U.LBF_TO_N, x_cg_m=x,
+            y_cg_m=f["inertia/cg-y-in"] * U.IN_TO_M, z_cg_m=f["inertia/cg-z-in"] * U.IN_TO_M,
+            cg_h=self.geometry.h_of_x(x), Ixx_kg_m2=f["inertia/ixx-slugs_ft2"] * k,
+            Iyy_kg_m2=f["inertia/iyy-slugs_ft2"] * k, Izz_kg_m2=f["inertia/izz-slugs_ft2"] * k,
+            Ixz_kg_m2=f["inertia/ixz-slugs_ft2"] * k,
+        )
+
+    def _refresh_mass(self) -> None:
+        """Let JSBSim recompute mass properties (they update on the next run/run_ic)."""
+        self.fdm.run_ic()
+
+    def loading_ranges(self, weight_kg: float | None = None) -> dict:
+        """Reachable mass range [kg] and, at ``weight_kg`` (default: current), reachable cg range [h]."""
+        self._refresh_mass()
+        mp = self.mass_properties()
+        w_items = [it for it in self._items if it.role in ("payload", "both")]
+        fixed = mp.mass_kg - sum(self._item_state(it)[0] for it in w_items)
+        cap = sum(it.capacity_kg for it in w_items)
+        W = mp.mass_kg if weight_kg is None else float(weight_kg)
+        lo, hi = self._solve_cg(W, None)
+        return {"weight_kg": (fixed, fixed + cap), "cg_h": (min(lo, hi), max(lo, hi))}
+
+    def _plan_weight(self, W_kg: float) -> dict[int, float]:
+        """Masses of the weight-carrying items that give total mass ``W_kg`` (uniform scaling)."""
+        mp = self.mass_properties()
+        w_items = [it for it in self._items if it.role in ("payload", "both")]
+        if not w_items:
+            if abs(W_kg - mp.mass_kg) > 1e-6 * mp.mass_kg:
+                raise WeightOutOfRangeError(
+                    f"cannot set {self.name} to {W_kg:.1f} kg: the aircraft has no point masses or tanks to load "
+                    f"(its mass is fixed at {mp.mass_kg:.1f} kg). Leave the weight unset.")
+            return {}
+        cur = {id(it): self._item_state(it)[0] for it in w_items}
+        m_w = sum(cur.values())
+        fixed = mp.mass_kg - m_w
+        cap = sum(it.capacity_kg for it in w_items)
+        need = W_kg - fixed
+        if need < -1e-9 or need > cap + 1e-9:
+            raise WeightOutOfRangeError(
+                f"cannot load {self.name} to {W_kg:.1f} kg: with its {'/'.join(it.name for it in w_items)} the "
+                f"reachable mass is {fixed:.1f} to {fixed + cap:.1f} kg. Choose a mass in that range.")
+        # fill proportionally to the current contents (or equally if all are empty), tanks capped
+        plan = {}
+        remaining = need
+        active = list(w_items)
+        while active:
+            base = {id(it): (cur[id(it)] if m_w > 0 else 1.0) for it in active}
+            tot = sum(base.values()) or 1.0
+            over = []
+            for it in active:
+                share = remaining * base[id(it)] / tot
+                if share > it.capacity_kg:
+                    over.append(it)
+                plan[id(it)] = min(share, it.capacity_kg)
+            if not over:
+                break
+            for it in over:
+                remaining -= it.capacity_kg
+                active.remove(it)
+        return plan
+
+    def _solve_cg(self, W_kg: float, h_target: float | None):
+        """Return the common ballast station for ``h_target`` (or the reachable h range if None)."""
+        mp = self.mass_properties()
+        plan = self._plan_weight(W_kg)
+        c_items = [it for it in self._items if it.role in ("ballast", "both")]
+        # total moment about the datum with the weight plan applied, items at their current x
+        moment = mp.mass_kg * mp.x_cg_m
+        mass = mp.mass_kg
+        for it in self._items:
+            m_now, x_now = self._item_state(it)
+            m_new = plan.get(id(it), m_now)
+            moment += (m_new - m_now) * x_now
+            mass += m_new - m_now
+        m_c = sum(plan.get(id(it), self._item_state(it)[0]) for it in c_items)
+        mx_c = sum(plan.get(id(it), self._item_state(it)[0]) * self._item_state(it)[1] for it in c_items)
+        rest_moment = moment - mx_c
+        x_lo, x_hi = self.geometry.x_extent_m
+        g = self.geometry
+        if h_target is None:
+            if m_c <= 0:
+                h = g.h_of_x(moment / mass)
+                return h, h
+            return (g.h_of_x((rest_moment + m_c * x_lo) / mass), g.h_of_x((rest_moment + m_c * x_hi) / mass))
+        if m_c <= 0:
+            return plan, None
+        x_b = (g.x_of_h(h_target) * mass - rest_moment) / m_c
+        return plan, x_b
+
+    def set_loading(self, *, weight_kg: float | None = None, cg_h: float | None = None) -> MassProperties:
+        """Set total mass and/or cg position h by really moving mass (ballast point masses or fuel).
+
+        Parameters
+        ----------
+        weight_kg : float, optional
+            Total mass [kg] (the CLI's ``--weight-kg``). Payload items (stock aircraft: all point masses,
+            or the fuel tanks when there are none) are scaled to reach it.
+        cg_h : float, optional
+            cg as a fraction of c̄ [-]; the ballast items move together to the station that gives it,
+            within the aircraft's station range (``geometry.x_extent_m``).
+
+        Raises
+        ------
+        WeightOutOfRangeError, CgOutOfRangeError
+            Saying the reachable range.
+        """
+        self._refresh_mass()
+        mp = self.mass_properties()
+        W = mp.mass_kg if weight_kg is None else float(weight_kg)
+        if not (W > 0 and math.isfinite(W)):
+            raise WeightOutOfRangeError(f"weight must be a positive number of kg, got {weight_kg!r}")
+        plan = self._plan_weight(W)
+        x_b = None
+        if cg_h is not None:
+            if not math.isfinite(cg_h):
+                raise CgOutOfRangeError(f"cg h must be a finite fraction of the mean chord, got {cg_h!r}")
+            lo, hi = self._solve_cg(W, None)
+            if not (min(lo, hi) - 1e-9 <= cg_h <= max(lo, hi) + 1e-9):
+                raise CgOutOfRangeError(
+                    f"cg h = {cg_h:.3f} is outside what {self.name} can reach at {W:.0f} kg by moving its "
+                    f"{'/'.join(it.name for it in self._items if it.role in ('ballast', 'both'))}: "
+                    f"reachable h = {min(lo, hi):.3f} to {max(lo, hi):.3f} (c̄ = {self.geometry.cbar_m:.3f} m; "
+                    f"{self.geometry.h_reference}). Choose a cg in that range.")
+            plan, x_b = self._solve_cg(W, cg_h)
+        for it in self._items:
+            m = plan.get(id(it))
+            moves = x_b is not None and it.role in ("ballast", "both")
+            if m is not None or moves:
+                self._set_item(it, mass_kg=m, x_m=x_b if moves else None)
+        self._loading = {"weight_kg": weight_kg if weight_kg is not None else self._loading["weight_kg"],
+                         "cg_h": cg_h if cg_h is not None else self._loading["cg_h"]}
+        self._refresh_mass()
+        mp = self.mass_properties()
+        if cg_h is not None and abs(mp.cg_h - cg_h) > 1e-6:
+            raise CgOutOfRangeError(f"internal: cg reached h = {mp.cg_h:.6f}, asked {cg_h:.6f}")
+        return mp
+
+    def describe(self) -> dict:
+        """Name, source, geometry, mass properties and engines as a JSON-able dict [SI]."""
+        g = self.geometry
+        return {
+            "aircraft": self.name, "source": self.info.source, "description": self.info.description,
+            "S_m2": g.S_m2, "b_m": g.b_m, "cbar_m": g.cbar_m, "x_aerorp_m": g.x_aerorp_m,
+            "x_lemac_m": g.x_lemac_m, "h_reference": g.h_reference, "engines": self.engine_types,
+            **self.mass_properties().to_dict(),
+        }
+
+    def __repr__(self) -> str:
+        return f"Aircraft({self.name!r}, source={self.info.source!r})"
