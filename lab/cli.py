@@ -1,0 +1,244 @@
+"""The ``flightlab`` command: argument parsing, progress display and exit codes — nothing else.
+
+Every subcommand is a thin layer over the public Python API; the library below never prints.
+Exit codes: 0 success, 2 bad input (a clear error message on stderr), 3 trim failure.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from . import __version__
+from . import units as U
+from .errors import FlightLabError, TrimError
+
+__all__ = ["main", "build_parser"]
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    if hasattr(o, "to_dict"):
+        return o.to_dict()
+    raise TypeError(f"not JSON-able: {type(o).__name__}")
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, default=_json_default, allow_nan=True))
+
+
+def _progress_bar(label: str):
+    """A terminal progress bar callback (fraction 0..1); silent when stderr is not a terminal."""
+    if not sys.stderr.isatty():
+        return None
+
+    def cb(frac: float) -> None:
+        n = int(30 * frac)
+        sys.stderr.write(f"\r{label} [{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%")
+        if frac >= 1.0:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return cb
+
+
+# --------------------------------------------------------------------------- shared options
+def _add_condition_args(p: argparse.ArgumentParser, *, aircraft_required: bool = True) -> None:
+    p.add_argument("--aircraft", required=aircraft_required, help="aircraft name (see `flightlab aircraft`)")
+    p.add_argument("--altitude-ft", type=float, required=aircraft_required, help="pressure altitude [ft]")
+    sp = p.add_mutually_exclusive_group(required=False)
+    sp.add_argument("--speed-kcas", type=float, help="calibrated airspeed [kt]")
+    sp.add_argument("--speed-keas", type=float, help="equivalent airspeed [kt]")
+    sp.add_argument("--speed-ktas", type=float, help="true airspeed [kt]")
+    sp.add_argument("--mach", type=float, help="Mach number")
+    p.add_argument("--gamma-deg", type=float, default=0.0, help="flight-path angle [deg] (default 0: level)")
+    p.add_argument("--flaps", type=float, default=0.0, help="flap setting, 0 (up) .. 1 (full)")
+    p.add_argument("--gear-down", action="store_true", help="gear down (default up)")
+    p.add_argument("--cg-h", type=float, help="cg position as a fraction of the mean chord, h")
+    p.add_argument("--weight-kg", type=float, help="total mass [kg]")
+    p.add_argument("--throttle-fixed", type=float, metavar="X",
+                   help="hold the throttle at X (0..1) and let the flight path float (static-test re-trim)")
+    p.add_argument("--mode", choices=("level", "pullup", "turn"), default="level",
+                   help="trim mode: level/climb (default), steady pull-up or steady turn at --load-factor")
+    p.add_argument("--load-factor", type=float, default=None, help="target load factor n for pullup/turn")
+    p.add_argument("--tab-rad", type=float, help="hold the trim tab at this angle [rad] (lab aircraft with a tab)")
+    p.add_argument("--elevator", choices=("fixed", "free"), default="fixed",
+                   help="stick held (fixed) or released (free: the elevator floats, the tab trims)")
+
+
+def _condition(args):
+    from .flight.trim import FlightCondition
+
+    speeds = {"V_cas_m_s": args.speed_kcas, "V_eas_m_s": args.speed_keas, "V_tas_m_s": args.speed_ktas}
+    kw = {k: v * U.KT_TO_M_S for k, v in speeds.items() if v is not None}
+    if args.mach is not None:
+        kw["mach"] = args.mach
+    if not kw:
+        raise FlightLabError("give an airspeed: --speed-kcas, --speed-keas, --speed-ktas or --mach")
+    return FlightCondition(altitude_m=args.altitude_ft * U.FT_TO_M, gamma_rad=math.radians(args.gamma_deg),
+                           flaps=args.flaps, gear_down=args.gear_down, **kw)
+
+
+def _trim_from_args(args):
+    from .flight.aircraft import Aircraft
+    from .flight.trim import trim
+
+    ac = Aircraft.load(args.aircraft)
+    if args.cg_h is not None or args.weight_kg is not None:
+        ac.set_loading(weight_kg=args.weight_kg, cg_h=args.cg_h)
+    cond = _condition(args)
+    mode = args.mode
+    n = args.load_factor if args.load_factor is not None else 1.0
+    if mode in ("pullup", "turn") and args.load_factor is None:
+        raise FlightLabError(f"--mode {mode} needs --load-factor n (> 1)")
+    if args.throttle_fixed is not None:
+        if mode != "level":
+            raise FlightLabError("--throttle-fixed applies to straight flight only (not with --mode pullup/turn)")
+        mode = "throttle_fixed"
+    tab = args.tab_rad
+    if tab is None and args.elevator == "fixed" and ac.has_tab and ac.has_stick_force:
+        tab = "hands_off"  # lab aircraft: trim the tab for zero stick force
+    tr = trim(ac, cond, mode=mode, throttle=args.throttle_fixed, load_factor=n, tab=tab, elevator=args.elevator)
+    return ac, tr
+
+
+# --------------------------------------------------------------------------- subcommands
+def cmd_aircraft(args) -> int:
+    from .flight.aircraft import list_aircraft
+
+    rows = list_aircraft()
+    if args.json:
+        _print_json([{"name": a.name, "source": a.source, "trims": a.trims, "description": a.description}
+                     for a in rows])
+        return 0
+    print(f"{'aircraft':<18} {'source':<7} {'trims':<6} description")
+    for a in rows:
+        flag = "yes" if a.trims else "NO"
+        print(f"{a.name:<18} {a.source:<7} {flag:<6} {a.description}")
+    return 0
+
+
+def cmd_trim(args) -> int:
+    ac, tr = _trim_from_args(args)
+    d = tr.to_dict()
+    d["h_reference"] = ac.geometry.h_reference
+    if args.json:
+        _print_json(d)
+        return 0
+    print(f"{tr.aircraft}: trimmed ({tr.mode}) at {tr.condition.describe()}, h = {tr.cg_h:.3f}, "
+          f"W = {tr.weight_N:.0f} N")
+    for k, unit in (("V_tas_m_s", "m/s"), ("V_cas_m_s", "m/s"), ("rho_kg_m3", "kg/m^3"), ("CL", "-"),
+                    ("alpha_rad", "rad"), ("theta_rad", "rad"), ("gamma_rad", "rad"), ("elevator_rad", "rad"),
+                    ("throttle", "0..1"), ("tab_rad", "rad"), ("stick_force_N", "N"),
+                    ("hinge_moment_coefficient", "-")):
+        v = d.get(k)
+        if v is not None:
+            deg = f"  ({math.degrees(v):.3f} deg)" if unit == "rad" else ""
+            print(f"  {k:<26} {v:12.6g} {unit}{deg}")
+    print(f"  max residual {tr.max_residual:.2e} after {tr.evaluations} evaluations ({tr.solve_time_s * 1e3:.0f} ms)")
+    return 0
+
+
+def cmd_fly(args) -> int:
+    from .flight.fly import Input, SpeedHold, Turbulence, WingsLevelHold, fly
+    from .report.record_plot import plot_record
+    from .sensors import MeasurementModel
+    from .signals import parse_input_spec
+
+    inputs = [Input(*parse_input_spec(s)) for s in (args.input or [])]
+    holds = []
+    for h in (args.hold or "").split(","):
+        h = h.strip()
+        if not h:
+            continue
+        if h == "wings-level":
+            holds.append(WingsLevelHold())
+        elif h == "speed":
+            holds.append(SpeedHold())
+        else:
+            raise FlightLabError(f"unknown hold {h!r}; choose wings-level and/or speed")
+    ac, tr = _trim_from_args(args)
+    turb = None
+    if args.turbulence != "none":
+        turb = Turbulence(severity={"light": 1, "moderate": 3, "severe": 4}[args.turbulence])
+    meas = MeasurementModel.preset(args.noise, seed=args.seed) if args.noise != "none" else None
+    rec = fly(ac, tr, inputs, args.duration_s, rate_hz=args.rate_hz, holds=holds, turbulence=turb,
+              measurement=meas, seed=args.seed, progress=_progress_bar("flying"))
+    out = Path(args.out)
+    name = args.name or f"{ac.name}-record"
+    data_path = rec.save(out / f"{name}.{args.format}")
+    png = plot_record(rec, out / f"{name}.png")
+    summary = {"record": str(data_path), "sidecar": str(rec.sidecar_path(data_path)), "plot": str(png),
+               "samples": len(rec), "duration_s": rec.duration_s, "channels": list(rec.channels),
+               "trim": tr.to_dict()}
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"wrote {data_path} ({len(rec)} samples, {len(rec.channels)} channels), its sidecar and {png}")
+    return 0
+
+
+# --------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="flightlab", description="A JSBSim-backed flight-test laboratory.")
+    p.add_argument("--version", action="version", version=f"flightlab {__version__}")
+    p.add_argument("--verbose", action="store_true", help="show JSBSim's own console messages")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    a = sub.add_parser("aircraft", help="list the lab's and JSBSim's aircraft (flags the ones known not to trim)")
+    a.add_argument("--json", action="store_true")
+    a.set_defaults(func=cmd_aircraft)
+
+    t = sub.add_parser("trim", help="trim an aircraft at a flight condition")
+    _add_condition_args(t)
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.set_defaults(func=cmd_trim)
+
+    f = sub.add_parser("fly", help="trim, fly input signals and write the record, its sidecar and a PNG")
+    _add_condition_args(f)
+    f.add_argument("--input", action="append", metavar="SPEC",
+                   help="kind:channel:key=value,... e.g. doublet:elevator:amplitude_deg=2,width_s=1 (repeatable)")
+    f.add_argument("--duration-s", type=float, default=30.0, help="record length [s]")
+    f.add_argument("--rate-hz", type=float, help="recording rate [Hz] (a divisor of the 120 Hz simulation rate)")
+    f.add_argument("--hold", help="comma-separated holds: wings-level, speed")
+    f.add_argument("--noise", choices=("none", "light", "moderate"), default="none", help="measurement noise")
+    f.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"), default="none")
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    f.add_argument("--name", help="file stem (default AIRCRAFT-record)")
+    f.add_argument("--out", required=True, help="output directory")
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(func=cmd_fly)
+
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from .flight import jsbsim_io
+
+    jsbsim_io.set_verbose(args.verbose)
+    try:
+        return int(args.func(args) or 0)
+    except TrimError as exc:
+        print(f"flightlab: trim failed: {exc}", file=sys.stderr)
+        return 3
+    except FlightLabError as exc:
+        print(f"flightlab: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,375 @@
+"""Manoeuvres and recording: fly input signals from a trim and record canonical SI channels.
+
+Inputs are :class:`lab.signals.Signal` objects applied as **increments from trim**, with amplitudes
+in physical units in Cook's signs (surfaces [rad], throttle [0..1], tab [rad]). Surface increments
+become command increments through the command-to-surface gain measured at the trim
+(:mod:`lab.flight.controls`). The signals are pure functions of time, so the whole command history
+is computed before the flight and the step loop only writes one number per active command and
+reads the recorded properties: that keeps the lab close to the speed of a bare ``fdm.run()`` loop
+(``benchmarks/bench_fly.py``).
+
+The recorded JSBSim properties are converted to the canonical channels of :mod:`lab.records`
+here, after the flight, vectorised: this is the one place a record's imperial values meet SI.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .. import __version__
+from .. import units as U
+from ..errors import FlightConditionError, SignalError
+from ..records import FlightRecord
+from ..signals import INPUT_CHANNELS, Signal
+from .aircraft import Aircraft
+from .controls import angle_to_command, surface_map
+from .trim import TrimResult
+
+__all__ = ["Input", "WingsLevelHold", "SpeedHold", "Turbulence", "fly", "RECORDED_PROPERTIES"]
+
+
+@dataclass(frozen=True)
+class Input:
+    """A signal on one control channel (``"elevator"``, ``"aileron"``, ``"rudder"``, ``"throttle"``, ``"tab"``)."""
+
+    channel: str
+    signal: Signal
+
+    def __post_init__(self):
+        if self.channel not in INPUT_CHANNELS:
+            raise SignalError(f"unknown input channel {self.channel!r}; valid: {', '.join(INPUT_CHANNELS)}")
+
+
+@dataclass(frozen=True)
+class WingsLevelHold:
+    """Aileron hold of zero bank: Δξ = k_phi·φ + k_p·p [rad] (Cook signs: +ξ rolls left)."""
+
+    k_phi: float = 0.5
+    k_p: float = 0.15
+    channel = "aileron"
+
+    def command(self, phi_rad: float, p_rad_s: float, V_m_s: float, dt_s: float, state: dict) -> float:
+        return self.k_phi * phi_rad + self.k_p * p_rad_s
+
+
+@dataclass(frozen=True)
+class SpeedHold:
+    """Throttle PI hold of the trim true airspeed: Δthrottle = −k_p ΔV − k_i ∫ΔV dt [1/(m/s)]."""
+
+    k_p: float = 0.05
+    k_i: float = 0.01
+    channel = "throttle"
+
+    def command(self, phi_rad: float, p_rad_s: float, V_m_s: float, dt_s: float, state: dict) -> float:
+        err = V_m_s - state["V0_m_s"]
+        state["integral"] = state.get("integral", 0.0) + err * dt_s
+        return -self.k_p * err - self.k_i * state["integral"]
+
+
+@dataclass(frozen=True)
+class Turbulence:
+    """JSBSim's MIL-F-8785C (Tustin) turbulence, off unless given.
+
+    Parameters
+    ----------
+    wind_at_20ft_m_s : float
+        Wind speed at 20 ft AGL [m/s] (sets the low-altitude intensity).
+    severity : int
+        MIL-spec probability-of-exceedance index: 1 light, 3 moderate, 4 severe [-].
+    """
+
+    wind_at_20ft_m_s: float = 7.5
+    severity: int = 1
+
+    def describe(self) -> dict:
+        return {"model": "milspec-tustin", "wind_at_20ft_m_s": self.wind_at_20ft_m_s, "severity": self.severity}
+
+
+#: Raw JSBSim properties recorded each sample: (key, property). Converted after the flight.
+RECORDED_PROPERTIES: tuple[tuple[str, str], ...] = (
+    ("vt", "velocities/vt-fps"), ("vc", "velocities/vc-kts"), ("ve", "velocities/ve-kts"),
+    ("mach", "velocities/mach"), ("alpha", "aero/alpha-rad"), ("beta", "aero/beta-rad"),
+    ("u", "velocities/u-aero-fps"), ("v", "velocities/v-aero-fps"), ("w", "velocities/w-aero-fps"),
+    ("p", "velocities/p-rad_sec"), ("q", "velocities/q-rad_sec"), ("r", "velocities/r-rad_sec"),
+    ("phi", "attitude/phi-rad"), ("theta", "attitude/theta-rad"), ("psi", "attitude/psi-rad"),
+    ("gamma", "flight-path/gamma-rad"), ("h", "position/h-sl-ft"), ("hdot", "velocities/h-dot-fps"),
+    ("fbx", "forces/fbx-total-lbs"), ("fby", "forces/fby-total-lbs"), ("fbz", "forces/fbz-total-lbs"),
+    ("pdot", "accelerations/pdot-rad_sec2"), ("qdot", "accelerations/qdot-rad_sec2"),
+    ("rdot", "accelerations/rdot-rad_sec2"), ("rho", "atmosphere/rho-slugs_ft3"), ("qbar", "aero/qbar-psf"),
+    ("elev", "fcs/elevator-pos-rad"), ("rud", "fcs/rudder-pos-rad"), ("flap", "fcs/flap-pos-rad"),
+    ("mass", "inertia/mass-slugs"),
+)
+_OPTIONAL_PROPERTIES = (
+    ("ail_l", "fcs/left-aileron-pos-rad"), ("ail_r", "fcs/right-aileron-pos-rad"), ("ail", "fcs/aileron-pos-rad"),
+    ("tab", "fcs/tab-pos-rad"), ("stick", "fcs/stick-force-N"), ("ch", "fcs/hinge-moment-coeff"),
+)
+#: the subset recorded when ``channels="basic"`` (about 20 channels, the benchmark's set)
+_BASIC = {"vt", "alpha", "beta", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "fbx", "fby",
+          "fbz", "elev", "rud", "ail_l", "ail_r", "mass"}
+
+
+def _surface_channels(ac: Aircraft, raw: dict, sm) -> dict:
+    out = {}
+    if "elev" in raw:
+        out["elevator_rad"] = sm.sign["elevator"] * raw["elev"]
+    if "rud" in raw:
+        out["rudder_rad"] = sm.sign["rudder"] * raw["rud"]
+    if "ail_l" in raw and "ail_r" in raw:
+        out["aileron_rad"] = sm.sign["aileron"] * 0.5 * (raw["ail_l"] - raw["ail_r"])
+    elif "ail_l" in raw:
+        out["aileron_rad"] = sm.sign["aileron"] * raw["ail_l"]
+    elif "ail" in raw:
+        out["aileron_rad"] = sm.sign["aileron"] * raw["ail"]
+    return out
+
+
+def _convert(ac: Aircraft, raw: dict, sm) -> dict:
+    """JSBSim's recorded properties -> canonical SI channels (the record boundary)."""
+    ft, kt = U.FT_TO_M, U.KT_TO_M_S
+    ch: dict[str, np.ndarray] = {}
+    simple = {"vt": ("V_tas_m_s", ft), "vc": ("V_cas_m_s", kt), "ve": ("V_eas_m_s", kt), "mach": ("mach", 1.0),
+              "alpha": ("alpha_rad", 1.0), "beta": ("beta_rad", 1.0), "u": ("u_m_s", ft), "v": ("v_m_s", ft),
+              "w": ("w_m_s", ft), "p": ("p_rad_s", 1.0), "q": ("q_rad_s", 1.0), "r": ("r_rad_s", 1.0),
+              "phi": ("phi_rad", 1.0), "theta": ("theta_rad", 1.0), "psi": ("psi_rad", 1.0),
+              "gamma": ("gamma_rad", 1.0), "h": ("h_m", ft), "hdot": ("hdot_m_s", ft),
+              "pdot": ("pdot_rad_s2", 1.0), "qdot": ("qdot_rad_s2", 1.0), "rdot": ("rdot_rad_s2", 1.0),
+              "rho": ("rho_kg_m3", U.SLUG_FT3_TO_KG_M3), "qbar": ("qbar_Pa", U.PSF_TO_PA),
+              "flap": ("flap_rad", 1.0), "tab": ("tab_rad", 1.0), "stick": ("stick_force_N", 1.0),
+              "ch": ("hinge_moment_coeff", 1.0)}
+    for k, (name, fac) in simple.items():
+        if k in raw:
+            ch[name] = raw[k] * fac
+    if "mass" in raw:
+        m_slug = raw["mass"]
+        ch["mass_kg"] = m_slug * U.SLUG_TO_KG
+        ch["weight_N"] = ch["mass_kg"] * U.G0_M_S2
+        # specific force at the cg (what an accelerometer senses): non-gravitational force / mass
+        for k, name in (("fbx", "ax_m_s2"), ("fby", "ay_m_s2"), ("fbz", "az_m_s2")):
+            if k in raw:
+                ch[name] = raw[k] / m_slug * ft
+        if "az_m_s2" in ch:
+            ch["nx"] = ch["ax_m_s2"] / U.G0_M_S2
+            ch["ny"] = ch["ay_m_s2"] / U.G0_M_S2
+            ch["nz"] = -ch["az_m_s2"] / U.G0_M_S2
+    ch.update(_surface_channels(ac, raw, sm))
+    return ch
+
+
+def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterable[tuple[str, Signal]] = (),
+        duration_s: float = 10.0, *, rate_hz: float | None = None, holds: Sequence = (),
+        channels: str = "all", turbulence: Turbulence | None = None, measurement=None, seed: int = 0,
+        freeze_fuel: bool = False, progress: Callable[[float], None] | None = None) -> FlightRecord:
+    """Fly ``inputs`` from the trim the aircraft is in and return the record.
+
+    Parameters
+    ----------
+    ac : Aircraft
+        Trimmed by :func:`lab.flight.trim.trim` with ``trim_result`` (the simulator is in that state).
+    trim_result : TrimResult
+    inputs : sequence of Input or (channel, Signal)
+        Increments from trim; several on one channel add.
+    duration_s : float
+        Record length [s].
+    rate_hz : float, optional
+        Recording rate [Hz]; a divisor of the simulation rate (default: every step, 1/dt).
+    holds : sequence of WingsLevelHold / SpeedHold
+        Simple feedback holds for long records (their commands add to the inputs).
+    channels : {"all", "basic"}
+        ``"basic"`` records ~20 channels (the benchmark's set).
+    turbulence : Turbulence, optional
+        JSBSim turbulence, seeded with ``seed``.
+    measurement : lab.sensors.MeasurementModel, optional
+        Applied to the truth record after the flight.
+    seed : int
+        Seeds turbulence (and is recorded).
+    freeze_fuel : bool
+        Hold the weight constant (no fuel burn).
+    progress : callable(fraction), optional
+        Called about 50 times during the flight.
+
+    Returns
+    -------
+    FlightRecord
+        Time from 0 at the trim; the first row is the trimmed state.
+    """
+    f = ac.fdm
+    dt = f.get_delta_t()
+    if not (duration_s > 0 and math.isfinite(duration_s)):
+        raise FlightConditionError(f"duration must be a positive number of seconds, got {duration_s!r}")
+    sim_rate = 1.0 / dt
+    if rate_hz is None:
+        every = 1
+    else:
+        every = int(round(sim_rate / rate_hz))
+        if every < 1 or abs(sim_rate / every - rate_hz) > 1e-6 * rate_hz:
+            raise FlightConditionError(
+                f"recording rate {rate_hz} Hz must divide the simulation rate {sim_rate:.6g} Hz "
+                f"(e.g. {sim_rate:.0f}, {sim_rate / 2:.0f}, {sim_rate / 4:.0f} Hz)")
+    n_steps = int(round(duration_s / dt))
+    t_steps = np.arange(1, n_steps + 1) * dt  # time at which the command of step i applies: after i-1 steps
+    t_cmd = t_steps - dt
+    ins = [i if isinstance(i, Input) else Input(*i) for i in inputs]
+    sm = surface_map(ac)
+
+    # ---- command histories (absolute command values per JSBSim property)
+    commands: dict[str, np.ndarray] = {}
+    tr = trim_result.controls
+    for channel in {i.channel for i in ins}:
+        delta = np.zeros(n_steps)
+        for i in ins:
+            if i.channel == channel:
+                delta += np.asarray(i.signal(t_cmd), dtype=float)
+        if channel in ("elevator", "aileron", "rudder"):
+            prop = sm.command[channel]
+            base = f[prop]
+            commands[prop] = np.clip(base + angle_to_command(sm, channel, delta), -1.0, 1.0)
+        elif channel == "throttle":
+            base = tr["throttle"]
+            hist = np.clip(base + delta, 0.0, 1.0)
+            for e in range(ac.engine_count):
+                commands[f"fcs/throttle-cmd-norm[{e}]"] = hist
+        elif channel == "tab":
+            if not ac.has_tab:
+                raise SignalError(f"{ac.name} has no trim tab: a tab input does not apply")
+            commands["fcs/tab-cmd-rad"] = f["fcs/tab-cmd-rad"] + delta
+    cmd_nodes = [(ac.node(p).set_double_value, h.tolist()) for p, h in commands.items()]
+
+    # ---- environment
+    if turbulence is not None:
+        f["atmosphere/randomseed"] = int(seed)
+        f["atmosphere/turb-type"] = 3
+        f["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = turbulence.wind_at_20ft_m_s * U.M_TO_FT
+        f["atmosphere/turbulence/milspec/severity"] = int(turbulence.severity)
+    else:
+        f["atmosphere/turb-type"] = 0
+    if freeze_fuel:
+        f["propulsion/fuel_freeze"] = 1
+
+    # ---- recording set
+    keys, props = [], []
+    for k, p in RECORDED_PROPERTIES + _OPTIONAL_PROPERTIES:
+        if channels == "basic" and k not in _BASIC:
+            continue
+        if ac.has(p):
+            keys.append(k)
+            props.append(p)
+    getters = [ac.node(p).get_double_value for p in props]
+    n_rec = n_steps // every + 1
+    rows: list[list[float]] = [[g() for g in getters]]
+
+    # ---- the step loop (kept minimal: see the module docstring)
+    run = f.run
+    if holds:
+        _fly_with_holds(ac, holds, commands, getters, rows, n_steps, every, dt, trim_result, sm, progress)
+    else:
+        chunk = max(1, n_steps // 50)
+        i = 0
+        while i < n_steps:
+            j = min(n_steps, i + chunk)
+            if cmd_nodes:
+                for k in range(i, j):
+                    for setter, hist in cmd_nodes:
+                        setter(hist[k])
+                    run()
+                    if (k + 1) % every == 0:
+                        rows.append([g() for g in getters])
+            elif every == 1:
+                for _ in range(i, j):
+                    run()
+                    rows.append([g() for g in getters])
+            else:
+                for k in range(i, j):
+                    run()
+                    if (k + 1) % every == 0:
+                        rows.append([g() for g in getters])
+            i = j
+            if progress is not None:
+                progress(i / n_steps)
+    if turbulence is not None:
+        f["atmosphere/turb-type"] = 0
+    if freeze_fuel:
+        f["propulsion/fuel_freeze"] = 0
+
+    arr = np.asarray(rows, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.argmax(~np.all(np.isfinite(arr), axis=1)))
+        raise FlightConditionError(
+            f"the flight of {ac.name} diverged (non-finite state) at t = {bad * every * dt:.2f} s: "
+            "reduce the input amplitude or the duration")
+    raw = {k: arr[:, j] for j, k in enumerate(keys)}
+    data = _convert(ac, raw, sm)
+    t = np.arange(len(rows)) * every * dt
+    # commanded throttle and surface angles, as flown (Cook signs; holds not included)
+    thr = commands.get("fcs/throttle-cmd-norm[0]")
+    data["throttle"] = (np.concatenate([[thr[0]], thr])[::every] if thr is not None
+                        else np.full(len(t), tr["throttle"]))
+    for i in ins:
+        if i.channel in ("elevator", "aileron", "rudder"):
+            dcmd = np.zeros(len(t))
+            for j in ins:
+                if j.channel == i.channel:
+                    dcmd += j.signal(t)
+            data[f"{i.channel}_cmd_rad"] = tr[f"{i.channel}_rad"] + dcmd
+    frame = pd.DataFrame(data, index=pd.Index(t, name="t_s"))
+    meta = _meta(ac, trim_result, ins, duration_s, dt, every, seed, turbulence, holds, freeze_fuel)
+    rec = FlightRecord(frame, meta)
+    if measurement is not None:
+        rec = measurement.apply(rec)
+    return rec
+
+
+def _fly_with_holds(ac, holds, commands, getters, rows, n_steps, every, dt, tr, sm, progress):
+    """The step loop with feedback holds: each hold adds its command to its channel's input history."""
+    f = ac.fdm
+    phi_n, p_n, v_n = (ac.node(p).get_double_value for p in ("attitude/phi-rad", "velocities/p-rad_sec", "velocities/vt-fps"))
+    held: dict[str, tuple] = {}  # property -> (hold, state, base history, lo, hi, surface or None)
+    for h in holds:
+        if h.channel == "aileron":
+            props, lo, hi, surf = [sm.command["aileron"]], -1.0, 1.0, "aileron"
+        elif h.channel == "throttle":
+            props, lo, hi, surf = [f"fcs/throttle-cmd-norm[{e}]" for e in range(ac.engine_count)], 0.0, 1.0, None
+        else:
+            raise SignalError(f"unknown hold channel {h.channel!r}")
+        st = {"V0_m_s": tr.state["V_tas_m_s"]}
+        for prop in props:
+            base = commands.get(prop)
+            if base is None:
+                base = np.full(n_steps, f[prop])
+            held[prop] = (h, st, base.tolist(), lo, hi, surf)
+    free = [(ac.node(p).set_double_value, hist.tolist()) for p, hist in commands.items() if p not in held]
+    hold_set = [(ac.node(p).set_double_value, *v) for p, v in held.items()]
+    chunk = max(1, n_steps // 50)
+    for k in range(n_steps):
+        for setter, hist in free:
+            setter(hist[k])
+        phi, p, V = phi_n(), p_n(), v_n() * U.FT_TO_M
+        done = {}
+        for setter, h, st, base, lo, hi, surf in hold_set:
+            if id(h) not in done:  # a hold on several engines integrates once per step
+                done[id(h)] = h.command(phi, p, V, dt, st)
+            u = done[id(h)]
+            du = float(angle_to_command(sm, surf, u)) if surf else u
+            setter(min(hi, max(lo, base[k] + du)))
+        f.run()
+        if (k + 1) % every == 0:
+            rows.append([g() for g in getters])
+        if progress is not None and (k + 1) % chunk == 0:
+            progress((k + 1) / n_steps)
+
+
+def _meta(ac, tr, ins, duration_s, dt, every, seed, turbulence, holds, freeze_fuel) -> dict:
+    return {
+        "aircraft": ac.name, "source": ac.info.source, "lab_version": __version__,
+        "condition": tr.condition.to_dict(), "condition_text": tr.condition.describe(),
+        "weight_N": tr.weight_N, "cg_h": tr.cg_h, "h_reference": ac.geometry.h_reference,
+        "trim": tr.to_dict(), "seed": int(seed), "inputs": [dict(channel=i.channel, **i.signal.describe()) for i in ins],
+        "duration_s": duration_s, "sim_dt_s": dt, "record_dt_s": dt * every,
+        "turbulence": turbulence.describe() if turbulence else None,
+        "holds": [type(h).__name__ for h in holds], "fuel_frozen": bool(freeze_fuel),
+        "geometry": {"S_m2": ac.geometry.S_m2, "b_m": ac.geometry.b_m, "cbar_m": ac.geometry.cbar_m},
+        "mass": ac.mass_properties().to_dict(),
+    }
