@@ -417,14 +417,19 @@ def _diagnose(prob: _Problem, x: np.ndarray, CL_req: float) -> str:
     ac = prob.ac
     reasons = []
     v = dict(zip(prob.names, x))
-    # engines
-    if prob.mode != "throttle_fixed" or (prob.throttle or 0) > 0:
+    # engines: not running, or running but out of thrust (e.g. a fixed-pitch propeller windmilling)
+    not_running = [i for i in range(ac.engine_count)
+                   if ac.has(f"propulsion/engine[{i}]/set-running") and ac.fdm[f"propulsion/engine[{i}]/set-running"] < 0.5]
+    if not_running:
+        reasons.append(f"engine(s) {not_running} not running: start them (the lab starts every engine "
+                       "before trimming; a model that will not start cannot trim with power)")
+    elif "throttle" in prob.names:
         xx = x.copy()
-        if "throttle" in prob.names:
-            xx[prob.names.index("throttle")] = 1.0
+        xx[prob.names.index("throttle")] = 1.0
         prob.apply(xx)
         if _total_thrust_N(ac) <= 1.0:
-            reasons.append("the engines give no thrust at full throttle (engine not running or not started)")
+            reasons.append("beyond power available: at full throttle the engines give no thrust at this speed "
+                           "(a fixed-pitch propeller windmills); fly slower")
     clmax, a_max = _cl_max(prob, x)
     if CL_req > clmax:
         reasons.append(f"below stall speed: the trim needs C_L = {CL_req:.2f} but the aircraft gives at most "
@@ -432,7 +437,7 @@ def _diagnose(prob: _Problem, x: np.ndarray, CL_req: float) -> str:
     elif v["alpha_rad"] > a_max:
         reasons.append(f"the solver went past the stall (alpha {math.degrees(v['alpha_rad']):.1f} deg beyond the "
                        f"C_L max at {math.degrees(a_max):.0f} deg): likely below or near stall speed")
-    if "throttle" in v and v["throttle"] >= 0.999:
+    if "throttle" in v and v["throttle"] >= 0.999 and not any("beyond power" in r for r in reasons):
         reasons.append("beyond power available: full throttle cannot balance the drag at this speed, altitude "
                        "and flight path")
     if "gamma_rad" in v and abs(v["gamma_rad"]) >= 0.499:

@@ -1,0 +1,117 @@
+"""Atomic file writes: a reader never sees a half-written record, figure or report.
+
+Every writer in the lab goes through here. The data is written to a temporary file in the target's
+own directory (so the final :func:`os.replace` is a rename on one file system, which POSIX and
+Windows make atomic) and only then moved onto the target. On any failure the temporary file is
+removed and the target is left as it was.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+__all__ = ["atomic_path", "atomic_write_text", "atomic_write_bytes"]
+
+
+def _current_umask() -> int:
+    """The process umask, read without changing it where the platform allows."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)      # no read-only way elsewhere: set and restore at once
+    os.umask(mask)
+    return mask
+
+
+_FILE_MODE = 0o666 & ~_current_umask()
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; move it onto ``path`` when the block succeeds.
+
+    For writers that want a file name rather than a file object (``DataFrame.to_parquet``,
+    ``Figure.savefig``)::
+
+        with atomic_path("reports/fig.png") as tmp:
+            fig.savefig(tmp)
+
+    The temporary name ends with the target's suffix, so writers that infer the format from the
+    suffix still do. Parent directories are created. If the block raises, the temporary file is
+    removed, the target is untouched and the exception propagates.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The final file.
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary file to write (it exists, empty, when the block starts).
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=f".tmp{target.suffix}")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        # mkstemp makes the file 0600; give it the mode an ordinary open() would have
+        os.chmod(tmp, _FILE_MODE)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (flushed and fsynced before the rename).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write; its parent directories are created.
+    data : bytes
+        The content.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    target = Path(path)
+    with atomic_path(target) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return target
+
+
+def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically, encoded with ``encoding`` (newlines untranslated).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write; its parent directories are created.
+    text : str
+        The content.
+    encoding : str
+        Text encoding.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    return atomic_write_bytes(path, text.encode(encoding))

@@ -1,0 +1,90 @@
+"""Aircraft loading, geometry and mass & balance (real JSBSim models)."""
+import math
+
+import pytest
+
+from lab import units as U
+from lab.errors import CgOutOfRangeError, UnknownAircraftError, WeightOutOfRangeError
+from lab.flight.aircraft import Aircraft, find_aircraft, list_aircraft
+
+
+def test_unknown_aircraft_lists_close_names():
+    with pytest.raises(UnknownAircraftError) as e:
+        Aircraft.load("c127p")
+    msg = str(e.value)
+    assert "c127p" in msg and "c172p" in msg and "flightlab aircraft" in msg
+
+
+def test_lab_root_is_searched_first_and_loads():
+    names = [a.name for a in list_aircraft()]
+    lab = [a for a in list_aircraft() if a.source == "lab"]
+    assert "labtest" in [a.name for a in lab]
+    # lab aircraft come first in the listing
+    assert names.index("labtest") < names.index("c172p")
+    ac = Aircraft.load("labtest")
+    assert ac.info.source == "lab"
+    # geometry converted to SI from the XML's ft: S = 172 ft^2, b = 36 ft, cbar = 4.9167 ft
+    g = ac.geometry
+    assert g.S_m2 == pytest.approx(172 * U.FT_TO_M**2, rel=1e-9)
+    assert g.b_m == pytest.approx(36 * U.FT_TO_M, rel=1e-9)
+    assert g.cbar_m == pytest.approx(4.9167 * U.FT_TO_M, rel=1e-9)
+    # h referenced to the lab model's own leading edge of the MAC (lab.toml), not AERORP
+    assert g.x_lemac_m == pytest.approx(2.16535)
+    assert "leading edge" in g.h_reference
+
+
+def test_known_bad_aircraft_are_flagged():
+    bad = {a.name for a in list_aircraft() if not a.trims}
+    assert {"fokker50", "L410", "C130"} <= bad
+
+
+def test_stock_h_reference_is_aerorp_quarter_chord(c172p):
+    g = c172p.geometry
+    assert g.x_lemac_m == pytest.approx(g.x_aerorp_m - 0.25 * g.cbar_m)
+    assert "AERORP" in g.h_reference
+    mp = c172p.mass_properties()
+    assert mp.cg_h == pytest.approx(0.25 + (mp.x_cg_m - g.x_aerorp_m) / g.cbar_m)
+
+
+@pytest.mark.parametrize("name", ["c172p", "737", "labtest"])
+def test_set_cg_at_constant_weight_moves_mass(name):
+    """With point masses (c172p, labtest) and without (737: fuel tanks), the cg lands on h to 1e-6."""
+    ac = Aircraft.load(name)
+    m0 = ac.mass_properties().mass_kg
+    lo, hi = ac.loading_ranges()["cg_h"]
+    for h in (lo + 0.2 * (hi - lo), hi - 0.2 * (hi - lo)):
+        mp = ac.set_loading(cg_h=h)
+        assert mp.cg_h == pytest.approx(h, abs=1e-6)
+        assert mp.mass_kg == pytest.approx(m0, rel=1e-9)  # constant weight
+        # JSBSim's own cg property agrees (the mass really moved)
+        assert ac.fdm["inertia/cg-x-in"] * U.IN_TO_M == pytest.approx(ac.geometry.x_of_h(h), abs=1e-6)
+
+
+def test_set_weight_and_cg_together(c172p):
+    mp = c172p.set_loading(weight_kg=900.0, cg_h=0.30)
+    assert mp.mass_kg == pytest.approx(900.0, rel=1e-9)
+    assert mp.cg_h == pytest.approx(0.30, abs=1e-6)
+    assert mp.weight_N == pytest.approx(900.0 * U.G0_M_S2, rel=1e-3)  # JSBSim's g0 differs by <0.1%
+
+
+def test_cg_outside_reach_is_refused_with_range(c172p):
+    lo, hi = c172p.loading_ranges()["cg_h"]
+    with pytest.raises(CgOutOfRangeError) as e:
+        c172p.set_loading(cg_h=hi + 0.2)
+    msg = str(e.value)
+    assert f"{lo:.3f}" in msg and f"{hi:.3f}" in msg and "reach" in msg
+
+
+def test_weight_outside_reach_is_refused(b737):
+    lo, hi = b737.loading_ranges()["weight_kg"]
+    with pytest.raises(WeightOutOfRangeError) as e:
+        b737.set_loading(weight_kg=hi + 1000.0)
+    assert f"{hi:.1f}" in str(e.value)
+    with pytest.raises(WeightOutOfRangeError):
+        b737.set_loading(weight_kg=lo - 1000.0)
+
+
+def test_inertia_in_si(c172p):
+    mp = c172p.mass_properties()
+    # c172p.xml: iyy = 1346 slug ft^2 empty; point masses add to it; it must be >= the empty value
+    assert mp.Iyy_kg_m2 >= 1346 * U.SLUG_FT2_TO_KG_M2

@@ -1,0 +1,363 @@
+"""Flight records: the glossary, files and sidecars, foreign column maps, atomic writes."""
+import json
+import os
+from importlib import resources
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from lab.errors import ColumnMapError, MissingChannelsError, RecordError
+from lab.io import atomic_path, atomic_write_bytes, atomic_write_text
+from lab.records import (
+    CHANNELS, UNIT_DIMENSIONS, ColumnMap, FlightRecord, read_foreign, write_foreign,
+)
+from lab.signals import Doublet
+from lab.units import DEG_TO_RAD, FT_TO_M, G0_M_S2, KT_TO_M_S, LBF_TO_N, UNIT_FACTORS
+
+EXAMPLE_MAP = resources.files("lab.data") / "column_maps" / "example_foreign.toml"
+
+# Foreign round trips multiply by a unit factor on the way out and divide on the way in (and
+# CSV floats are written in shortest round-trip form), so values come back within a few ulp:
+# rtol = 1e-13 is ~500 ulp, far tighter than any unit slip (the smallest, kt vs m/s, is 49 %).
+RTOL = 1e-13
+
+
+def _record(n=500, dt=0.02, **meta) -> FlightRecord:
+    """A synthetic short-period-like response to an elevator doublet (no simulator needed)."""
+    t = np.arange(n) * dt
+    w = 2 * np.pi * 0.7
+    env = np.exp(-0.5 * t) * np.sin(w * t)
+    chans = dict(
+        V_tas_m_s=70.0 + 0.5 * env, V_cas_m_s=66.0 + 0.5 * env, h_m=1800.0 + 3.0 * np.sin(0.2 * t),
+        alpha_rad=0.05 + 0.01 * env, theta_rad=0.06 + 0.02 * env, phi_rad=0.001 * np.cos(t),
+        p_rad_s=0.002 * np.sin(3 * t), q_rad_s=0.03 * np.exp(-0.5 * t) * np.cos(w * t), r_rad_s=-0.001 * t,
+        nz=1.0 + 0.2 * env, elevator_rad=Doublet(-0.02, 1.0, 0.5)(t) - 0.03, stick_force_N=40.0 * env - 5.0,
+    )
+    base = dict(aircraft="test-jet", condition={"V_eas_m_s": 66.0, "h_m": 1800.0}, weight_N=62000.0, cg_h=0.25,
+                trim={"alpha_rad": 0.05, "elevator_rad": -0.03, "converged": True}, seed=7,
+                inputs=[Doublet(-0.02, 1.0, 0.5)])
+    base.update(meta)
+    return FlightRecord.from_arrays(t, meta=base, **chans)
+
+
+# ---- the glossary --------------------------------------------------------------------------
+
+def test_glossary_units_are_known_and_named():
+    for name, (unit, description) in CHANNELS.items():
+        assert unit in UNIT_FACTORS, name
+        assert description
+    # a unit in every dimensional name
+    for name in ("V_tas_m_s", "alpha_rad", "q_rad_s", "h_m", "stick_force_N", "qbar_Pa", "az_m_s2"):
+        assert name in CHANNELS
+
+
+def test_every_lab_unit_has_a_dimension():
+    # if this fails, a unit was added to lab.units.UNIT_FACTORS: give it a dimension in
+    # lab.records.UNIT_DIMENSIONS so column maps can check it against the channel
+    assert set(UNIT_FACTORS) <= set(UNIT_DIMENSIONS)
+
+
+# ---- the record ----------------------------------------------------------------------------
+
+def test_record_basics():
+    rec = _record()
+    assert rec.t_s[0] == 0.0 and len(rec) == 500
+    assert rec.duration_s == pytest.approx(9.98, rel=1e-14)
+    assert rec.sample_rate_hz == pytest.approx(50.0, rel=1e-12)
+    assert rec.meta["units"]["q_rad_s"] == "rad/s" and rec.meta["units"]["nz"] == "g"
+    assert rec.meta["inputs"] == [Doublet(-0.02, 1.0, 0.5).describe()]
+    assert rec.meta["lab_version"]
+    assert "q_rad_s" in rec and "t_s" in rec and "beta_rad" not in rec
+    assert rec.validate() == []
+    text = repr(rec)
+    assert "test-jet" in text and "500 samples" in text and "q_rad_s" in text and "rad/s" in text
+    assert list(rec.describe().columns) == ["unit", "min", "max", "mean"]
+
+
+def test_record_arrays_do_not_alias():
+    rec = _record()
+    q = rec["q_rad_s"]
+    q[:] = 99.0
+    assert rec["q_rad_s"][0] != 99.0
+
+
+def test_record_requires_increasing_time():
+    with pytest.raises(RecordError, match=r"strictly increasing; row 2 \(1.0 s\) follows row 1 \(1.0 s\)"):
+        FlightRecord.from_arrays([0.0, 1.0, 1.0], q_rad_s=[0, 0, 0])
+    with pytest.raises(RecordError, match="named 't_s'.*read_foreign"):
+        FlightRecord(pd.DataFrame({"time": [0.0, 1.0], "q_rad_s": [0.0, 0.0]}))
+    with pytest.raises(RecordError, match="non-finite"):
+        FlightRecord.from_arrays([0.0, np.nan], q_rad_s=[0, 0])
+    # a t_s column becomes the index
+    rec = FlightRecord(pd.DataFrame({"t_s": [0.0, 0.5], "q_rad_s": [1.0, 2.0]}))
+    assert rec.t_s.tolist() == [0.0, 0.5]
+
+
+def test_unknown_columns_flagged_not_refused():
+    rec = FlightRecord.from_arrays([0.0, 1.0], q_rad_s=[0, 0], Q_rads=[1, 2], note=[3, 4])
+    issues = rec.validate()
+    assert any("'Q_rads' is not a canonical channel (did you mean q_rad_s" in i for i in issues)
+    assert rec.unknown_channels == ("Q_rads", "note")
+
+
+def test_require_message():
+    rec = _record()
+    with pytest.raises(MissingChannelsError) as exc:
+        rec.require("q_rad_s", "beta_rad", "hinge_moment_coeff")
+    msg = str(exc.value)
+    assert exc.value.missing == ("beta_rad", "hinge_moment_coeff")
+    assert "lacks channel(s) beta_rad, hinge_moment_coeff" in msg
+    assert "it has: V_tas_m_s, V_cas_m_s" in msg and "column map" in msg
+    with pytest.raises(MissingChannelsError, match="beta_rad"):
+        rec["beta_rad"]
+
+
+def test_segment_and_resample():
+    rec = _record()
+    seg = rec.segment(1.0, 2.0)
+    assert seg.t_s[0] == pytest.approx(1.0) and seg.t_s[-1] == pytest.approx(2.0) and len(seg) == 51
+    assert seg.meta["segment_s"] == [1.0, 2.0] and seg.meta["aircraft"] == "test-jet"
+    with pytest.raises(RecordError, match=r"no sample in \[20, 30\] s; the record spans \[0.0, 9.98\] s"):
+        rec.segment(20, 30)
+
+    r10 = rec.resample(10.0)
+    assert len(r10) == 100 and r10.sample_rate_hz == pytest.approx(10.0, rel=1e-12)
+    # every 10 Hz time is a 50 Hz sample time (to rounding): interpolation returns the sample
+    np.testing.assert_allclose(r10["q_rad_s"], rec["q_rad_s"][::5], rtol=0, atol=1e-15)
+    # linear interpolation halfway between samples is the mean of the neighbours
+    r100 = rec.resample(100.0)
+    np.testing.assert_allclose(r100["h_m"][1::2], 0.5 * (rec["h_m"][:-1] + rec["h_m"][1:]), rtol=1e-14)
+    # zero-order hold keeps the latest sample at or before each time
+    zoh = rec.resample(100.0, method="zoh")
+    np.testing.assert_array_equal(zoh["h_m"][1::2], rec["h_m"][:-1])
+    with pytest.raises(RecordError, match="'linear', 'zoh' or 'nearest'"):
+        rec.resample(10.0, method="cubic")
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_save_load_round_trip(tmp_path, suffix):
+    rec = _record(extra_note="anything JSON-able", trim={"alpha_rad": np.float64(0.05), "residuals": np.zeros(3)})
+    path = rec.save(tmp_path / "sub" / f"run{suffix}")
+    side = tmp_path / "sub" / f"run{suffix}.json"
+    assert path.is_file() and side.is_file()
+    assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == sorted([path.name, side.name])  # no temp files left
+    doc = json.loads(side.read_text())
+    assert doc["format_version"] == 1 and doc["units"]["V_tas_m_s"] == "m/s"
+    back = FlightRecord.load(path)
+    # parquet stores the float64 bits; the CSV is written in shortest round-trip repr and read
+    # back by pandas' round-trip parser, so both are exact (the brief allows 1e-12 for CSV)
+    pd.testing.assert_frame_equal(back.to_frame(), rec.to_frame(), check_exact=True)
+    assert back.t_s.dtype == np.float64 and back.to_frame().index.name == "t_s"
+    expected_meta = json.loads(json.dumps(rec.meta, default=lambda o: o.tolist()))
+    assert back.meta == expected_meta
+    assert back.meta["inputs"][0]["kind"] == "doublet"
+
+
+def test_load_csv_without_sidecar(tmp_path):
+    p = tmp_path / "plain.csv"
+    p.write_text("t_s,q_rad_s\n0,0.1\n0.5,0.2\n")
+    rec = FlightRecord.load(p)
+    assert rec.t_s.tolist() == [0.0, 0.5] and rec["q_rad_s"].tolist() == [0.1, 0.2]
+    assert rec.meta["units"] == {"q_rad_s": "rad/s"}
+    bad = tmp_path / "other.csv"
+    bad.write_text("Time,Q\n0,1\n")
+    with pytest.raises(RecordError, match="has no t_s column \\(its columns: Time, Q\\); .*read_foreign"):
+        FlightRecord.load(bad)
+    with pytest.raises(RecordError, match="use a .csv or .parquet suffix"):
+        _record().save(tmp_path / "run.xlsx")
+
+
+def test_save_refuses_unjsonable_meta(tmp_path):
+    rec = _record(trim={"solver": object()})
+    with pytest.raises(RecordError, match=r"meta\['trim'\]\['solver'\] holds a object"):
+        rec.save(tmp_path / "x.csv")
+    assert not any(tmp_path.iterdir())          # nothing written, not even the data file
+
+
+# ---- atomic writes -------------------------------------------------------------------------
+
+def test_atomic_writes(tmp_path):
+    target = tmp_path / "a" / "b" / "out.txt"
+    atomic_write_text(target, "hello\n")
+    assert target.read_text() == "hello\n"
+    atomic_write_bytes(target, b"\x00\x01")
+    assert target.read_bytes() == b"\x00\x01"
+    with pytest.raises(ZeroDivisionError):
+        with atomic_path(target) as tmp:
+            assert tmp.parent == target.parent and tmp.suffix == ".txt"
+            tmp.write_text("half-written")
+            1 / 0
+    assert target.read_bytes() == b"\x00\x01"            # untouched
+    assert [p.name for p in target.parent.iterdir()] == ["out.txt"]   # temp removed
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (target.stat().st_mode & 0o777) == (0o666 & ~umask)      # not mkstemp's 0600
+
+
+# ---- foreign records -----------------------------------------------------------------------
+
+def test_example_map_round_trip(tmp_path):
+    """Relabel into degrees, knots, feet, g, lbf (push positive) and a ms clock, alpha in its own file."""
+    rec = _record()
+    cmap = ColumnMap.from_toml(EXAMPLE_MAP)
+    mapped = [c for c in cmap.channels if c in rec]
+    sub = FlightRecord(rec.to_frame()[mapped], rec.meta)
+    files = write_foreign(sub, tmp_path / "flight_042.csv", cmap)
+    assert [f.name for f in files] == ["flight_042.csv", "aoa.csv"]
+
+    main = pd.read_csv(files[0], sep=";")
+    assert list(main.columns[:3]) == ["Time_ms", "Ahrs1_bPitchRate", "Ahrs1_bRollRate"]
+    # the foreign file really holds foreign units (checked against lab.units, not our own code)
+    np.testing.assert_allclose(main["Time_ms"], rec.t_s * 1000.0, rtol=RTOL)
+    np.testing.assert_allclose(main["Ahrs1_bPitchRate"], rec["q_rad_s"] / DEG_TO_RAD, rtol=RTOL)
+    np.testing.assert_allclose(main["TAS"], rec["V_tas_m_s"] / KT_TO_M_S, rtol=RTOL)
+    np.testing.assert_allclose(main["ALT"], rec["h_m"] / FT_TO_M, rtol=RTOL)
+    np.testing.assert_allclose(main["NZ"], rec["nz"], rtol=RTOL)
+    np.testing.assert_allclose(main["Fstick"], -rec["stick_force_N"] / LBF_TO_N, rtol=RTOL)
+    assert list(pd.read_csv(files[1], sep=";").columns) == ["t", "AOA"]
+
+    back = read_foreign(tmp_path / "flight_042.csv", EXAMPLE_MAP, require=("q_rad_s", "alpha_rad"))
+    assert back.meta["aircraft"] == "Jetstream 31" and back.meta["column_map"] == str(EXAMPLE_MAP)
+    np.testing.assert_allclose(back.t_s, rec.t_s, rtol=RTOL, atol=1e-15)
+    for ch in mapped:
+        np.testing.assert_allclose(back[ch], rec[ch], rtol=RTOL, atol=1e-15, err_msg=ch)
+
+
+def test_sample_rate_map_with_own_file(tmp_path):
+    """No time column anywhere: 50 Hz from start_s, alpha in its own file at the same rate."""
+    rec = _record()
+    spec = {
+        "time": {"sample_rate_hz": 50.0},
+        "source": {"file": "log.csv", "delimiter": "\t", "skiprows": 3},
+        "channels": {
+            "V_tas_m_s": {"column": "IAS_kmh", "unit": "km/h"},
+            "h_m": {"column": "alt", "unit": "ft", "offset": 100.0},     # offset in the raw unit
+            "nz": {"column": "acc_z", "unit": "m/s2", "scale": -1.0},   # body-axis az -> nz = -az/g0
+            "theta_rad": {"column": "pitch", "unit": "deg"},
+            "alpha_rad": {"column": "aoa", "unit": "deg", "file": "vane.csv"},
+        },
+        "meta": {"aircraft": "glider"},
+    }
+    sub = FlightRecord(rec.to_frame()[list(spec["channels"])], rec.meta)
+    files = write_foreign(sub, tmp_path, spec)
+    assert [f.name for f in files] == ["log.csv", "vane.csv"]
+    raw = pd.read_csv(tmp_path / "log.csv", sep="\t", skiprows=3)
+    assert "t_s" not in raw.columns and "Time" not in raw.columns
+    np.testing.assert_allclose(raw["acc_z"], -rec["nz"] * G0_M_S2, rtol=RTOL)
+    np.testing.assert_allclose(raw["alt"], rec["h_m"] / FT_TO_M - 100.0, rtol=RTOL)
+
+    back = read_foreign(tmp_path, spec)
+    assert back.meta["aircraft"] == "glider"
+    # t = i / 50 Hz: identical arithmetic to the synthetic i * 0.02 up to one rounding
+    np.testing.assert_allclose(back.t_s, rec.t_s, rtol=RTOL, atol=1e-15)
+    for ch in spec["channels"]:
+        np.testing.assert_allclose(back[ch], rec[ch], rtol=RTOL, atol=1e-15, err_msg=ch)
+
+    # writing a record that is not at the map's rate is refused with what to do
+    with pytest.raises(ColumnMapError, match="sampled at 50 Hz .*Resample it first"):
+        write_foreign(sub.resample(20.0), tmp_path / "again", spec)
+
+
+def test_own_file_interpolated_onto_main_time_base(tmp_path):
+    (tmp_path / "main.csv").write_text("time,q\n0,0\n1,1\n2,2\n3,3\n")
+    (tmp_path / "slow.csv").write_text("tt,a\n0.5,1\n2.5,3\n")
+    spec = {"time": {"column": "time"},
+            "channels": {"q_rad_s": {"column": "q", "unit": "deg/s"},
+                         "alpha_rad": {"column": "a", "unit": "rad", "file": "slow.csv", "time_column": "tt"}}}
+    rec = read_foreign(tmp_path / "main.csv", spec)
+    a = rec["alpha_rad"]
+    assert np.isnan(a[0]) and np.isnan(a[3])          # outside the file's span: not extrapolated
+    np.testing.assert_allclose(a[1:3], [1.5, 2.5], rtol=1e-15)
+
+
+def test_parquet_foreign(tmp_path):
+    rec = _record()
+    spec = {"time": {"column": "Time", "unit": "s"},
+            "channels": {"q_rad_s": {"column": "Q", "unit": "deg/s"}, "V_tas_m_s": {"column": "TAS", "unit": "kt"}}}
+    sub = FlightRecord(rec.to_frame()[["q_rad_s", "V_tas_m_s"]], rec.meta)
+    write_foreign(sub, tmp_path / "x.parquet", spec)
+    back = read_foreign(tmp_path / "x.parquet", spec)
+    np.testing.assert_array_equal(back.t_s, rec.t_s)          # the time in s is stored bit for bit
+    np.testing.assert_allclose(back["q_rad_s"], rec["q_rad_s"], rtol=RTOL)
+    np.testing.assert_allclose(back["V_tas_m_s"], rec["V_tas_m_s"], rtol=RTOL)
+
+
+def test_load_factor_units():
+    m = ColumnMap.from_dict({"time": {"sample_rate_hz": 1}, "channels": {
+        "nz": {"column": "a", "unit": "g"}, "ny": {"column": "b", "unit": "1"}, "nx": {"column": "c", "unit": "ft/s2"},
+        "az_m_s2": {"column": "d", "unit": "g"}}})
+    assert m.channels["nz"].factor == 1.0 and m.channels["ny"].factor == 1.0
+    assert m.channels["nx"].factor == pytest.approx(FT_TO_M / G0_M_S2, rel=1e-15)
+    assert m.channels["az_m_s2"].factor == G0_M_S2     # on an acceleration, g is 9.80665 m/s2
+    with pytest.raises(ColumnMapError, match="nz is a load factor.*use one of: g, 1, m/s2"):
+        ColumnMap.from_dict({"time": {"sample_rate_hz": 1}, "channels": {"nz": {"column": "a", "unit": "deg"}}})
+
+
+# ---- foreign error paths -------------------------------------------------------------------
+
+def _map(**channels):
+    return {"time": {"column": "T"}, "channels": channels or {"q_rad_s": {"column": "Q", "unit": "deg/s"}}}
+
+
+@pytest.mark.parametrize("spec, message", [
+    (_map(q_rad_sec={"column": "Q"}), "unknown canonical channel 'q_rad_sec' \\(did you mean q_rad_s.*canonical channels: t_s, V_tas_m_s"),
+    (_map(q_rad_s={"column": "Q", "unit": "deg/sec"}), "unknown unit 'deg/sec' for q_rad_s; units for an angular rate: rad/s, deg/s, rpm.*all known units"),
+    (_map(V_tas_m_s={"column": "V", "unit": "deg"}), "unit 'deg' is an angle but V_tas_m_s is a speed \\[m/s\\]; use one of: m/s, ft/s, kt"),
+    (_map(q_rad_s={"column": "Q", "units": "deg/s"}), "unknown key for channel q_rad_s 'units'; valid: column, unit, scale"),
+    (_map(q_rad_s={"unit": "deg/s"}), "q_rad_s has no column"),
+    (_map(q_rad_s={"column": "Q", "scale": 0}), "scale must be finite and non-zero"),
+    (_map(t_s={"column": "T"}), "t_s is the time base: map it in \\[time\\]"),
+    ({"time": {"column": "T"}}, "maps no channels"),
+    ({"channels": {"q_rad_s": "Q"}}, "\\[time\\] needs exactly one of column .* or sample_rate_hz"),
+    ({"time": {"column": "T", "sample_rate_hz": 10}, "channels": {"q_rad_s": "Q"}}, "exactly one of"),
+    ({"time": {"column": "T", "unit": "hours"}, "channels": {"q_rad_s": "Q"}}, "unknown time unit 'hours'.*time units: s, ms, min"),
+    ({"time": {"column": "T"}, "chanels": {}}, "unknown section 'chanels'; valid: time, source, channels, meta"),
+    ({"time": {"column": "T"}, "source": {"sep": ";"}, "channels": {"q_rad_s": "Q"}}, "unknown key in \\[source\\] 'sep'; valid: file, format, delimiter"),
+])
+def test_column_map_errors(spec, message):
+    with pytest.raises(ColumnMapError, match=message):
+        ColumnMap.from_dict(spec)
+
+
+def test_toml_errors(tmp_path):
+    with pytest.raises(ColumnMapError, match="no column map at"):
+        ColumnMap.from_toml(tmp_path / "absent.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[time\ncolumn = 1")
+    with pytest.raises(ColumnMapError, match="bad.toml is not valid TOML"):
+        ColumnMap.from_toml(bad)
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text('[time]\ncolumn = "T"\n[channels]\nalpha = { column = "AOA", unit = "deg" }\n')
+    with pytest.raises(ColumnMapError, match="unknown canonical channel 'alpha'.*in .*wrong.toml"):
+        ColumnMap.from_toml(wrong)
+
+
+def test_read_foreign_data_errors(tmp_path):
+    p = tmp_path / "log.csv"
+    p.write_text("T,Q,TAS\n0,1,100\n1,2,101\n")
+    with pytest.raises(ColumnMapError, match="column 'q' \\(for q_rad_s\\) is not in log.csv \\(did you mean Q\\?\\); its columns are: T, Q, TAS"):
+        read_foreign(p, _map(q_rad_s={"column": "q", "unit": "deg/s"}))
+    with pytest.raises(ColumnMapError, match="column 'Time' \\(time\\) is not in log.csv.*its columns are: T, Q, TAS"):
+        read_foreign(p, {"time": {"column": "Time"}, "channels": {"q_rad_s": "Q"}})
+    with pytest.raises(MissingChannelsError, match="lacks channel\\(s\\) alpha_rad; it has: q_rad_s"):
+        read_foreign(p, _map(), require=("alpha_rad",))
+    with pytest.raises(ColumnMapError, match="no data file at .*nothere.csv"):
+        read_foreign(tmp_path / "nothere.csv", _map())
+    with pytest.raises(ColumnMapError, match="name the main data file in \\[source\\] file"):
+        read_foreign(tmp_path, _map())
+    (tmp_path / "text.csv").write_text("T,Q\n0,1\n1,high\n")
+    with pytest.raises(ColumnMapError, match="column 'Q' \\(for q_rad_s\\) in text.csv is not numeric: row 1 holds 'high'"):
+        read_foreign(tmp_path / "text.csv", _map())
+    (tmp_path / "dup.csv").write_text("T,Q\n0,1\n1,2\n1,3\n")
+    with pytest.raises(RecordError, match="strictly increasing; row 2"):
+        read_foreign(tmp_path / "dup.csv", _map())
+    with pytest.raises(MissingChannelsError, match="lacks channel\\(s\\) q_rad_s"):
+        write_foreign(FlightRecord.from_arrays([0.0, 1.0], h_m=[0, 1]), tmp_path / "o.csv", _map())
+
+
+def test_unmapped_units_default_to_si(tmp_path):
+    p = tmp_path / "si.csv"
+    p.write_text("time,alpha,mach\n0,0.1,0.3\n1,0.2,0.31\n")
+    rec = read_foreign(p, {"time": {"column": "time"}, "channels": {"alpha_rad": "alpha", "mach": {"column": "mach"}}})
+    assert rec["alpha_rad"].tolist() == [0.1, 0.2] and rec["mach"].tolist() == [0.3, 0.31]
