@@ -30,6 +30,8 @@ class TestPoint:
     ``inputs`` are :class:`lab.flight.fly.Input` objects; ``duration_s = 0`` trims only.
     """
 
+    __test__ = False  # not a pytest test class
+
     aircraft: str
     condition: FlightCondition
     mode: str = "level"

@@ -196,6 +196,13 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     FlightRecord
         Time from 0 at the trim; the first row is the trimmed state.
     """
+    if turbulence is not None:
+        # JSBSim's turbulence filters keep their state across flights: rebuild the simulator and
+        # trim again, so a seed gives the same gusts whatever was flown before
+        from .trim import trim as _trim
+
+        ac.reload()
+        trim_result = _trim(ac, trim_result.condition, **trim_result.request)
     f = ac.fdm
     dt = f.get_delta_t()
     if not (duration_s > 0 and math.isfinite(duration_s)):
@@ -240,6 +247,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
 
     # ---- environment
     if turbulence is not None:
+        f["simulation/randomseed"] = int(seed)
         f["atmosphere/randomseed"] = int(seed)
         f["atmosphere/turb-type"] = 3
         f["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = turbulence.wind_at_20ft_m_s * U.M_TO_FT

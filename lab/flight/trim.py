@@ -124,6 +124,7 @@ class TrimResult:
     evaluations: int
     solve_time_s: float
     unknowns: dict = field(default_factory=dict)
+    request: dict = field(default_factory=dict)  # the trim() keyword arguments, to trim again
 
     @property
     def max_residual(self) -> float:
@@ -571,6 +572,8 @@ def trim(ac: Aircraft, condition: FlightCondition, *, mode: str = "level", throt
         load_factor=load_factor, weight_N=mp.weight_N, cg_h=mp.cg_h, residuals=res,
         evaluations=prob.evaluations, solve_time_s=time.perf_counter() - t0,
         unknowns=dict(zip(prob.names, map(float, x))),
+        request=dict(mode=mode, throttle=throttle, load_factor=load_factor, tab=tab, elevator=elevator,
+                     tolerance=tolerance, max_evaluations=max_evaluations),
     )
 
 

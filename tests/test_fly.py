@@ -1,0 +1,182 @@
+"""Manoeuvres and records from real (short) JSBSim flights."""
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from lab import units as U
+from lab.errors import SignalError
+from lab.flight.batch import TestPoint, fly_point, run_batch
+from lab.flight.fly import Input, SpeedHold, Turbulence, WingsLevelHold, fly
+from lab.flight.trim import FlightCondition, trim
+from lab.records import FlightRecord, read_foreign, write_foreign
+from lab.sensors import MeasurementModel
+from lab.signals import Doublet, Step
+
+from conftest import C172_COND
+
+
+def test_positive_elevator_step_pitches_nose_down(c172p_trimmed):
+    """Theory notes §1: positive eta (trailing edge down) gives a nose-down moment: q < 0."""
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, [Input("elevator", Step(math.radians(1.0), start_s=0.5))], 2.0)
+    t, q = rec.t_s, rec["q_rad_s"]
+    assert np.all(np.abs(q[t < 0.5]) < 1e-5)
+    assert q[(t > 0.8) & (t < 1.5)].mean() < -0.01  # measured about -0.03 rad/s
+    # the surface moved by the asked amplitude, in Cook's sign, from its trim angle
+    eta = rec["elevator_rad"]
+    assert eta[-1] - eta[0] == pytest.approx(math.radians(1.0), rel=1e-6)
+
+
+def test_aileron_and_rudder_signs(c172p_trimmed):
+    """Positive xi gives a negative (left-wing-down) roll; positive zeta a negative (nose-left) yaw."""
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, [Input("aileron", Step(math.radians(2.0), start_s=0.2))], 1.0)
+    assert rec["p_rad_s"][-1] < -0.01
+    tr = trim(ac, C172_COND)
+    rec = fly(ac, tr, [Input("rudder", Step(math.radians(2.0), start_s=0.2))], 0.6)
+    assert rec["r_rad_s"][-1] < -0.002
+
+
+def test_record_units_are_consistent(c172p_trimmed):
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, [Input("elevator", Doublet(math.radians(2.0), start_s=0.5, width_s=0.7)),
+                       Input("rudder", Doublet(math.radians(2.0), start_s=1.0, width_s=0.7))], 4.0)
+    u, v, w = rec["u_m_s"], rec["v_m_s"], rec["w_m_s"]
+    # alpha = atan(w/u), beta = asin(v/V), V = |(u, v, w)| from the same air-relative velocities
+    np.testing.assert_allclose(np.arctan2(w, u), rec["alpha_rad"], atol=1e-9)
+    np.testing.assert_allclose(np.arcsin(v / rec["V_tas_m_s"]), rec["beta_rad"], atol=1e-9)
+    np.testing.assert_allclose(np.sqrt(u**2 + v**2 + w**2), rec["V_tas_m_s"], rtol=1e-9)
+    # nz = -az/g0, about 1 at trim; theta integrates theta_dot = q cos(phi) - r sin(phi) (Euler
+    # kinematics) to 2% of its excursion over 4 s (trapezoidal rule at 120 Hz)
+    assert rec["nz"][0] == pytest.approx(1.0, abs=0.01)
+    np.testing.assert_allclose(rec["nz"], -rec["az_m_s2"] / U.G0_M_S2)
+    dt = np.diff(rec.t_s)
+    thdot = rec["q_rad_s"] * np.cos(rec["phi_rad"]) - rec["r_rad_s"] * np.sin(rec["phi_rad"])
+    theta_int = rec["theta_rad"][0] + np.concatenate([[0], np.cumsum(0.5 * (thdot[1:] + thdot[:-1]) * dt)])
+    assert np.max(np.abs(theta_int - rec["theta_rad"])) < 0.02 * np.ptp(rec["theta_rad"]) + 1e-4
+    # height rate agrees with the height channel (central differences, 1%)
+    hdot = np.gradient(rec["h_m"], rec.t_s)
+    assert np.max(np.abs(hdot[5:-5] - rec["hdot_m_s"][5:-5])) < 0.01 * np.ptp(rec["hdot_m_s"]) + 1e-3
+    assert rec.meta["aircraft"] == "c172p" and rec.meta["cg_h"] == pytest.approx(tr.cg_h)
+    assert rec.meta["inputs"][0]["channel"] == "elevator"
+
+
+def test_recording_rate(c172p_trimmed):
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, [], 2.0, rate_hz=20)
+    assert rec.sample_rate_hz == pytest.approx(20.0)
+    assert len(rec) == 41
+    with pytest.raises(Exception, match="divide the simulation rate"):
+        fly(ac, tr, [], 1.0, rate_hz=7)
+
+
+def test_flown_record_round_trips_csv_parquet_and_foreign(tmp_path, c172p_trimmed):
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, [Input("elevator", Doublet(math.radians(1.0), start_s=0.2, width_s=0.5))], 2.0, rate_hz=60)
+    for suffix in ("csv", "parquet"):
+        p = rec.save(tmp_path / f"rec.{suffix}")
+        back = FlightRecord.load(p)
+        np.testing.assert_allclose(back.to_frame().values, rec.to_frame().values, rtol=1e-12)
+        assert back.meta["trim"]["aircraft"] == "c172p"
+    # the same record re-labelled into a flight-test log's names and units, then read back
+    cmap = {"time": {"column": "TIME_MS", "unit": "ms"},
+            "channels": {"q_rad_s": {"column": "PITCH_RATE", "unit": "deg/s"},
+                         "V_tas_m_s": {"column": "TAS", "unit": "kt"},
+                         "h_m": {"column": "ALT", "unit": "ft"},
+                         "nz": {"column": "NZ", "unit": "g"},
+                         "alpha_rad": {"column": "AOA", "unit": "deg"},
+                         "elevator_rad": {"column": "DE", "unit": "deg", "scale": -1.0}}}
+    write_foreign(rec, tmp_path / "log.csv", cmap)
+    header = (tmp_path / "log.csv").read_text().splitlines()[0]
+    assert "PITCH_RATE" in header and "q_rad_s" not in header
+    got = read_foreign(tmp_path / "log.csv", cmap)
+    for ch in ("q_rad_s", "V_tas_m_s", "h_m", "nz", "alpha_rad", "elevator_rad"):
+        np.testing.assert_allclose(got[ch], rec[ch], rtol=1e-9, atol=1e-12)
+
+
+def test_holds_keep_wings_level_and_speed(c172p_trimmed):
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, [Input("rudder", Doublet(math.radians(3.0), start_s=1.0, width_s=1.0))], 30.0,
+              rate_hz=20, holds=[WingsLevelHold(), SpeedHold()])
+    t = rec.t_s
+    # without the holds this doublet leaves a slow spiral/phugoid; with them the bank is back
+    # under 0.1 deg and the speed within 0.3 m/s of trim by t = 25 s
+    late = t > 25
+    assert np.max(np.abs(np.degrees(rec["phi_rad"][late]))) < 0.1
+    assert np.max(np.abs(rec["V_tas_m_s"][late] - tr.state["V_tas_m_s"])) < 0.3
+
+
+def test_turbulence_and_noise_are_seeded(c172p):
+    outs = []
+    for seed in (1, 1, 2):
+        tr = trim(c172p, C172_COND)
+        rec = fly(c172p, tr, [], 3.0, rate_hz=30, turbulence=Turbulence(severity=3), seed=seed,
+                  measurement=MeasurementModel.preset("light", seed=seed))
+        outs.append(rec["q_rad_s"])
+    np.testing.assert_array_equal(outs[0], outs[1])
+    assert np.max(np.abs(outs[0] - outs[2])) > 1e-4
+    # turbulence really moves the aircraft (q std well above the light noise preset's level)
+    assert np.std(outs[0]) > 0.005
+
+
+def test_input_errors(c172p_trimmed):
+    ac, tr = c172p_trimmed
+    with pytest.raises(SignalError, match="valid"):
+        Input("flaperon", Step(0.1))
+    with pytest.raises(SignalError, match="tab"):
+        fly(ac, tr, [Input("tab", Step(0.01))], 1.0)
+
+
+def _bad_or_good(point):
+    return fly_point(point).trim.controls["elevator_rad"]
+
+
+def test_batch_parallel_equals_serial_and_survives_a_failing_point():
+    good = [TestPoint("c172p", FlightCondition(C172_COND.altitude_m, V_cas_m_s=v * U.KT_TO_M_S))
+            for v in (90.0, 110.0)]
+    bad = TestPoint("c172p", FlightCondition(C172_COND.altitude_m, V_cas_m_s=30 * U.KT_TO_M_S))
+    unknown = TestPoint("nonesuch", C172_COND)
+    points = [good[0], bad, unknown, good[1]]
+    par = run_batch(points, _bad_or_good, workers=2)
+    ser = run_batch(points, _bad_or_good, workers=1)
+    assert [o.ok for o in par] == [True, False, False, True]
+    assert par[1].error_type == "TrimError" and "below stall" in par[1].error
+    assert par[2].error_type == "UnknownAircraftError"
+    assert [o.value for o in par] == [o.value for o in ser]  # deterministic: identical, not close
+
+
+def test_cli_trim_json_is_clean_and_complete(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "trim", "--aircraft", "c172p", "--altitude-ft", "4000",
+                          "--speed-kcas", "100", "--json"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)  # stdout is exactly one JSON object: no JSBSim chatter
+    for k in ("aircraft", "cg_h", "weight_N", "altitude_m", "V_tas_m_s", "V_cas_m_s", "rho_kg_m3", "CL",
+              "alpha_rad", "theta_rad", "elevator_rad", "throttle", "stick_force_N", "tab_rad"):
+        assert k in d
+    assert out.stderr == ""
+    assert list(tmp_path.iterdir()) == []  # the working directory stays clean
+
+
+def test_cli_fly_writes_record_sidecar_and_png(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "fly", "--aircraft", "labtest", "--altitude-ft", "4000",
+                          "--speed-kcas", "100", "--input", "doublet:elevator:amplitude_deg=2,width_s=1",
+                          "--duration-s", "5", "--out", str(tmp_path / "o")], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    files = sorted(p.name for p in (tmp_path / "o").iterdir())
+    assert files == ["labtest-record.csv", "labtest-record.csv.json", "labtest-record.png"]
+    rec = FlightRecord.load(tmp_path / "o" / "labtest-record.csv")
+    assert rec.duration_s == pytest.approx(5.0)
+
+
+def test_cli_errors_are_one_clear_line():
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "trim", "--aircraft", "c127p", "--altitude-ft", "4000",
+                          "--speed-kcas", "100"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "c172p" in out.stderr and "Traceback" not in out.stderr
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "trim", "--aircraft", "c172p", "--altitude-ft", "4000",
+                          "--speed-kcas", "35"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 3 and "below stall" in out.stderr and "Traceback" not in out.stderr
