@@ -291,7 +291,7 @@ class FlightRecord:
         for col in frame.columns:
             if not isinstance(col, str):
                 raise RecordError(f"channel names must be strings, got {col!r}")
-            if col in CHANNELS:
+            if col in CHANNELS and frame[col].dtype != np.float64:  # float64 columns are already fine
                 try:
                     frame[col] = pd.to_numeric(frame[col]).astype("float64")
                 except (TypeError, ValueError):

@@ -14,6 +14,8 @@ here, after the flight, vectorised: this is the one place a record's imperial va
 from __future__ import annotations
 
 import math
+import operator
+from array import array
 from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
@@ -266,34 +268,39 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
             keys.append(k)
             props.append(p)
     getters = [ac.node(p).get_double_value for p in props]
-    n_rec = n_steps // every + 1
-    rows: list[list[float]] = [[g() for g in getters]]
+    buf = array("d")
+    record_row = buf.extend
+    call = operator.call
+    record_row(map(call, getters))
 
     # ---- the step loop (kept minimal: see the module docstring)
     run = f.run
     if holds:
-        _fly_with_holds(ac, holds, commands, getters, rows, n_steps, every, dt, trim_result, sm, progress)
+        _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, trim_result, sm, progress)
     else:
         chunk = max(1, n_steps // 50)
         i = 0
         while i < n_steps:
             j = min(n_steps, i + chunk)
-            if cmd_nodes:
+            if every == 1 and len(cmd_nodes) == 1:
+                (setter, hist), = cmd_nodes
+                for k in range(i, j):
+                    setter(hist[k])
+                    run()
+                    record_row(map(call, getters))
+            elif every == 1:
+                for k in range(i, j):
+                    for setter, hist in cmd_nodes:
+                        setter(hist[k])
+                    run()
+                    record_row(map(call, getters))
+            else:
                 for k in range(i, j):
                     for setter, hist in cmd_nodes:
                         setter(hist[k])
                     run()
                     if (k + 1) % every == 0:
-                        rows.append([g() for g in getters])
-            elif every == 1:
-                for _ in range(i, j):
-                    run()
-                    rows.append([g() for g in getters])
-            else:
-                for k in range(i, j):
-                    run()
-                    if (k + 1) % every == 0:
-                        rows.append([g() for g in getters])
+                        record_row(map(call, getters))
             i = j
             if progress is not None:
                 progress(i / n_steps)
@@ -302,7 +309,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     if freeze_fuel:
         f["propulsion/fuel_freeze"] = 0
 
-    arr = np.asarray(rows, dtype=float)
+    arr = np.frombuffer(buf, dtype=float).reshape(-1, len(getters))
     if not np.all(np.isfinite(arr)):
         bad = int(np.argmax(~np.all(np.isfinite(arr), axis=1)))
         raise FlightConditionError(
@@ -310,7 +317,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
             "reduce the input amplitude or the duration")
     raw = {k: arr[:, j] for j, k in enumerate(keys)}
     data = _convert(ac, raw, sm)
-    t = np.arange(len(rows)) * every * dt
+    t = np.arange(arr.shape[0]) * every * dt
     # commanded throttle and surface angles, as flown (Cook signs; holds not included)
     thr = commands.get("fcs/throttle-cmd-norm[0]")
     data["throttle"] = (np.concatenate([[thr[0]], thr])[::every] if thr is not None
@@ -322,7 +329,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
                 if j.channel == i.channel:
                     dcmd += j.signal(t)
             data[f"{i.channel}_cmd_rad"] = tr[f"{i.channel}_rad"] + dcmd
-    frame = pd.DataFrame(data, index=pd.Index(t, name="t_s"))
+    names = list(data)
+    frame = pd.DataFrame(np.column_stack([data[k] for k in names]), columns=names,
+                         index=pd.Index(t, name="t_s"), copy=False)
     meta = _meta(ac, trim_result, ins, duration_s, dt, every, seed, turbulence, holds, freeze_fuel)
     rec = FlightRecord(frame, meta)
     if measurement is not None:
@@ -330,7 +339,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     return rec
 
 
-def _fly_with_holds(ac, holds, commands, getters, rows, n_steps, every, dt, tr, sm, progress):
+def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, tr, sm, progress):
     """The step loop with feedback holds: each hold adds its command to its channel's input history."""
     f = ac.fdm
     phi_n, p_n, v_n = (ac.node(p).get_double_value for p in ("attitude/phi-rad", "velocities/p-rad_sec", "velocities/vt-fps"))
@@ -364,7 +373,7 @@ def _fly_with_holds(ac, holds, commands, getters, rows, n_steps, every, dt, tr, 
             setter(min(hi, max(lo, base[k] + du)))
         f.run()
         if (k + 1) % every == 0:
-            rows.append([g() for g in getters])
+            record_row(map(operator.call, getters))
         if progress is not None and (k + 1) % chunk == 0:
             progress((k + 1) / n_steps)
 

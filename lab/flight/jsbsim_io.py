@@ -6,7 +6,6 @@ Everything the lab reads from or writes to JSBSim goes through this module or th
 from __future__ import annotations
 
 import contextlib
-import importlib.resources
 import os
 import tempfile
 import threading
@@ -46,13 +45,18 @@ def shipped_root() -> Path:
 def lab_root() -> Path:
     """The lab's own JSBSim root (``jsbsim_models/``), searched before the shipped fleet.
 
-    ``FLIGHTLAB_MODELS_ROOT`` overrides it; otherwise the copy that ships with the package
-    (``lab.jsbsim_models``, the repository's ``jsbsim_models/`` folder) is used.
+    ``FLIGHTLAB_MODELS_ROOT`` overrides it; otherwise the repository's ``jsbsim_models/`` beside the
+    package (a source checkout or editable install), else the copy installed with the package
+    (``lab/jsbsim_models`` in site-packages).
     """
     env = os.environ.get("FLIGHTLAB_MODELS_ROOT")
     if env:
         return Path(env)
-    return Path(str(importlib.resources.files("lab.jsbsim_models")))
+    pkg = Path(__file__).resolve().parent.parent  # .../lab
+    for cand in (pkg.parent / "jsbsim_models", pkg / "jsbsim_models"):
+        if (cand / "aircraft").is_dir():
+            return cand
+    return pkg / "jsbsim_models"
 
 
 class JSBSimMessages(jsbsim.FGLogger):
