@@ -103,15 +103,17 @@ RECORDED_PROPERTIES: tuple[tuple[str, str], ...] = (
     ("pdot", "accelerations/pdot-rad_sec2"), ("qdot", "accelerations/qdot-rad_sec2"),
     ("rdot", "accelerations/rdot-rad_sec2"), ("rho", "atmosphere/rho-slugs_ft3"), ("qbar", "aero/qbar-psf"),
     ("elev", "fcs/elevator-pos-rad"), ("rud", "fcs/rudder-pos-rad"), ("flap", "fcs/flap-pos-rad"),
-    ("mass", "inertia/mass-slugs"),
 )
 _OPTIONAL_PROPERTIES = (
     ("ail_l", "fcs/left-aileron-pos-rad"), ("ail_r", "fcs/right-aileron-pos-rad"), ("ail", "fcs/aileron-pos-rad"),
     ("tab", "fcs/tab-pos-rad"), ("stick", "fcs/stick-force-N"), ("ch", "fcs/hinge-moment-coeff"),
 )
-#: the subset recorded when ``channels="basic"`` (about 20 channels, the benchmark's set)
-_BASIC = {"vt", "alpha", "beta", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "fbx", "fby",
-          "fbz", "elev", "rud", "ail_l", "ail_r", "mass"}
+#: the properties read each step when ``channels="basic"`` (the benchmark's set): 17 reads give 26
+#: channels, V, alpha and beta following exactly from the air-relative u, v, w
+_BASIC = {"u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "fbx", "fby", "fbz", "elev", "rud",
+          "ail_l", "ail_r"}
+#: mass changes only by fuel burn: read at ~50 instants of a flight and interpolated linearly
+_MASS_PROPERTY = "inertia/mass-slugs"
 
 
 def _surface_channels(ac: Aircraft, raw: dict, sm) -> dict:
@@ -145,6 +147,11 @@ def _convert(ac: Aircraft, raw: dict, sm) -> dict:
     for k, (name, fac) in simple.items():
         if k in raw:
             ch[name] = raw[k] * fac
+    if "vt" not in raw and {"u", "v", "w"} <= raw.keys():
+        vt = np.sqrt(raw["u"] ** 2 + raw["v"] ** 2 + raw["w"] ** 2)
+        raw = {**raw, "vt": vt, "alpha": np.arctan2(raw["w"], raw["u"]),
+               "beta": np.arcsin(np.clip(raw["v"] / np.where(vt > 0, vt, 1.0), -1.0, 1.0))}
+        ch["V_tas_m_s"], ch["alpha_rad"], ch["beta_rad"] = raw["vt"] * ft, raw["alpha"], raw["beta"]
     if "mass" in raw:
         m_slug = raw["mass"]
         ch["mass_kg"] = m_slug * U.SLUG_TO_KG
@@ -273,10 +280,15 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     call = operator.call
     record_row(map(call, getters))
 
+    mass_node = ac.node(_MASS_PROPERTY).get_double_value
+    mass_t, mass_v = [0.0], [mass_node()]
+
     # ---- the step loop (kept minimal: see the module docstring)
     run = f.run
     if holds:
         _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, trim_result, sm, progress)
+        mass_t.append(n_steps * dt)
+        mass_v.append(mass_node())
     else:
         chunk = max(1, n_steps // 50)
         i = 0
@@ -302,6 +314,8 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
                     if (k + 1) % every == 0:
                         record_row(map(call, getters))
             i = j
+            mass_t.append(i * dt)
+            mass_v.append(mass_node())
             if progress is not None:
                 progress(i / n_steps)
     if turbulence is not None:
@@ -316,8 +330,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
             f"the flight of {ac.name} diverged (non-finite state) at t = {bad * every * dt:.2f} s: "
             "reduce the input amplitude or the duration")
     raw = {k: arr[:, j] for j, k in enumerate(keys)}
-    data = _convert(ac, raw, sm)
     t = np.arange(arr.shape[0]) * every * dt
+    raw["mass"] = np.interp(t, mass_t, mass_v)
+    data = _convert(ac, raw, sm)
     # commanded throttle and surface angles, as flown (Cook signs; holds not included)
     thr = commands.get("fcs/throttle-cmd-norm[0]")
     data["throttle"] = (np.concatenate([[thr[0]], thr])[::every] if thr is not None
