@@ -187,6 +187,40 @@ def cmd_fly(args) -> int:
     return 0
 
 
+def cmd_linear(args) -> int:
+    from .linear.cli_commands import format_linear_text, linear_command
+
+    if args.model is not None:
+        if args.aircraft is not None:
+            raise FlightLabError("give either MODEL.toml or --aircraft, not both")
+        res = linear_command(args.model)
+    else:
+        if args.aircraft is None or args.altitude_ft is None:
+            raise FlightLabError("flightlab linear needs MODEL.toml, or --aircraft A --altitude-ft H --speed-kcas V")
+        ac, tr = _trim_from_args(args)
+        res = linear_command(fdm=ac.fdm)
+        res["trim"] = tr.to_dict()
+    if args.json:
+        _print_json(res)
+    else:
+        print(format_linear_text(res))
+    return 0
+
+
+def cmd_book(args) -> int:
+    from .linear.cli_commands import book_command
+
+    res = book_command(args.out)
+    if args.json:
+        _print_json(res)
+    else:
+        print(f"wrote {res.get('report')}: {res.get('rows')} numbers compared, worst relative difference "
+              f"{res.get('worst_rel_diff', float('nan')):.2e} ({res.get('worst')}); all matched: {res.get('all_matched')}")
+        for m in res.get("mismatches", []):
+            print(f"  MISMATCH {m}")
+    return 0 if res.get("all_matched", False) else 1
+
+
 # --------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flightlab", description="A JSBSim-backed flight-test laboratory.")
@@ -219,6 +253,17 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=cmd_fly)
 
+    li = sub.add_parser("linear", help="modes and factored transfer functions of a linear model file or a "
+                                       "trimmed aircraft (JSBSim linearisation)")
+    li.add_argument("model", nargs="?", help="linear-model TOML file (docs/linear-model-format.md)")
+    _add_condition_args(li, aircraft_required=False)
+    li.add_argument("--json", action="store_true", help="print one JSON object")
+    li.set_defaults(func=cmd_linear)
+
+    bk = sub.add_parser("book", help="reproduce the book's worked examples and write the comparison report")
+    bk.add_argument("--out", default="reports/book", help="output directory (default reports/book)")
+    bk.add_argument("--json", action="store_true")
+    bk.set_defaults(func=cmd_book)
     return p
 
 

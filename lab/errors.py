@@ -19,6 +19,7 @@ __all__ = [
     "SignalError",
     "InsufficientDataError",
     "ModelFileError",
+    "LinearModelError",
 ]
 
 
@@ -82,3 +83,8 @@ class InsufficientDataError(FlightLabError, ValueError):
 
 class ModelFileError(FlightLabError, ValueError):
     """A linear-model or parameter file that is malformed."""
+
+
+class LinearModelError(FlightLabError, ValueError):
+    """A linear model specified inconsistently: matrix shapes, unknown derivative or state names,
+    a missing flight-condition quantity, or an output the model cannot form."""

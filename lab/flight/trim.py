@@ -246,7 +246,17 @@ class _Problem:
         self.ac, self.cond, self.mode = ac, cond, mode
         self.n = load_factor
         self.throttle = throttle
-        self.elevator_free = elevator == "free"
+        # A free (floating) elevator trims where its hinge moment is zero: the same equilibrium as the
+        # stick-held elevator with zero stick force, with the tab as the trim control. The lab solves
+        # it that way (the model's float lag would otherwise advance one step per run_ic) and then
+        # releases the elevator (see trim()).
+        self.elevator_free = False
+        if elevator == "free":
+            if not (ac.has_tab and ac.has_stick_force):
+                raise FlightConditionError(f"{ac.name} has no trim tab and stick force: it cannot trim elevator-free")
+            if tab not in (None, "hands_off"):
+                raise FlightConditionError("an elevator-free trim sets the tab itself: do not also fix --tab-rad")
+            tab = "hands_off"
         self.tab_mode = tab
         self.evaluations = 0
         f = ac.fdm
@@ -419,8 +429,10 @@ def _diagnose(prob: _Problem, x: np.ndarray, CL_req: float) -> str:
     reasons = []
     v = dict(zip(prob.names, x))
     # engines: not running, or running but out of thrust (e.g. a fixed-pitch propeller windmilling)
+    # (electric engines report set-running = 0 even when turning: only fuel-burning engines are checked)
     not_running = [i for i in range(ac.engine_count)
-                   if ac.has(f"propulsion/engine[{i}]/set-running") and ac.fdm[f"propulsion/engine[{i}]/set-running"] < 0.5]
+                   if i < len(ac.engine_types) and ac.engine_types[i] in ("piston", "turbine", "turboprop")
+                   and ac.has(f"propulsion/engine[{i}]/set-running") and ac.fdm[f"propulsion/engine[{i}]/set-running"] < 0.5]
     if not_running:
         reasons.append(f"engine(s) {not_running} not running: start them (the lab starts every engine "
                        "before trimming; a model that will not start cannot trim with power)")
@@ -502,7 +514,7 @@ def trim(ac: Aircraft, condition: FlightCondition, *, mode: str = "level", throt
     elif load_factor != 1.0:
         raise FlightConditionError(f"load factor {load_factor} applies only to 'pullup' and 'turn' trims")
     if ac.has("fcs/elevator-free"):
-        ac.fdm["fcs/elevator-free"] = 1.0 if elevator == "free" else 0.0
+        ac.fdm["fcs/elevator-free"] = 0.0  # solved stick-held; released after convergence if free
     elif elevator == "free":
         raise FlightConditionError(f"{ac.name} has no free-elevator mode (fcs/elevator-free)")
 
@@ -561,6 +573,18 @@ def trim(ac: Aircraft, condition: FlightCondition, *, mode: str = "level", throt
                 f"Likely reason: {reason}.",
                 condition=condition, residuals=res, reason=reason)
         prob.apply(x)
+        if elevator == "free":
+            # release the stick: the elevator floats at the angle it holds (C_H = 0); let the model's
+            # float lag settle from there and check the residuals again
+            f["fcs/elevator-free"] = 1.0
+            for _ in range(3):
+                f.run_ic()
+            res = dict(zip(_RESIDUAL_NAMES, map(float, _accelerations(ac))))
+            res["stick_force_N"] = float(f["fcs/stick-force-N"])
+            if max(abs(v) for k, v in res.items() if k != "stick_force_N") > 10 * tolerance:
+                raise TrimError(f"trim failed for {ac.name} at {condition.describe()}: the elevator released at "
+                                f"its zero-hinge-moment angle does not stay balanced (residuals {res})",
+                                condition=condition, residuals=res, reason="free-elevator model inconsistent")
         state = read_state(ac)
     finally:
         f.set_trim_status(False)

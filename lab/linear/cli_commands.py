@@ -1,0 +1,154 @@
+"""Functions behind ``flightlab linear`` and ``flightlab book`` (the CLI prints; these return dicts).
+
+``linear_command`` returns one JSON-able object::
+
+    {"modes": [{"name", "eigenvalue": [re, im], "wn_rad_s", "zeta", "wd_rad_s",
+                "time_constant_s", ...}],
+     "transfer_functions": [{"output", "input", "gain", "zeros", "poles", "units",
+                             "cancelled", "text"}],
+     "models": [...], "source": ...}
+
+with ``gain`` the book's k (leading numerator over leading denominator coefficient) and one
+transfer-function entry per output/input pair. :func:`format_linear_text` renders it as the
+modes table and factored transfer functions for the terminal.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from lab.errors import FlightLabError
+from lab.linear.book import reproduce_book
+from lab.linear.modelfile import read_model_file
+from lab.linear.modes import analyse
+from lab.linear.tf import transfer_functions
+
+__all__ = ["linear_command", "book_command", "format_linear_text", "model_summary"]
+
+
+def model_summary(model) -> dict:
+    """Modes and every transfer function of one model, as JSON-able dicts."""
+    an = analyse(model)
+    modes = []
+    for m in an.modes:
+        d = m.to_dict()
+        d["model"] = model.name
+        modes.append(d)
+    tfs = []
+    for t in transfer_functions(model):
+        d = t.to_dict()
+        d["model"] = model.name
+        tfs.append(d)
+    return dict(modes=modes, transfer_functions=tfs,
+                model=dict(name=model.name, axes=model.axes, frame=model.frame,
+                           states=list(model.states), state_units=list(model.state_units),
+                           inputs=list(model.inputs), input_units=list(model.input_units),
+                           outputs=list(model.outputs), source=model.source,
+                           characteristic_polynomial=[float(c) for c in
+                                                      an.characteristic_polynomial]))
+
+
+def linear_command(model_path: str | Path | None = None, *, aircraft: str | None = None,
+                   altitude_ft: float | None = None, speed_kcas: float | None = None,
+                   mach: float | None = None, cg_h: float | None = None, fdm=None,
+                   source: str | None = None) -> dict:
+    """``flightlab linear MODEL.toml`` or ``flightlab linear --aircraft A --altitude-ft H
+    --speed-kcas V [--cg-h h]``.
+
+    Parameters
+    ----------
+    model_path : path, optional
+        A linear-model TOML file (see ``docs/linear-model-format.md``).
+    aircraft, altitude_ft, speed_kcas, mach : optional
+        Trim this JSBSim aircraft (wings level, γ = 0) and linearise it.
+    cg_h : float, optional
+        cg as a fraction of c̄. Placing the cg needs :mod:`lab.flight.aircraft`; pass a trimmed
+        ``fdm`` (from the lab's trim) when a cg is wanted — without one this raises.
+    fdm : jsbsim.FGFDMExec, optional
+        An already-trimmed FDM to linearise instead of trimming here.
+    source : str, optional
+        For model files: ``dimensional``, ``dimensionless`` or ``concise``.
+
+    Returns
+    -------
+    dict
+        ``{"modes": [...], "transfer_functions": [...], "models": [...], "source": str, ...}``.
+    """
+    if model_path is not None:
+        if aircraft is not None or fdm is not None:
+            raise FlightLabError("give either a model file or an aircraft, not both")
+        model, meta = read_model_file(model_path, source=source)
+        s = model_summary(model)
+        return dict(modes=s["modes"], transfer_functions=s["transfer_functions"],
+                    models=[s["model"]], source=f"model file {meta['path']} ({meta['source']})")
+    if fdm is None:
+        if aircraft is None or altitude_ft is None or (speed_kcas is None and mach is None):
+            raise FlightLabError("flightlab linear needs MODEL.toml, or --aircraft with "
+                                 "--altitude-ft and --speed-kcas (or a Mach number)")
+        if cg_h is not None:
+            raise FlightLabError("--cg-h needs the lab's aircraft loading and trim "
+                                 "(lab.flight.aircraft / lab.flight.trim): trim there and pass "
+                                 "the trimmed fdm to linear_command(fdm=...)")
+        from lab.flight.linearise import simple_trim
+
+        fdm = simple_trim(aircraft, altitude_ft=altitude_ft, speed_kcas=speed_kcas, mach=mach)
+    from lab.flight.linearise import linearise
+
+    lin = linearise(fdm)
+    out_modes, out_tfs, models = [], [], []
+    for model in (lin.longitudinal, lin.lateral):
+        s = model_summary(model)
+        out_modes += s["modes"]
+        out_tfs += s["transfer_functions"]
+        models.append(s["model"])
+    full = [m.to_dict() for m in lin.full_modes().modes]
+    return dict(modes=out_modes, transfer_functions=out_tfs, models=models,
+                source=f"JSBSim FGLinearization of {fdm.get_model_name()}",
+                full_model_modes=full, cross_check=lin.cross_check(),
+                control_gains={k: dict(rad_per_cmd=g.gain_rad_per_cmd, jsbsim_input=g.jsbsim_input,
+                                       property=g.property, note=g.note)
+                               for k, g in lin.gains.items()},
+                notes=list(lin.notes))
+
+
+def _f(x, fmt="{:.4g}"):
+    return "—" if x is None else fmt.format(x)
+
+
+def format_linear_text(result: dict) -> str:
+    """The modes table and the factored transfer functions, as plain text for the terminal."""
+    lines = [result.get("source", ""), ""]
+    lines.append(f"{'mode':<14}{'eigenvalue':>24}{'wn [rad/s]':>12}{'zeta':>9}"
+                 f"{'wd [rad/s]':>12}{'T [s]':>10}{'t½/t2 [s]':>11}  model")
+    for m in result["modes"]:
+        re, im = m["eigenvalue"]
+        ev = f"{re:.5g}" + (f" ± {im:.5g}j" if im else "")
+        th = m.get("time_to_half_s") or m.get("time_to_double_s")
+        lines.append(f"{m['name']:<14}{ev:>24}{_f(m['wn_rad_s']):>12}{_f(m['zeta'], '{:.3f}'):>9}"
+                     f"{_f(m['wd_rad_s']):>12}{_f(m['time_constant_s']):>10}{_f(th):>11}  "
+                     f"{m.get('model', '')}")
+    lines += ["", "Transfer functions (k (s + 1/T)(s^2 + 2 zeta w s + w^2) / Delta(s)):"]
+    for t in result["transfer_functions"]:
+        lines.append("  " + t["text"])
+    return "\n".join(lines) + "\n"
+
+
+def book_command(out_dir: str | Path = "reports/book") -> dict:
+    """``flightlab book [--out DIR]``: reproduce every worked example and write the report.
+
+    Returns
+    -------
+    dict
+        ``{"report": path, "figures": [paths], "rows": n, "counts": {...}, "all_matched": bool,
+        "worst_rel_diff": float, "worst": str, "discrepancies": [...]}``.
+    """
+    from lab.report.book import write_book_report
+
+    comp = reproduce_book()
+    written = write_book_report(comp, out_dir)
+    s = comp.summary()
+    s.update(written)
+    s["discrepancies"] = [f"{r.example}: {r.quantity}: {r.note}"
+                          for r in comp.by_status("discrepancy")]
+    s["mismatches"] = [f"{r.example}: {r.quantity}: book {r.book}, lab {r.lab}"
+                       for r in comp.by_status("MISMATCH")]
+    return s
