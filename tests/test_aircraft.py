@@ -1,11 +1,10 @@
 """Aircraft loading, geometry and mass & balance (real JSBSim models)."""
-import math
 
 import pytest
 
 from lab import units as U
 from lab.errors import CgOutOfRangeError, UnknownAircraftError, WeightOutOfRangeError
-from lab.flight.aircraft import Aircraft, find_aircraft, list_aircraft
+from lab.flight.aircraft import Aircraft, list_aircraft
 
 
 def test_unknown_aircraft_lists_close_names():

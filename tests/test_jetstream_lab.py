@@ -1,5 +1,4 @@
 """The lab aircraft through the lab's own trim solver: hands-off, tab fixed, elevator free."""
-import math
 import tomllib
 from pathlib import Path
 

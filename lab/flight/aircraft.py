@@ -16,16 +16,14 @@ import difflib
 import math
 import tomllib
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
-import numpy as np
 
 from .. import units as U
 from ..errors import (
-    AircraftLoadError,
     CgOutOfRangeError,
     UnknownAircraftError,
     WeightOutOfRangeError,

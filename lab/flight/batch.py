@@ -17,7 +17,7 @@ from typing import Any, Callable, Sequence
 
 from ..errors import FlightLabError
 from .aircraft import Aircraft
-from .fly import Input, fly
+from .fly import fly
 from .trim import FlightCondition, trim
 
 __all__ = ["TestPoint", "PointResult", "PointOutcome", "fly_point", "run_batch"]

@@ -33,7 +33,7 @@ import numpy as np
 
 from lab.errors import FlightConditionError, FlightLabError, TrimError
 from lab.linear.model import LinearModel, from_matrices
-from lab.linear.modes import ModalAnalysis, analyse, modal_analysis
+from lab.linear.modes import ModalAnalysis, analyse
 from lab.units import DEG_TO_RAD, FT_TO_M, G0_M_S2
 
 __all__ = ["JSBSimLinearisation", "linearise", "simple_trim", "ControlGain"]
@@ -251,7 +251,7 @@ def linearise(fdm, *, calls: int = 2) -> JSBSimLinearisation:
     A_si = Tk @ Ak @ Ti
     B_si_cmd = Tk @ Bk
     notes = [f"FGLinearization called {calls}x; largest eigenvalue change between the first and "
-             f"last call {change:.2g}", f"dropped states: "
+             f"last call {change:.2g}", "dropped states: "
              + ", ".join(x_names[i] for i in range(len(x_names)) if i not in keep)]
 
     # command-to-surface gains, measured

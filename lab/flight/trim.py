@@ -229,7 +229,6 @@ class _Unknown:
     lo: float
     hi: float
     guess: float
-    step: float = 1e-3  # absolute finite-difference step for the Jacobian
 
 
 # Absolute Jacobian steps: scipy's relative ``diff_step`` collapses for unknowns near zero
@@ -250,40 +249,31 @@ class _Problem:
         # stick-held elevator with zero stick force, with the tab as the trim control. The lab solves
         # it that way (the model's float lag would otherwise advance one step per run_ic) and then
         # releases the elevator (see trim()).
-        self.elevator_free = False
         if elevator == "free":
             if not (ac.has_tab and ac.has_stick_force):
                 raise FlightConditionError(f"{ac.name} has no trim tab and stick force: it cannot trim elevator-free")
             if tab not in (None, "hands_off"):
                 raise FlightConditionError("an elevator-free trim sets the tab itself: do not also fix --tab-rad")
             tab = "hands_off"
-        self.tab_mode = tab
         self.evaluations = 0
-        f = ac.fdm
+        self._last: tuple[np.ndarray, np.ndarray, float | None] | None = None  # (x, accelerations, stick force)
         self.has_pitch_trim = ac.has("fcs/pitch-trim-cmd-norm")
         unk = [_Unknown("alpha_rad", math.radians(-15), math.radians(30), 0.05),
-               _Unknown("beta_rad", -0.35, 0.35, 0.0)]
-        if self.elevator_free:
-            if not ac.has_tab:
-                raise FlightConditionError(f"{ac.name} has no trim tab (fcs/tab-cmd-rad): it cannot trim elevator-free")
-            unk.append(_Unknown("tab_rad", -0.5, 0.5, 0.0))
-        else:
-            unk.append(_Unknown("elevator_cmd_norm", -1.0, 1.0, 0.0))
-        unk += [_Unknown("aileron_cmd_norm", -1.0, 1.0, 0.0), _Unknown("rudder_cmd_norm", -1.0, 1.0, 0.0)]
+               _Unknown("beta_rad", -0.35, 0.35, 0.0),
+               _Unknown("elevator_cmd_norm", -1.0, 1.0, 0.0),
+               _Unknown("aileron_cmd_norm", -1.0, 1.0, 0.0), _Unknown("rudder_cmd_norm", -1.0, 1.0, 0.0)]
         if mode == "throttle_fixed":
             unk.append(_Unknown("gamma_rad", -0.5, 0.5, cond.gamma_rad))
         else:
             unk.append(_Unknown("throttle", 0.0, 1.0, 0.6 if throttle is None else throttle))
-        self.hands_off = (tab == "hands_off") and not self.elevator_free
+        self.hands_off = tab == "hands_off"
         if self.hands_off:
             if not ac.has_stick_force:
                 raise FlightConditionError(f"{ac.name} models no stick force: a hands-off (zero-force) trim needs one")
             unk.append(_Unknown("tab_rad", -0.5, 0.5, 0.0))
-        for u in unk:
-            u.step = _STEPS[u.name]
         self.unknowns = unk
         self.names = [u.name for u in unk]
-        self.steps = np.array([u.step for u in unk])
+        self.steps = np.array([_STEPS[n] for n in self.names])
         self.lo = np.array([u.lo for u in unk])
         self.hi = np.array([u.hi for u in unk])
         self.fixed_tab = tab if isinstance(tab, (int, float)) and not isinstance(tab, bool) else None
@@ -292,6 +282,8 @@ class _Problem:
 
     # -- mapping
     def apply(self, x: np.ndarray) -> None:
+        """Put the simulator at ``x``: initial conditions, controls, engines in steady state."""
+        self._last = None
         ac, f, c = self.ac, self.ac.fdm, self.cond
         v = dict(zip(self.names, x))
         f["ic/h-sl-ft"] = c.altitude_m * U.M_TO_FT
@@ -347,12 +339,24 @@ class _Problem:
         # with the steady-state thrust (else every evaluation lags the throttle by one)
         f.run_ic()
 
-    def residual(self, x: np.ndarray) -> np.ndarray:
+    def _evaluate(self, x: np.ndarray) -> tuple[np.ndarray, float | None]:
+        """Body accelerations [SI] and stick force [N] at ``x``; the last point is remembered, since
+        the solver asks for the point a Jacobian is taken at twice (once as ``fun``, once in ``jac``)."""
+        if self._last is not None and np.array_equal(self._last[0], x):
+            return self._last[1], self._last[2]
         self.evaluations += 1
         self.apply(x)
-        r = _accelerations(self.ac) * _RESIDUAL_WEIGHTS
-        if self.hands_off:
-            r = np.append(r, self.ac.fdm["fcs/stick-force-N"] * _STICK_FORCE_WEIGHT)
+        acc = _accelerations(self.ac)
+        force = float(self.ac.fdm["fcs/stick-force-N"]) if self.hands_off else None
+        self._last = (x.copy(), acc, force)
+        return acc, force
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        """Weighted residual vector (see ``_RESIDUAL_WEIGHTS``, ``_STICK_FORCE_WEIGHT``)."""
+        acc, force = self._evaluate(x)
+        r = acc * _RESIDUAL_WEIGHTS
+        if force is not None:
+            r = np.append(r, force * _STICK_FORCE_WEIGHT)
         if not np.all(np.isfinite(r)):
             return np.full(r.shape, 1e3)
         return r
@@ -394,11 +398,11 @@ class _Problem:
         return x, s
 
     def residual_dict(self, x: np.ndarray) -> dict:
-        self.apply(x)
-        acc = _accelerations(self.ac)
+        """Unweighted residuals by name [m/s², rad/s², N]."""
+        acc, force = self._evaluate(x)
         out = dict(zip(_RESIDUAL_NAMES, map(float, acc)))
-        if self.hands_off:
-            out["stick_force_N"] = float(self.ac.fdm["fcs/stick-force-N"])
+        if force is not None:
+            out["stick_force_N"] = force
         return out
 
 
@@ -547,8 +551,8 @@ def trim(ac: Aircraft, condition: FlightCondition, *, mode: str = "level", throt
             if np.max(np.abs(s.fun)) < tolerance:
                 break
         x = best[0]
-        res = prob.residual_dict(x)
         ok = np.max(np.abs(prob.residual(x))) < tolerance
+        res = prob.residual_dict(x)
         if ok:
             # reject a solution on the back of the lift curve
             a_i = prob.names.index("alpha_rad")
