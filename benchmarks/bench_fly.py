@@ -41,7 +41,7 @@ def main() -> None:
     cond = FlightCondition(4000 * U.FT_TO_M, V_cas_m_s=100 * U.KT_TO_M_S)
     inputs = [Input("elevator", Multistep3211(math.radians(1.0), start_s=2.0, unit_width_s=0.7)),
               Input("rudder", Doublet(math.radians(2.0), start_s=60.0, width_s=1.0))]
-    tr = trim(ac, cond)
+    trim(ac, cond)
     f = ac.fdm
     dt = f.get_delta_t()
     n = int(round(args.duration_s / dt))

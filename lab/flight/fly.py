@@ -226,26 +226,24 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
                 f"recording rate {rate_hz} Hz must divide the simulation rate {sim_rate:.6g} Hz "
                 f"(e.g. {sim_rate:.0f}, {sim_rate / 2:.0f}, {sim_rate / 4:.0f} Hz)")
     n_steps = int(round(duration_s / dt))
-    t_steps = np.arange(1, n_steps + 1) * dt  # time at which the command of step i applies: after i-1 steps
-    t_cmd = t_steps - dt
+    # command k applies during the step from k*dt to (k+1)*dt; one more point gives the command
+    # in force at the last recorded instant too
+    t_grid = np.arange(n_steps + 1) * dt
     ins = [i if isinstance(i, Input) else Input(*i) for i in inputs]
     sm = surface_map(ac)
+    trim_controls = trim_result.controls
 
-    # ---- command histories (absolute command values per JSBSim property)
-    commands: dict[str, np.ndarray] = {}
-    tr = trim_result.controls
-    for channel in {i.channel for i in ins}:
-        delta = np.zeros(n_steps)
-        for i in ins:
-            if i.channel == channel:
-                delta += np.asarray(i.signal(t_cmd), dtype=float)
+    # ---- input increments per channel (physical units, Cook signs) and command histories
+    deltas: dict[str, np.ndarray] = {}
+    for i in ins:
+        deltas[i.channel] = deltas.get(i.channel, 0.0) + np.asarray(i.signal(t_grid), dtype=float)
+    commands: dict[str, np.ndarray] = {}  # JSBSim property -> absolute command, n_steps + 1 values
+    for channel, delta in deltas.items():
         if channel in ("elevator", "aileron", "rudder"):
             prop = sm.command[channel]
-            base = f[prop]
-            commands[prop] = np.clip(base + angle_to_command(sm, channel, delta), -1.0, 1.0)
+            commands[prop] = np.clip(f[prop] + angle_to_command(sm, channel, delta), -1.0, 1.0)
         elif channel == "throttle":
-            base = tr["throttle"]
-            hist = np.clip(base + delta, 0.0, 1.0)
+            hist = np.clip(trim_controls["throttle"] + delta, 0.0, 1.0)
             for e in range(ac.engine_count):
                 commands[f"fcs/throttle-cmd-norm[{e}]"] = hist
         elif channel == "tab":
@@ -294,13 +292,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
         i = 0
         while i < n_steps:
             j = min(n_steps, i + chunk)
-            if every == 1 and len(cmd_nodes) == 1:
-                (setter, hist), = cmd_nodes
-                for k in range(i, j):
-                    setter(hist[k])
-                    run()
-                    record_row(map(call, getters))
-            elif every == 1:
+            if every == 1:
                 for k in range(i, j):
                     for setter, hist in cmd_nodes:
                         setter(hist[k])
@@ -333,17 +325,12 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     t = np.arange(arr.shape[0]) * every * dt
     raw["mass"] = np.interp(t, mass_t, mass_v)
     data = _convert(ac, raw, sm)
-    # commanded throttle and surface angles, as flown (Cook signs; holds not included)
+    # the commands in force at each recorded instant (Cook signs; holds not included)
     thr = commands.get("fcs/throttle-cmd-norm[0]")
-    data["throttle"] = (np.concatenate([[thr[0]], thr])[::every] if thr is not None
-                        else np.full(len(t), tr["throttle"]))
-    for i in ins:
-        if i.channel in ("elevator", "aileron", "rudder"):
-            dcmd = np.zeros(len(t))
-            for j in ins:
-                if j.channel == i.channel:
-                    dcmd += j.signal(t)
-            data[f"{i.channel}_cmd_rad"] = tr[f"{i.channel}_rad"] + dcmd
+    data["throttle"] = thr[::every] if thr is not None else np.full(len(t), trim_controls["throttle"])
+    for channel, delta in deltas.items():
+        if channel in ("elevator", "aileron", "rudder"):
+            data[f"{channel}_cmd_rad"] = trim_controls[f"{channel}_rad"] + delta[::every]
     names = list(data)
     frame = pd.DataFrame(np.column_stack([data[k] for k in names]), columns=names,
                          index=pd.Index(t, name="t_s"), copy=False)
@@ -354,7 +341,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     return rec
 
 
-def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, tr, sm, progress):
+def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, trim_result, sm, progress):
     """The step loop with feedback holds: each hold adds its command to its channel's input history."""
     f = ac.fdm
     phi_n, p_n, v_n = (ac.node(p).get_double_value for p in ("attitude/phi-rad", "velocities/p-rad_sec", "velocities/vt-fps"))
@@ -366,7 +353,7 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
             props, lo, hi, surf = [f"fcs/throttle-cmd-norm[{e}]" for e in range(ac.engine_count)], 0.0, 1.0, None
         else:
             raise SignalError(f"unknown hold channel {h.channel!r}")
-        st = {"V0_m_s": tr.state["V_tas_m_s"]}
+        st = {"V0_m_s": trim_result.state["V_tas_m_s"]}
         for prop in props:
             base = commands.get(prop)
             if base is None:
