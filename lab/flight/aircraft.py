@@ -278,7 +278,6 @@ class Aircraft:
                            for i in range(len(self._xml["tanks"]))}
         for i, dx in self._xml["tank_drain_x_m"].items():
             self._drain_x_m[i] = dx
-        self._default_items = {id(it): self._item_state(it) for it in self._items}
 
     # ------------------------------------------------------------------ loading
     @classmethod
@@ -405,7 +404,7 @@ class Aircraft:
                     return
                 d = self._drain_x_m[it.index]
                 x_m = d + (x_m - d) * it.capacity_kg / m
-            self.fdm[xp] = x_m * U.M_TO_FT * 12.0
+            self.fdm[xp] = x_m / U.IN_TO_M
 
     def mass_properties(self) -> MassProperties:
         """Mass, weight, cg and inertia at the current loading [SI] (after the next ``run_ic``)."""
@@ -425,21 +424,27 @@ class Aircraft:
         """Let JSBSim recompute mass properties (they update on the next run/run_ic)."""
         self.fdm.run_ic()
 
+    @property
+    def _weight_items(self) -> list[_MassItem]:
+        return [it for it in self._items if it.role in ("payload", "both")]
+
+    @property
+    def _ballast_items(self) -> list[_MassItem]:
+        return [it for it in self._items if it.role in ("ballast", "both")]
+
     def loading_ranges(self, weight_kg: float | None = None) -> dict:
         """Reachable mass range [kg] and, at ``weight_kg`` (default: current), reachable cg range [h]."""
         self._refresh_mass()
         mp = self.mass_properties()
-        w_items = [it for it in self._items if it.role in ("payload", "both")]
-        fixed = mp.mass_kg - sum(self._item_state(it)[0] for it in w_items)
-        cap = sum(it.capacity_kg for it in w_items)
+        fixed = mp.mass_kg - sum(self._item_state(it)[0] for it in self._weight_items)
+        cap = sum(it.capacity_kg for it in self._weight_items)
         W = mp.mass_kg if weight_kg is None else float(weight_kg)
-        lo, hi = self._solve_cg(W, None)
-        return {"weight_kg": (fixed, fixed + cap), "cg_h": (min(lo, hi), max(lo, hi))}
+        return {"weight_kg": (fixed, fixed + cap), "cg_h": self._cg_range(self._balance(W))}
 
     def _plan_weight(self, W_kg: float) -> dict[int, float]:
         """Masses of the weight-carrying items that give total mass ``W_kg`` (uniform scaling)."""
         mp = self.mass_properties()
-        w_items = [it for it in self._items if it.role in ("payload", "both")]
+        w_items = self._weight_items
         if not w_items:
             if abs(W_kg - mp.mass_kg) > 1e-6 * mp.mass_kg:
                 raise WeightOutOfRangeError(
@@ -475,33 +480,27 @@ class Aircraft:
                 active.remove(it)
         return plan
 
-    def _solve_cg(self, W_kg: float, h_target: float | None):
-        """Return the common ballast station for ``h_target`` (or the reachable h range if None)."""
+    def _balance(self, W_kg: float) -> dict:
+        """The loading at total mass ``W_kg`` before the ballast moves.
+
+        Returns the weight plan (item masses [kg]), the total mass [kg], the moment about the datum of
+        everything but the ballast [kg m], and the ballast mass [kg].
+        """
         mp = self.mass_properties()
         plan = self._plan_weight(W_kg)
-        c_items = [it for it in self._items if it.role in ("ballast", "both")]
-        # total moment about the datum with the weight plan applied, items at their current x
-        moment = mp.mass_kg * mp.x_cg_m
-        mass = mp.mass_kg
-        for it in self._items:
-            m_now, x_now = self._item_state(it)
-            m_new = plan.get(id(it), m_now)
-            moment += (m_new - m_now) * x_now
-            mass += m_new - m_now
-        m_c = sum(plan.get(id(it), self._item_state(it)[0]) for it in c_items)
-        mx_c = sum(plan.get(id(it), self._item_state(it)[0]) * self._item_state(it)[1] for it in c_items)
-        rest_moment = moment - mx_c
-        x_lo, x_hi = self.geometry.x_extent_m
+        state = {id(it): self._item_state(it) for it in self._items}
+        mass = mp.mass_kg + sum(plan.get(k, m) - m for k, (m, _) in state.items())
+        moment = mp.mass_kg * mp.x_cg_m + sum((plan.get(k, m) - m) * x for k, (m, x) in state.items())
+        ballast = [(plan.get(id(it), state[id(it)][0]), state[id(it)][1]) for it in self._ballast_items]
+        m_b = sum(m for m, _ in ballast)
+        return {"plan": plan, "mass_kg": mass, "rest_moment_kg_m": moment - sum(m * x for m, x in ballast),
+                "ballast_kg": m_b}
+
+    def _cg_range(self, bal: dict) -> tuple[float, float]:
+        """Reachable h with all ballast at the fore and at the aft station limit."""
         g = self.geometry
-        if h_target is None:
-            if m_c <= 0:
-                h = g.h_of_x(moment / mass)
-                return h, h
-            return (g.h_of_x((rest_moment + m_c * x_lo) / mass), g.h_of_x((rest_moment + m_c * x_hi) / mass))
-        if m_c <= 0:
-            return plan, None
-        x_b = (g.x_of_h(h_target) * mass - rest_moment) / m_c
-        return plan, x_b
+        h = [g.h_of_x((bal["rest_moment_kg_m"] + bal["ballast_kg"] * x) / bal["mass_kg"]) for x in g.x_extent_m]
+        return min(h), max(h)
 
     def set_loading(self, *, weight_kg: float | None = None, cg_h: float | None = None) -> MassProperties:
         """Set total mass and/or cg position h by really moving mass (ballast point masses or fuel).
@@ -525,19 +524,21 @@ class Aircraft:
         W = mp.mass_kg if weight_kg is None else float(weight_kg)
         if not (W > 0 and math.isfinite(W)):
             raise WeightOutOfRangeError(f"weight must be a positive number of kg, got {weight_kg!r}")
-        plan = self._plan_weight(W)
+        bal = self._balance(W)
+        plan = bal["plan"]
         x_b = None
         if cg_h is not None:
             if not math.isfinite(cg_h):
                 raise CgOutOfRangeError(f"cg h must be a finite fraction of the mean chord, got {cg_h!r}")
-            lo, hi = self._solve_cg(W, None)
-            if not (min(lo, hi) - 1e-9 <= cg_h <= max(lo, hi) + 1e-9):
+            lo, hi = self._cg_range(bal)
+            if not (lo - 1e-9 <= cg_h <= hi + 1e-9) or bal["ballast_kg"] <= 0:
                 raise CgOutOfRangeError(
                     f"cg h = {cg_h:.3f} is outside what {self.name} can reach at {W:.0f} kg by moving its "
-                    f"{'/'.join(it.name for it in self._items if it.role in ('ballast', 'both'))}: "
-                    f"reachable h = {min(lo, hi):.3f} to {max(lo, hi):.3f} (c̄ = {self.geometry.cbar_m:.3f} m; "
+                    f"{'/'.join(it.name for it in self._ballast_items) or 'ballast (it has none)'}: "
+                    f"reachable h = {lo:.3f} to {hi:.3f} (c̄ = {self.geometry.cbar_m:.3f} m; "
                     f"{self.geometry.h_reference}). Choose a cg in that range.")
-            plan, x_b = self._solve_cg(W, cg_h)
+            # the common ballast station that puts the cg at h
+            x_b = (self.geometry.x_of_h(cg_h) * bal["mass_kg"] - bal["rest_moment_kg_m"]) / bal["ballast_kg"]
         for it in self._items:
             m = plan.get(id(it))
             moves = x_b is not None and it.role in ("ballast", "both")
