@@ -19,6 +19,14 @@ def test_lab_toml_mirrors_design_toml():
     lab = tomllib.loads((ROOT / "lab.toml").read_text())
     flat = {k: v for sec in design.values() if isinstance(sec, dict) for k, v in sec.items()}
     assert lab["reference"]["x_lemac_m"] == pytest.approx(flat["x_lemac_m"]["value"])
+    assert lab["mass_balance"]["max_mass_kg"] == pytest.approx(flat["mtow_kg"]["value"])
+
+
+def test_weight_beyond_mtow_is_refused():
+    from lab.errors import WeightOutOfRangeError
+    ac = Aircraft.load("jetstream")
+    with pytest.raises(WeightOutOfRangeError, match="6950"):
+        ac.set_loading(weight_kg=7200.0)
 
 
 @pytest.fixture(scope="module")

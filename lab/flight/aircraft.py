@@ -437,9 +437,15 @@ class Aircraft:
         self._refresh_mass()
         mp = self.mass_properties()
         fixed = mp.mass_kg - sum(self._item_state(it)[0] for it in self._weight_items)
-        cap = sum(it.capacity_kg for it in self._weight_items)
+        cap = self._payload_capacity_kg(fixed)
         W = mp.mass_kg if weight_kg is None else float(weight_kg)
         return {"weight_kg": (fixed, fixed + cap), "cg_h": self._cg_range(self._balance(W))}
+
+    def _payload_capacity_kg(self, fixed_kg: float) -> float:
+        """What the weight items can carry [kg]: tank capacities, capped by a lab model's maximum mass."""
+        cap = sum(it.capacity_kg for it in self._weight_items)
+        max_kg = self.meta.get("mass_balance", {}).get("max_mass_kg")
+        return cap if max_kg is None else min(cap, float(max_kg) - fixed_kg)
 
     def _plan_weight(self, W_kg: float) -> dict[int, float]:
         """Masses of the weight-carrying items that give total mass ``W_kg`` (uniform scaling)."""
@@ -454,7 +460,7 @@ class Aircraft:
         cur = {id(it): self._item_state(it)[0] for it in w_items}
         m_w = sum(cur.values())
         fixed = mp.mass_kg - m_w
-        cap = sum(it.capacity_kg for it in w_items)
+        cap = self._payload_capacity_kg(fixed)
         need = W_kg - fixed
         if need < -1e-9 or need > cap + 1e-9:
             raise WeightOutOfRangeError(
