@@ -74,15 +74,6 @@ class PointOutcome:
         return self.value
 
 
-_AIRCRAFT_CACHE: dict[str, Aircraft] = {}
-
-
-def _aircraft(name: str, fresh: bool) -> Aircraft:
-    if fresh or name not in _AIRCRAFT_CACHE:
-        _AIRCRAFT_CACHE[name] = Aircraft.load(name)
-    return _AIRCRAFT_CACHE[name]
-
-
 def fly_point(point: TestPoint, *, aircraft: Aircraft | None = None) -> PointResult:
     """Load (fresh), load up, trim and fly one test point.
 
