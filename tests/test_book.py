@@ -113,4 +113,4 @@ def test_book_command_writes_report(tmp_path):
         data = open(f, "rb").read()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     assert len(out["figures"]) == 2
-    assert not list((tmp_path / "book").glob("*.tmp"))
+    assert not list((tmp_path / "book").glob(".*.tmp*"))  # lab.io's temporary names

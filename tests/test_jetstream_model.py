@@ -4,8 +4,6 @@ Real (short) JSBSim flights. Every tolerance says why it is what it is.
 """
 from __future__ import annotations
 
-import math
-from pathlib import Path
 
 import pytest
 
@@ -19,14 +17,14 @@ from lab.aircraft_design.jetstream import (  # noqa: E402
     models_root,
 )
 from lab.errors import ModelFileError  # noqa: E402
+from lab.units import FT_TO_M, IN_TO_M, PSF_TO_PA  # noqa: E402
 
 D = load_design()
 NP = design_neutral_points(D)
-CBAR_IN = D["geometry.mac_m"] / 0.0254
-XLE_IN = D["geometry.x_lemac_m"] / 0.0254
+CBAR_IN = D["geometry.mac_m"] / IN_TO_M
+XLE_IN = D["geometry.x_lemac_m"] / IN_TO_M
 ETA_MAX = D["elevator.max_rad"]
 LB_PER_KG = 1 / 0.45359237
-PSF_TO_PA = 47.88025898033584
 
 CONTRACT = [
     "fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm", "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
@@ -61,10 +59,10 @@ def h_of(fdm):
 def set_loading(fdm, h, mass_kg):
     fixed = D["mass.empty_kg"] + 2 * D["mass.fuel_default_kg"] + D["mass.ballast_kg"]
     fdm["inertia/pointmass-weight-lbs[1]"] = (mass_kg - fixed) * LB_PER_KG
-    x_nom_in = (D["geometry.x_lemac_m"] + D["mass.nominal_cg_h"] * D["geometry.mac_m"]) / 0.0254
+    x_nom_in = (D["geometry.x_lemac_m"] + D["mass.nominal_cg_h"] * D["geometry.mac_m"]) / IN_TO_M
     dx_in = (h - D["mass.nominal_cg_h"]) * CBAR_IN * mass_kg / D["mass.ballast_kg"]
     fdm["inertia/pointmass-location-X-inches[0]"] = x_nom_in + dx_in
-    return dx_in * 0.0254
+    return dx_in * IN_TO_M
 
 
 def start(fdm, vc_kt=160.0, alt_ft=10000.0, throttle=0.5):
@@ -296,7 +294,7 @@ def test_power_effects_switch_changes_pitching_moment(tmp_path):
     fdm.run_ic()
     fdm.run_ic()                                    # second pass: FCS sees this frame's thrust
     T = fdm["propulsion/engine[0]/thrust-lbs"] + fdm["propulsion/engine[1]/thrust-lbs"]
-    dz_ft = D["power_effects.thrust_line_below_cg_m"] / 0.3048
+    dz_ft = D["power_effects.thrust_line_below_cg_m"] / FT_TO_M
     assert T > 500
     assert fdm["aero/coefficient/Cm_thrust_offset"] == pytest.approx(T * dz_ft, rel=1e-6)
     assert fdm["aero/slipstream-factor"] > 1.01

@@ -28,13 +28,14 @@ from __future__ import annotations
 import math
 import os
 import sys
-import tempfile
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from lab.errors import ModelFileError
+from lab.io import atomic_write_text
+from lab.paths import lab_models_root
 from lab.units import FT_TO_M, IN_TO_M, LBF_TO_N, M_TO_FT, PSF_TO_PA, SLUG_FT2_TO_KG_M2
 
 __all__ = [
@@ -56,12 +57,8 @@ __all__ = [
 
 
 def models_root() -> Path:
-    """The lab's JSBSim root folder (``jsbsim_models/``, packaged as ``lab.jsbsim_models``)."""
-    try:
-        import lab.jsbsim_models as _m  # the package mapping in pyproject.toml
-        return Path(_m.__file__).resolve().parent
-    except ImportError:  # pragma: no cover - source checkout without the mapping
-        return Path(__file__).resolve().parents[2] / "jsbsim_models"
+    """The lab's JSBSim root folder (:func:`lab.paths.lab_models_root`)."""
+    return lab_models_root()
 
 
 DESIGN_PATH = models_root() / "aircraft" / "jetstream" / "design.toml"
@@ -966,21 +963,6 @@ def generate_files(design: Design | None = None) -> dict[str, str]:
     }
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def write_files(design: Design | None = None, root: str | os.PathLike | None = None) -> list[Path]:
     """Write the generated files under ``root`` (default: the lab's JSBSim root), atomically.
 
@@ -993,7 +975,7 @@ def write_files(design: Design | None = None, root: str | os.PathLike | None = N
     out = []
     for rel, text in generate_files(design).items():
         p = base / rel
-        _atomic_write(p, text)
+        atomic_write_text(p, text)
         out.append(p)
     return out
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import jsbsim
 
 from ..errors import AircraftLoadError
+from ..paths import lab_models_root
 
 __all__ = [
     "shipped_root",
@@ -43,20 +44,8 @@ def shipped_root() -> Path:
 
 
 def lab_root() -> Path:
-    """The lab's own JSBSim root (``jsbsim_models/``), searched before the shipped fleet.
-
-    ``FLIGHTLAB_MODELS_ROOT`` overrides it; otherwise the repository's ``jsbsim_models/`` beside the
-    package (a source checkout or editable install), else the copy installed with the package
-    (``lab/jsbsim_models`` in site-packages).
-    """
-    env = os.environ.get("FLIGHTLAB_MODELS_ROOT")
-    if env:
-        return Path(env)
-    pkg = Path(__file__).resolve().parent.parent  # .../lab
-    for cand in (pkg.parent / "jsbsim_models", pkg / "jsbsim_models"):
-        if (cand / "aircraft").is_dir():
-            return cand
-    return pkg / "jsbsim_models"
+    """The lab's own JSBSim root: :func:`lab.paths.lab_models_root`."""
+    return lab_models_root()
 
 
 class JSBSimMessages(jsbsim.FGLogger):

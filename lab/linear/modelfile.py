@@ -11,8 +11,6 @@ Like pvlib's readers, :func:`read_model_file` returns ``(model, meta)``.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -20,6 +18,8 @@ from typing import Any
 import numpy as np
 
 from lab.errors import LinearModelError, ModelFileError
+from lab.io import atomic_write_text
+from lab.units import DEG_TO_RAD
 from lab.linear import augment as _aug
 from lab.linear import model as _m
 
@@ -42,9 +42,9 @@ _FC_KEYS: dict[str, dict[str, tuple[str, float]]] = {
     "cbar": {"cbar_m": ("m", 1.0), "cbar_ft": ("ft", 1.0)},
     "b": {"b_m": ("m", 1.0), "b_ft": ("ft", 1.0)},
     "g": {"g_m_s2": ("m", 1.0), "g_ft_s2": ("ft", 1.0)},
-    "theta_e": {"theta_e_rad": ("", 1.0), "theta_e_deg": ("", math.pi / 180)},
-    "alpha_e": {"alpha_e_rad": ("", 1.0), "alpha_e_deg": ("", math.pi / 180)},
-    "gamma_e": {"gamma_e_rad": ("", 1.0), "gamma_e_deg": ("", math.pi / 180)},
+    "theta_e": {"theta_e_rad": ("", 1.0), "theta_e_deg": ("", DEG_TO_RAD)},
+    "alpha_e": {"alpha_e_rad": ("", 1.0), "alpha_e_deg": ("", DEG_TO_RAD)},
+    "gamma_e": {"gamma_e_rad": ("", 1.0), "gamma_e_deg": ("", DEG_TO_RAD)},
 }
 
 
@@ -269,14 +269,5 @@ def write_model_file(model, path) -> Path:
               f"A = {_toml_value(model.A)}", f"B = {_toml_value(model.B)}",
               f"C = {_toml_value(model.C)}", f"D = {_toml_value(model.D)}", ""]
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=p.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(lines))
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write_text(p, "\n".join(lines))
     return p

@@ -6,24 +6,11 @@ Draws a :class:`~lab.linear.book.BookComparison` (it computes nothing itself). H
 from __future__ import annotations
 
 import io
-import os
-import tempfile
 from pathlib import Path
 
+from ..io import atomic_write_bytes, atomic_write_text
+
 __all__ = ["write_book_report", "book_markdown", "draw_figure"]
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _num(x) -> str:
@@ -123,8 +110,8 @@ def write_book_report(comparison, out_dir="reports/book") -> dict:
         buf = io.BytesIO()
         fig.savefig(buf, format="png")
         name = f"{f.key}.png"
-        _atomic_write(out / name, buf.getvalue())
+        atomic_write_bytes(out / name, buf.getvalue())
         files[f.key] = name
     md = book_markdown(comparison, files)
-    _atomic_write(out / "README.md", md.encode("utf-8"))
+    atomic_write_text(out / "README.md", md)
     return {"report": str(out / "README.md"), "figures": [str(out / n) for n in files.values()]}

@@ -33,13 +33,13 @@ import jsbsim
 ROOT = Path(__file__).resolve().parents[2]          # jsbsim_models/
 sys.path.insert(0, str(ROOT.parent))
 from lab.aircraft_design.jetstream import design_neutral_points, load_design, write_files  # noqa: E402
+from lab.units import IN_TO_M, KG_TO_LB  # noqa: E402
 
 D = load_design()
 MODEL_ROOT = ROOT        # replaced by a temporary root when --set overrides the design
-CBAR_IN = D["geometry.mac_m"] / 0.0254
-XLE_IN = D["geometry.x_lemac_m"] / 0.0254
+CBAR_IN = D["geometry.mac_m"] / IN_TO_M
+XLE_IN = D["geometry.x_lemac_m"] / IN_TO_M
 ETA_MAX = D["elevator.max_rad"]
-KG_TO_LB = 1 / 0.45359237
 
 
 def make_fdm():
@@ -63,10 +63,10 @@ def set_loading(fdm, h: float, mass_kg: float) -> None:
     if payload < 0:
         raise ValueError(f"{mass_kg} kg is below the lightest loading {empty_like} kg")
     fdm["inertia/pointmass-weight-lbs[1]"] = payload * KG_TO_LB
-    x_nom_in = (D["geometry.x_lemac_m"] + D["mass.nominal_cg_h"] * D["geometry.mac_m"]) / 0.0254
+    x_nom_in = (D["geometry.x_lemac_m"] + D["mass.nominal_cg_h"] * D["geometry.mac_m"]) / IN_TO_M
     dx_in = (h - D["mass.nominal_cg_h"]) * CBAR_IN * mass_kg / D["mass.ballast_kg"]
-    if abs(dx_in) * 0.0254 > D["mass.ballast_travel_m"] + 1e-9:
-        raise ValueError(f"cg h={h} at {mass_kg} kg needs ballast {dx_in * 0.0254:+.2f} m off nominal")
+    if abs(dx_in) * IN_TO_M > D["mass.ballast_travel_m"] + 1e-9:
+        raise ValueError(f"cg h={h} at {mass_kg} kg needs ballast {dx_in * IN_TO_M:+.2f} m off nominal")
     fdm["inertia/pointmass-location-X-inches[0]"] = x_nom_in + dx_in
 
 
