@@ -1,13 +1,10 @@
 """JSBSim's FGLinearization reduced to the book's models (lab/flight/linearise.py).
 
-Trims with raw jsbsim (not lab.flight.trim), as the notes in ../shared/docs/jsbsim-notes.md do.
+Trims with the lab's own solver (lab.flight.trim).
 Reference modes (second call) from jsbsim-notes.md, compared within 3% (the notes give 2-3
 figures). The 737 reference phugoid (0.063 rad/s, zeta 0.036) is the gear-up aircraft with the
 height state kept: the 4-state decoupled phugoid misses the density-gradient coupling.
 """
-import math
-import tempfile
-
 import control
 import numpy as np
 import pytest
@@ -19,32 +16,18 @@ from lab.linear import analyse  # noqa: E402
 
 
 def _trim(name):
-    jsbsim.FGJSBBase().debug_lvl = 0
-    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
-    fdm.set_debug_level(0)
-    fdm.set_output_path(tempfile.mkdtemp())
-    fdm.load_model(name)
+    """Trim with the lab's own solver (gear up, wings level, gamma = 0) and return the FDM."""
+    from lab import units as U
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.trim import FlightCondition, trim
+
     if name == "c172p":
-        fdm["ic/h-sl-ft"] = 4000.0
-        fdm["ic/vc-kts"] = 100.0
-    else:
-        fdm["ic/h-sl-ft"] = 30000.0
-        fdm["ic/mach"] = 0.76
-    fdm["ic/gamma-deg"] = 0.0
-    fdm.run_ic()
-    for i in range(fdm.get_propulsion().get_num_engines()):
-        fdm[f"fcs/throttle-cmd-norm[{i}]"] = 0.6
-        fdm[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
-    if name == "c172p":
-        fdm["propulsion/magneto_cmd"] = 3
-        fdm["propulsion/starter_cmd"] = 1
-    else:  # retract the gear (the reference is the clean aircraft)
-        fdm["gear/gear-cmd-norm"] = 0.0
-        fdm["gear/gear-pos-norm"] = 0.0
-    fdm["propulsion/set-running"] = -1
-    fdm.run()
-    fdm["simulation/do_simple_trim"] = 1
-    return fdm
+        cond = FlightCondition(4000 * U.FT_TO_M, V_cas_m_s=100 * U.KT_TO_M_S)
+    else:  # the reference is the clean (gear-up) aircraft
+        cond = FlightCondition(30000 * U.FT_TO_M, mach=0.76)
+    ac = Aircraft.load(name)
+    trim(ac, cond)
+    return ac.fdm
 
 
 @pytest.fixture(scope="module")

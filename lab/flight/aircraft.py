@@ -240,7 +240,10 @@ def _parse_xml(xml_path: Path) -> dict:
         for e in prop.findall("engine"):
             th = e.find("thruster")
             engines.append({"file": e.get("file", ""), "thruster": th.get("file", "") if th is not None else ""})
+    retractable = any((c.findtext("retractable") or "").strip() in ("1", "true")
+                      for c in root.iter("contact"))
     return {"x_extent_m": (min(xs), max(xs)) if xs else (0.0, 0.0), "pointmasses": pointmasses,
+            "retractable_gear": retractable,
             "tanks": tanks, "tank_drain_x_m": drains, "engines": engines}
 
 
@@ -330,6 +333,11 @@ class Aircraft:
     @property
     def is_lab_model(self) -> bool:
         return self.info.source == "lab"
+
+    @property
+    def retractable_gear(self) -> bool:
+        """Whether any landing-gear contact is retractable (fixed gear stays down whatever is asked)."""
+        return self._xml["retractable_gear"]
 
     @property
     def has_stick_force(self) -> bool:

@@ -26,17 +26,16 @@ work that imports :mod:`jsbsim`.
 from __future__ import annotations
 
 import math
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from lab.errors import FlightConditionError, FlightLabError, TrimError
+from lab.errors import FlightLabError
 from lab.linear.model import LinearModel, from_matrices
 from lab.linear.modes import ModalAnalysis, analyse
 from lab.units import DEG_TO_RAD, FT_TO_M, G0_M_S2
 
-__all__ = ["JSBSimLinearisation", "linearise", "simple_trim", "ControlGain"]
+__all__ = ["JSBSimLinearisation", "linearise", "ControlGain"]
 
 
 @dataclass(frozen=True)
@@ -219,6 +218,16 @@ def linearise(fdm, *, calls: int = 2) -> JSBSimLinearisation:
         raise FlightLabError("the FDM's time step is 0: initialise and trim it before linearising")
     if calls < 1:
         raise FlightLabError("calls must be at least 1")
+    # Trap (measured here, JSBSim 1.3.3): FGLinearization perturbs each state by writing it into the
+    # initial conditions and re-initialising (FGStateSpace). What an IC write keeps constant depends
+    # on what was written last: after the lab's trim (ic/vc-kts, then ic/gamma-rad) an altitude
+    # perturbation held CAS instead of TAS, and restoring theta after an alpha perturbation moved
+    # alpha again (gamma held). The c172p came out with a phugoid of 0.256 rad/s and a spiral of
+    # -0.0229 1/s, against 0.242 and -0.024 flown. Writing the current TAS and pitch attitude
+    # back makes TAS and theta the held quantities, as FGStateSpace assumes (0.2437 and -0.0242, as
+    # after JSBSim's own trim); the state does not change.
+    fdm["ic/vt-fps"] = fdm["velocities/vt-fps"]
+    fdm["ic/theta-rad"] = fdm["attitude/theta-rad"]
     results = []
     for _ in range(calls):
         lin = jsbsim.FGLinearization(fdm)
@@ -332,55 +341,3 @@ def linearise(fdm, *, calls: int = 2) -> JSBSimLinearisation:
                                dt_s=dt, notes=tuple(notes))
 
 
-def simple_trim(aircraft: str, *, altitude_ft: float, speed_kcas: float | None = None,
-                mach: float | None = None, root_dir: str | None = None, output_dir=None,
-                throttle: float = 0.6):
-    """A minimal raw-JSBSim full trim (wings level, γ = 0, gear up) for linearisation.
-
-    A stand-in so that ``flightlab linear --aircraft`` works before :mod:`lab.flight.trim`
-    exists; prefer the lab's trim (and pass its trimmed FDM to :func:`linearise`) when it does.
-
-    Raises
-    ------
-    FlightConditionError
-        If neither or both of ``speed_kcas`` and ``mach`` are given.
-    TrimError
-        If JSBSim's trim fails.
-    """
-    import jsbsim
-
-    if (speed_kcas is None) == (mach is None):
-        raise FlightConditionError("give exactly one of speed_kcas and mach")
-    jsbsim.FGJSBBase().debug_lvl = 0
-    fdm = jsbsim.FGFDMExec(root_dir or jsbsim.get_default_root_dir())
-    fdm.set_debug_level(0)
-    fdm.set_output_path(str(output_dir or tempfile.mkdtemp(prefix="flightlab-")))
-    if not fdm.load_model(aircraft):
-        raise FlightLabError(f"JSBSim could not load aircraft {aircraft!r}")
-    fdm["ic/h-sl-ft"] = float(altitude_ft)
-    if speed_kcas is not None:
-        fdm["ic/vc-kts"] = float(speed_kcas)
-    else:
-        fdm["ic/mach"] = float(mach)
-    fdm["ic/gamma-deg"] = 0.0
-    fdm.run_ic()
-    prop = fdm.get_propulsion()
-    for i in range(prop.get_num_engines()):
-        fdm[f"fcs/throttle-cmd-norm[{i}]"] = throttle
-        fdm[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
-    if _has(fdm, "propulsion/magneto_cmd"):
-        fdm["propulsion/magneto_cmd"] = 3
-        fdm["propulsion/starter_cmd"] = 1
-    fdm["propulsion/set-running"] = -1
-    if _has(fdm, "gear/gear-cmd-norm"):
-        fdm["gear/gear-cmd-norm"] = 0.0
-    if _has(fdm, "gear/gear-pos-norm"):
-        fdm["gear/gear-pos-norm"] = 0.0
-    fdm.run()
-    try:
-        fdm["simulation/do_simple_trim"] = 1
-    except Exception as e:  # jsbsim.TrimFailureError
-        raise TrimError(f"JSBSim full trim of {aircraft} at {altitude_ft} ft failed: {e}",
-                        condition=dict(altitude_ft=altitude_ft, speed_kcas=speed_kcas, mach=mach),
-                        reason="try another speed, or the lab's own trim") from e
-    return fdm

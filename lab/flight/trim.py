@@ -233,7 +233,7 @@ class _Unknown:
 
 # Absolute Jacobian steps: scipy's relative ``diff_step`` collapses for unknowns near zero
 # (β, aileron, rudder), and steps much smaller than these drown in the engine model's iteration noise.
-_STEPS = {"alpha_rad": 1e-3, "beta_rad": 1e-3, "elevator_cmd_norm": 5e-3, "aileron_cmd_norm": 5e-3,
+_STEPS = {"alpha_rad": 1e-3, "beta_rad": 1e-3, "phi_rad": 1e-3, "elevator_cmd_norm": 5e-3, "aileron_cmd_norm": 5e-3,
           "rudder_cmd_norm": 5e-3, "throttle": 5e-3, "gamma_rad": 1e-3, "tab_rad": 1e-3}
 
 
@@ -259,7 +259,12 @@ class _Problem:
         self._last: tuple[np.ndarray, np.ndarray, float | None] | None = None  # (x, accelerations, stick force)
         self.has_pitch_trim = ac.has("fcs/pitch-trim-cmd-norm")
         unk = [_Unknown("alpha_rad", math.radians(-15), math.radians(30), 0.05),
-               _Unknown("beta_rad", -0.35, 0.35, 0.0),
+               # straight flight is trimmed symmetric (beta = 0, Cook's steady reference flight, as
+               # JSBSim's own full trim does) with a small bank balancing any propeller torque and
+               # side force; a turn has its bank set by n and trims the sideslip instead.
+               # (FGLinearization of the c172p also never returns from a sideslipping trim.)
+               (_Unknown("beta_rad", -0.35, 0.35, 0.0) if mode == "turn" else
+                _Unknown("phi_rad", -0.35, 0.35, 0.0)),
                _Unknown("elevator_cmd_norm", -1.0, 1.0, 0.0),
                _Unknown("aileron_cmd_norm", -1.0, 1.0, 0.0), _Unknown("rudder_cmd_norm", -1.0, 1.0, 0.0)]
         if mode == "throttle_fixed":
@@ -297,11 +302,9 @@ class _Problem:
         else:
             f["ic/mach"] = val
         gamma = v.get("gamma_rad", c.gamma_rad if self.mode in ("level", "throttle_fixed") else 0.0)
-        alpha, beta = v["alpha_rad"], v["beta_rad"]
-        phi = 0.0
+        alpha, beta = v["alpha_rad"], v.get("beta_rad", 0.0)
+        phi = math.acos(1.0 / self.n) if self.mode == "turn" else v["phi_rad"]
         p = q = r = 0.0
-        if self.mode == "turn":
-            phi = math.acos(1.0 / self.n)
         f["ic/psi-true-rad"] = c.psi_rad
         f["ic/alpha-rad"] = alpha
         f["ic/beta-rad"] = beta
@@ -526,10 +529,11 @@ def trim(ac: Aircraft, condition: FlightCondition, *, mode: str = "level", throt
     f = ac.fdm
     _check_numeric_state(ac)
     f["fcs/flap-cmd-norm"] = condition.flaps
-    if ac.has("gear/gear-cmd-norm"):
-        f["gear/gear-cmd-norm"] = 1.0 if condition.gear_down else 0.0
-    if ac.has("gear/gear-pos-norm"):
-        f["gear/gear-pos-norm"] = 1.0 if condition.gear_down else 0.0
+    if ac.retractable_gear:  # a fixed gear (c172p, pa28) stays down: its drag is part of the aircraft
+        gear = 1.0 if condition.gear_down else 0.0
+        for prop in ("gear/gear-cmd-norm", "gear/gear-pos-norm"):
+            if ac.has(prop):
+                f[prop] = gear
     if ac.has("fcs/flap-pos-norm"):
         f["fcs/flap-pos-norm"] = condition.flaps
     prob = _Problem(ac, condition, mode, throttle, load_factor, tab, elevator)

@@ -47,24 +47,16 @@ def model_summary(model) -> dict:
                                                       an.characteristic_polynomial]))
 
 
-def linear_command(model_path: str | Path | None = None, *, aircraft: str | None = None,
-                   altitude_ft: float | None = None, speed_kcas: float | None = None,
-                   mach: float | None = None, cg_h: float | None = None, fdm=None,
-                   source: str | None = None) -> dict:
-    """``flightlab linear MODEL.toml`` or ``flightlab linear --aircraft A --altitude-ft H
-    --speed-kcas V [--cg-h h]``.
+def linear_command(model_path: str | Path | None = None, *, fdm=None, source: str | None = None) -> dict:
+    """``flightlab linear MODEL.toml`` or, for a trimmed aircraft, its JSBSim linearisation.
 
     Parameters
     ----------
     model_path : path, optional
         A linear-model TOML file (see ``docs/linear-model-format.md``).
-    aircraft, altitude_ft, speed_kcas, mach : optional
-        Trim this JSBSim aircraft (wings level, γ = 0) and linearise it.
-    cg_h : float, optional
-        cg as a fraction of c̄. Placing the cg needs :mod:`lab.flight.aircraft`; pass a trimmed
-        ``fdm`` (from the lab's trim) when a cg is wanted — without one this raises.
     fdm : jsbsim.FGFDMExec, optional
-        An already-trimmed FDM to linearise instead of trimming here.
+        A trimmed FDM (the command line trims with :func:`lab.flight.trim.trim` and passes
+        ``Aircraft.fdm``).
     source : str, optional
         For model files: ``dimensional``, ``dimensionless`` or ``concise``.
 
@@ -73,24 +65,13 @@ def linear_command(model_path: str | Path | None = None, *, aircraft: str | None
     dict
         ``{"modes": [...], "transfer_functions": [...], "models": [...], "source": str, ...}``.
     """
+    if (model_path is None) == (fdm is None):
+        raise FlightLabError("give either a model file or a trimmed aircraft, not both and not neither")
     if model_path is not None:
-        if aircraft is not None or fdm is not None:
-            raise FlightLabError("give either a model file or an aircraft, not both")
         model, meta = read_model_file(model_path, source=source)
         s = model_summary(model)
         return dict(modes=s["modes"], transfer_functions=s["transfer_functions"],
                     models=[s["model"]], source=f"model file {meta['path']} ({meta['source']})")
-    if fdm is None:
-        if aircraft is None or altitude_ft is None or (speed_kcas is None and mach is None):
-            raise FlightLabError("flightlab linear needs MODEL.toml, or --aircraft with "
-                                 "--altitude-ft and --speed-kcas (or a Mach number)")
-        if cg_h is not None:
-            raise FlightLabError("--cg-h needs the lab's aircraft loading and trim "
-                                 "(lab.flight.aircraft / lab.flight.trim): trim there and pass "
-                                 "the trimmed fdm to linear_command(fdm=...)")
-        from lab.flight.linearise import simple_trim
-
-        fdm = simple_trim(aircraft, altitude_ft=altitude_ft, speed_kcas=speed_kcas, mach=mach)
     from lab.flight.linearise import linearise
 
     lin = linearise(fdm)
