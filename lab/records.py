@@ -47,7 +47,7 @@ import pandas as pd
 
 from lab.errors import ColumnMapError, MissingChannelsError, RecordError
 from lab.io import atomic_path, atomic_write_text
-from lab.units import G0_M_S2, UNIT_FACTORS
+from lab.units import G0_M_S2, UNIT_DIMENSIONS, UNIT_FACTORS
 
 __all__ = [
     "CHANNELS", "LOAD_FACTOR_CHANNELS", "UNIT_DIMENSIONS", "channel_unit", "FlightRecord",
@@ -114,23 +114,6 @@ CHANNELS: dict[str, tuple[str, str]] = {
 #: Load-factor channels: dimensionless multiples of g0. A source unit "g" or "1" is the identity;
 #: an acceleration unit ("m/s2", "ft/s2") is divided by g0.
 LOAD_FACTOR_CHANNELS: tuple[str, ...] = ("nx", "ny", "nz")
-
-#: Physical dimension of every unit in :data:`lab.units.UNIT_FACTORS` (to refuse, say, a speed
-#: mapped onto an angle channel).
-UNIT_DIMENSIONS: dict[str, str] = {
-    **dict.fromkeys(("rad", "deg"), "angle"),
-    **dict.fromkeys(("rad/s", "deg/s", "rpm"), "angular rate"),
-    **dict.fromkeys(("rad/s2", "rad/s^2", "deg/s2", "deg/s^2"), "angular acceleration"),
-    **dict.fromkeys(("m", "ft", "in", "km", "nmi"), "length"),
-    **dict.fromkeys(("m/s", "ft/s", "kt", "kts", "knot", "km/h", "ft/min", "fpm"), "speed"),
-    **dict.fromkeys(("m/s2", "m/s^2", "ft/s2", "ft/s^2", "g"), "acceleration"),
-    **dict.fromkeys(("N", "lbf", "daN", "kN"), "force"),
-    **dict.fromkeys(("kg", "lb", "lbs", "slug"), "mass"),
-    **dict.fromkeys(("kg/m3", "kg/m^3", "slug/ft3", "slug/ft^3"), "density"),
-    **dict.fromkeys(("Pa", "hPa", "psf", "lbf/ft2"), "pressure"),
-    **dict.fromkeys(("s", "ms", "min"), "time"),
-    **dict.fromkeys(("1", "-", "", "norm", "%", "fraction"), "dimensionless ratio"),
-}
 
 _META_DEFAULTS: dict[str, Any] = {
     "aircraft": None, "condition": None, "weight_N": None, "cg_h": None, "trim": {}, "seed": None,

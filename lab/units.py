@@ -10,7 +10,8 @@ import math
 __all__ = [
     "FT_TO_M", "M_TO_FT", "KT_TO_M_S", "M_S_TO_KT", "LBF_TO_N", "N_TO_LBF", "LB_TO_KG", "KG_TO_LB",
     "SLUG_TO_KG", "IN_TO_M", "SLUG_FT3_TO_KG_M3", "SLUG_FT2_TO_KG_M2", "PSF_TO_PA", "G0_M_S2",
-    "DEG_TO_RAD", "RAD_TO_DEG", "UNIT_FACTORS", "to_si", "from_si", "unit_factor",
+    "DEG_TO_RAD", "RAD_TO_DEG", "UNIT_FACTORS", "UNIT_DIMENSIONS", "SI_UNITS", "to_si", "from_si",
+    "unit_factor", "si_unit",
 ]
 
 FT_TO_M = 0.3048
@@ -56,6 +57,45 @@ UNIT_FACTORS: dict[str, float] = {
     # dimensionless
     "1": 1.0, "-": 1.0, "": 1.0, "norm": 1.0, "%": 0.01, "fraction": 1.0,
 }
+
+
+#: Physical dimension of every unit in :data:`UNIT_FACTORS` (to refuse, say, a speed mapped onto an
+#: angle channel, and to name the SI unit a value was converted to).
+UNIT_DIMENSIONS: dict[str, str] = {
+    **dict.fromkeys(("rad", "deg"), "angle"),
+    **dict.fromkeys(("rad/s", "deg/s", "rpm"), "angular rate"),
+    **dict.fromkeys(("rad/s2", "rad/s^2", "deg/s2", "deg/s^2"), "angular acceleration"),
+    **dict.fromkeys(("m", "ft", "in", "km", "nmi"), "length"),
+    **dict.fromkeys(("m/s", "ft/s", "kt", "kts", "knot", "km/h", "ft/min", "fpm"), "speed"),
+    **dict.fromkeys(("m/s2", "m/s^2", "ft/s2", "ft/s^2", "g"), "acceleration"),
+    **dict.fromkeys(("N", "lbf", "daN", "kN"), "force"),
+    **dict.fromkeys(("kg", "lb", "lbs", "slug"), "mass"),
+    **dict.fromkeys(("kg/m3", "kg/m^3", "slug/ft3", "slug/ft^3"), "density"),
+    **dict.fromkeys(("Pa", "hPa", "psf", "lbf/ft2"), "pressure"),
+    **dict.fromkeys(("s", "ms", "min"), "time"),
+    **dict.fromkeys(("1", "-", "", "norm", "%", "fraction"), "dimensionless ratio"),
+}
+
+#: The lab's SI unit of each dimension.
+SI_UNITS: dict[str, str] = {
+    "angle": "rad", "angular rate": "rad/s", "angular acceleration": "rad/s^2", "length": "m",
+    "speed": "m/s", "acceleration": "m/s^2", "force": "N", "mass": "kg", "density": "kg/m^3",
+    "pressure": "Pa", "time": "s", "dimensionless ratio": "1",
+}
+
+
+def si_unit(unit: str) -> str:
+    """The SI unit that :func:`unit_factor` converts ``unit`` to (``"kt"`` -> ``"m/s"``).
+
+    Raises
+    ------
+    ValueError
+        For a unit the lab does not know.
+    """
+    u = unit.strip()
+    if u not in UNIT_DIMENSIONS:
+        unit_factor(u)  # raises with the list of known units
+    return SI_UNITS[UNIT_DIMENSIONS[u]]
 
 
 def unit_factor(unit: str) -> float:

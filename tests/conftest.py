@@ -1,5 +1,4 @@
 """Shared fixtures: real JSBSim aircraft, trimmed at reference conditions (flights kept short)."""
-import math
 
 import pytest
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lab.errors import LinearModelError, ModelFileError
-from lab.linear import (from_matrices, lateral_from_dimensionless, longitudinal_from_dimensional,
+from lab.linear import (from_matrices, longitudinal_from_dimensional,
                         longitudinal_from_dimensionless, model_from_dict, read_model_file,
                         write_model_file)
 from lab.linear.book import book_dir
@@ -120,3 +120,14 @@ def test_augment_table_in_model_file(tmp_path):
     m = model_from_dict(doc)
     assert m.states == ("u", "alpha", "q", "theta", "h")
     assert m.outputs[-2:] == ("gamma", "a_z")
+
+
+def test_to_si_labels_match_the_conversion():
+    """Regression: to_si() scaled a 'kt' state to m/s but kept the label 'kt' ('ft/min' became 'm/min')."""
+    from lab.linear import from_matrices
+    m = from_matrices([[-0.5, 0.0], [0.0, -1.0]], [[1.0], [0.0]], states=["V", "hdot"], inputs=["eta"],
+                      state_units=["kt", "ft/min"], input_units=["rad"], length_unit="ft")
+    si = m.to_si()
+    assert si.state_units == ("m/s", "m/s")
+    # a state scaled by k has its input column scaled by k too: B[0] = 1 kt/s/rad = 0.5144 m/s/s/rad
+    assert si.B[0, 0] == pytest.approx(1852.0 / 3600.0)

@@ -34,7 +34,6 @@ from typing import Sequence
 import numpy as np
 
 from lab.linear import augment as aug
-from lab.linear.model import LinearModel, from_matrices
 from lab.linear.modelfile import model_from_dict, parse_flight_condition
 from lab.linear.modes import analyse
 from lab.linear.responses import closed_form_step, step
@@ -283,7 +282,6 @@ def _tf_rows(c: _Collector, ex, label, tf, gain, zeros_real=(), quads=(), *, pri
 
 
 def _f104(c: _Collector, doc: dict, figures: list[BookFigure], notes: list[str]):
-    ex = "F-104 (Ex 5.2-5.8)"
     e = doc["expected"]
     m_der = model_from_dict(doc, source="dimensional")
     m_con = model_from_dict(doc, source="concise")

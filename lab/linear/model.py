@@ -28,7 +28,7 @@ import control
 import numpy as np
 
 from lab.errors import LinearModelError
-from lab.units import unit_factor
+from lab.units import UNIT_DIMENSIONS, si_unit, unit_factor
 
 __all__ = [
     "LinearModel",
@@ -245,27 +245,27 @@ class LinearModel:
 _LENGTHY = {"V0", "U_e", "W_e", "g", "x_p"}
 
 
-def _si_factor(unit: str) -> float:
-    """SI factor of a simple unit or a ratio such as ``ft/s/rad`` (rad is 1)."""
+def _split_unit(unit: str) -> tuple[str, str]:
+    """A known unit and the SI remainder of a compound unit: ``"ft/s/rad"`` -> (``"ft"``, ``"/s/rad"``)."""
     unit = unit.strip()
-    try:
-        return unit_factor(unit)
-    except ValueError:
-        pass
-    # compound like "ft/s^2" handled above; fall back to the leading base unit
-    head = unit.split("/")[0]
-    try:
-        base = unit_factor(head)
-    except ValueError:
-        raise LinearModelError(f"cannot convert unit {unit!r} to SI") from None
-    return base
+    if unit in UNIT_DIMENSIONS:
+        return unit, ""
+    head, sep, rest = unit.partition("/")
+    if head.strip() in UNIT_DIMENSIONS:
+        return head.strip(), sep + rest
+    raise LinearModelError(f"cannot convert unit {unit!r} to SI: its leading unit is not one of "
+                           f"{', '.join(sorted(u for u in UNIT_DIMENSIONS if u))}")
+
+
+def _si_factor(unit: str) -> float:
+    """SI factor of a simple unit or of a ratio such as ``ft/s/rad`` (whose remainder is SI)."""
+    return unit_factor(_split_unit(unit)[0])
 
 
 def _si_unit(unit: str) -> str:
-    out = unit
-    for a, b in (("ft", "m"), ("deg", "rad"), ("slug", "kg"), ("lbf", "N")):
-        out = out.replace(a, b)
-    return out
+    """The SI unit :func:`_si_factor` converts to (``"kt"`` -> ``"m/s"``, ``"ft/s/rad"`` -> ``"m/s/rad"``)."""
+    head, rest = _split_unit(unit)
+    return si_unit(head) + rest
 
 
 # ------------------------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -233,7 +233,6 @@ def _units(roots):
 def _decoupled_extra_roots(A, states, core, idx_pool, lam):
     """Roots of states outside ``core`` whose row or column is decoupled: λ = A[e, e]."""
     found = []
-    n = A.shape[0]
     scale = max(1.0, float(np.max(np.abs(A))))
     for e, s in enumerate(states):
         if s.lower() in core:

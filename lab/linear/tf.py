@@ -25,7 +25,6 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg
 
-from lab.errors import LinearModelError
 
 __all__ = [
     "FactoredTF",
