@@ -490,16 +490,20 @@ class FlightRecord:
         if side_path.is_file():
             try:
                 sidecar = json.loads(side_path.read_text(encoding="utf-8"))
-            except json.JSONDecodeError as exc:
+            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
                 raise RecordError(f"the sidecar {side_path} is not valid JSON: {exc}") from None
-            version = sidecar.get("format_version")
-            if sidecar.get("format") != "flightlab-record" or not isinstance(version, int):
+            version = sidecar.get("format_version") if isinstance(sidecar, dict) else None
+            if (not isinstance(sidecar, dict) or sidecar.get("format") != "flightlab-record"
+                    or not isinstance(version, int) or not isinstance(sidecar.get("meta"), dict)):
                 raise RecordError(f"{side_path} is not a flightlab record sidecar")
             if version > RECORD_FORMAT_VERSION:
                 raise RecordError(f"{side_path} has record format version {version}; this lab reads up to "
                                   f"{RECORD_FORMAT_VERSION}: update flightlab")
         if fmt == "csv":
-            frame = pd.read_csv(path)
+            try:
+                frame = pd.read_csv(path)
+            except pd.errors.EmptyDataError:
+                raise RecordError(f"{path} is empty: a record needs a header row with t_s and channels") from None
             if "t_s" not in frame.columns:
                 raise RecordError(f"{path} has no t_s column (its columns: {', '.join(map(str, frame.columns))}); "
                                   "for data from elsewhere use read_foreign with a column map (docs/column-map.md)")
@@ -711,7 +715,7 @@ class ColumnMap:
             rate = _positive_float(rate, "[time] sample_rate_hz", where)
             if "unit" in time:
                 raise ColumnMapError(f"[time] unit goes with a time column, not with sample_rate_hz{where}")
-        start_s = float(time.get("start_s", 0.0))
+        start_s = _finite_float(time.get("start_s", 0.0), "[time] start_s", where)
 
         mapped: dict[str, ChannelMapping] = {}
         for name, spec in channels.items():
@@ -727,10 +731,10 @@ class ColumnMap:
                 raise ColumnMapError(f"[channels] {name} has no column (the source's column name){where}")
             unit = str(spec.get("unit", CHANNELS[name][0]))
             _factor_to_si(name, unit, where)
-            scale = float(spec.get("scale", 1.0))
-            if scale == 0.0 or not math.isfinite(scale):
+            scale = _finite_float(spec.get("scale", 1.0), f"[channels] {name} scale", where)
+            if scale == 0.0:
                 raise ColumnMapError(f"[channels] {name}: scale must be finite and non-zero, got {scale}{where}")
-            offset = float(spec.get("offset", 0.0))
+            offset = _finite_float(spec.get("offset", 0.0), f"[channels] {name} offset", where)
             ch_rate = spec.get("sample_rate_hz")
             if ch_rate is not None:
                 ch_rate = _positive_float(ch_rate, f"[channels] {name} sample_rate_hz", where)
@@ -758,12 +762,19 @@ def _check_keys(table: Mapping, valid: Iterable[str], what: str, where: str) -> 
             raise ColumnMapError(f"unknown {what} {key!r}{where}; valid: {', '.join(valid)}")
 
 
-def _positive_float(value, what: str, where: str) -> float:
+def _finite_float(value, what: str, where: str) -> float:
     try:
         out = float(value)
     except (TypeError, ValueError):
         raise ColumnMapError(f"{what} must be a number, got {value!r}{where}") from None
-    if not (math.isfinite(out) and out > 0):
+    if not math.isfinite(out):
+        raise ColumnMapError(f"{what} must be finite, got {value!r}{where}")
+    return out
+
+
+def _positive_float(value, what: str, where: str) -> float:
+    out = _finite_float(value, what, where)
+    if not out > 0:
         raise ColumnMapError(f"{what} must be > 0, got {value!r}{where}")
     return out
 

@@ -500,8 +500,14 @@ class Multisine(_Primitive):
         set_("amplitude", _finite("amplitude", self.amplitude))
         set_("duration_s", _positive("duration_s", self.duration_s))
         set_("start_s", _finite("start_s", self.start_s))
-        set_("seed", int(self.seed))
-        freqs = np.atleast_1d(np.asarray(self.frequencies_hz, dtype=float))
+        try:
+            set_("seed", int(self.seed))
+        except (TypeError, ValueError):
+            raise SignalError(f"seed must be an integer, got {self.seed!r}") from None
+        try:
+            freqs = np.atleast_1d(np.asarray(self.frequencies_hz, dtype=float))
+        except (TypeError, ValueError):
+            raise SignalError(f"frequencies_hz must be a list of numbers [Hz], got {self.frequencies_hz!r}") from None
         if freqs.ndim != 1 or freqs.size == 0:
             raise SignalError("frequencies_hz must be a non-empty list of frequencies [Hz]")
         if not np.all(np.isfinite(freqs)) or np.any(freqs <= 0):
@@ -737,6 +743,8 @@ class ScaledSignal(Signal):
     signal_kind: ClassVar[str] = "scaled"
 
     def __post_init__(self):
+        if not isinstance(self.signal, Signal):
+            raise SignalError(f"a scaled signal scales a Signal, got {type(self.signal).__name__}")
         object.__setattr__(self, "gain", _finite("gain", self.gain))
         if isinstance(self.signal, ScaledSignal):      # flatten k1 * (k2 * s)
             object.__setattr__(self, "gain", self.gain * self.signal.gain)
@@ -812,8 +820,8 @@ class SumSignal(Signal):
 
     @classmethod
     def _from_args(cls, args):
-        if set(args) != {"terms"}:
-            raise SignalError(f"a 'sum' signal takes exactly terms, got {sorted(args)}")
+        if set(args) != {"terms"} or not isinstance(args["terms"], (list, tuple)):
+            raise SignalError(f"a 'sum' signal takes exactly terms, a list of signal descriptions; got {args!r}")
         return cls(tuple(signal_from_dict(d) for d in args["terms"]))
 
 

@@ -131,3 +131,20 @@ def test_to_si_labels_match_the_conversion():
     assert si.state_units == ("m/s", "m/s")
     # a state scaled by k has its input column scaled by k too: B[0] = 1 kt/s/rad = 0.5144 m/s/s/rad
     assert si.B[0, 0] == pytest.approx(1852.0 / 3600.0)
+
+
+def test_malformed_model_files_give_model_file_errors(tmp_path):
+    from lab.errors import ModelFileError
+    from lab.linear.modelfile import read_model_file
+    cases = {
+        "ragged": 'axes = "longitudinal"\n[concise]\nstates = ["u", "w"]\ninputs = ["eta"]\nA = [[1, 2], [3]]\nB = [[0], [1]]\n',
+        "text": 'axes = "longitudinal"\n[concise]\nstates = ["u", "w"]\ninputs = ["eta"]\nA = [[1, "a"], [3, 4]]\nB = [[0], [1]]\n',
+        "string states": 'axes = "longitudinal"\n[concise]\nstates = "uw"\ninputs = ["eta"]\nA = [[1, 2], [3, 4]]\nB = [[0], [1]]\n',
+    }
+    for label, text in cases.items():
+        p = tmp_path / f"{label.replace(' ', '_')}.toml"
+        p.write_text(text)
+        with pytest.raises(ModelFileError):
+            read_model_file(p)
+    with pytest.raises(ModelFileError, match="cannot read"):
+        read_model_file(tmp_path)  # a directory

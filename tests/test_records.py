@@ -361,3 +361,23 @@ def test_unmapped_units_default_to_si(tmp_path):
     p.write_text("time,alpha,mach\n0,0.1,0.3\n1,0.2,0.31\n")
     rec = read_foreign(p, {"time": {"column": "time"}, "channels": {"alpha_rad": "alpha", "mach": {"column": "mach"}}})
     assert rec["alpha_rad"].tolist() == [0.1, 0.2] and rec["mach"].tolist() == [0.3, 0.31]
+
+
+def test_bad_column_map_numbers_and_bad_files_give_typed_errors(tmp_path):
+    """User-written TOML and files from elsewhere: one typed error each, never a bare traceback."""
+    base = {"time": {"column": "T", "unit": "s"}, "channels": {"q_rad_s": {"column": "Q", "unit": "deg/s"}}}
+    for key, bad in (("scale", "minus one"), ("offset", "x"), ("scale", float("nan"))):
+        d = {"time": dict(base["time"]), "channels": {"q_rad_s": {**base["channels"]["q_rad_s"], key: bad}}}
+        with pytest.raises(ColumnMapError, match=f"q_rad_s {key}"):
+            ColumnMap.from_dict(d)
+    with pytest.raises(ColumnMapError, match="start_s"):
+        ColumnMap.from_dict({"time": {"sample_rate_hz": 10, "start_s": "soon"}, "channels": base["channels"]})
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    with pytest.raises(RecordError, match="empty"):
+        FlightRecord.load(empty)
+    rec = FlightRecord.from_arrays([0.0, 0.1], q_rad_s=[0.0, 0.1])
+    p = rec.save(tmp_path / "r.csv")
+    FlightRecord.sidecar_path(p).write_text("[1, 2]")
+    with pytest.raises(RecordError, match="not a flightlab record sidecar"):
+        FlightRecord.load(p)

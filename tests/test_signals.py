@@ -277,3 +277,15 @@ def test_parse_errors(spec, message):
 def test_channels_vocabulary():
     assert INPUT_CHANNELS == ("elevator", "aileron", "rudder", "throttle", "tab")
     assert all(isinstance(parse_input_spec(f"step:{c}:amplitude=0.1")[1], Signal) for c in INPUT_CHANNELS)
+
+
+def test_malformed_signal_arguments_give_signal_errors():
+    from lab.signals import Multisine, ScaledSignal, signal_from_dict
+    with pytest.raises(SignalError, match="frequencies_hz"):
+        Multisine(1.0, ["a"], 10.0)
+    with pytest.raises(SignalError, match="seed"):
+        Multisine(1.0, [0.1], 10.0, seed="x")
+    with pytest.raises(SignalError, match="terms"):
+        signal_from_dict({"kind": "sum", "terms": 5})
+    with pytest.raises(SignalError, match="scales a Signal"):
+        ScaledSignal(3, 2.0)

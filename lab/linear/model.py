@@ -270,7 +270,10 @@ def _si_unit(unit: str) -> str:
 
 # ------------------------------------------------------------------------------------------------
 def _check_matrix(name, M, shape=None):
-    M = np.atleast_2d(np.asarray(M, dtype=float))
+    try:
+        M = np.atleast_2d(np.asarray(M, dtype=float))
+    except (TypeError, ValueError):
+        raise LinearModelError(f"{name} must be a rectangular table of numbers, got {M!r}") from None
     if shape is not None and M.shape != shape:
         raise LinearModelError(f"{name} has shape {M.shape}; expected {shape}")
     if not np.all(np.isfinite(M)):

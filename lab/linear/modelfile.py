@@ -122,6 +122,10 @@ def model_from_dict(doc: dict, *, source: str | None = None, name: str | None = 
             for k in ("states", "inputs", "A", "B"):
                 if k not in c:
                     raise ModelFileError(f"[concise] needs {k}")
+            for k in ("states", "inputs"):
+                if not (isinstance(c[k], list) and all(isinstance(n, str) for n in c[k])):
+                    raise ModelFileError(f"[concise] {k} must be a list of names, e.g. [\"u\", \"w\", \"q\", \"theta\"]; "
+                                         f"got {c[k]!r}")
             fcm = {}
             if "V0" in fc:
                 fcm = dict(V0=fc["V0"], U_e=fc["V0"] * math.cos(fc["alpha_e"]),
@@ -189,13 +193,24 @@ def _apply_augment(model, aug: dict):
         if aug.get("normal_acceleration"):
             model = _aug.with_normal_acceleration(model)
         if "pilot_station" in aug:
-            model = _aug.with_normal_acceleration(model, float(aug["pilot_station"]))
+            model = _aug.with_normal_acceleration(model, _number(aug["pilot_station"], "[augment] pilot_station"))
         if "engine_lag_s" in aug:
-            model = _aug.with_engine_lag(model, float(aug["engine_lag_s"]),
-                                         float(aug.get("engine_gain", 1.0)))
+            model = _aug.with_engine_lag(model, _number(aug["engine_lag_s"], "[augment] engine_lag_s"),
+                                         _number(aug.get("engine_gain", 1.0), "[augment] engine_gain"))
     except LinearModelError as e:
         raise ModelFileError(f"[augment]: {e}") from e
     return model
+
+
+def _number(value, what: str) -> float:
+    """A finite number from a model file, or a ModelFileError naming the key."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ModelFileError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(out):
+        raise ModelFileError(f"{what} must be finite, got {value!r}")
+    return out
 
 
 def read_model_file(path, *, source: str | None = None):
@@ -213,6 +228,8 @@ def read_model_file(path, *, source: str | None = None):
             doc = tomllib.load(fh)
     except FileNotFoundError:
         raise ModelFileError(f"no model file {str(p)!r}") from None
+    except OSError as e:
+        raise ModelFileError(f"cannot read model file {str(p)!r}: {e.strerror or e}") from None
     except tomllib.TOMLDecodeError as e:
         raise ModelFileError(f"{p}: not valid TOML ({e})") from None
     try:
