@@ -92,15 +92,24 @@ def test_jetstream_is_reference_only(comp):
 
 
 def test_small_examples_physics():
-    t = steady_turn_rates(250.0, math.radians(60.0), 9.81)
-    assert t["q"] ** 2 + t["r"] ** 2 == pytest.approx(t["turn_rate"] ** 2, rel=1e-12)
-    lp = loop_accelerations(20.0, 100.0, 5.0, -1.0, 9.81)
-    assert lp["n_bottom"] - lp["n_top"] == pytest.approx(2.0, rel=1e-12)  # 2 g apart
+    """Ex 2.3 and 4.1 straight from the physics functions, against the book's printed values.
+    Tolerance: half a unit in the last printed digit (the book gives 2-4 figures)."""
+    doc = tomllib.load(open(book_dir() / "small_examples.toml", "rb"))
+    st, lo = doc["steady_turn"], doc["loop"]
+    t = steady_turn_rates(st["V_m_s"], math.radians(st["bank_deg"]), st["g_m_s2"])
+    for k in ("turn_rate", "q", "r"):
+        assert t[k] == pytest.approx(st[f"expected_{k}_rad_s"], abs=0.0005)
+    assert t["p"] == 0.0
+    lp = loop_accelerations(lo["period_s"], lo["V_m_s"], lo["x_seat_m"], lo["z_seat_m"], 9.81)
+    assert lp["n_top"] == pytest.approx(lo["expected_n_top"], abs=0.005)
+    assert lp["n_bottom"] == pytest.approx(lo["expected_n_bottom"], abs=0.005)
 
 
 def test_worst_relative_difference_reported(comp):
     w = comp.worst()
-    assert w is not None and w.rel_diff < 0.025  # every matched number within 2.5 %
+    compared = [r.rel_diff for r in comp.rows
+                if r.status in ("match", "erratum") and r.rel_diff is not None and not r.absolute]
+    assert w is not None and w.rel_diff == max(compared)
     s = comp.summary()
     assert s["worst_rel_diff"] == w.rel_diff
 

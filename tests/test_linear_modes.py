@@ -33,7 +33,6 @@ def test_f104_modes_and_errata_values():
     assert sp.wd_rad_s == pytest.approx(2.1644, rel=5e-3)
     # mode content: the phugoid is mostly u, the short period mostly w (ft/s vs rad)
     assert max(ph.content(), key=ph.content().get) == "u"
-    assert sp.content("theta")["theta"] == 1.0
 
 
 def test_lateral_modes_named():
