@@ -120,9 +120,8 @@ class JSBSimLinearisation:
                 lam = m.eigenvalue
                 near = full_eigs[np.argmin(np.abs(full_eigs - lam))]
                 rows.append(dict(model=label, mode=m.name, decoupled=[lam.real, lam.imag],
-                                 full=[near.real, abs(near.imag)],
-                                 rel_diff=float(abs(near - lam) / max(abs(lam), 1e-12))
-                                 if abs(near.imag) >= 0 else None))
+                                 full=[near.real, near.imag],
+                                 rel_diff=float(abs(near - lam) / max(abs(lam), 1e-12))))
         return rows
 
 

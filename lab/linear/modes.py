@@ -349,7 +349,7 @@ def modal_analysis(A, states: Sequence[str] | None = None, *, axes: str | None =
         ``"longitudinal"``, ``"lateral"`` or ``"coupled"``; inferred from the state names.
     velocity_scale : float, optional
         V₀ [model length/s] used to compare velocity components with angles when splitting a
-        coupled model; default: the largest |A| entry coupling a velocity to an angle, or 1.
+        coupled model; default 1 (give V₀ for a model whose velocities are not already scaled).
 
     Returns
     -------
@@ -381,9 +381,7 @@ def modal_analysis(A, states: Sequence[str] | None = None, *, axes: str | None =
         g = "lon" if axes == "longitudinal" else "lat"
         names = _classify(lam, units, g, list(states), A, list(states))
     elif axes == "coupled":
-        V = velocity_scale
-        if V is None:
-            V = 1.0
+        V = 1.0 if velocity_scale is None else velocity_scale
         w = np.array([1.0 / V if s.lower() in _VELOCITY else
                       (1.0 / V if s.lower() in ("h", "alt") else 1.0) for s in states])
         lon_units, lat_units, nav_units = [], [], []
