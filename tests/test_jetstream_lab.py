@@ -20,6 +20,10 @@ def test_lab_toml_mirrors_design_toml():
     flat = {k: v for sec in design.values() if isinstance(sec, dict) for k, v in sec.items()}
     assert lab["reference"]["x_lemac_m"] == pytest.approx(flat["x_lemac_m"]["value"])
     assert lab["mass_balance"]["max_mass_kg"] == pytest.approx(flat["mtow_kg"]["value"])
+    ctl = lab["controls"]
+    assert ctl["elevator_area_m2"] == pytest.approx(design["elevator"]["area_m2"]["value"])
+    assert ctl["elevator_chord_m"] == pytest.approx(design["elevator"]["chord_m"]["value"])
+    assert ctl["gearing_rad_m"] == pytest.approx(design["elevator"]["gearing_rad_m"]["value"])
 
 
 def test_weight_beyond_mtow_is_refused():
