@@ -63,3 +63,22 @@ def test_jetstream_steady_for_30s(jet, elevator):
     assert np.degrees(np.max(np.abs(gam - gam[0]))) < 0.2
     if elevator == "free":
         assert np.max(np.abs(rec["stick_force_N"])) < 1.0
+
+
+def test_cli_lists_jetstream_first_and_trims_it_hands_off():
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "aircraft", "--json"], capture_output=True, text=True,
+                         timeout=120)
+    rows = json.loads(out.stdout)
+    assert rows[0]["name"] == "jetstream" and rows[0]["description"]
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "trim", "--aircraft", "jetstream", "--cg-h", "0.25",
+                          "--altitude-ft", "10000", "--speed-kcas", "160", "--json"], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    for k in ("tab_rad", "stick_force_N", "elevator_rad", "CL", "rho_kg_m3", "V_tas_m_s", "cg_h", "weight_N",
+              "hinge_moment_coefficient"):
+        assert d[k] is not None, k
+    assert abs(d["stick_force_N"]) < 1.0  # hands off by default
