@@ -273,6 +273,7 @@ class Aircraft:
         self._xml = _parse_xml(info.xml_path)
         self.engine_types = [_engine_type(self._root, info.xml_path.parent, e["file"]) for e in self._xml["engines"]]
         self._loading: dict[str, float | None] = {"weight_kg": None, "cg_h": None}
+        self._settings: dict[str, float] = {}
         self.fdm = None
         self._build()
         self.geometry = self._read_geometry()
@@ -303,9 +304,19 @@ class Aircraft:
             self.fdm[prop] = value
         self.fdm.run_ic()
 
+    def configure(self, **settings: float) -> None:
+        """Set model switches by property name (``configure(**{"aero/power-effects-on": 0})``);
+        kept across :meth:`reload`. Unknown properties are refused (JSBSim would create them)."""
+        for prop, value in settings.items():
+            self.node(prop)  # raises KeyError for an unknown property
+            self.fdm[prop] = float(value)
+            self._settings[prop] = float(value)
+
     def reload(self) -> None:
-        """Rebuild the simulator (fresh ``FGFDMExec``) and re-apply the current loading."""
+        """Rebuild the simulator (fresh ``FGFDMExec``) and re-apply the settings and the loading."""
         self._build()
+        for prop, value in self._settings.items():
+            self.fdm[prop] = value
         wt, h = self._loading["weight_kg"], self._loading["cg_h"]
         if wt is not None or h is not None:
             self.set_loading(weight_kg=wt, cg_h=h)

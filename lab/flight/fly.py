@@ -171,7 +171,8 @@ def _convert(ac: Aircraft, raw: dict, sm) -> dict:
 def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterable[tuple[str, Signal]] = (),
         duration_s: float = 10.0, *, rate_hz: float | None = None, holds: Sequence = (),
         channels: str = "all", turbulence: Turbulence | None = None, measurement=None, seed: int = 0,
-        freeze_fuel: bool = False, progress: Callable[[float], None] | None = None) -> FlightRecord:
+        freeze_fuel: bool = False, initial_properties: dict | None = None,
+        progress: Callable[[float], None] | None = None) -> FlightRecord:
     """Fly ``inputs`` from the trim the aircraft is in and return the record.
 
     Parameters
@@ -197,6 +198,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
         Seeds turbulence (and is recorded).
     freeze_fuel : bool
         Hold the weight constant (no fuel burn).
+    initial_properties : dict, optional
+        JSBSim properties written just before the first step (e.g. a control-circuit friction
+        state: where in its band the stick force starts).
     progress : callable(fraction), optional
         Called about 50 times during the flight.
 
@@ -278,6 +282,8 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     call = operator.call
     record_row(map(call, getters))
 
+    for prop, value in (initial_properties or {}).items():
+        ac.node(prop).set_double_value(float(value))
     mass_node = ac.node(_MASS_PROPERTY).get_double_value
     mass_t, mass_v = [0.0], [mass_node()]
 

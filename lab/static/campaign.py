@@ -177,10 +177,8 @@ def _aircraft_for(plan: StaticPlan, cg_h: float) -> Aircraft:
     if plan.power_effects is not None:
         if not ac.has("aero/power-effects-on"):
             raise FlightConditionError(f"{plan.aircraft} has no power-effects switch (aero/power-effects-on)")
-        ac.fdm["aero/power-effects-on"] = 1.0 if plan.power_effects else 0.0
-    if ac.has("fcs/stick-friction-band-N"):
-        ac.fdm["fcs/stick-friction-band-N"] = plan.friction_band_N
-    elif plan.friction_band_N:
+        ac.configure(**{"aero/power-effects-on": 1.0 if plan.power_effects else 0.0})
+    if plan.friction_band_N and not ac.has("fcs/stick-friction-band-N"):
         raise FlightConditionError(f"{plan.aircraft} models no control-circuit friction")
     return ac
 
@@ -209,8 +207,16 @@ def _test_point(job: _Job) -> dict:
     seed = plan.seed + job.index
     meas = MeasurementModel.preset(plan.noise, seed=seed) if plan.noise != "none" else None
     turb = None if plan.turbulence == "none" else Turbulence(severity={"light": 1, "moderate": 3}[plan.turbulence])
+    initial = None
+    if plan.friction_band_N:
+        # The trim solves the aerodynamic balance without friction; then the band is engaged and the
+        # recorded force starts where the approach left it: anywhere within the band (seeded), which
+        # is the scatter of Cook's Example 3.3.
+        ac.configure(**{"fcs/stick-friction-band-N": plan.friction_band_N})
+        side = np.random.default_rng(seed).uniform(-1.0, 1.0)
+        initial = {"fcs/stick-force-N": ac.fdm["fcs/stick-force-aero-N"] + 0.5 * side * plan.friction_band_N}
     rec = fly(ac, tr, [], plan.settle_s + plan.average_s, rate_hz=plan.rate_hz, measurement=meas,
-              turbulence=turb, seed=seed, freeze_fuel=True)
+              turbulence=turb, seed=seed, freeze_fuel=True, initial_properties=initial)
     seg = rec.segment(plan.settle_s, rec.duration_s + 1e-9)
     row = {"series": f"h={job.cg_h:.3f}", "cg_h": tr.cg_h, "weight_N": tr.weight_N,
            "speed_cas_m_s_target": job.speed_cas_m_s, "CL_trim": tr.CL, "index": job.index,

@@ -1,0 +1,626 @@
+"""Stabilised test points of the static-stability flight tests: the point table, its geometry and loading.
+
+A static test (M. V. Cook, *Flight Dynamics Principles*, §3.3, Examples 3.2 and 3.3) gives one row
+per stabilised point: the cg position and weight, air density and speed (so ``C_L`` follows), the
+elevator angle to trim and, for the controls-free test, the stick force. This module holds
+
+* the canonical point-table columns (:data:`POINT_COLUMNS`), SI and radians, signs as
+  :mod:`lab.records` (elevator trailing edge down positive, stick force pull positive);
+* :class:`StaticGeometry`: the reference areas and chords the reduction needs, from a small TOML file;
+* :class:`LoadingSheet`: cg and weight per point from the fuel used, for logs that record fuel
+  rather than cg;
+* :func:`read_points`: a CSV in the canonical columns, or a foreign CSV through a column map
+  (the ``lab.records`` format, ``docs/column-map.md``) with its unit conversion;
+* :func:`prepare_points`: the checks and defaults every reduction applies to a table, however made.
+
+No simulator here: the same table comes from :mod:`lab.static.campaign` or from real flight-test
+data. The format is described in ``docs/static-data-format.md``.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from lab.errors import (
+    ColumnMapError,
+    InsufficientDataError,
+    MissingChannelsError,
+    ModelFileError,
+    WeightOutOfRangeError,
+)
+from lab.records import CHANNELS, ChannelMapping, ColumnMap
+from lab.records import (
+    _column as _records_column,  # the records reader's column checks ...
+)
+from lab.records import (
+    _read_table as _records_read_table,  # ... and its CSV/Parquet reader ([source] options)
+)
+from lab.units import G0_M_S2
+
+__all__ = [
+    "RHO0_KG_M3", "POINT_COLUMNS", "REQUIRED_COLUMNS", "StaticGeometry", "LoadingSheet", "read_points",
+    "prepare_points", "require_columns", "dynamic_pressure_Pa", "point_column_map",
+]
+
+#: Sea-level ISA density rho_0 [kg/m^3], the reference of equivalent airspeed (V_E = V sqrt(rho/rho_0)).
+RHO0_KG_M3 = 1.225
+
+#: The canonical point-table columns: name -> (SI unit, description). ``<name>_std`` of any numeric
+#: one is its within-point standard deviation from the averaging (same unit).
+POINT_COLUMNS: dict[str, tuple[str, str]] = {
+    "series": ("text", "label of a cg configuration (default: 'h=' + cg_h rounded to 3 decimals)"),
+    "cg_h": ("1", "cg position h as a fraction of the mean aerodynamic chord from its leading edge"),
+    "weight_N": ("N", "aircraft weight m g0 (or give mass_kg, or fuel_used_kg with a loading sheet)"),
+    "mass_kg": ("kg", "aircraft mass; weight_N = mass_kg * g0 when weight_N is absent"),
+    "fuel_used_kg": ("kg", "fuel used since the loading sheet's state; with a LoadingSheet gives mass and cg_h"),
+    "rho_kg_m3": ("kg/m3", "air density (with V_tas_m_s)"),
+    "V_tas_m_s": ("m/s", "true airspeed (with rho_kg_m3)"),
+    "V_eas_m_s": ("m/s", "equivalent airspeed (alternative to rho and V_tas: 1/2 rho V^2 = 1/2 rho_0 V_E^2)"),
+    "nz": ("g", "normal load factor, positive up (default 1: straight level flight)"),
+    "elevator_rad": ("rad", "elevator angle to trim eta, positive trailing edge down"),
+    "stick_force_N": ("N", "elevator stick force F_eta (3.32), positive pull"),
+    "tab_rad": ("rad", "elevator trim-tab angle beta_eta, positive trailing edge down"),
+    "tab_variant": ("bool", "True for points re-trimmed with the tab to zero stick force (tab-angle-to-trim test)"),
+    "throttle": ("1", "throttle lever position, 0 idle .. 1 full (held within a series)"),
+    "h_m": ("m", "altitude (carried, not used by the reduction)"),
+}
+
+#: Columns every point table needs (plus a speed: rho_kg_m3 and V_tas_m_s, or V_eas_m_s).
+REQUIRED_COLUMNS: tuple[str, ...] = ("cg_h", "weight_N", "elevator_rad")
+
+#: Point-table columns that are not in the records glossary, and the glossary channel whose unit
+#: checks and conversion they share when read through a column map.
+_EXTRA_AS_CHANNEL = {"fuel_used_kg": "mass_kg"}
+
+
+# ------------------------------------------------------------------------------------------------
+# geometry and loading
+
+def _load_toml(path: str | os.PathLike, what: str) -> tuple[dict, Path]:
+    p = Path(path)
+    try:
+        with open(p, "rb") as fh:
+            return tomllib.load(fh), p
+    except FileNotFoundError:
+        raise ModelFileError(f"no {what} file at {p}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(f"{what} file {p} is not valid TOML: {exc}") from None
+
+
+def _positive(value, name: str, where: str) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ModelFileError(f"{name} must be a number, got {value!r}{where}") from None
+    if not (math.isfinite(out) and out > 0):
+        raise ModelFileError(f"{name} must be a finite positive number, got {value!r}{where}")
+    return out
+
+
+@dataclass(frozen=True)
+class StaticGeometry:
+    """Reference geometry for reducing static tests [SI].
+
+    Parameters
+    ----------
+    S_m2 : float
+        Wing reference area S [m^2].
+    cbar_m : float
+        Mean aerodynamic chord c̄ [m] (the chord ``cg_h`` is a fraction of).
+    S_e_m2 : float, optional
+        Elevator area aft of the hinge line S_η [m^2] (controls-free reduction only).
+    cbar_e_m : float, optional
+        Elevator mean chord aft of the hinge line c̄_η [m] (controls-free reduction only).
+    gearing_rad_m : float, optional
+        Elevator gearing g_η = dη/ds [rad/m] (controls-free reduction only), so that the stick
+        force is F_η = g_η H (Cook eq 3.32).
+    name : str, optional
+        The aircraft.
+    h_reference : str, optional
+        How h is measured (e.g. ``"h = (x_cg - x_LEMAC) / cbar"``), carried for reports.
+
+    Raises
+    ------
+    lab.errors.ModelFileError
+        For a value that is not a finite positive number.
+    """
+
+    S_m2: float
+    cbar_m: float
+    S_e_m2: float | None = None
+    cbar_e_m: float | None = None
+    gearing_rad_m: float | None = None
+    name: str | None = None
+    h_reference: str | None = None
+
+    _REQUIRED = ("S_m2", "cbar_m")
+    _FREE = ("S_e_m2", "cbar_e_m", "gearing_rad_m")
+
+    def __post_init__(self):
+        for k in self._REQUIRED:
+            object.__setattr__(self, k, _positive(getattr(self, k), k, " in StaticGeometry"))
+        for k in self._FREE:
+            if getattr(self, k) is not None:
+                object.__setattr__(self, k, _positive(getattr(self, k), k, " in StaticGeometry"))
+
+    @property
+    def has_elevator(self) -> bool:
+        """Whether the elevator geometry for the controls-free reduction is given."""
+        return all(getattr(self, k) is not None for k in self._FREE)
+
+    def require_elevator(self) -> None:
+        """Check that the controls-free geometry is given.
+
+        Raises
+        ------
+        lab.errors.InsufficientDataError
+            Naming the missing keys.
+        """
+        missing = [k for k in self._FREE if getattr(self, k) is None]
+        if missing:
+            raise InsufficientDataError(
+                f"the controls-free reduction (C_H = F / (g_eta 1/2 rho V^2 S_e cbar_e), Cook eq 3.32) needs the "
+                f"elevator geometry {', '.join(self._FREE)}; the geometry{' of ' + self.name if self.name else ''} "
+                f"lacks {', '.join(missing)}. Add them to the geometry TOML (see docs/static-data-format.md)")
+
+    @classmethod
+    def from_dict(cls, data: Mapping, origin: str | None = None) -> StaticGeometry:
+        """Geometry from a dict with the TOML layout (top-level keys, or a ``[geometry]`` table).
+
+        Raises
+        ------
+        lab.errors.ModelFileError
+            For a missing required key (listing what is needed), an unknown key, or a bad value.
+        """
+        where = f" in {origin}" if origin else ""
+        if not isinstance(data, Mapping):
+            raise ModelFileError(f"a geometry is a table of keys, got {type(data).__name__}{where}")
+        d = dict(data.get("geometry", data))
+        d.pop("source", None)                                  # provenance note, free text
+        valid = [f.name for f in fields(cls)]
+        unknown = [k for k in d if k not in valid]
+        if unknown:
+            raise ModelFileError(f"unknown geometry key(s) {', '.join(map(repr, unknown))}{where}; valid keys: "
+                                 f"{', '.join(valid)}, source (values SI, units in the key names)")
+        missing = [k for k in cls._REQUIRED if k not in d]
+        if missing:
+            raise ModelFileError(
+                f"the geometry{where} lacks {', '.join(missing)}; needed: S_m2 (wing area [m^2]) and cbar_m (mean "
+                "aerodynamic chord [m]), and for the controls-free test S_e_m2, cbar_e_m (elevator area and mean "
+                "chord aft of the hinge [m^2, m]) and gearing_rad_m (g_eta = d eta / d s [rad/m])")
+        return cls(**d)
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike) -> StaticGeometry:
+        """Read a geometry TOML file (``docs/static-data-format.md``)::
+
+            [geometry]
+            name = "Jetstream 31"
+            S_m2 = 25.08
+            cbar_m = 1.66
+            S_e_m2 = 1.40
+            cbar_e_m = 0.34
+            gearing_rad_m = 2.40
+
+        Raises
+        ------
+        lab.errors.ModelFileError
+            For a missing or malformed file, a missing key (listing what is needed) or a bad value.
+        """
+        data, p = _load_toml(path, "geometry")
+        return cls.from_dict(data, origin=str(p))
+
+    def to_dict(self) -> dict:
+        """The geometry as a dict (the TOML keys)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class LoadingSheet:
+    """A simple loading sheet: mass and cg of each point from the fuel used.
+
+    ``mass_kg = zero_fuel_mass_kg + fuel_initial_kg - fuel_used_kg`` and the cg is the
+    mass-weighted mean of the zero-fuel cg and the fuel's cg (one tank arm, as a fraction of c̄)::
+
+        cg_h = (zero_fuel_mass_kg * zero_fuel_cg_h + fuel_kg * fuel_cg_h) / mass_kg
+
+    Parameters
+    ----------
+    zero_fuel_mass_kg : float
+        Mass without fuel (crew, ballast, instrumentation included) [kg].
+    zero_fuel_cg_h : float
+        cg of the zero-fuel mass as a fraction of c̄ [-].
+    fuel_initial_kg : float
+        Fuel on board when ``fuel_used_kg`` was zero [kg].
+    fuel_cg_h : float
+        cg of the fuel as a fraction of c̄ [-].
+    name : str, optional
+        A label (the flight, the configuration).
+    """
+
+    zero_fuel_mass_kg: float
+    zero_fuel_cg_h: float
+    fuel_initial_kg: float
+    fuel_cg_h: float
+    name: str | None = None
+
+    def __post_init__(self):
+        where = " in LoadingSheet"
+        object.__setattr__(self, "zero_fuel_mass_kg", _positive(self.zero_fuel_mass_kg, "zero_fuel_mass_kg", where))
+        for k in ("zero_fuel_cg_h", "fuel_cg_h", "fuel_initial_kg"):
+            v = getattr(self, k)
+            try:
+                v = float(v)
+            except (TypeError, ValueError):
+                raise ModelFileError(f"{k} must be a number, got {v!r}{where}") from None
+            if not math.isfinite(v):
+                raise ModelFileError(f"{k} must be finite, got {v!r}{where}")
+            object.__setattr__(self, k, v)
+        if self.fuel_initial_kg < 0:
+            raise ModelFileError(f"fuel_initial_kg must be >= 0, got {self.fuel_initial_kg}{where}")
+
+    def mass_and_cg(self, fuel_used_kg) -> tuple[np.ndarray, np.ndarray]:
+        """Mass [kg] and cg h [-] after ``fuel_used_kg`` [kg] (array-like).
+
+        Raises
+        ------
+        lab.errors.WeightOutOfRangeError
+            For fuel used that is negative or more than the fuel loaded.
+        """
+        used = np.asarray(fuel_used_kg, dtype=float)
+        bad = ~np.isfinite(used) | (used < 0) | (used > self.fuel_initial_kg)
+        if bad.any():
+            i = int(np.flatnonzero(bad.ravel())[0])
+            raise WeightOutOfRangeError(
+                f"fuel_used_kg = {float(used.ravel()[i])!r} at point {i} is outside 0 .. {self.fuel_initial_kg:g} kg (the "
+                f"fuel loaded on the loading sheet{' ' + self.name if self.name else ''}); check the fuel column and its unit")
+        fuel = self.fuel_initial_kg - used
+        mass = self.zero_fuel_mass_kg + fuel
+        cg = (self.zero_fuel_mass_kg * self.zero_fuel_cg_h + fuel * self.fuel_cg_h) / mass
+        return mass, cg
+
+    @classmethod
+    def from_dict(cls, data: Mapping, origin: str | None = None) -> LoadingSheet:
+        """A loading sheet from a dict (top-level keys, or a ``[loading]`` table).
+
+        Raises
+        ------
+        lab.errors.ModelFileError
+            For a missing or unknown key, or a bad value.
+        """
+        where = f" in {origin}" if origin else ""
+        d = dict(data.get("loading", data))
+        d.pop("source", None)
+        valid = [f.name for f in fields(cls)]
+        unknown = [k for k in d if k not in valid]
+        if unknown:
+            raise ModelFileError(f"unknown loading-sheet key(s) {', '.join(map(repr, unknown))}{where}; valid: {', '.join(valid)}")
+        missing = [k for k in valid if k != "name" and k not in d]
+        if missing:
+            raise ModelFileError(f"the loading sheet{where} lacks {', '.join(missing)}; needed: zero_fuel_mass_kg [kg], "
+                                 "zero_fuel_cg_h [-], fuel_initial_kg [kg], fuel_cg_h [-]")
+        return cls(**d)
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike) -> LoadingSheet:
+        """Read a loading sheet from TOML (a ``[loading]`` table or top-level keys).
+
+        Raises
+        ------
+        lab.errors.ModelFileError
+            As :meth:`from_dict`, or for a missing or malformed file.
+        """
+        data, p = _load_toml(path, "loading-sheet")
+        return cls.from_dict(data, origin=str(p))
+
+
+# ------------------------------------------------------------------------------------------------
+# checks and defaults
+
+def require_columns(points: pd.DataFrame, columns: Iterable[str], what: str = "the reduction") -> None:
+    """Check that ``points`` has every one of ``columns``.
+
+    Raises
+    ------
+    lab.errors.MissingChannelsError
+        Naming the missing columns and the ones present.
+    """
+    missing = [c for c in columns if c not in points.columns]
+    if missing:
+        raise MissingChannelsError(
+            f"{what} needs point-table column(s) {', '.join(missing)}; the table has: "
+            f"{', '.join(map(str, points.columns)) or 'none'}. See docs/static-data-format.md for the canonical columns "
+            "(map foreign names with a column map)", missing=missing)
+
+
+def _has_values(points: pd.DataFrame, column: str) -> bool:
+    return column in points.columns and bool(points[column].notna().any())
+
+
+def _speed_source(points: pd.DataFrame) -> str:
+    """``"tas"`` (rho and V_tas) or ``"eas"`` (V_eas); raise if neither is there."""
+    if _has_values(points, "rho_kg_m3") and _has_values(points, "V_tas_m_s"):
+        return "tas"
+    if _has_values(points, "V_eas_m_s"):
+        return "eas"
+    missing = [c for c in ("rho_kg_m3", "V_tas_m_s") if not _has_values(points, c)]
+    raise MissingChannelsError(
+        f"the point table needs a speed: rho_kg_m3 with V_tas_m_s, or V_eas_m_s; it lacks {', '.join(missing)} and "
+        f"V_eas_m_s. It has: {', '.join(map(str, points.columns)) or 'none'}",
+        missing=[*missing, "V_eas_m_s"])
+
+
+def dynamic_pressure_Pa(points: pd.DataFrame) -> np.ndarray:
+    """Dynamic pressure ½ρV² of each point [Pa].
+
+    From ``rho_kg_m3`` and ``V_tas_m_s`` where both are given, else ½ρ₀V_E² from ``V_eas_m_s``
+    with ρ₀ = :data:`RHO0_KG_M3` (the two are the same quantity).
+
+    Raises
+    ------
+    lab.errors.MissingChannelsError
+        If the table has neither.
+    """
+    if _speed_source(points) == "tas":
+        return 0.5 * points["rho_kg_m3"].to_numpy(float) * points["V_tas_m_s"].to_numpy(float) ** 2
+    return 0.5 * RHO0_KG_M3 * points["V_eas_m_s"].to_numpy(float) ** 2
+
+
+def _series_labels(cg_h: pd.Series) -> pd.Series:
+    return cg_h.map(lambda h: f"h={h:.3f}")
+
+
+def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None) -> pd.DataFrame:
+    """Check a point table and fill in its defaults; return a new, canonical table.
+
+    * ``weight_N`` from ``mass_kg`` (× g0) if absent; ``cg_h`` and ``weight_N`` from
+      ``fuel_used_kg`` through ``loading`` if given;
+    * ``nz`` = 1 where absent (straight and level points);
+    * ``series`` from ``cg_h`` rounded to 3 decimals where absent (``"h=0.250"``): give it
+      explicitly if the cg drifts within a configuration (fuel burn);
+    * ``tab_variant`` = False where absent;
+    * numeric columns as float64. Other columns are kept as they are.
+
+    Parameters
+    ----------
+    points : pandas.DataFrame
+        One row per stabilised point, canonical columns (:data:`POINT_COLUMNS`).
+    loading : LoadingSheet, optional
+        Gives ``mass_kg``, ``weight_N`` and ``cg_h`` from ``fuel_used_kg``.
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    lab.errors.MissingChannelsError
+        For a missing required column or speed (naming the missing and the present columns).
+    lab.errors.ColumnMapError
+        For a loading sheet given with a table that already has ``cg_h`` or ``weight_N`` (give one
+        or the other), or a non-numeric column.
+    lab.errors.InsufficientDataError
+        For an empty table, or a required value that is missing (NaN) or not physical.
+    """
+    if not isinstance(points, pd.DataFrame):
+        raise ColumnMapError(f"a point table is a pandas DataFrame, got {type(points).__name__}")
+    pts = points.copy().reset_index(drop=True)
+    if len(pts) == 0:
+        raise InsufficientDataError("the point table is empty: no stabilised test points to reduce")
+    for col in pts.columns:
+        name = str(col)
+        base = name.removesuffix("_std")
+        if ((base in POINT_COLUMNS or base in CHANNELS) and base not in ("series", "tab_variant")
+                and pts[col].dtype != np.float64):
+            try:
+                pts[col] = pd.to_numeric(pts[col]).astype("float64")
+            except (TypeError, ValueError):
+                raise ColumnMapError(f"point-table column {name} is not numeric (dtype {pts[col].dtype})") from None
+    if loading is not None:
+        present = [c for c in ("cg_h", "weight_N", "mass_kg") if c in pts.columns]
+        if present:
+            raise ColumnMapError(f"a loading sheet was given but the table already has {', '.join(present)}: give either "
+                                 "fuel_used_kg with a loading sheet, or cg_h and weight_N, not both")
+        require_columns(pts, ["fuel_used_kg"], "a loading sheet")
+        mass, cg = loading.mass_and_cg(pts["fuel_used_kg"].to_numpy(float))
+        pts["mass_kg"], pts["cg_h"] = mass, cg
+    if "weight_N" not in pts.columns and "mass_kg" in pts.columns:
+        pts["weight_N"] = pts["mass_kg"] * G0_M_S2
+    hint = ""
+    if "fuel_used_kg" in pts.columns and "cg_h" not in pts.columns:
+        hint = " (the table has fuel_used_kg: pass a LoadingSheet as loading= to derive cg_h and weight_N)"
+    try:
+        require_columns(pts, REQUIRED_COLUMNS, "a static-stability reduction")
+    except MissingChannelsError as exc:
+        raise MissingChannelsError(str(exc) + hint, missing=exc.missing) from None
+    _speed_source(pts)
+    if "nz" not in pts.columns:
+        pts["nz"] = 1.0
+    else:
+        pts["nz"] = pts["nz"].fillna(1.0)
+    for col in ("cg_h", "weight_N"):
+        bad = ~np.isfinite(pts[col].to_numpy(float))
+        if bad.any():
+            raise InsufficientDataError(f"{col} is missing (NaN) at point(s) {list(np.flatnonzero(bad)[:10])}: every point "
+                                        "needs its cg and weight")
+    if (pts["weight_N"] <= 0).any():
+        raise InsufficientDataError(f"weight_N must be positive; got {pts['weight_N'].min():g} N")
+    if "series" not in pts.columns:
+        pts["series"] = _series_labels(pts["cg_h"])
+    else:
+        missing = pts["series"].isna()
+        pts["series"] = pts["series"].astype(object)
+        pts.loc[missing, "series"] = _series_labels(pts.loc[missing, "cg_h"])
+        pts["series"] = pts["series"].astype(str)
+    if "tab_variant" not in pts.columns:
+        pts["tab_variant"] = False
+    else:
+        tv = pts["tab_variant"]
+        if tv.dtype == object:                     # "True"/"False" text from a CSV
+            tv = tv.map(lambda v: str(v).strip().lower() in ("true", "1", "yes", "1.0") if pd.notna(v) else False)
+        pts["tab_variant"] = tv.fillna(False).astype(bool)
+    return pts
+
+
+# ------------------------------------------------------------------------------------------------
+# reading
+
+@dataclass(frozen=True)
+class _PointMap:
+    """A column map for point tables: glossary channels, point-only columns, the reader's options."""
+
+    channels: dict[str, ChannelMapping]      # canonical point column -> mapping (unit checks via its glossary twin)
+    std: dict[str, ChannelMapping]           # "<column>_std" -> mapping of <column> (factor and scale; no offset)
+    series_column: str | None
+    cmap: ColumnMap                          # the lab.records map (its [source] options, origin, meta)
+
+
+def point_column_map(column_map) -> _PointMap:
+    """Parse a column map for a point table (the ``lab.records`` TOML format without a time base).
+
+    ``[channels]`` may hold glossary channels (``V_tas_m_s = { column = "KTAS", unit = "kt" }``),
+    and the point-table columns ``series = { column = "Config" }`` (text, no unit),
+    ``fuel_used_kg = { column = "FU", unit = "lb" }`` and ``<column>_std`` for the within-point
+    standard deviation of a mapped column (its unit and ``scale``, never its ``offset``). A
+    ``[time]`` table, if there, is ignored: point tables have no time base.
+
+    Parameters
+    ----------
+    column_map : lab.records.ColumnMap, dict or path to a TOML file
+
+    Raises
+    ------
+    lab.errors.ColumnMapError
+        For anything :class:`lab.records.ColumnMap` refuses (unknown channel or unit, a unit of the
+        wrong kind, unknown keys), a ``*_std`` of an unmapped column, or an empty map.
+    """
+    if isinstance(column_map, ColumnMap):
+        return _PointMap(dict(column_map.channels), {}, None, column_map)
+    if isinstance(column_map, (str, os.PathLike)):
+        p = Path(column_map)
+        try:
+            with open(p, "rb") as fh:
+                data = tomllib.load(fh)
+        except FileNotFoundError:
+            raise ColumnMapError(f"no column map at {p}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ColumnMapError(f"column map {p} is not valid TOML: {exc}") from None
+        origin = str(p)
+    elif isinstance(column_map, Mapping):
+        data, origin = column_map, None
+    else:
+        raise ColumnMapError(f"a column map is a ColumnMap, a dict or a TOML path, got {type(column_map).__name__}")
+    where = f" in {origin}" if origin else ""
+    channels = data.get("channels", {})
+    if not isinstance(channels, Mapping):
+        raise ColumnMapError(f"[channels] must be a table{where}")
+    base = {k: v for k, v in data.items() if k not in ("time", "channels")}
+    glossary, extras, stds, series_column = {}, {}, {}, None
+    for name, spec in channels.items():
+        if name == "series":
+            spec = {"column": spec} if isinstance(spec, str) else spec
+            if not isinstance(spec, Mapping) or set(spec) - {"column"} or "column" not in spec:
+                raise ColumnMapError(f"[channels] series is a text label: series = {{ column = \"...\" }} (no unit){where}")
+            series_column = str(spec["column"])
+        elif name.endswith("_std"):
+            stds[name] = spec
+        elif name in _EXTRA_AS_CHANNEL:
+            extras[name] = spec
+        else:
+            glossary[name] = spec
+    # the lab.records parser checks channel names, units and their kinds, keys, scale and offset
+    dummy_time = {"sample_rate_hz": 1.0}
+    if not glossary and not extras:
+        raise ColumnMapError(f"the column map maps no point-table columns{where}: add a [channels] table, e.g. "
+                             'V_tas_m_s = { column = "KTAS", unit = "kt" }')
+    cmap = ColumnMap.from_dict({**base, "time": dummy_time, "channels": glossary or
+                                {_EXTRA_AS_CHANNEL[next(iter(extras))]: next(iter(extras.values()))}}, origin=origin)
+    mapped: dict[str, ChannelMapping] = dict(cmap.channels) if glossary else {}
+    for name, spec in extras.items():
+        twin = _EXTRA_AS_CHANNEL[name]
+        m = ColumnMap.from_dict({"time": dummy_time, "channels": {twin: spec}}, origin=origin).channels[twin]
+        mapped[name] = m
+    std_maps: dict[str, ChannelMapping] = {}
+    for name, spec in stds.items():
+        of = name[:-4]
+        if of not in mapped:
+            raise ColumnMapError(f"[channels] {name} is the standard deviation of {of}, which the map does not map{where}; "
+                                 f"mapped: {', '.join(mapped)}")
+        twin = _EXTRA_AS_CHANNEL.get(of, of)
+        spec = {"column": spec} if isinstance(spec, str) else dict(spec)
+        spec.setdefault("unit", mapped[of].unit)
+        spec.setdefault("scale", mapped[of].scale)
+        if "offset" in spec:
+            raise ColumnMapError(f"[channels] {name}: a standard deviation takes no offset{where}")
+        std_maps[name] = ColumnMap.from_dict({"time": dummy_time, "channels": {twin: spec}}, origin=origin).channels[twin]
+    return _PointMap(mapped, std_maps, series_column, cmap)
+
+
+def read_points(path: str | os.PathLike, column_map=None, geometry: StaticGeometry | None = None,
+                loading: LoadingSheet | None = None) -> pd.DataFrame:
+    """Read a table of stabilised test points (one row per point) into the canonical columns, SI.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV (or Parquet, by suffix or the map's ``[source] format``) file.
+    column_map : lab.records.ColumnMap, dict or path to a TOML file, optional
+        How the file's columns map onto the canonical ones, with their units (the ``lab.records``
+        format, ``docs/column-map.md``; no ``[time]`` needed, see :func:`point_column_map`).
+        Without one the file must use the canonical names and SI units; unmapped columns are kept
+        unconverted only in that case.
+    geometry : StaticGeometry, optional
+        If given, ``CL`` (Cook eq 3.1, ``2 n W / (ρ V² S)``) and, where there is a stick force and
+        the elevator geometry, ``hinge_moment_coeff`` (eq 3.32) are added.
+    loading : LoadingSheet, optional
+        Derive ``mass_kg``, ``weight_N`` and ``cg_h`` from ``fuel_used_kg``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The point table, as :func:`prepare_points` leaves it.
+
+    Raises
+    ------
+    lab.errors.ColumnMapError
+        For a malformed map, a missing file, a source column the file lacks (with the columns it
+        has), or non-numeric data.
+    lab.errors.MissingChannelsError
+        For a required column (or a speed) that neither the file nor the map provides, naming the
+        missing columns and the present ones.
+    """
+    p = Path(path)
+    if column_map is None:
+        if not p.is_file():
+            raise ColumnMapError(f"no point-table file at {p}")
+        cmap = ColumnMap({}, sample_rate_hz=1.0, origin=None)
+        frame = _records_read_table(p, cmap)
+    else:
+        pm = point_column_map(column_map)
+        raw = _records_read_table(p, pm.cmap)
+        cols: dict[str, object] = {}
+        for name, m in pm.channels.items():
+            cols[name] = m.to_si(_records_column(raw, m.column, f"for {name}", p, pm.cmap))
+        for name, m in pm.std.items():
+            cols[name] = np.abs(m.factor * m.scale) * _records_column(raw, m.column, f"for {name}", p, pm.cmap)
+        if pm.series_column is not None:
+            if pm.series_column not in raw.columns:
+                raise ColumnMapError(f"column {pm.series_column!r} (for series) is not in {p.name}; its columns are: "
+                                     f"{', '.join(raw.columns)}{pm.cmap._where()}")
+            cols["series"] = raw[pm.series_column].astype(str).str.strip().to_numpy()
+        frame = pd.DataFrame(cols)
+    points = prepare_points(frame, loading=loading)
+    if geometry is not None:
+        from lab.static.reduction import hinge_moment_coefficient, lift_coefficient
+
+        points["CL"] = lift_coefficient(points, geometry)
+        if _has_values(points, "stick_force_N") and geometry.has_elevator:
+            points["hinge_moment_coeff"] = hinge_moment_coefficient(points, geometry)
+    return points
