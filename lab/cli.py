@@ -221,6 +221,107 @@ def cmd_book(args) -> int:
     return 0 if res.get("all_matched", False) else 1
 
 
+def _speeds_kcas(text: str) -> list[float]:
+    """``120:200:10`` (inclusive) or ``120,140,160`` -> list of speeds [kt]."""
+    try:
+        if ":" in text:
+            a, b, step = (float(x) for x in text.split(":"))
+            if step <= 0 or b < a:
+                raise ValueError
+            n = int(round((b - a) / step))
+            return [a + i * step for i in range(n + 1)]
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise FlightLabError(f"--speeds-kcas {text!r}: give START:STOP:STEP (e.g. 120:200:10) or a comma list") from None
+
+
+def _counter_bar(label: str):
+    bar = _progress_bar(label)
+    return None if bar is None else (lambda done, total: bar(done / total))
+
+
+def cmd_static(args) -> int:
+    from .static.campaign import StaticPlan
+    from .static.pipeline import reduce_data, run_static, write_outcome
+
+    if args.data:
+        if not args.aircraft_geometry:
+            raise FlightLabError("--data needs --aircraft-geometry GEOM.toml (wing area, chord, elevator, gearing)")
+        outcome = reduce_data(args.data, args.aircraft_geometry, column_map=args.column_map, loading=args.loading,
+                              controls=args.controls)
+        title = f"Static stability from measured data: {Path(args.data).name}"
+        out = args.out or "reports/static-data"
+    else:
+        if args.plan:
+            plan = StaticPlan.from_toml(args.plan)
+        else:
+            if not (args.aircraft and args.altitude_ft is not None and args.cg_h and args.speeds_kcas):
+                raise FlightLabError("flightlab static needs --plan FILE, or --aircraft, --altitude-ft, --cg-h and "
+                                     "--speeds-kcas (or --data POINTS.csv --aircraft-geometry GEOM.toml)")
+            speeds = [v * U.KT_TO_M_S for v in _speeds_kcas(args.speeds_kcas)]
+            plan = StaticPlan(
+                args.aircraft, args.altitude_ft * U.FT_TO_M, tuple(args.cg_h), tuple(speeds),
+                reference_speed_cas_m_s=None if args.reference_kcas is None else args.reference_kcas * U.KT_TO_M_S,
+                weight_kg=args.weight_kg, controls=args.controls, power=args.power,
+                power_effects=None if args.power_effects is None else args.power_effects == "on",
+                friction_band_N=args.friction_n, noise="light" if args.noise else "none",
+                turbulence=args.turbulence, seed=args.seed)
+        outcome = run_static(plan, progress=_counter_bar("flying test points"))
+        title = f"Static stability flight test: {plan.aircraft}"
+        out = args.out or f"reports/static-{plan.aircraft}"
+    written = write_outcome(outcome, out, title=title)
+    if args.json:
+        _print_json({**outcome.to_dict(), "report": written})
+    else:
+        d = outcome.to_dict()
+        for key, label in (("neutral_point_fixed", "controls-fixed neutral point h_n "),
+                           ("neutral_point_free", "controls-free neutral point h_n'")):
+            npd = d.get(key)
+            if npd:
+                lo, hi = npd["ci95"]
+                print(f"{label} = {npd['h']:.4f}  (95% CI {lo if lo is None else round(lo, 4)} .. "
+                      f"{hi if hi is None else round(hi, 4)})")
+        for w in d.get("warnings", []):
+            print(f"warning: {w}")
+        print(f"report: {written['report']}")
+    return 0
+
+
+def cmd_replay(args) -> int:
+    """The book's Jetstream exercises (Examples 3.2, 3.3), replayed: reports under reports/replay/."""
+    from .io import atomic_write_text
+    from .static.campaign import StaticPlan
+    from .static.pipeline import run_static, write_outcome
+
+    out = Path(args.out)
+    plan = StaticPlan("jetstream", 10000 * U.FT_TO_M, (0.20, 0.27, 0.34),
+                      tuple(v * U.KT_TO_M_S for v in range(120, 205, 10)), reference_speed_cas_m_s=150 * U.KT_TO_M_S,
+                      weight_kg=6500.0, controls="both", power="level", noise="light", turbulence="light",
+                      friction_band_N=8.0, seed=args.seed)
+    outcome = run_static(plan, progress=_counter_bar("flying the Jetstream test points"))
+    written = write_outcome(outcome, out / "static",
+                            title="Replay of Cook Examples 3.2 and 3.3: Jetstream static stability, controls fixed and free")
+    d = outcome.to_dict()
+    fixed, free = d["neutral_point_fixed"], d["neutral_point_free"]
+    index = "\n".join([
+        "# flightlab replay: the book's flight-test exercises", "",
+        "Cook, *Flight Dynamics Principles*, Examples 3.2 and 3.3, flown on the lab's Jetstream-class aircraft",
+        "(a teaching model from public figures) with light measurement noise, light turbulence and 8 N of",
+        "control-circuit friction, and reduced as the book does.", "",
+        "| part | result | book | report |", "| --- | --- | --- | --- |",
+        f"| controls-fixed neutral point h_n | {fixed['h']:.3f} (95% CI {fixed['ci95'][0]:.3f} .. {fixed['ci95'][1]:.3f}) "
+        f"| 0.37 | [static/README.md](static/README.md) |",
+        f"| controls-free neutral point h_n' | {free['h']:.3f} (95% CI {free['ci95'][0]:.3f} .. {free['ci95'][1]:.3f}) "
+        f"| 0.44 | [static/README.md](static/README.md) |", ""])
+    atomic_write_text(out / "README.md", index)
+    if args.json:
+        _print_json({"static": d, "report": str(out / "README.md"), "static_report": written})
+    else:
+        print(f"h_n = {fixed['h']:.4f} (book 0.37), h_n' = {free['h']:.4f} (book 0.44)")
+        print(f"report: {out / 'README.md'}")
+    return 0
+
+
 # --------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flightlab", description="A JSBSim-backed flight-test laboratory.")
@@ -252,6 +353,36 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", required=True, help="output directory")
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=cmd_fly)
+
+    st = sub.add_parser("static", help="static-stability flight test: fly (or read) trim points, neutral points, report")
+    st.add_argument("--plan", help="campaign plan TOML (see docs/static-data-format.md)")
+    st.add_argument("--aircraft")
+    st.add_argument("--altitude-ft", type=float)
+    st.add_argument("--cg-h", type=float, nargs="+", help="cg positions, fractions of the mean chord")
+    st.add_argument("--speeds-kcas", help="START:STOP:STEP (inclusive) or a comma list [kt CAS]")
+    st.add_argument("--reference-kcas", type=float, help="trim speed that sets tab and power (default: middle speed)")
+    st.add_argument("--weight-kg", type=float)
+    st.add_argument("--controls", choices=("fixed", "free", "both"), default="both")
+    st.add_argument("--power", choices=("level", "glide"), default="level",
+                    help="throttle held at level-flight power for the reference speed (the book's test), or idle")
+    st.add_argument("--power-effects", choices=("on", "off"), help="lab aircraft: thrust-line and slipstream effects")
+    st.add_argument("--noise", action="store_true", help="light measurement noise")
+    st.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none")
+    st.add_argument("--friction-n", type=float, default=0.0, help="lab aircraft: control-circuit friction band [N]")
+    st.add_argument("--seed", type=int, default=0)
+    st.add_argument("--data", help="reduce a table of measured points instead (CSV)")
+    st.add_argument("--aircraft-geometry", help="with --data: geometry TOML")
+    st.add_argument("--column-map", help="with --data: column map TOML (foreign names and units)")
+    st.add_argument("--loading", help="with --data: loading sheet TOML (cg and weight from fuel used)")
+    st.add_argument("--out", help="report directory (default reports/static-<aircraft>)")
+    st.add_argument("--json", action="store_true")
+    st.set_defaults(func=cmd_static)
+
+    rp = sub.add_parser("replay", help="the book's Jetstream static exercises, replayed; writes reports/replay/")
+    rp.add_argument("--out", default="reports/replay")
+    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(func=cmd_replay)
 
     li = sub.add_parser("linear", help="modes and factored transfer functions of a linear model file or a "
                                        "trimmed aircraft (JSBSim linearisation)")

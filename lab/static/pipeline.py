@@ -1,0 +1,154 @@
+"""Static-stability exercises end to end: fly (or read) the points, reduce, put truth beside, report.
+
+``run_static(plan)`` flies a campaign and reduces it; ``reduce_data(path, geometry)`` reduces a table
+of measured points with no simulator. Both return a :class:`StaticOutcome`, which
+:func:`write_outcome` turns into the report of :mod:`lab.report.static`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from .. import units as U
+from .campaign import StaticPlan, fly_campaign
+from .points import StaticGeometry, read_points
+from .reduction import reduce_static
+
+__all__ = ["StaticOutcome", "aircraft_geometry", "static_truth", "run_static", "reduce_data", "write_outcome"]
+
+
+@dataclass
+class StaticOutcome:
+    """A reduced static test: result, point table, truth beside it, and how it was obtained."""
+
+    result: object
+    points: pd.DataFrame
+    geometry: StaticGeometry
+    conditions: dict
+    truth: dict | None = None
+    failures: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        d = self.result.to_dict()
+        d["truth"] = self.truth
+        d["conditions"] = self.conditions
+        d["failures"] = self.failures
+        return d
+
+
+def aircraft_geometry(ac) -> StaticGeometry:
+    """Reduction geometry of a loaded aircraft: wing from JSBSim, elevator from the lab model's lab.toml."""
+    c = ac.meta.get("controls", {})
+    g = ac.geometry
+    if {"elevator_area_m2", "elevator_chord_m", "gearing_rad_m"} <= c.keys():
+        return StaticGeometry(g.S_m2, g.cbar_m, c["elevator_area_m2"], c["elevator_chord_m"], c["gearing_rad_m"],
+                              name=ac.name, h_reference=g.h_reference)
+    return StaticGeometry(g.S_m2, g.cbar_m, name=ac.name, h_reference=g.h_reference)
+
+
+def static_truth(plan: StaticPlan) -> dict:
+    """What the result should be, from the model itself.
+
+    Lab models with a design file: the design neutral points (eq 3.18, 3.26, power off) and the
+    frozen-state points of the flying model at the middle cg. Stock aircraft: the frozen-state
+    aerodynamic neutral point at the middle cg and reference speed, and why a trim-gradient result
+    may differ from it.
+    """
+    from ..flight.aircraft import Aircraft
+    from ..flight.trim import FlightCondition, trim
+    from .truth import frozen_neutral_points
+
+    truth: dict = {}
+    if plan.aircraft == "jetstream":
+        from ..aircraft_design.jetstream import design_neutral_points, load_design
+        np_ = design_neutral_points(load_design())
+        truth["design"] = {"h_n": np_["h_n"], "h_n_free": np_["h_n_free"],
+                           "source": "design.toml, eq 3.18 and 3.26 (power effects off)"}
+    h_mid = sorted(plan.cg_h)[len(plan.cg_h) // 2]
+    ac = Aircraft.load(plan.aircraft)
+    ac.set_loading(weight_kg=plan.weight_kg, cg_h=h_mid)
+    tab = "hands_off" if ac.has_tab and ac.has_stick_force else None
+    trim(ac, FlightCondition(plan.altitude_m, V_cas_m_s=plan.reference_speed), tab=tab)
+    has_switch = ac.has("aero/power-effects-on")
+    fz = frozen_neutral_points(ac, power_effects=False if has_switch else None)
+    truth["frozen_state"] = {"h_n": fz.h_n, "h_n_free": fz.h_n_free, "at_cg_h": fz.h, "CL": fz.CL,
+                             "power_effects": fz.power_effects, "method": fz.to_dict()["method"]}
+    if has_switch:
+        truth["explanation"] = (
+            "The design and frozen-state values are the aerodynamic (power-off) neutral points. A test flown "
+            "with power on (throttle held at level-flight power) includes the thrust-line moment and the "
+            "slipstream over the tail, which move the trim-gradient neutral points forward (Cook §3.3): "
+            "fly the plan with power_effects = false to compare like with like.")
+    elif any(t == "piston" or t == "electric" for t in ac.engine_types):
+        truth["explanation"] = (
+            "Propeller aircraft: the frozen-state value is aerodynamic, while the flight test's trim "
+            "gradients include the propeller wash over the tail, which changes elevator power with "
+            "speed and power (for the c172p it moves the trim-gradient point well aft): a genuine power "
+            "effect, not an error of the reduction.")
+    else:
+        truth["explanation"] = ("Jet without propeller wash: the trim-gradient and frozen-state controls-fixed "
+                                "neutral points agree to about 0.01-0.02 c̄ (speed and thrust-line effects).")
+    if not ac.has_stick_force:
+        truth["free"] = f"{plan.aircraft} models no stick force: the controls-free test does not apply"
+    return truth
+
+
+def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, with_truth: bool = True) -> StaticOutcome:
+    """Fly ``plan`` and reduce it (controls fixed, free or both as the plan says)."""
+    from ..flight.aircraft import Aircraft
+
+    ac = Aircraft.load(plan.aircraft)
+    geometry = aircraft_geometry(ac)
+    controls = plan.controls
+    notes = []
+    if controls in ("free", "both") and not ac.has_stick_force:
+        if controls == "free":
+            from ..errors import InsufficientDataError
+            raise InsufficientDataError(f"{plan.aircraft} models no stick force: the controls-free test cannot be "
+                                        "flown; use controls = fixed, or the lab aircraft (jetstream)")
+        controls = "fixed"
+        notes.append(f"{plan.aircraft} models no stick force: only the controls-fixed test was reduced.")
+    camp = fly_campaign(plan, workers=workers, progress=progress)
+    result = reduce_static(camp.points, geometry, controls=controls)
+    conditions = {
+        "aircraft": plan.aircraft, "altitude_m": plan.altitude_m, "altitude_ft": plan.altitude_m * U.M_TO_FT,
+        "weight_kg": plan.weight_kg, "cg_h": list(plan.cg_h),
+        "speeds_kcas": [round(v * U.M_S_TO_KT, 2) for v in plan.speeds_cas_m_s],
+        "reference_speed_kcas": plan.reference_speed * U.M_S_TO_KT, "power": plan.power,
+        "power_effects": plan.power_effects, "noise": plan.noise, "turbulence": plan.turbulence,
+        "friction_band_N": plan.friction_band_N, "seed": plan.seed, "h_reference": ac.geometry.h_reference,
+        "points_averaged_s": plan.average_s,
+    }
+    truth = static_truth(plan) if with_truth else None
+    if with_truth and (plan.noise != "none" or plan.turbulence != "none" or plan.friction_band_N):
+        from dataclasses import replace
+        clean = replace(plan, noise="none", turbulence="none", friction_band_N=0.0)
+        ref = reduce_static(fly_campaign(clean, workers=workers).points, geometry, controls=controls).to_dict()
+        truth["flight_test_expectation"] = {
+            "h_n": (ref["neutral_point_fixed"] or {}).get("h"), "h_n_free": (ref["neutral_point_free"] or {}).get("h"),
+            "source": "the same plan flown without noise, turbulence or friction"}
+    return StaticOutcome(result, camp.points, geometry, conditions, truth, camp.failures, notes)
+
+
+def reduce_data(path, geometry: StaticGeometry | str | Path, *, column_map=None, loading=None,
+                controls: str = "both") -> StaticOutcome:
+    """Reduce a table of measured test points (no simulator)."""
+    geo = geometry if isinstance(geometry, StaticGeometry) else StaticGeometry.from_toml(geometry)
+    pts = read_points(path, column_map=column_map, geometry=geo, loading=loading)
+    if controls == "both" and ("stick_force_N" not in pts.columns or pts["stick_force_N"].isna().all()):
+        controls = "fixed"
+    result = reduce_static(pts, geo, controls=controls)
+    conditions = {"data": str(path), "geometry": geo.to_dict(), "column_map": None if column_map is None else str(column_map)}
+    return StaticOutcome(result, pts, geo, conditions, None, [], [])
+
+
+def write_outcome(outcome: StaticOutcome, out_dir, *, title: str) -> dict:
+    """Write the static report (Markdown, figures, results.json, points.csv) for ``outcome``."""
+    from ..report.static import write_static_report
+
+    return write_static_report(outcome.result, outcome.points, outcome.geometry, Path(out_dir), title=title,
+                               conditions=outcome.conditions, truth=outcome.truth, failures=outcome.failures,
+                               notes=outcome.notes)
