@@ -13,11 +13,10 @@ The output is a table of test points in the canonical columns of :mod:`lab.stati
 """
 from __future__ import annotations
 
-import math
 import tomllib
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable
 
 import numpy as np
 import pandas as pd

@@ -1,0 +1,73 @@
+"""Static tests end to end: the shipped example data set, the command line, the replay."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from lab.static.example import example_dir
+from lab.static.pipeline import reduce_data
+
+EX = example_dir()
+
+
+def test_shipped_example_reduces_to_its_expected_result():
+    exp = json.loads((EX / "jetstream_static_expected.json").read_text())
+    got = reduce_data(EX / "jetstream_static_points.csv", EX / "jetstream_geometry.toml",
+                      column_map=EX / "jetstream_static_points.map.toml").to_dict()
+    for key in ("neutral_point_fixed", "neutral_point_free"):
+        # same file, same code: equal to rounding of the JSON (1e-12)
+        assert got[key]["h"] == pytest.approx(exp[key]["h"], abs=1e-12)
+        lo, hi = got[key]["ci95"]
+        # the noisy, friction-scattered data still bracket the model's noise-free flight-test result
+        truth = exp["flight_test_expectation"]["h_n" if key.endswith("fixed") else "h_n_free"]
+        assert lo <= truth <= hi
+        assert abs(got[key]["h"] - truth) < 0.02  # the issue's accuracy with noise, turbulence, friction on
+
+
+def test_cli_static_on_real_data(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "static", "--data", str(EX / "jetstream_static_points.csv"),
+                          "--aircraft-geometry", str(EX / "jetstream_geometry.toml"),
+                          "--column-map", str(EX / "jetstream_static_points.map.toml"),
+                          "--out", str(tmp_path / "r"), "--json"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert d["neutral_point_fixed"]["h"] == pytest.approx(0.3715, abs=0.005)
+    assert len(d["cg"]) == 3 and all(c["points"] == 9 for c in d["cg"])
+    for f in ("README.md", "results.json", "points.csv"):
+        assert (tmp_path / "r" / f).is_file()
+
+
+def test_cli_static_stock_aircraft_says_free_test_does_not_apply(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "static", "--aircraft", "737", "--altitude-ft", "15000",
+                          "--cg-h", "0.10", "0.20", "0.30", "--speeds-kcas", "200:300:20", "--reference-kcas", "250",
+                          "--out", str(tmp_path / "s"), "--json"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert d["neutral_point_free"] is None and "stick force" in d["truth"]["free"]
+    # stock jet: the trim-gradient result within 0.02 cbar of the frozen-state truth (measured 0.019)
+    assert d["neutral_point_fixed"]["h"] == pytest.approx(d["truth"]["frozen_state"]["h_n"], abs=0.02)
+
+
+def test_cli_static_errors():
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "static", "--aircraft", "737", "--altitude-ft", "15000",
+                          "--cg-h", "0.10", "0.20", "--speeds-kcas", "200:300:20", "--controls", "fixed",
+                          "--out", "/tmp/flightlab-should-not-exist"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 2 and "at least 3 cg positions" in out.stderr and "Traceback" not in out.stderr
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "static", "--data", "points.csv"], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 2 and "--aircraft-geometry" in out.stderr
+
+
+def test_replay_writes_the_static_report(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "replay", "--out", str(tmp_path / "replay"), "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    # the book's Jetstream: h_n = 0.37, h_n' = 0.44 (issue 4's band, +-0.03)
+    assert d["static"]["neutral_point_fixed"]["h"] == pytest.approx(0.37, abs=0.03)
+    assert d["static"]["neutral_point_free"]["h"] == pytest.approx(0.44, abs=0.03)
+    index = (tmp_path / "replay" / "README.md").read_text()
+    assert "static/README.md" in index
+    figs = sorted(p.name for p in (tmp_path / "replay" / "static").glob("*.png"))
+    assert len(figs) == 4
