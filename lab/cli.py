@@ -265,8 +265,8 @@ def cmd_static(args) -> int:
                 weight_kg=args.weight_kg, controls=args.controls, power=args.power,
                 power_effects=None if args.power_effects is None else args.power_effects == "on",
                 friction_band_N=args.friction_n, noise="light" if args.noise else "none",
-                turbulence=args.turbulence, seed=args.seed)
-        outcome = run_static(plan, progress=_counter_bar("flying test points"))
+                turbulence=args.turbulence, tab_variant=args.tab_variant, seed=args.seed)
+        outcome = run_static(plan, progress=_counter_bar("flying test points"), compare_glide=args.compare_glide)
         title = f"Static stability flight test: {plan.aircraft}"
         out = args.out or f"reports/static-{plan.aircraft}"
     written = write_outcome(outcome, out, title=title)
@@ -297,8 +297,8 @@ def cmd_replay(args) -> int:
     plan = StaticPlan("jetstream", 10000 * U.FT_TO_M, (0.20, 0.27, 0.34),
                       tuple(v * U.KT_TO_M_S for v in range(120, 205, 10)), reference_speed_cas_m_s=150 * U.KT_TO_M_S,
                       weight_kg=6500.0, controls="both", power="level", noise="light", turbulence="light",
-                      friction_band_N=8.0, seed=args.seed)
-    outcome = run_static(plan, progress=_counter_bar("flying the Jetstream test points"))
+                      friction_band_N=8.0, tab_variant=True, seed=args.seed)
+    outcome = run_static(plan, progress=_counter_bar("flying the Jetstream test points"), compare_glide=True)
     written = write_outcome(outcome, out / "static",
                             title="Replay of Cook Examples 3.2 and 3.3: Jetstream static stability, controls fixed and free")
     d = outcome.to_dict()
@@ -370,6 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none")
     st.add_argument("--friction-n", type=float, default=0.0, help="lab aircraft: control-circuit friction band [N]")
     st.add_argument("--seed", type=int, default=0)
+    st.add_argument("--tab-variant", action="store_true", help="also re-trim the tab to zero force at each speed")
+    st.add_argument("--compare-glide", action="store_true", help="also fly the plan at idle and compare")
     st.add_argument("--data", help="reduce a table of measured points instead (CSV)")
     st.add_argument("--aircraft-geometry", help="with --data: geometry TOML")
     st.add_argument("--column-map", help="with --data: column map TOML (foreign names and units)")

@@ -516,9 +516,40 @@ def _failure_rows(failures: Sequence) -> list[str]:
     return rows
 
 
+def _extras_section(extras: Mapping) -> list[str]:
+    """"Beyond the book": neutral point against C_L, the tab-angle-to-trim test, power on vs glide."""
+    L = ["## Beyond the book", ""]
+    vs = extras.get("np_vs_CL")
+    if vs:
+        L += ["**Controls-fixed neutral point against C_L** (from the local slopes of each series' quadratic "
+              "fit; only C_L covered by every series):", "",
+              "| C_L | h_n | 95 % CI | se |", "| --- | --- | --- | --- |"]
+        for row in vs:
+            L.append(f"| {row['CL']:.3f} | {_f(row['h_n'])} | {_f(row['ci95_lo'])}–{_f(row['ci95_hi'])} | "
+                     f"{_f(row['se'])} |")
+        L.append("")
+    tab = extras.get("tab")
+    if tab:
+        L += [f"**Tab angle to trim** (re-trimmed to zero stick force at each speed, eq 3.28): controls-free "
+              f"neutral point from dβ_η/dC_L = {_f(tab['h'])} (95 % CI {_f(tab['ci95'][0])}–{_f(tab['ci95'][1])}), "
+              "beside the stick-force result above.", ""]
+    glide = extras.get("glide")
+    if glide:
+        L += ["**Power on against glide** (the same plan flown at idle):", "",
+              "| test | power on (level-flight throttle held) | glide (idle) | difference |", "| --- | --- | --- | --- |"]
+        for key, label in (("fixed", "h_n"), ("free", "h_n'")):
+            on, off = glide.get(f"power_{key}"), glide.get(f"glide_{key}")
+            if on is not None and off is not None:
+                L.append(f"| {label} | {_f(on)} | {_f(off)} | {_signed(on - off)} |")
+        L += ["", "With power held the thrust-line moment and the slipstream over the tail move the neutral "
+              "points; gliding removes them (Cook §3.3).", ""]
+    return L if len(L) > 2 else []
+
+
 def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: StaticGeometry, *, title: str,
                     conditions: Mapping, truth: Mapping | None = None, failures: Sequence | None = None,
-                    notes: Sequence[str] = (), figure_files: Mapping[str, str] | None = None) -> str:
+                    notes: Sequence[str] = (), figure_files: Mapping[str, str] | None = None,
+                    extras: Mapping | None = None) -> str:
     """The report as Markdown text (see :func:`write_static_report`)."""
     figure_files = dict(figure_files or {})
     truth_srcs = _truth_sources(truth)
@@ -588,6 +619,8 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
     L.append("")
     if notes:
         L += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+    if extras:
+        L += _extras_section(extras)
 
     L += ["## Figures", ""]
     captions = {
@@ -618,7 +651,7 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
 
 def write_static_report(result: StaticResult, points: pd.DataFrame, geometry: StaticGeometry, out_dir, *, title: str,
                         conditions: dict, truth: dict | None = None, failures: list | None = None,
-                        notes: list[str] = ()) -> dict:
+                        notes: list[str] = (), extras: dict | None = None) -> dict:
     """Write the static-stability report: Markdown, JSON, the point table and Cook's Figs 3.10-3.13.
 
     Parameters
@@ -702,12 +735,12 @@ def write_static_report(result: StaticResult, points: pd.DataFrame, geometry: St
            "free_not_reduced": None if result.free is not None else _why_no_test("free", points, geometry),
            "truth": truth, "result_minus_truth": differences, "conditions": conditions,
            "geometry": geometry.to_dict(), "failures": list(failures) if failures is not None else None,
-           "notes": list(notes), "figures": list(files.values())}
+           "notes": list(notes), "figures": list(files.values()), "extras": extras}
     results_path = out / "results.json"
     atomic_write_text(results_path, json.dumps(_jsonable(doc), indent=2, allow_nan=False, ensure_ascii=False) + "\n")
 
     md = static_markdown(result, points, geometry, title=title, conditions=conditions, truth=truth,
-                         failures=failures, notes=notes, figure_files=files)
+                         failures=failures, notes=notes, figure_files=files, extras=extras)
     report_path = out / "README.md"
     atomic_write_text(report_path, md)
     return {"report": str(report_path), "results": str(results_path), "points": str(points_path),

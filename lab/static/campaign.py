@@ -211,9 +211,10 @@ def _test_point(job: _Job) -> dict:
         # The trim solves the aerodynamic balance without friction; then the band is engaged and the
         # recorded force starts where the approach left it: anywhere within the band (seeded), which
         # is the scatter of Cook's Example 3.3.
-        ac.configure(**{"fcs/stick-friction-band-N": plan.friction_band_N})
+        # (Set as initial properties, after any re-trim the flight does, so no trim ever sees friction.)
         side = np.random.default_rng(seed).uniform(-1.0, 1.0)
-        initial = {"fcs/stick-force-N": ac.fdm["fcs/stick-force-aero-N"] + 0.5 * side * plan.friction_band_N}
+        initial = {"fcs/stick-friction-band-N": plan.friction_band_N,
+                   "fcs/stick-force-N": ac.fdm["fcs/stick-force-aero-N"] + 0.5 * side * plan.friction_band_N}
     rec = fly(ac, tr, [], plan.settle_s + plan.average_s, rate_hz=plan.rate_hz, measurement=meas,
               turbulence=turb, seed=seed, freeze_fuel=True, initial_properties=initial)
     seg = rec.segment(plan.settle_s, rec.duration_s + 1e-9)

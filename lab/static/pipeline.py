@@ -30,9 +30,11 @@ class StaticOutcome:
     truth: dict | None = None
     failures: list = field(default_factory=list)
     notes: list = field(default_factory=list)
+    extras: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         d = self.result.to_dict()
+        d["extras"] = self.extras
         d["truth"] = self.truth
         d["conditions"] = self.conditions
         d["failures"] = self.failures
@@ -96,8 +98,36 @@ def static_truth(plan: StaticPlan) -> dict:
     return truth
 
 
-def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, with_truth: bool = True) -> StaticOutcome:
-    """Fly ``plan`` and reduce it (controls fixed, free or both as the plan says)."""
+def _extras(points: pd.DataFrame, geometry: StaticGeometry) -> dict:
+    """Neutral point against C_L (where every series covers it) and the tab-angle-to-trim test."""
+    import numpy as np
+
+    from ..errors import FlightLabError as _E
+    from .reduction import fit_trim_slopes, neutral_point, neutral_point_vs_CL
+
+    out: dict = {}
+    base = points[~points["tab_variant"]] if "tab_variant" in points.columns else points
+    CL = 2 * base["nz"] * base["weight_N"] / (base["rho_kg_m3"] * base["V_tas_m_s"] ** 2 * geometry.S_m2)
+    lo = max(CL[idx].min() for idx in base.groupby("cg_h").groups.values())
+    hi = min(CL[idx].max() for idx in base.groupby("cg_h").groups.values())
+    if hi > lo:
+        try:
+            t = neutral_point_vs_CL(base, geometry, "fixed", list(np.linspace(lo, hi, 5)))
+            out["np_vs_CL"] = t[["CL", "h_n", "ci95_lo", "ci95_hi", "se"]].to_dict("records")
+        except (_E, ValueError):
+            pass
+    if "tab_variant" in points.columns and points["tab_variant"].any():
+        tab_pts = points[points["tab_variant"]]
+        out["tab"] = neutral_point(fit_trim_slopes(tab_pts, geometry, y="tab_rad"), which="tab").to_dict()
+    return out
+
+
+def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, with_truth: bool = True,
+               compare_glide: bool = False) -> StaticOutcome:
+    """Fly ``plan`` and reduce it (controls fixed, free or both as the plan says).
+
+    ``compare_glide`` also flies the plan at idle power and reports both neutral points side by side.
+    """
     from ..flight.aircraft import Aircraft
 
     ac = Aircraft.load(plan.aircraft)
@@ -113,6 +143,15 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
         notes.append(f"{plan.aircraft} models no stick force: only the controls-fixed test was reduced.")
     camp = fly_campaign(plan, workers=workers, progress=progress)
     result = reduce_static(camp.points, geometry, controls=controls)
+    extras = _extras(camp.points, geometry)
+    if compare_glide and plan.power == "level":
+        from dataclasses import replace
+        g = reduce_static(fly_campaign(replace(plan, power="glide", tab_variant=False), workers=workers).points,
+                          geometry, controls=controls)
+        extras["glide"] = {"power_fixed": result.fixed.h_n if result.fixed else None,
+                           "power_free": result.free.h_n if result.free else None,
+                           "glide_fixed": g.fixed.h_n if g.fixed else None,
+                           "glide_free": g.free.h_n if g.free else None}
     conditions = {
         "aircraft": plan.aircraft, "altitude_m": plan.altitude_m, "altitude_ft": plan.altitude_m * U.M_TO_FT,
         "weight_kg": plan.weight_kg, "cg_h": list(plan.cg_h),
@@ -130,7 +169,7 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
         truth["flight_test_expectation"] = {
             "h_n": (ref["neutral_point_fixed"] or {}).get("h"), "h_n_free": (ref["neutral_point_free"] or {}).get("h"),
             "source": "the same plan flown without noise, turbulence or friction"}
-    return StaticOutcome(result, camp.points, geometry, conditions, truth, camp.failures, notes)
+    return StaticOutcome(result, camp.points, geometry, conditions, truth, camp.failures, notes, extras)
 
 
 def reduce_data(path, geometry: StaticGeometry | str | Path, *, column_map=None, loading=None,
@@ -151,4 +190,4 @@ def write_outcome(outcome: StaticOutcome, out_dir, *, title: str) -> dict:
 
     return write_static_report(outcome.result, outcome.points, outcome.geometry, Path(out_dir), title=title,
                                conditions=outcome.conditions, truth=outcome.truth, failures=outcome.failures,
-                               notes=outcome.notes)
+                               notes=outcome.notes, extras=outcome.extras)
