@@ -71,3 +71,11 @@ def test_replay_writes_the_static_report(tmp_path):
     assert "static/README.md" in index
     figs = sorted(p.name for p in (tmp_path / "replay" / "static").glob("*.png"))
     assert len(figs) == 4
+
+
+def test_example_data_set_regenerates_exactly(tmp_path):
+    """The shipped example is what the lab flies today (seeded noise, turbulence and friction)."""
+    from lab.static.example import make_example
+    make_example(tmp_path)
+    for name in ("jetstream_static_points.csv", "jetstream_static_points.map.toml", "jetstream_geometry.toml"):
+        assert (tmp_path / name).read_text() == (EX / name).read_text(), name
