@@ -7,9 +7,9 @@ Four measurements, printed as one JSON object:
   turbulence or friction: the controls-fixed and controls-free neutral points against the design
   values (``lab.aircraft_design.jetstream.design_neutral_points``, Cook eq 3.18/3.26, power off).
   Target ``|error| <= 0.005`` each.
-* **lab_noisy_repeats**: the same campaign with power effects on (the flight-test setting) and
-  the example data set's disturbances (noise "light", turbulence "light", friction band 8 N),
-  flown for 10 seeds (``seed = 100 k``). Truth is the noise-free power-on result of the same plan:
+* **lab_noisy_repeats**: the example data set's plan (``lab.static.example.EXAMPLE_PLAN``: power on,
+  3 cg x 9 speeds 120..200 KCAS, noise "light", turbulence "light", friction band 8 N), flown for
+  10 seeds (``seed = 100 k``). Truth is the noise-free power-on result of the same plan:
   the flight-test (trim-gradient) expectation from the same model, which includes the power
   effects the power-off design formulae leave out. Per seed h_n, h_n' with their 95 % CIs and
   errors; targets ``|error| <= 0.02`` and CI coverage of truth ``>= 9/10`` (fixed and free apart).
@@ -107,13 +107,19 @@ def power_off_noise_free(geometry: StaticGeometry) -> tuple[dict, dict]:
 
 def noisy_repeats(geometry: StaticGeometry, n_seeds: int) -> dict:
     t0 = time.perf_counter()
-    disturb = {"noise": "light", "turbulence": "light", "friction_band_N": 8.0}
-    _, truth_res, _, _ = _fly_and_reduce(_jetstream_plan(power_effects=True), geometry)
+    # the example data set's settings (lab.static.example.EXAMPLE_PLAN): its cg, speeds, weight and
+    # disturbances; only the seed varies
+    from dataclasses import replace
+    from lab.static.example import EXAMPLE_PLAN
+    disturb = {"noise": EXAMPLE_PLAN.noise, "turbulence": EXAMPLE_PLAN.turbulence,
+               "friction_band_N": EXAMPLE_PLAN.friction_band_N}
+    clean = replace(EXAMPLE_PLAN, noise="none", turbulence="none", friction_band_N=0.0)
+    _, truth_res, _, _ = _fly_and_reduce(clean, geometry)
     truth_fixed, truth_free = truth_res.fixed.h_n, truth_res.free.h_n
     seeds, cover_fixed, cover_free, errs_fixed, errs_free = [], 0, 0, [], []
     for k in range(n_seeds):
         seed = 100 * k
-        plan = _jetstream_plan(power_effects=True, seed=seed, **disturb)
+        plan = replace(EXAMPLE_PLAN, seed=seed)
         row = {"seed": seed}
         try:
             camp, res, _, t = _fly_and_reduce(plan, geometry)
@@ -139,9 +145,11 @@ def noisy_repeats(geometry: StaticGeometry, n_seeds: int) -> dict:
     max_r = max(map(abs, errs_free)) if errs_free else math.nan
     need = math.ceil(COVERAGE_TARGET * n - 1e-9)
     return {
-        "plan": {"aircraft": "jetstream", "altitude_ft": 10000, "weight_kg": 6500.0, "cg_h": [0.20, 0.27, 0.34],
-                 "speeds_kcas": list(range(120, 196, 15)), "reference_kcas": 150, "power_effects": True,
-                 **disturb, "seeds": [100 * k for k in range(n)]},
+        "plan": {"aircraft": "jetstream", "altitude_ft": 10000, "weight_kg": EXAMPLE_PLAN.weight_kg,
+                 "cg_h": list(EXAMPLE_PLAN.cg_h),
+                 "speeds_kcas": [round(v / U.KT_TO_M_S, 1) for v in EXAMPLE_PLAN.speeds_cas_m_s],
+                 "reference_kcas": round(EXAMPLE_PLAN.reference_speed / U.KT_TO_M_S, 1), "power_effects": True,
+                 **disturb, "seeds": [100 * k for k in range(n)], "settings": "the example data set's (EXAMPLE_PLAN)"},
         "truth": "noise-free power-on result of the same plan (the flight-test expectation from the same model)",
         "truth_h_n": truth_fixed, "truth_h_n_free": truth_free,
         "seeds_flown": n, "seeds_reduced": len(errs_fixed),
