@@ -79,3 +79,16 @@ def test_example_data_set_regenerates_exactly(tmp_path):
     make_example(tmp_path)
     for name in ("jetstream_static_points.csv", "jetstream_static_points.map.toml", "jetstream_geometry.toml"):
         assert (tmp_path / name).read_text() == (EX / name).read_text(), name
+
+
+def test_plan_errors_are_typed(tmp_path):
+    from lab.errors import CgOutOfRangeError, ModelFileError
+    from lab.static.campaign import StaticPlan, fly_campaign
+    p = tmp_path / "plan.toml"
+    p.write_text('[campaign]\naircraft = "jetstream"\naltitude_ft = 10000\ncg_h = [0.2, 0.3, 0.4]\n'
+                 'speeds_kcas = [120, 140, 160, 180]\nspeed_kcas = 150\n')
+    with pytest.raises(ModelFileError, match="unknown key"):
+        StaticPlan.from_toml(p)
+    plan = StaticPlan("jetstream", 3048.0, (0.2, 0.3, 0.9), (62.0, 72.0, 82.0, 92.0))
+    with pytest.raises(CgOutOfRangeError, match="reachable"):
+        fly_campaign(plan, workers=1)

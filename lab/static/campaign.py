@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from .. import units as U
-from ..errors import FlightConditionError, FlightLabError
+from ..errors import FlightConditionError, ModelFileError
 from ..flight.aircraft import Aircraft
 from ..flight.batch import run_batch
 from ..flight.fly import Turbulence, fly
@@ -122,9 +122,9 @@ class StaticPlan:
             with p.open("rb") as f:
                 d = tomllib.load(f)
         except FileNotFoundError:
-            raise FlightLabError(f"no plan file {p}") from None
+            raise ModelFileError(f"no plan file {p}") from None
         except tomllib.TOMLDecodeError as e:
-            raise FlightLabError(f"plan file {p} is not valid TOML: {e}") from None
+            raise ModelFileError(f"plan file {p} is not valid TOML: {e}") from None
         d = dict(d.get("campaign", d))
         if "altitude_ft" in d:
             d["altitude_m"] = float(d.pop("altitude_ft")) * U.FT_TO_M
@@ -135,11 +135,11 @@ class StaticPlan:
         known = set(cls.__dataclass_fields__)
         unknown = sorted(set(d) - known)
         if unknown:
-            raise FlightLabError(f"plan file {p}: unknown key(s) {unknown}; known: {sorted(known)} "
+            raise ModelFileError(f"plan file {p}: unknown key(s) {unknown}; known: {sorted(known)} "
                                  "(or altitude_ft, speeds_kcas, reference_speed_kcas)")
         missing = [k for k in ("aircraft", "altitude_m", "cg_h", "speeds_cas_m_s") if k not in d]
         if missing:
-            raise FlightLabError(f"plan file {p} lacks {missing}")
+            raise ModelFileError(f"plan file {p} lacks {missing}")
         return cls(**d)
 
     def to_dict(self) -> dict:
@@ -242,6 +242,10 @@ def fly_campaign(plan: StaticPlan, *, workers: int | None = None,
         plus their within-point standard deviations ``*_std``); ``failures``: the points that did
         not trim or fly, with the reason.
     """
+    # refuse an unreachable loading before flying anything (CgOutOfRangeError / WeightOutOfRangeError)
+    probe = Aircraft.load(plan.aircraft)
+    for h in plan.cg_h:
+        probe.set_loading(weight_kg=plan.weight_kg, cg_h=h)
     refs_jobs = [_Job(plan, h, plan.reference_speed, i) for i, h in enumerate(plan.cg_h)]
     n_points = len(plan.cg_h) * len(plan.speeds_cas_m_s) * (2 if plan.tab_variant else 1)
     total = len(refs_jobs) + n_points
