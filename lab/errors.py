@@ -5,6 +5,8 @@ Every error says what was asked, what was wrong and what to do. They all derive 
 """
 from __future__ import annotations
 
+import math
+
 __all__ = [
     "FlightLabError",
     "UnknownAircraftError",
@@ -20,6 +22,7 @@ __all__ = [
     "InsufficientDataError",
     "ModelFileError",
     "LinearModelError",
+    "finite_number",
 ]
 
 
@@ -88,3 +91,18 @@ class ModelFileError(FlightLabError, ValueError):
 class LinearModelError(FlightLabError, ValueError):
     """A linear model specified inconsistently: matrix shapes, unknown derivative or state names,
     a missing flight-condition quantity, or an output the model cannot form."""
+
+
+def finite_number(value, what: str, error: type[FlightLabError] = FlightLabError, where: str = "", *,
+                  positive: bool = False, positive_text: str = "> 0") -> float:
+    """``float(value)``, or one ``error`` saying which input (``what``, ``where``) was not a finite
+    (and, with ``positive``, > 0) number."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be a number, got {value!r}{where}") from None
+    if not math.isfinite(out):
+        raise error(f"{what} must be finite, got {value!r}{where}")
+    if positive and not out > 0:
+        raise error(f"{what} must be {positive_text}, got {value!r}{where}")
+    return out

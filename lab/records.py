@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from lab.errors import ColumnMapError, MissingChannelsError, RecordError
+from lab.errors import ColumnMapError, MissingChannelsError, RecordError, finite_number
 from lab.io import atomic_path, atomic_write_text
 from lab.units import G0_M_S2, UNIT_DIMENSIONS, UNIT_FACTORS
 
@@ -763,20 +763,11 @@ def _check_keys(table: Mapping, valid: Iterable[str], what: str, where: str) -> 
 
 
 def _finite_float(value, what: str, where: str) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ColumnMapError(f"{what} must be a number, got {value!r}{where}") from None
-    if not math.isfinite(out):
-        raise ColumnMapError(f"{what} must be finite, got {value!r}{where}")
-    return out
+    return finite_number(value, what, ColumnMapError, where)
 
 
 def _positive_float(value, what: str, where: str) -> float:
-    out = _finite_float(value, what, where)
-    if not out > 0:
-        raise ColumnMapError(f"{what} must be > 0, got {value!r}{where}")
-    return out
+    return finite_number(value, what, ColumnMapError, where, positive=True)
 
 
 def _time_factor(unit: str, where: str) -> float:

@@ -31,7 +31,7 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy import optimize
 
-from lab.errors import SignalError
+from lab.errors import SignalError, finite_number
 from lab.units import DEG_TO_RAD
 
 __all__ = [
@@ -52,20 +52,11 @@ _REGISTRY: dict[str, type[Signal]] = {}
 
 
 def _finite(name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise SignalError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(out):
-        raise SignalError(f"{name} must be finite, got {value!r}")
-    return out
+    return finite_number(value, name, SignalError)
 
 
 def _positive(name: str, value: Any) -> float:
-    out = _finite(name, value)
-    if out <= 0.0:
-        raise SignalError(f"{name} must be > 0, got {value!r}")
-    return out
+    return finite_number(value, name, SignalError, positive=True)
 
 
 class Signal:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from lab.errors import LinearModelError, ModelFileError
+from lab.errors import LinearModelError, ModelFileError, finite_number
 from lab.io import atomic_write_text
 from lab.units import DEG_TO_RAD
 from lab.linear import augment as _aug
@@ -204,13 +204,7 @@ def _apply_augment(model, aug: dict):
 
 def _number(value, what: str) -> float:
     """A finite number from a model file, or a ModelFileError naming the key."""
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ModelFileError(f"{what} must be a number, got {value!r}") from None
-    if not math.isfinite(out):
-        raise ModelFileError(f"{what} must be finite, got {value!r}")
-    return out
+    return finite_number(value, what, ModelFileError)
 
 
 def read_model_file(path, *, source: str | None = None):

@@ -18,7 +18,6 @@ data. The format is described in ``docs/static-data-format.md``.
 """
 from __future__ import annotations
 
-import math
 import os
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -34,6 +33,7 @@ from lab.errors import (
     MissingChannelsError,
     ModelFileError,
     WeightOutOfRangeError,
+    finite_number,
 )
 from lab.records import CHANNELS, ChannelMapping, ColumnMap
 from lab.records import (
@@ -95,13 +95,8 @@ def _load_toml(path: str | os.PathLike, what: str) -> tuple[dict, Path]:
 
 
 def _positive(value, name: str, where: str) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ModelFileError(f"{name} must be a number, got {value!r}{where}") from None
-    if not (math.isfinite(out) and out > 0):
-        raise ModelFileError(f"{name} must be a finite positive number, got {value!r}{where}")
-    return out
+    return finite_number(value, name, ModelFileError, where, positive=True,
+                         positive_text="a finite positive number")
 
 
 @dataclass(frozen=True)
@@ -255,14 +250,7 @@ class LoadingSheet:
         where = " in LoadingSheet"
         object.__setattr__(self, "zero_fuel_mass_kg", _positive(self.zero_fuel_mass_kg, "zero_fuel_mass_kg", where))
         for k in ("zero_fuel_cg_h", "fuel_cg_h", "fuel_initial_kg"):
-            v = getattr(self, k)
-            try:
-                v = float(v)
-            except (TypeError, ValueError):
-                raise ModelFileError(f"{k} must be a number, got {v!r}{where}") from None
-            if not math.isfinite(v):
-                raise ModelFileError(f"{k} must be finite, got {v!r}{where}")
-            object.__setattr__(self, k, v)
+            object.__setattr__(self, k, finite_number(getattr(self, k), k, ModelFileError, where))
         if self.fuel_initial_kg < 0:
             raise ModelFileError(f"fuel_initial_kg must be >= 0, got {self.fuel_initial_kg}{where}")
 
