@@ -226,10 +226,12 @@ def _speeds_kcas(text: str) -> list[float]:
     try:
         if ":" in text:
             a, b, step = (float(x) for x in text.split(":"))
-            if step <= 0 or b < a:
+            if not (step > 0 and b >= a and math.isfinite(a) and math.isfinite(b)):
                 raise ValueError
-            n = int(round((b - a) / step))
-            return [a + i * step for i in range(n + 1)]
+            n = int(math.floor((b - a) / step + 1e-9)) + 1  # STOP inclusive, never exceeded
+            if n > 200:
+                raise FlightLabError(f"--speeds-kcas {text!r} gives {n} speeds; a static test flies a few dozen at most")
+            return [a + i * step for i in range(n)]
         return [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
         raise FlightLabError(f"--speeds-kcas {text!r}: give START:STOP:STEP (e.g. 120:200:10) or a comma list") from None
@@ -293,31 +295,38 @@ def cmd_replay(args) -> int:
     from .static.campaign import StaticPlan
     from .static.pipeline import run_static, write_outcome
 
+    from dataclasses import replace
+
+    from .static.example import EXAMPLE_PLAN
+
     out = Path(args.out)
-    plan = StaticPlan("jetstream", 10000 * U.FT_TO_M, (0.20, 0.27, 0.34),
-                      tuple(v * U.KT_TO_M_S for v in range(120, 205, 10)), reference_speed_cas_m_s=150 * U.KT_TO_M_S,
-                      weight_kg=6500.0, controls="both", power="level", noise="light", turbulence="light",
-                      friction_band_N=8.0, tab_variant=True, seed=args.seed)
+    plan = replace(EXAMPLE_PLAN, tab_variant=True, seed=args.seed)  # the example data set's settings
     outcome = run_static(plan, progress=_counter_bar("flying the Jetstream test points"), compare_glide=True)
     written = write_outcome(outcome, out / "static",
                             title="Replay of Cook Examples 3.2 and 3.3: Jetstream static stability, controls fixed and free")
     d = outcome.to_dict()
     fixed, free = d["neutral_point_fixed"], d["neutral_point_free"]
+
+    def np_text(npd):
+        if not npd:
+            return "not reduced"
+        lo, hi = npd["ci95"]
+        ci = f"95% CI {lo:.3f} .. {hi:.3f}" if lo is not None and hi is not None else "interval unbounded"
+        return f"{npd['h']:.3f} ({ci})"
+
     index = "\n".join([
         "# flightlab replay: the book's flight-test exercises", "",
         "Cook, *Flight Dynamics Principles*, Examples 3.2 and 3.3, flown on the lab's Jetstream-class aircraft",
         "(a teaching model from public figures) with light measurement noise, light turbulence and 8 N of",
         "control-circuit friction, and reduced as the book does.", "",
         "| part | result | book | report |", "| --- | --- | --- | --- |",
-        f"| controls-fixed neutral point h_n | {fixed['h']:.3f} (95% CI {fixed['ci95'][0]:.3f} .. {fixed['ci95'][1]:.3f}) "
-        f"| 0.37 | [static/README.md](static/README.md) |",
-        f"| controls-free neutral point h_n' | {free['h']:.3f} (95% CI {free['ci95'][0]:.3f} .. {free['ci95'][1]:.3f}) "
-        f"| 0.44 | [static/README.md](static/README.md) |", ""])
+        f"| controls-fixed neutral point h_n | {np_text(fixed)} | 0.37 | [static/README.md](static/README.md) |",
+        f"| controls-free neutral point h_n' | {np_text(free)} | 0.44 | [static/README.md](static/README.md) |", ""])
     atomic_write_text(out / "README.md", index)
     if args.json:
         _print_json({"static": d, "report": str(out / "README.md"), "static_report": written})
     else:
-        print(f"h_n = {fixed['h']:.4f} (book 0.37), h_n' = {free['h']:.4f} (book 0.44)")
+        print(f"h_n = {np_text(fixed)} (book 0.37), h_n' = {np_text(free)} (book 0.44)")
         print(f"report: {out / 'README.md'}")
     return 0
 

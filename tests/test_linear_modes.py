@@ -50,7 +50,7 @@ def _stable_matrix(data, n):
     return M - shift * np.eye(n)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)  # same examples on every CI run
 @given(data=st.data(), axes=st.sampled_from(["longitudinal", "lateral"]))
 def test_classification_invariant_to_state_order(data, axes):
     states = ["u", "w", "q", "theta"] if axes == "longitudinal" else ["v", "p", "r", "phi", "psi"]

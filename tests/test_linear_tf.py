@@ -28,7 +28,7 @@ def _system(data, n):
     return A, b, c, d
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80, deadline=None, derandomize=True)  # same examples on every CI run
 @given(data=st.data(), n=st.integers(1, 5))
 def test_agrees_with_python_control(data, n):
     A, b, c, d = _system(data, n)
@@ -49,6 +49,11 @@ def test_agrees_with_python_control(data, n):
     ref_pad[n + 1 - len(num_ref):] = num_ref
     scale = max(1.0, np.max(np.abs(ref_pad)), np.max(np.abs(num)))
     assert np.allclose(num, ref_pad, rtol=0, atol=1e-6 * scale), (num, ref_pad)
+    if not np.any(np.abs(ref_pad) > 1e-9 * scale):
+        # G(s) = 0 identically (e.g. A diagonal with b and c on different states): ss2tf then
+        # cancels its denominator to 1, the lab keeps Delta(s) (eq 5.73); nothing more to compare
+        # (found by hypothesis: A = -I, b = [0, 1], c = [1, 0])
+        return
     np.testing.assert_allclose(ours.denominator(full=True), den_ref, rtol=1e-7,
                                atol=1e-7 * np.max(np.abs(den_ref)))
     # zeros against python-control's own (only when well separated: close roots are

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from .. import units as U
-from ..errors import FlightConditionError, ModelFileError
+from ..errors import FlightConditionError, ModelFileError, finite_number
 from ..flight.aircraft import Aircraft
 from ..flight.batch import run_batch
 from ..flight.fly import Turbulence, fly
@@ -93,11 +93,31 @@ class StaticPlan:
     rate_hz: float = 20.0
 
     def __post_init__(self):
-        object.__setattr__(self, "cg_h", tuple(float(h) for h in self.cg_h))
-        object.__setattr__(self, "speeds_cas_m_s", tuple(float(v) for v in self.speeds_cas_m_s))
-        if len(self.cg_h) < 1 or len(self.speeds_cas_m_s) < 2:
-            raise FlightConditionError("a static campaign needs at least one cg position and two test speeds "
-                                       "(three cg positions and four speeds to reduce)")
+        E = FlightConditionError
+        for k in ("cg_h", "speeds_cas_m_s"):
+            v = getattr(self, k)
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__iter__"):
+                raise E(f"{k} must be a list of numbers, got {v!r}")
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        set_("cg_h", tuple(finite_number(h, "cg_h entry", E) for h in self.cg_h))
+        set_("speeds_cas_m_s", tuple(finite_number(v, "speed [m/s CAS]", E, positive=True)
+                                     for v in self.speeds_cas_m_s))
+        set_("altitude_m", finite_number(self.altitude_m, "altitude_m", E))
+        if self.reference_speed_cas_m_s is not None:
+            set_("reference_speed_cas_m_s", finite_number(self.reference_speed_cas_m_s, "reference speed", E,
+                                                          positive=True))
+        for k in ("settle_s", "friction_band_N"):
+            set_(k, finite_number(getattr(self, k), k, E))
+            if getattr(self, k) < 0:
+                raise E(f"{k} must be >= 0, got {getattr(self, k)}")
+        for k in ("average_s", "rate_hz"):
+            set_(k, finite_number(getattr(self, k), k, E, positive=True))
+        if len(self.cg_h) < 3 or len(self.speeds_cas_m_s) < 4:
+            raise E(f"a static campaign needs at least 3 cg positions and 4 test speeds to find a neutral point "
+                    f"(got {len(self.cg_h)} cg positions and {len(self.speeds_cas_m_s)} speeds)")
+        hs = sorted(self.cg_h)
+        if min(b - a for a, b in zip(hs, hs[1:])) < 0.0005:
+            raise E(f"cg positions {list(self.cg_h)} are closer than 0.0005 c̄ (they would merge into one series)")
         if self.controls not in ("fixed", "free", "both"):
             raise FlightConditionError(f"controls must be fixed, free or both, got {self.controls!r}")
         if self.power not in ("level", "glide"):
@@ -123,6 +143,8 @@ class StaticPlan:
                 d = tomllib.load(f)
         except FileNotFoundError:
             raise ModelFileError(f"no plan file {p}") from None
+        except OSError as e:
+            raise ModelFileError(f"cannot read plan file {p}: {e.strerror or e}") from None
         except tomllib.TOMLDecodeError as e:
             raise ModelFileError(f"plan file {p} is not valid TOML: {e}") from None
         d = dict(d.get("campaign", d))
@@ -140,7 +162,10 @@ class StaticPlan:
         missing = [k for k in ("aircraft", "altitude_m", "cg_h", "speeds_cas_m_s") if k not in d]
         if missing:
             raise ModelFileError(f"plan file {p} lacks {missing}")
-        return cls(**d)
+        try:
+            return cls(**d)
+        except TypeError as e:  # a wrongly typed value (e.g. cg_h = 0.3)
+            raise ModelFileError(f"plan file {p}: {e}") from None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -203,14 +228,15 @@ def _test_point(job: _Job) -> dict:
     cond = FlightCondition(plan.altitude_m, V_cas_m_s=job.speed_cas_m_s)
     tab = job.tab_rad if job.tab_rad is not None else ("hands_off" if ac.has_tab and ac.has_stick_force else None)
     tr = trim(ac, cond, mode="throttle_fixed", throttle=job.throttle, tab=tab)
-    seed = plan.seed + job.index
+    # independent streams per (plan seed, point): seed + index would share streams across plans
+    seed = int(np.random.SeedSequence([plan.seed, job.index]).generate_state(1)[0])
     meas = MeasurementModel.preset(plan.noise, seed=seed) if plan.noise != "none" else None
     turb = None if plan.turbulence == "none" else Turbulence(severity={"light": 1, "moderate": 3}[plan.turbulence])
     initial = None
     if plan.friction_band_N:
-        # The trim solves the aerodynamic balance without friction; then the band is engaged and the
-        # recorded force starts where the approach left it: anywhere within the band (seeded), which
-        # is the scatter of Cook's Example 3.3.
+        # The trim solves the aerodynamic balance without friction; then the band (full width
+        # friction_band_N) is engaged and the recorded force starts where the approach left it:
+        # anywhere within the band (seeded), which is the scatter of Cook's Example 3.3.
         # (Set as initial properties, after any re-trim the flight does, so no trim ever sees friction.)
         side = np.random.default_rng(seed).uniform(-1.0, 1.0)
         initial = {"fcs/stick-friction-band-N": plan.friction_band_N,
@@ -246,6 +272,9 @@ def fly_campaign(plan: StaticPlan, *, workers: int | None = None,
     probe = Aircraft.load(plan.aircraft)
     for h in plan.cg_h:
         probe.set_loading(weight_kg=plan.weight_kg, cg_h=h)
+    if plan.tab_variant and not (probe.has_tab and probe.has_stick_force):
+        raise FlightConditionError(f"{plan.aircraft} has no trim tab and stick force: the tab-angle-to-trim test "
+                                   "does not apply (set tab_variant = false)")
     refs_jobs = [_Job(plan, h, plan.reference_speed, i) for i, h in enumerate(plan.cg_h)]
     n_points = len(plan.cg_h) * len(plan.speeds_cas_m_s) * (2 if plan.tab_variant else 1)
     total = len(refs_jobs) + n_points

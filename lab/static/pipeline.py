@@ -14,6 +14,7 @@ import pandas as pd
 from .. import units as U
 from .campaign import StaticPlan, fly_campaign
 from .points import StaticGeometry, read_points
+from ..errors import FlightLabError, InsufficientDataError
 from .reduction import reduce_static
 
 __all__ = ["StaticOutcome", "aircraft_geometry", "static_truth", "run_static", "reduce_data", "write_outcome"]
@@ -73,7 +74,11 @@ def static_truth(plan: StaticPlan) -> dict:
     ac = Aircraft.load(plan.aircraft)
     ac.set_loading(weight_kg=plan.weight_kg, cg_h=h_mid)
     tab = "hands_off" if ac.has_tab and ac.has_stick_force else None
-    trim(ac, FlightCondition(plan.altitude_m, V_cas_m_s=plan.reference_speed), tab=tab)
+    cond = FlightCondition(plan.altitude_m, V_cas_m_s=plan.reference_speed)
+    if plan.power == "glide":  # at the test's own power state
+        trim(ac, cond, mode="throttle_fixed", throttle=0.0, tab=tab)
+    else:
+        trim(ac, cond, tab=tab)
     has_switch = ac.has("aero/power-effects-on")
     fz = frozen_neutral_points(ac, power_effects=False if has_switch else None)
     truth["frozen_state"] = {"h_n": fz.h_n, "h_n_free": fz.h_n_free, "at_cg_h": fz.h, "CL": fz.CL,
@@ -103,11 +108,11 @@ def _extras(points: pd.DataFrame, geometry: StaticGeometry) -> dict:
     import numpy as np
 
     from ..errors import FlightLabError as _E
-    from .reduction import fit_trim_slopes, neutral_point, neutral_point_vs_CL
+    from .reduction import fit_trim_slopes, lift_coefficient, neutral_point, neutral_point_vs_CL
 
     out: dict = {}
     base = points[~points["tab_variant"]] if "tab_variant" in points.columns else points
-    CL = 2 * base["nz"] * base["weight_N"] / (base["rho_kg_m3"] * base["V_tas_m_s"] ** 2 * geometry.S_m2)
+    CL = pd.Series(lift_coefficient(base, geometry), index=base.index)
     lo = max(CL[idx].min() for idx in base.groupby("cg_h").groups.values())
     hi = min(CL[idx].max() for idx in base.groupby("cg_h").groups.values())
     if hi > lo:
@@ -142,16 +147,27 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
         controls = "fixed"
         notes.append(f"{plan.aircraft} models no stick force: only the controls-fixed test was reduced.")
     camp = fly_campaign(plan, workers=workers, progress=progress)
-    result = reduce_static(camp.points, geometry, controls=controls)
+    try:
+        result = reduce_static(camp.points, geometry, controls=controls)
+    except InsufficientDataError as e:
+        if not camp.failures:
+            raise
+        why = "; ".join(f"h = {f['cg_h']:.3f}, {f['speed_cas_m_s'] * U.M_S_TO_KT:.0f} KCAS: {f['error']}"
+                        for f in camp.failures[:3])
+        raise InsufficientDataError(f"{e} ({len(camp.failures)} point(s) failed to fly, e.g. {why})") from None
     extras = _extras(camp.points, geometry)
     if compare_glide and plan.power == "level":
         from dataclasses import replace
-        g = reduce_static(fly_campaign(replace(plan, power="glide", tab_variant=False), workers=workers).points,
-                          geometry, controls=controls)
-        extras["glide"] = {"power_fixed": result.fixed.h_n if result.fixed else None,
-                           "power_free": result.free.h_n if result.free else None,
-                           "glide_fixed": g.fixed.h_n if g.fixed else None,
-                           "glide_free": g.free.h_n if g.free else None}
+        gcamp = fly_campaign(replace(plan, power="glide", tab_variant=False), workers=workers)
+        camp.failures.extend({**f, "stage": f"glide {f['stage']}"} for f in gcamp.failures)
+        try:
+            g = reduce_static(gcamp.points, geometry, controls=controls)
+            extras["glide"] = {"power_fixed": result.fixed.h_n if result.fixed else None,
+                               "power_free": result.free.h_n if result.free else None,
+                               "glide_fixed": g.fixed.h_n if g.fixed else None,
+                               "glide_free": g.free.h_n if g.free else None}
+        except FlightLabError as e:
+            notes.append(f"glide comparison not reduced: {e}")
     conditions = {
         "aircraft": plan.aircraft, "altitude_m": plan.altitude_m, "altitude_ft": plan.altitude_m * U.M_TO_FT,
         "weight_kg": plan.weight_kg, "cg_h": list(plan.cg_h),
@@ -164,7 +180,7 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
     truth = static_truth(plan) if with_truth else None
     if with_truth and (plan.noise != "none" or plan.turbulence != "none" or plan.friction_band_N):
         from dataclasses import replace
-        clean = replace(plan, noise="none", turbulence="none", friction_band_N=0.0)
+        clean = replace(plan, noise="none", turbulence="none", friction_band_N=0.0, tab_variant=False)
         ref = reduce_static(fly_campaign(clean, workers=workers).points, geometry, controls=controls).to_dict()
         truth["flight_test_expectation"] = {
             "h_n": (ref["neutral_point_fixed"] or {}).get("h"), "h_n_free": (ref["neutral_point_free"] or {}).get("h"),
