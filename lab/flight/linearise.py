@@ -102,6 +102,21 @@ class JSBSimLinearisation:
     dt_s: float
     notes: tuple[str, ...] = field(default=())
 
+    def mode_truth(self) -> dict:
+        """Each mode from the decoupled model it belongs to: short period from the longitudinal
+        model, phugoid from the one that keeps height (the density gradient matters at altitude),
+        roll, spiral and Dutch roll from the lateral model. ``{name: Mode}`` for the modes found."""
+        out = {}
+        for model, names in ((self.longitudinal, ("short_period",)),
+                             (self.longitudinal_with_height, ("phugoid",)),
+                             (self.lateral, ("roll", "spiral", "dutch_roll"))):
+            an = analyse(model)
+            for n in names:
+                found = an.all(n)
+                if found:
+                    out[n] = found[0]
+        return out
+
     def full_modes(self) -> ModalAnalysis:
         """Modes of the full JSBSim A (Rpm kept out; navigation roots named ``other``)."""
         return analyse(self.full)

@@ -1,0 +1,45 @@
+"""Mode-excitation manoeuvres and the linearisation truth they are compared with."""
+import math
+
+import numpy as np
+import pytest
+
+from lab.errors import FlightConditionError
+from lab.flight.excite import MODES, aircraft_class, manoeuvre
+from lab.flight.fly import fly
+from lab.flight.linearise import linearise
+from lab.flight.trim import trim
+
+from conftest import C172_COND
+
+
+def test_manoeuvres_per_mode_and_class():
+    assert aircraft_class(850.0) == "light" and aircraft_class(6500.0) == "commuter" and aircraft_class(48000.0) == "jet"
+    for cls in ("light", "commuter", "jet"):
+        for m in MODES:
+            man = manoeuvre(m, cls)
+            (inp,) = man.inputs
+            assert inp.channel == {"short_period": "elevator", "phugoid": "elevator", "dutch_roll": "rudder",
+                                   "roll": "aileron", "spiral": "aileron"}[m]
+            # nothing is commanded after the input ends: the rest is the free response
+            t = np.linspace(man.input_end_s + 1e-6, man.duration_s, 200)
+            assert np.all(inp.signal(t) == 0.0)
+            assert man.duration_s > man.input_end_s
+    with pytest.raises(FlightConditionError, match="unknown mode"):
+        manoeuvre("tumble")
+
+
+def test_short_period_doublet_stays_linear_and_truth_has_every_mode(c172p_trimmed):
+    ac, tr = c172p_trimmed
+    lin = linearise(ac.fdm)
+    truth = lin.mode_truth()
+    assert set(truth) == set(MODES)
+    assert truth["short_period"].wn_rad_s == pytest.approx(7.0, rel=0.03)  # jsbsim-notes reference
+    tr = trim(ac, C172_COND)
+    man = manoeuvre("short_period", "light")
+    rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=40)
+    # a small-perturbation test: alpha within +-2 deg of trim and nz within 0.5 g of 1 (measured 0.59-1.40)
+    assert np.degrees(np.max(np.abs(rec["alpha_rad"] - tr.state["alpha_rad"]))) < 2.0
+    assert np.max(np.abs(rec["nz"] - 1.0)) < 0.5
+    # and it has damped out by the end of the record (short period, zeta 0.6)
+    assert np.max(np.abs(rec["q_rad_s"][rec.t_s > man.duration_s - 1.0])) < math.radians(0.2)
