@@ -1,0 +1,862 @@
+"""Equation-error identification of the concise decoupled models from a flight record.
+
+Each state equation of the concise model ``ẋ = A x + B u`` (Cook 4.66) is a linear regression:
+the measured state derivative ``ẋ_i`` on the measured states and inputs (plus a bias),
+
+    ẋ_i(t_k) = Σ_j a_ij x_j(t_k) + Σ_l b_il u_l(t_k) + c_i + v_i(t_k),
+
+solved by least squares row by row (Morelli & Klein, *Aircraft System Identification*, ch. 5).
+States and inputs are perturbations about the trim (the mean of a quiet window before the input,
+or values given). The state sets are Cook's: longitudinal ``x = [u, w, q, θ]``, inputs ``η`` (and
+``throttle`` when the record has it and it moves); lateral ``x = [v, p, r, φ, ψ]``, inputs
+``ξ, ζ``. The α/β forms (``[u, alpha, q, theta]``, ``[beta, p, r, phi, psi]``) and any other set
+of mapped channels are chosen with ``states=`` / ``inputs=``.
+
+Choices, and why
+----------------
+Differentiation
+    ``smoothing="savgol"`` (default): the Savitzky–Golay derivative, a local least-squares cubic
+    (``polyorder=3``) over ``window_s`` (default 1 s), as one FIR filter ``g`` applied to the
+    uniformly sampled state. Its −3 dB cut-off is about ``(polyorder+1) / (3.2 M − 4.6)`` cycles per
+    sample for a window of ``2M+1`` samples (Schafer 2011): ≈ 2.7 Hz for 1 s at 50 Hz, above the
+    rigid-body modes (< 1 Hz) and below most sensor noise. With the consistent regressor filter
+    (below) the window sets only how much noise is rejected, not a bias: a wider window lowers the
+    errors-in-variables bias from noisy regressors but keeps less of the record's information (1 s
+    was the best compromise for the short period and Dutch roll in the tests). The half window at
+    each end of the
+    record, where the filter is not centred, is dropped.
+    ``smoothing="spline"``: a cubic smoothing spline per channel (smoothing from generalised
+    cross-validation, :func:`scipy.interpolate.make_smoothing_spline`), differentiated
+    analytically; ``window_s`` is then unused.
+Regressors
+    A smoothed derivative set against raw states is inconsistent: the derivative filter blurs the
+    jumps in ``ẇ`` and ``q̇`` a step input makes, the raw regressors do not, and the mismatch biases
+    the estimates (the classical limit of equation error, set by the numerical differentiation).
+    With ``regressor_filter="consistent"`` (default for Savitzky–Golay) the states and inputs are
+    filtered with the kernel ``k`` whose derivative is ``g`` (``k(τ) = ∫ g``, a parabolic bump of
+    unit area): then ``g * x = k * ẋ = A (k * x) + B (k * u)`` exactly for a linear system — the
+    *modulating-function* (Shinbrot) form of equation error — and the noise-free estimates are
+    limited only by the quadrature of ``k * x`` (trapezoidal for the states; for the inputs, a hold
+    from each sample to the next, ``input_hold="zoh"``, or linear, ``"linear"``: a step between two
+    samples is otherwise a quadrature error of about ``jump · dt · max k``). ``"smooth"`` uses the Savitzky–Golay
+    smoother of the same window on the regressors; ``"none"`` the measured values.
+Kinematic rows
+    ``kinematics="fixed"`` (default): the rows ``θ̇ = q``, ``φ̇ = p``, ``ψ̇ = r`` are not estimated
+    but set as in the lab's linear models (Cook 4.65; the small ``r tan θ_e`` and ``sec θ_e`` terms of
+    the exact body-axis kinematics are not modelled, so with a large ``θ_e`` in body axes prefer
+    ``"estimated"``). ``"estimated"`` regresses them like the others.
+Standard errors
+    Equation-error residuals are coloured (smoothing, model and sensor error), so ``σ² (XᵀX)⁻¹``
+    is optimistic. The covariance is Morelli & Klein's (2006, ch. 5; Morelli & Klein 1997) correction
+    using the residual autocorrelation, taken within a Bartlett lag window at least one
+    differentiation window wide (see :func:`coloured_middle` for why not over all lags),
+    ``Cov(θ̂) = (XᵀX)⁻¹ [Σ_i Σ_j x_i R_vv(i − j) x_jᵀ] (XᵀX)⁻¹``, extended across equations with the
+    residual cross-correlations so that the parameters of different rows are correlated as they
+    should be (needed for the eigenvalue uncertainty). The ratio of the corrected to the white
+    standard error is reported per equation as ``colouring_factor``.
+Modes
+    ``ω_n``, ``ζ`` and time constants of :func:`lab.linear.modes.analyse` of the identified model,
+    with intervals from Monte Carlo sampling of the parameter covariance (``n_samples`` draws,
+    seeded): each draw's eigenvalues are matched to the nominal ones (optimal assignment), a pair
+    gives ``ω_n² = λ₁λ₂`` and ``2ζω_n = −(λ₁ + λ₂)`` (so a pair that splits into two real roots in a
+    draw still has a value), and the interval is the central ``confidence`` percentile range.
+
+The module takes records and arrays only; it never touches the simulator.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from scipy.signal import savgol_coeffs
+
+from lab.errors import InsufficientDataError, RecordError
+from lab.linear.model import LinearModel, default_units, from_matrices
+from lab.linear.modes import analyse
+
+__all__ = [
+    "equation_error",
+    "EquationErrorResult",
+    "IdentifiedMode",
+    "modes_with_intervals",
+    "coloured_middle",
+    "whiteness",
+    "STATE_CHANNELS",
+    "INPUT_CHANNELS",
+    "KINEMATIC_ROWS",
+    "LONGITUDINAL_STATES",
+    "LATERAL_STATES",
+]
+
+#: Model state name -> canonical record channel.
+STATE_CHANNELS: dict[str, str] = {
+    "u": "u_m_s", "v": "v_m_s", "w": "w_m_s",
+    "p": "p_rad_s", "q": "q_rad_s", "r": "r_rad_s",
+    "theta": "theta_rad", "phi": "phi_rad", "psi": "psi_rad",
+    "alpha": "alpha_rad", "beta": "beta_rad", "h": "h_m",
+}
+#: Model input name -> canonical record channel (Cook's η, ξ, ζ; the throttle lever 0..1).
+INPUT_CHANNELS: dict[str, str] = {
+    "eta": "elevator_rad", "xi": "aileron_rad", "zeta": "rudder_rad", "throttle": "throttle",
+}
+#: Kinematic rows fixed when ``kinematics="fixed"``: state -> {state it integrates: coefficient}.
+KINEMATIC_ROWS: dict[str, dict[str, float]] = {"theta": {"q": 1.0}, "phi": {"p": 1.0}, "psi": {"r": 1.0}}
+
+LONGITUDINAL_STATES = ("u", "w", "q", "theta")
+LATERAL_STATES = ("v", "p", "r", "phi", "psi")
+_ANGLES_TO_UNWRAP = ("psi",)
+COVARIANCE_TAPER = "none"   # the filter colour has finite support: truncate, do not taper
+
+
+# ------------------------------------------------------------------------------------------------
+# identified modes with intervals (shared with output error)
+@dataclass(frozen=True)
+class IdentifiedMode:
+    """One identified mode with its uncertainty.
+
+    Attributes
+    ----------
+    name : str
+        As :func:`lab.linear.modes.analyse` names it (``short_period``, ``dutch_roll`` …).
+    eigenvalue : complex
+        λ [1/s] of the identified model, Im λ ≥ 0.
+    oscillatory : bool
+        A complex pair.
+    wn_rad_s, zeta : float or None
+        Undamped natural frequency [rad/s] and damping ratio [-] (pairs only).
+    time_constant_s : float or None
+        ``1/|λ|`` [s] (real roots only; ``None`` for a zero root).
+    wn_ci_rad_s, zeta_ci, time_constant_ci_s, real_ci_1_s : tuple of float or None
+        Central ``confidence`` intervals (low, high) from the Monte Carlo draws; ``real_ci_1_s`` is
+        that of Re λ [1/s].
+    wn_std_rad_s, zeta_std, time_constant_std_s : float or None
+        Standard deviations of the draws.
+    confidence : float
+        Interval probability, e.g. 0.95.
+    n_samples : int
+        Monte Carlo draws used.
+    description : str
+        Why the root got its name.
+    """
+
+    name: str
+    eigenvalue: complex
+    oscillatory: bool
+    wn_rad_s: float | None
+    zeta: float | None
+    time_constant_s: float | None
+    wn_ci_rad_s: tuple[float, float] | None
+    zeta_ci: tuple[float, float] | None
+    time_constant_ci_s: tuple[float, float] | None
+    real_ci_1_s: tuple[float, float] | None
+    wn_std_rad_s: float | None
+    zeta_std: float | None
+    time_constant_std_s: float | None
+    confidence: float
+    n_samples: int
+    description: str = ""
+
+    def to_dict(self) -> dict:
+        """JSON-able summary (eigenvalue as ``[re, im]``)."""
+        def pair(v):
+            return None if v is None else [float(v[0]), float(v[1])]
+
+        return dict(name=self.name, eigenvalue=[float(self.eigenvalue.real), float(self.eigenvalue.imag)],
+                    oscillatory=bool(self.oscillatory), wn_rad_s=self.wn_rad_s, zeta=self.zeta,
+                    time_constant_s=self.time_constant_s, wn_ci_rad_s=pair(self.wn_ci_rad_s),
+                    zeta_ci=pair(self.zeta_ci), time_constant_ci_s=pair(self.time_constant_ci_s),
+                    real_ci_1_s=pair(self.real_ci_1_s), wn_std_rad_s=self.wn_std_rad_s,
+                    zeta_std=self.zeta_std, time_constant_std_s=self.time_constant_std_s,
+                    confidence=self.confidence, n_samples=self.n_samples, description=self.description)
+
+
+def _interval(x: np.ndarray, confidence: float):
+    x = x[np.isfinite(x)]
+    if x.size < 2:
+        return None, None
+    lo, hi = np.percentile(x, [50 * (1 - confidence), 50 * (1 + confidence)])
+    return (float(lo), float(hi)), float(np.std(x, ddof=1))
+
+
+def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidence: float = 0.95
+                         ) -> tuple[IdentifiedMode, ...]:
+    """Modes of ``model`` with intervals from Monte Carlo draws of its A matrix.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The identified model (its modes are named by :func:`lab.linear.modes.analyse`).
+    A_samples : ndarray, shape (S, n, n)
+        Draws of A from the parameter distribution [model units].
+    confidence : float
+        Interval probability [-].
+
+    Returns
+    -------
+    tuple of IdentifiedMode
+        In the order of ``analyse(model).modes``.
+    """
+    analysis = analyse(model)
+    lam_nom = np.asarray(analysis.eigenvalues, dtype=complex)
+    A_samples = np.asarray(A_samples, dtype=float)
+    S = A_samples.shape[0]
+    finite = np.all(np.isfinite(A_samples.reshape(S, -1)), axis=1)
+    lam_s = np.full((S, lam_nom.size), np.nan + 0j)
+    if finite.any():
+        lam_s[finite] = np.linalg.eigvals(A_samples[finite])
+    # order each draw's eigenvalues like the nominal ones (optimal assignment on |Δλ|)
+    matched = np.full_like(lam_s, np.nan + 0j)
+    for s in np.flatnonzero(finite):
+        cost = np.abs(lam_nom[:, None] - lam_s[s][None, :])
+        rows, cols = linear_sum_assignment(cost)
+        matched[s, rows] = lam_s[s, cols]
+    out = []
+    used: set[int] = set()
+    for mode in analysis.modes:
+        lam = complex(mode.eigenvalue)
+        order = np.argsort(np.abs(lam_nom - lam))
+        i = next(int(k) for k in order if int(k) not in used)
+        used.add(i)
+        wn_ci = zeta_ci = tc_ci = None
+        wn_sd = zeta_sd = tc_sd = None
+        if mode.oscillatory:
+            j = next(int(k) for k in np.argsort(np.abs(lam_nom - lam.conjugate())) if int(k) not in used)
+            used.add(j)
+            prod = np.real(matched[:, i] * matched[:, j])
+            ssum = np.real(matched[:, i] + matched[:, j])
+            with np.errstate(invalid="ignore", divide="ignore"):
+                wn = np.sqrt(np.where(prod > 0, prod, np.nan))
+                zeta = -ssum / (2 * wn)
+            wn_ci, wn_sd = _interval(wn, confidence)
+            zeta_ci, zeta_sd = _interval(zeta, confidence)
+            real = 0.5 * ssum
+        else:
+            real = np.real(matched[:, i])
+            if mode.time_constant_s is not None:
+                with np.errstate(divide="ignore"):
+                    tc = 1.0 / np.abs(real)
+                tc_ci, tc_sd = _interval(tc, confidence)
+        real_ci, _ = _interval(real, confidence)
+        out.append(IdentifiedMode(
+            name=mode.name, eigenvalue=lam, oscillatory=bool(mode.oscillatory), wn_rad_s=mode.wn_rad_s,
+            zeta=mode.zeta, time_constant_s=mode.time_constant_s, wn_ci_rad_s=wn_ci, zeta_ci=zeta_ci,
+            time_constant_ci_s=tc_ci, real_ci_1_s=real_ci, wn_std_rad_s=wn_sd, zeta_std=zeta_sd,
+            time_constant_std_s=tc_sd, confidence=float(confidence), n_samples=int(S),
+            description=mode.description))
+    return tuple(out)
+
+
+def _draws(mean: np.ndarray, cov: np.ndarray, n: int, seed) -> np.ndarray:
+    """Gaussian draws from a (possibly semi-definite) covariance, via its eigen-decomposition."""
+    rng = np.random.default_rng(seed)
+    cov = 0.5 * (cov + cov.T)
+    w, V = np.linalg.eigh(cov)
+    L = V * np.sqrt(np.clip(w, 0.0, None))
+    return mean[None, :] + rng.standard_normal((n, mean.size)) @ L.T
+
+
+# ------------------------------------------------------------------------------------------------
+# helpers shared with output error: channels, sampling, trim, coloured-residual covariance
+def _resolve_channels(names: Sequence[str], table: Mapping[str, str], extra: Mapping[str, str] | None,
+                      what: str) -> list[str]:
+    out = []
+    for n in names:
+        if extra and n in extra:
+            out.append(extra[n])
+        elif n in table:
+            out.append(table[n])
+        else:
+            raise RecordError(f"no record channel for {what} {n!r}: known {what}s are {sorted(table)}; "
+                              f"give channels={{{n!r}: '<channel>'}} to map it")
+    return out
+
+
+def _uniform_dt(t: np.ndarray, what: str) -> float:
+    if t.size < 2:
+        raise InsufficientDataError(f"{what} needs a record of several samples; it has {t.size}")
+    d = np.diff(t)
+    dt = float(np.median(d))
+    if np.max(np.abs(d - dt)) > 0.01 * dt:
+        raise RecordError(f"{what} needs uniformly sampled data; the sample interval varies from "
+                          f"{d.min():.6g} s to {d.max():.6g} s. Resample the record first "
+                          f"(record.resample(rate_hz))")
+    return dt
+
+
+def _input_start_index(U: np.ndarray) -> int:
+    """First sample at which any input leaves its initial value (by > 1 % of its range)."""
+    if U.size == 0:
+        return 0
+    dev = np.abs(U - U[0])
+    tol = np.maximum(0.01 * np.ptp(U, axis=0), 1e-9)
+    moved = np.any(dev > tol, axis=1)
+    return int(np.argmax(moved)) if moved.any() else U.shape[0]
+
+
+def _trim_values(t: np.ndarray, X: np.ndarray, U: np.ndarray, names: Sequence[str],
+                 trim_window_s: float | None, trim: Mapping[str, float] | None):
+    """Trim values of the columns of [X, U] and a note of how they were found."""
+    data = np.hstack([X, U])
+    if trim_window_s is not None:
+        if not (np.isfinite(trim_window_s) and trim_window_s > 0):
+            raise InsufficientDataError(f"trim_window_s must be a positive time [s], got {trim_window_s!r}")
+        mask = t <= t[0] + trim_window_s
+        values = data[mask].mean(axis=0)
+        how = f"mean of the first {trim_window_s:g} s ({int(mask.sum())} samples)"
+    else:
+        k = _input_start_index(U)
+        if k >= 2:
+            values = data[:k].mean(axis=0)
+            how = f"mean of the {k} samples before the input starts at t = {t[k] if k < t.size else t[-1]:.3f} s"
+        else:
+            values = data[0].copy()
+            how = "first sample (the input starts at once: no quiet window before it)"
+    values = dict(zip(names, (float(v) for v in values)))
+    if trim:
+        for key, v in trim.items():
+            if key not in values:
+                raise RecordError(f"trim given for {key!r}, which is not one of the identification channels "
+                                  f"{list(values)}")
+            values[key] = float(v)
+        how += f"; given for {', '.join(trim)}"
+    return values, how
+
+
+def _lag_window(e: np.ndarray, minimum: int = 1) -> int:
+    """Bandwidth L [samples] of the Bartlett lag window for the coloured-residual covariance.
+
+    Twice the largest lag at which a residual's autocorrelation first enters the ±1.96/√N band
+    (so the first negative lobe is included), at least ``minimum``, at most N/4 and 400.
+    """
+    e = np.atleast_2d(np.asarray(e, float).T).T
+    N = e.shape[0]
+    band = 1.96 / math.sqrt(N)
+    cap = int(max(1, min(N // 4, 400)))
+    first = 1
+    for j in range(e.shape[1]):
+        rho = _autocorrelation(e[:, j], cap)
+        inside = np.flatnonzero(np.abs(rho[1:]) < band)
+        first = max(first, int(inside[0]) + 1 if inside.size else cap)
+    return int(min(max(2 * first, minimum), cap))
+
+
+def _lag_weight(lag: int, max_lag: int, taper: str) -> float:
+    return 1.0 if taper == "none" else 1.0 - lag / (max_lag + 1.0)
+
+
+def coloured_middle(S: np.ndarray, e: np.ndarray, max_lag: int, taper: str = "bartlett") -> np.ndarray:
+    """Middle matrix ``Σ_l w_l Σ_i S_iᵀ R_vv(l) S_{i+l}`` of the coloured-residual covariance.
+
+    Morelli & Klein's correction ``Cov = M⁻¹ [Σ_i Σ_j S_iᵀ R_vv(i−j) S_j] M⁻¹`` with the residual
+    auto- and cross-correlation ``R_vv(l) = (1/N) Σ_k v_k v_{k+l}ᵀ`` taken over ``|l| ≤ max_lag`` with
+    Bartlett weights ``w_l = 1 − |l|/(max_lag+1)`` (Newey & West 1987; ``taper="none"``: a plain
+    truncation, right when the colour has a known finite support such as a FIR smoothing filter's).
+    Summing over *all* lags, as
+    the book writes it, is biased low: fitted residuals are orthogonal to the sensitivities, and
+    the far lags then cancel the near ones (with white residuals it came out 25 % below the
+    Cramér–Rao bound in the tests); the lag window keeps the bound right for white residuals and
+    the colour within ``max_lag``.
+
+    Parameters
+    ----------
+    S : ndarray, shape (N, p, P)
+        Sensitivities of the p residual channels to the P parameters (regressors for equation
+        error, zero outside each equation's own block), already weighted.
+    e : ndarray, shape (N, p)
+        Residuals, weighted alike.
+    max_lag : int
+        Bandwidth L [samples].
+    taper : {"bartlett", "none"}
+        Lag weights.
+    """
+    N, p, P = S.shape
+    L = int(max_lag)
+    nfft = 1 << int(math.ceil(math.log2(N + L + 1)))
+    # R_vv(l)[a, b] = (1/N) Σ_k e_{k,a} e_{k+l,b} for every lag, by FFT (no loop over lags)
+    E = np.fft.rfft(e, nfft, axis=0)
+    R_all = np.fft.irfft(np.conj(E)[:, :, None] * E[:, None, :], nfft, axis=0) / N   # (nfft, p, p)
+    r = np.zeros((nfft, p, p))
+    r[0] = R_all[0]
+    for lag in range(1, L + 1):
+        w = _lag_weight(lag, L, taper)
+        r[lag] = w * R_all[lag].T
+        r[nfft - lag] = w * R_all[lag]
+    # Σ_i Σ_j S_iᵀ r(i−j) S_j as one sum over frequencies (one matrix product, whatever L is)
+    Psi = np.fft.fft(r, axis=0)
+    F = np.fft.fft(S, nfft, axis=0)
+    G = np.einsum("fab,fbk->fak", Psi, F)
+    out = np.real(np.conj(F).reshape(-1, P).T @ G.reshape(-1, P)) / nfft
+    return 0.5 * (out + out.T)
+
+
+def _coloured_middle_shared_regressors(Z: np.ndarray, e: np.ndarray, max_lag: int, taper: str) -> np.ndarray:
+    """:func:`coloured_middle` when every equation has the same regressors Z (N × k): Σ_l w_l R(l) ⊗ C_Z(l)."""
+    N, k = Z.shape
+    p = e.shape[1]
+    out = np.zeros((p * k, p * k))
+    for lag in range(int(max_lag) + 1):
+        R = e[:N - lag].T @ e[lag:] / N
+        Cz = Z[:N - lag].T @ Z[lag:]
+        M = np.kron(R, Cz)
+        out += M if lag == 0 else _lag_weight(lag, max_lag, taper) * (M + M.T)
+    return 0.5 * (out + out.T)
+
+
+def _autocorrelation(e: np.ndarray, max_lag: int) -> np.ndarray:
+    e = e - e.mean()
+    N = e.size
+    nfft = 1 << int(math.ceil(math.log2(2 * N)))
+    F = np.fft.rfft(e, nfft)
+    r = np.fft.irfft(np.abs(F) ** 2, nfft)[: max_lag + 1]
+    return r / r[0] if r[0] > 0 else np.zeros(max_lag + 1)
+
+
+def whiteness(e: np.ndarray, max_lag: int = 50) -> dict:
+    """Residual whiteness: autocorrelation out to ``max_lag`` samples and the share outside ±1.96/√N.
+
+    White residuals have about 5 % of lags outside the band; strongly coloured ones most of them.
+    """
+    max_lag = int(min(max_lag, e.size - 1))
+    rho = _autocorrelation(np.asarray(e, float), max_lag)
+    band = 1.96 / math.sqrt(e.size)
+    outside = float(np.mean(np.abs(rho[1:]) > band)) if max_lag > 0 else 0.0
+    return dict(autocorrelation=rho.tolist(), band=band, fraction_outside_band=outside, max_lag=max_lag)
+
+
+# ------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EquationErrorResult:
+    """Result of :func:`equation_error`.
+
+    Attributes
+    ----------
+    model : LinearModel
+        The identified concise model ``ẋ = A x + B u`` in perturbations (SI, radians).
+    states, inputs : tuple of str
+        Model names; ``channels`` maps each to its record channel.
+    A, B : ndarray
+        Estimates; ``A_se``, ``B_se`` their standard errors (colouring-corrected; 0 where fixed).
+    estimated_A, estimated_B : ndarray of bool
+        Which entries were estimated (False: kinematic rows fixed).
+    bias, bias_se : ndarray
+        Equation biases ``c_i`` [state unit/s] (NaN for fixed rows) and their standard errors.
+    r_squared : dict
+        Coefficient of determination of each estimated equation (state name -> R²).
+    colouring_factor : dict
+        Corrected / white standard error ratio per equation (≥ 1 means coloured residuals).
+    condition_number : float
+        Of the column-normalised regressor matrix.
+    parameter_names : tuple of str
+        ``"A[w,q]"``, ``"B[q,eta]"``, ``"bias[w]"`` … in the order of ``covariance``.
+    parameters, covariance : ndarray
+        Estimated parameters and their (colouring-corrected) covariance.
+    trim : dict
+        Trim (reference) value of every channel used [channel unit].
+    modes : tuple of IdentifiedMode
+        Modes with intervals.
+    residual_whiteness : dict
+        :func:`whiteness` of each estimated equation's residual.
+    settings : dict
+        Smoothing, window, regressor filter, kinematics, samples used, trim note.
+    t_s : ndarray
+        Times of the samples used in the regression [s].
+    """
+
+    model: LinearModel
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    channels: dict
+    A: np.ndarray
+    B: np.ndarray
+    A_se: np.ndarray
+    B_se: np.ndarray
+    estimated_A: np.ndarray
+    estimated_B: np.ndarray
+    bias: np.ndarray
+    bias_se: np.ndarray
+    r_squared: dict
+    colouring_factor: dict
+    condition_number: float
+    parameter_names: tuple[str, ...]
+    parameters: np.ndarray
+    covariance: np.ndarray
+    trim: dict
+    modes: tuple[IdentifiedMode, ...]
+    residual_whiteness: dict
+    settings: dict
+    t_s: np.ndarray = field(repr=False)
+    notes: tuple[str, ...] = ()
+
+    def mode(self, name: str) -> IdentifiedMode:
+        """The first identified mode called ``name``."""
+        for m in self.modes:
+            if m.name == name:
+                return m
+        raise KeyError(f"no {name} mode; identified: {[m.name for m in self.modes]}")
+
+    def table(self):
+        """Parameters as a :class:`pandas.DataFrame`: value, standard error, |t| = |value|/se."""
+        import pandas as pd
+
+        se = np.sqrt(np.clip(np.diag(self.covariance), 0, None))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.abs(self.parameters) / se
+        return pd.DataFrame({"value": self.parameters, "std_error": se, "abs_t": t},
+                            index=list(self.parameter_names))
+
+    def to_dict(self) -> dict:
+        """JSON-able summary."""
+        return dict(
+            method="equation_error", states=list(self.states), inputs=list(self.inputs),
+            channels=dict(self.channels), state_units=list(self.model.state_units),
+            input_units=list(self.model.input_units), A=self.A.tolist(), B=self.B.tolist(),
+            A_se=self.A_se.tolist(), B_se=self.B_se.tolist(),
+            estimated_A=self.estimated_A.tolist(), estimated_B=self.estimated_B.tolist(),
+            bias=[None if not np.isfinite(b) else float(b) for b in self.bias],
+            bias_se=[None if not np.isfinite(b) else float(b) for b in self.bias_se],
+            r_squared=dict(self.r_squared), colouring_factor=dict(self.colouring_factor),
+            condition_number=self.condition_number, trim=dict(self.trim),
+            modes=[m.to_dict() for m in self.modes],
+            residual_whiteness={k: {kk: vv for kk, vv in v.items() if kk != "autocorrelation"}
+                                for k, v in self.residual_whiteness.items()},
+            settings=dict(self.settings), notes=list(self.notes))
+
+
+# ------------------------------------------------------------------------------------------------
+def _sg_kernels(window: int, polyorder: int, dt: float):
+    """Savitzky–Golay derivative kernel g and the kernel w of k = ∫g (trapezoidal), both for np.convolve."""
+    g = savgol_coeffs(window, polyorder, deriv=1, delta=dt, use="conv")
+    s0 = savgol_coeffs(window, polyorder, deriv=0, use="conv")
+    # convolution form: y_n = Σ_j g[j+M] x_{n-j}, j = -M..M. k(τ) = Σ_{i<=j} g_i on [j dt, (j+1) dt).
+    K = np.cumsum(g)                         # K_j for j = -M..M (K_M = 0 up to round-off)
+    K[-1] = 0.0
+    Kprev = np.concatenate([[0.0], K[:-1]])
+    w = 0.5 * dt * (K + Kprev)               # weight of x_{n-m}, m = -M..M (trapezoid)
+    w_zoh = dt * Kprev                       # an input held from each sample to the next
+    return g, s0, w, w_zoh
+
+
+def _conv_valid(X: np.ndarray, h: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.convolve(X[:, j], h, mode="valid") for j in range(X.shape[1])]) \
+        if X.shape[1] else np.zeros((X.shape[0] - h.size + 1, 0))
+
+
+def _collinear_message(Zn: np.ndarray, names: Sequence[str], cond: float, max_condition: float) -> str:
+    _, s, Vt = np.linalg.svd(Zn, full_matrices=False)
+    groups = []
+    for k in range(s.size - 1, -1, -1):
+        if s[0] / max(s[k], 1e-300) <= max_condition:
+            break
+        v = np.abs(Vt[k])
+        members = [names[i] for i in np.flatnonzero(v > 0.25 * v.max())]
+        groups.append("{" + ", ".join(members) + "}")
+    return (f"the regressors are nearly collinear: condition number {cond:.3g} of the column-normalised "
+            f"regressor matrix exceeds {max_condition:.3g}; collinear group(s): {'; '.join(groups)}. "
+            "The record has too little independent excitation of these; fly a richer input (3-2-1-1, "
+            "several surfaces, longer record), drop a state or input, or fix the derivative")
+
+
+def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] | None = None,
+                   inputs: Sequence[str] | None = None, smoothing: str = "savgol", window_s: float = 1.0,
+                   polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
+                   kinematics: str = "fixed",
+                   trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
+                   channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
+                   n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
+                   name: str | None = None) -> EquationErrorResult:
+    """Identify the concise derivatives of a decoupled model by equation error (least squares).
+
+    Parameters
+    ----------
+    record : FlightRecord
+        Uniformly sampled record with the state and input channels (``u_m_s, w_m_s, q_rad_s,
+        theta_rad, elevator_rad`` …).
+    axes : {"longitudinal", "lateral"}
+        Picks the default state and input sets (Cook): ``[u, w, q, theta]`` / ``[eta(, throttle)]``
+        or ``[v, p, r, phi, psi]`` / ``[xi, zeta]``.
+    states, inputs : sequence of str, optional
+        Model names to use instead, e.g. ``["u", "alpha", "q", "theta"]``, ``["beta", "p", "r", "phi"]``.
+        Names map to channels by :data:`STATE_CHANNELS` / :data:`INPUT_CHANNELS` (or ``channels``).
+    smoothing : {"savgol", "spline"}
+        Numerical differentiation (see the module notes).
+    window_s : float
+        Savitzky–Golay window [s] (rounded to an odd number of samples); default 1 s.
+    polyorder : int
+        Savitzky–Golay polynomial order; default 3.
+    regressor_filter : {"consistent", "smooth", "none"}, optional
+        How the regressors are filtered; default ``"consistent"`` for Savitzky–Golay and
+        ``"smooth"`` (spline values) for the spline.
+    input_hold : {"zoh", "linear"}
+        What the inputs do between samples, for the consistent filter's quadrature: held from each
+        sample to the next (default, as the discrete output-error model assumes) or linear.
+    kinematics : {"fixed", "estimated"}
+        Fix the rows ``θ̇ = q``, ``φ̇ = p``, ``ψ̇ = r`` (default) or estimate them.
+    trim_window_s : float, optional
+        Average the first ``trim_window_s`` [s] for the trim; default the samples before any input
+        moves (by > 1 % of its range), or the first sample if it moves at once.
+    trim : dict, optional
+        Trim values given per channel name (override the averages), e.g. ``{"theta_rad": 0.05}``.
+    channels : dict, optional
+        Extra model-name -> channel mapping, e.g. ``{"eta": "elevator_cmd_rad"}``.
+    max_condition : float
+        Largest acceptable condition number of the column-normalised regressor matrix.
+    n_samples, confidence, seed
+        Monte Carlo draws for the mode intervals, their probability, and the random seed.
+    name : str, optional
+        Model name; default from the record's aircraft.
+
+    Returns
+    -------
+    EquationErrorResult
+
+    Raises
+    ------
+    lab.errors.MissingChannelsError
+        If the record lacks a channel the state/input set needs.
+    lab.errors.InsufficientDataError
+        For a record too short for the window and the number of parameters, an input or state that
+        never moves, or nearly collinear regressors (with the condition number and the groups).
+    lab.errors.RecordError
+        For non-uniform sampling, NaN in a channel or an unknown option.
+    """
+    if axes not in ("longitudinal", "lateral"):
+        raise RecordError(f"axes must be 'longitudinal' or 'lateral', got {axes!r}")
+    if smoothing not in ("savgol", "spline"):
+        raise RecordError(f"smoothing must be 'savgol' or 'spline', got {smoothing!r}")
+    if regressor_filter is None:
+        regressor_filter = "consistent" if smoothing == "savgol" else "smooth"
+    if regressor_filter not in ("consistent", "smooth", "none"):
+        raise RecordError(f"regressor_filter must be 'consistent', 'smooth' or 'none', got {regressor_filter!r}")
+    if regressor_filter == "consistent" and smoothing != "savgol":
+        raise RecordError("regressor_filter='consistent' needs smoothing='savgol' (a linear filter)")
+    if input_hold not in ("zoh", "linear"):
+        raise RecordError(f"input_hold must be 'zoh' or 'linear', got {input_hold!r}")
+    if kinematics not in ("fixed", "estimated"):
+        raise RecordError(f"kinematics must be 'fixed' or 'estimated', got {kinematics!r}")
+
+    states = list(states) if states is not None else list(
+        LONGITUDINAL_STATES if axes == "longitudinal" else LATERAL_STATES)
+    if inputs is None:
+        if axes == "longitudinal":
+            inputs = ["eta"]
+            thr = (channels or {}).get("throttle", "throttle")
+            if thr in record and np.ptp(np.nan_to_num(record[thr])) > 1e-6:
+                inputs.append("throttle")
+        else:
+            inputs = ["xi", "zeta"]
+    inputs = list(inputs)
+    if not states or not inputs:
+        raise RecordError("equation error needs at least one state and one input")
+    x_ch = _resolve_channels(states, STATE_CHANNELS, channels, "state")
+    u_ch = _resolve_channels(inputs, INPUT_CHANNELS, channels, "input")
+    record.require(*x_ch, *u_ch)
+
+    t = record.t_s
+    dt = _uniform_dt(t, "equation error")
+    X = np.column_stack([record[c] for c in x_ch])
+    U = np.column_stack([record[c] for c in u_ch])
+    for arr, chs in ((X, x_ch), (U, u_ch)):
+        bad = [c for j, c in enumerate(chs) if not np.all(np.isfinite(arr[:, j]))]
+        if bad:
+            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them "
+                              "(or take a segment without them) before identification")
+    for j, s in enumerate(states):
+        if s in _ANGLES_TO_UNWRAP:
+            X[:, j] = np.unwrap(X[:, j])
+
+    n, m = len(states), len(inputs)
+    trim_vals, trim_note = _trim_values(t, X, U, x_ch + u_ch, trim_window_s, trim)
+    dX = X - np.array([trim_vals[c] for c in x_ch])
+    dU = U - np.array([trim_vals[c] for c in u_ch])
+
+    # which rows are estimated
+    fixed_rows: dict[int, dict[int, float]] = {}
+    if kinematics == "fixed":
+        for i, s in enumerate(states):
+            if s in KINEMATIC_ROWS and all(src in states for src in KINEMATIC_ROWS[s]):
+                fixed_rows[i] = {states.index(src): c for src, c in KINEMATIC_ROWS[s].items()}
+    est_rows = [i for i in range(n) if i not in fixed_rows]
+    k_par = n + m + 1
+    N = t.size
+
+    # ---- derivatives and regressors
+    if smoothing == "savgol":
+        if not (np.isfinite(window_s) and window_s > 0):
+            raise RecordError(f"window_s must be a positive time [s], got {window_s!r}")
+        win = int(round(window_s / dt))
+        win += 1 - win % 2
+        win = max(win, polyorder + 2 + (polyorder % 2 == 0))
+        if win % 2 == 0:
+            win += 1
+        n_used = N - win + 1
+        if n_used < max(5 * k_par, 2 * win):
+            raise InsufficientDataError(
+                f"the record is too short for equation error: {N} samples ({record.duration_s:.2f} s) leave "
+                f"{max(n_used, 0)} after the {win}-sample ({win * dt:.2f} s) differentiation window, fewer than "
+                f"{max(5 * k_par, 2 * win)} (5 x {k_par} parameters per equation, and two windows). Use a "
+                "longer record or a shorter window_s")
+        g, s0, w, w_zoh = _sg_kernels(win, polyorder, dt)
+        Xd = _conv_valid(dX, g)
+        if regressor_filter == "consistent":
+            Xr, Ur = _conv_valid(dX, w), _conv_valid(dU, w_zoh if input_hold == "zoh" else w)
+        elif regressor_filter == "smooth":
+            Xr, Ur = _conv_valid(dX, s0), _conv_valid(dU, s0)
+        else:
+            half = win // 2
+            Xr, Ur = dX[half:N - half], dU[half:N - half]
+        t_used = t[win // 2: N - win // 2]
+        window_used = win * dt
+    else:
+        from scipy.interpolate import make_smoothing_spline
+
+        if N < 5 * k_par:
+            raise InsufficientDataError(
+                f"the record is too short for equation error: {N} samples, fewer than 5 x {k_par} parameters "
+                "per equation")
+        Xd = np.empty_like(dX)
+        Xr = np.empty_like(dX)
+        for j in range(n):
+            spl = make_smoothing_spline(t, dX[:, j])
+            Xr[:, j] = spl(t)
+            Xd[:, j] = spl.derivative()(t)
+        if regressor_filter == "none":
+            Xr = dX.copy()
+        Ur = dU.copy()
+        t_used = t
+        window_used = None
+
+    reg_names = [*states, *inputs, "bias"]
+    Z = np.hstack([Xr, Ur, np.ones((Xr.shape[0], 1))])
+    Nu = Z.shape[0]
+    norms = np.linalg.norm(Z, axis=0)
+    scale_ref = np.max(norms[:-1]) if norms[:-1].size else 1.0
+    dead = [reg_names[j] for j in range(n + m) if norms[j] <= 1e-12 * max(scale_ref, 1e-300)
+            or np.ptp(Z[:, j]) <= 1e-12 * max(abs(trim_vals[(x_ch + u_ch)[j]]), 1.0)]
+    if dead:
+        raise InsufficientDataError(
+            f"regressor(s) {', '.join(dead)} do not move in the record (constant after removing the trim): "
+            "there is no excitation to identify their derivatives. Excite them, or leave them out of "
+            "states=/inputs=")
+    Zn = Z / norms
+    sv = np.linalg.svd(Zn, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+    if not cond <= max_condition:
+        raise InsufficientDataError(_collinear_message(Zn, reg_names, cond, max_condition))
+
+    # ---- least squares, row by row
+    ZtZ_inv = np.linalg.inv(Zn.T @ Zn)
+    A = np.zeros((n, n))
+    B = np.zeros((n, m))
+    bias = np.full(n, np.nan)
+    theta_rows, resid, r2, white = [], [], {}, {}
+    for i, row in fixed_rows.items():
+        for j, c in row.items():
+            A[i, j] = c
+    for i in est_rows:
+        y = Xd[:, i]
+        th_n = ZtZ_inv @ (Zn.T @ y)
+        th = th_n / norms
+        v = y - Z @ th
+        theta_rows.append(th)
+        resid.append(v)
+        A[i] = th[:n]
+        B[i] = th[n:n + m]
+        bias[i] = th[-1]
+        ss = float(np.sum((y - y.mean()) ** 2))
+        r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
+        white[states[i]] = whiteness(v)
+
+    # ---- covariance: coloured-residual sandwich over all estimated rows (Morelli & Klein 5.73)
+    dof = Nu / max(Nu - k_par, 1)
+    G = ZtZ_inv / np.outer(norms, norms)          # (ZᵀZ)⁻¹ in the original scaling
+    E_res = np.column_stack(resid) if resid else np.zeros((Nu, 0))
+    max_lag = _lag_window(E_res, minimum=win if smoothing == "savgol" else 1) if resid else 0
+    middle_n = _coloured_middle_shared_regressors(Zn, E_res, max_lag, COVARIANCE_TAPER) * dof
+    P = len(est_rows) * k_par
+    Ginv_blk = np.zeros((P, P))
+    for b in range(len(est_rows)):
+        sl = slice(b * k_par, (b + 1) * k_par)
+        Ginv_blk[sl, sl] = ZtZ_inv
+    cov_n = Ginv_blk @ middle_n @ Ginv_blk
+    D = np.concatenate([1.0 / norms for _ in est_rows])
+    cov = cov_n * np.outer(D, D)
+    colour = {}
+    for b, i in enumerate(est_rows):
+        v = resid[b]
+        s2 = float(v @ v) / max(Nu - k_par, 1)
+        white_se = np.sqrt(s2 * np.diag(G))
+        sl = slice(b * k_par, (b + 1) * k_par)
+        corr_se = np.sqrt(np.clip(np.diag(cov[sl, sl]), 0, None))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            colour[states[i]] = float(np.nanmedian(corr_se / white_se))
+    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    A_se = np.zeros((n, n))
+    B_se = np.zeros((n, m))
+    bias_se = np.full(n, np.nan)
+    par_names = []
+    for b, i in enumerate(est_rows):
+        sl = se[b * k_par:(b + 1) * k_par]
+        A_se[i] = sl[:n]
+        B_se[i] = sl[n:n + m]
+        bias_se[i] = sl[-1]
+        par_names += [f"A[{states[i]},{s}]" for s in states] + [f"B[{states[i]},{u}]" for u in inputs] \
+            + [f"bias[{states[i]}]"]
+    params = np.concatenate(theta_rows) if theta_rows else np.zeros(0)
+    est_A = np.zeros((n, n), bool)
+    est_B = np.zeros((n, m), bool)
+    est_A[est_rows] = True
+    est_B[est_rows] = True
+
+    # ---- model and modes
+    su = default_units(states)
+    iu = default_units(inputs)
+    fc = _flight_condition(record, trim_vals, x_ch)
+    aircraft = record.meta.get("aircraft") if hasattr(record, "meta") else None
+    model = from_matrices(A, B, states=states, inputs=inputs, state_units=su, input_units=iu,
+                          name=name or f"{aircraft or 'aircraft'} {axes} (equation error)", axes=axes,
+                          frame="body", flight_condition=fc, source="equation_error",
+                          notes=(f"equation error, {smoothing} differentiation", trim_note))
+    draws = _draws(params, cov, int(n_samples), seed) if params.size else np.zeros((0, 0))
+    A_samples = np.repeat(A[None], draws.shape[0], axis=0)
+    for b, i in enumerate(est_rows):
+        A_samples[:, i, :] = draws[:, b * k_par: b * k_par + n]
+    modes = modes_with_intervals(model, A_samples, confidence=confidence)
+
+    notes = []
+    if fixed_rows:
+        notes.append("kinematic rows fixed: " + ", ".join(
+            f"d{states[i]}/dt = " + " + ".join(f"{c:g} {states[j]}" for j, c in row.items())
+            for i, row in fixed_rows.items()))
+    settings = dict(smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
+                    regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
+                    sample_interval_s=dt, trim=trim_note, max_condition=max_condition,
+                    n_samples=int(n_samples), confidence=confidence, seed=seed)
+    return EquationErrorResult(
+        model=model, states=tuple(states), inputs=tuple(inputs),
+        channels=dict(zip(states + inputs, x_ch + u_ch)), A=A, B=B, A_se=A_se, B_se=B_se,
+        estimated_A=est_A, estimated_B=est_B, bias=bias, bias_se=bias_se, r_squared=r2,
+        colouring_factor=colour, condition_number=cond, parameter_names=tuple(par_names),
+        parameters=params, covariance=cov, trim=trim_vals, modes=modes, residual_whiteness=white,
+        settings=settings, t_s=t_used, notes=tuple(notes))
+
+
+def _flight_condition(record, trim_vals: Mapping[str, float], x_ch: Sequence[str]) -> dict:
+    """V0, theta_e (and U_e, W_e when known) from the trim, for the model's flight condition."""
+    fc = {}
+    if "V_tas_m_s" in record:
+        fc["V0"] = float(np.mean(record["V_tas_m_s"][: max(2, len(record) // 50)]))
+    elif "u_m_s" in trim_vals:
+        V = math.sqrt(sum(trim_vals.get(c, 0.0) ** 2 for c in ("u_m_s", "v_m_s", "w_m_s")))
+        if V > 0:
+            fc["V0"] = V
+    for c, key in (("u_m_s", "U_e"), ("w_m_s", "W_e")):
+        if c in trim_vals:
+            fc[key] = trim_vals[c]
+    if "theta_rad" in trim_vals:
+        fc["theta_e"] = trim_vals["theta_rad"]
+    elif "theta_rad" in record:
+        fc["theta_e"] = float(record["theta_rad"][0])
+    return {k: v for k, v in fc.items() if np.isfinite(v)}
