@@ -33,6 +33,12 @@ def _system(data, n):
 def test_agrees_with_python_control(data, n):
     A, b, c, d = _system(data, n)
     assume(np.linalg.norm(b) > 1e-3 and (np.linalg.norm(c) > 1e-3 or d != 0))
+    # well-separated poles only: polynomials rebuilt from a k-fold root carry errors ~eps^(1/k), so
+    # near-repeated poles (A = M - shift I with M ~ 0) make both algorithms legitimately differ
+    # beyond 1e-6 (CI drew a near triple root: 15.50001 vs 15.50003)
+    lam = np.linalg.eigvals(A)
+    gaps = np.abs(lam[:, None] - lam[None, :]) + np.eye(len(lam)) * 1e9
+    assume(np.min(gaps) > 1e-2)
     ours = factored_tf(A, b, c, d)
     ref = control.ss2tf(control.ss(A, b.reshape(n, 1), c.reshape(1, n), [[d]]))
     num_ref = np.atleast_1d(np.squeeze(ref.num[0][0]))
