@@ -292,7 +292,6 @@ def cmd_static(args) -> int:
 def cmd_replay(args) -> int:
     """The book's Jetstream exercises (Examples 3.2, 3.3), replayed: reports under reports/replay/."""
     from .io import atomic_write_text
-    from .static.campaign import StaticPlan
     from .static.pipeline import run_static, write_outcome
 
     from dataclasses import replace

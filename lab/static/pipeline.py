@@ -141,7 +141,6 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
     notes = []
     if controls in ("free", "both") and not ac.has_stick_force:
         if controls == "free":
-            from ..errors import InsufficientDataError
             raise InsufficientDataError(f"{plan.aircraft} models no stick force: the controls-free test cannot be "
                                         "flown; use controls = fixed, or the lab aircraft (jetstream)")
         controls = "fixed"
