@@ -9,6 +9,10 @@ timings default by aircraft class (light, commuter, jet; by mass) and can be ove
 - roll subsidence: aileron pulse (a short step and release);
 - spiral: aileron pulse to establish a bank, then controls fixed (free, long record).
 
+And, for the frequency-domain method, :func:`sweep`: a logarithmic frequency sweep of the mode's
+control over the band that brackets the mode (short period: elevator; Dutch roll: rudder; roll:
+aileron), amplitudes kept small so that the aircraft stays near trim for the whole sweep.
+
 The input ends at :attr:`Manoeuvre.input_end_s`; identification uses the free response after it.
 """
 from __future__ import annotations
@@ -17,10 +21,10 @@ import math
 from dataclasses import dataclass
 
 from ..errors import FlightConditionError
-from ..signals import Doublet, Pulse, Signal
+from ..signals import Doublet, Pulse, Signal, Sweep
 from .fly import Input
 
-__all__ = ["MODES", "Manoeuvre", "aircraft_class", "manoeuvre"]
+__all__ = ["MODES", "SWEEP_MODES", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
@@ -44,6 +48,23 @@ _DEFAULTS = {
             "roll": ("aileron", "pulse", 3.0, 1.5, 6.0),
             "spiral": ("aileron", "pulse", 2.5, 2.0, 150.0)},
 }
+
+
+#: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
+#: The band spans about a decade around the mode (light short period ~1.1 Hz, jet ~0.3 Hz);
+#: the length gives the low end several cycles and the Welch estimate several averages.
+_SWEEPS = {
+    "light": {"short_period": ("elevator", 1.0, 0.1, 3.0, 60.0),
+              "dutch_roll": ("rudder", 2.0, 0.08, 2.0, 60.0),
+              "roll": ("aileron", 1.5, 0.1, 3.0, 40.0)},
+    "commuter": {"short_period": ("elevator", 0.8, 0.05, 2.0, 80.0),
+                 "dutch_roll": ("rudder", 1.5, 0.05, 1.5, 80.0),
+                 "roll": ("aileron", 1.5, 0.08, 2.5, 50.0)},
+    "jet": {"short_period": ("elevator", 0.5, 0.03, 1.5, 100.0),
+            "dutch_roll": ("rudder", 1.0, 0.04, 1.5, 100.0),
+            "roll": ("aileron", 1.0, 0.05, 2.0, 60.0)},
+}
+SWEEP_MODES = ("short_period", "dutch_roll", "roll")
 
 
 @dataclass(frozen=True)
@@ -93,3 +114,32 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         end = start_s + width
     desc = f"{channel} {kind}, {amp:g} deg, {width:g} s" + (" each way" if kind == "doublet" else "")
     return Manoeuvre(mode, (Input(channel, sig),), end, end + dur, desc)
+
+
+def sweep(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | None = None,
+          f_start_hz: float | None = None, f_end_hz: float | None = None, duration_s: float | None = None,
+          start_s: float = 2.0, tail_s: float = 3.0) -> Manoeuvre:
+    """A logarithmic frequency sweep of the mode's control (:data:`SWEEP_MODES`), tapered 2 s at
+    each end, followed by ``tail_s`` of free response.
+
+    Raises
+    ------
+    FlightConditionError
+        For a mode without a sweep (phugoid, spiral: too slow for a sweep of practical length) or
+        an unknown class.
+    """
+    if mode not in SWEEP_MODES:
+        raise FlightConditionError(f"no frequency sweep for the {mode!r}; sweeps exist for {', '.join(SWEEP_MODES)} "
+                                   "(the phugoid and spiral are too slow: use their free responses)")
+    if aircraft_cls not in _SWEEPS:
+        raise FlightConditionError(f"unknown aircraft class {aircraft_cls!r}; classes: {', '.join(_SWEEPS)}")
+    channel, amp, f0, f1, dur = _SWEEPS[aircraft_cls][mode]
+    amp = amplitude_deg if amplitude_deg is not None else amp
+    f0 = f_start_hz if f_start_hz is not None else f0
+    f1 = f_end_hz if f_end_hz is not None else f1
+    dur = duration_s if duration_s is not None else dur
+    sig = Sweep(amp * _DEG, f_start_hz=f0, f_end_hz=f1, duration_s=dur, start_s=start_s, kind="log",
+                taper_s=min(2.0, dur / 4))
+    end = start_s + dur
+    desc = f"{channel} log sweep {f0:g}-{f1:g} Hz, {amp:g} deg, {dur:g} s"
+    return Manoeuvre(mode, (Input(channel, sig),), end, end + tail_s, desc)

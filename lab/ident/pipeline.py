@@ -1,0 +1,413 @@
+"""One mode from one record, by every method that applies: the identification a test point ends in.
+
+:func:`identify_mode` runs, on a flight record (simulated or imported), the methods of this package
+that suit the mode and the record, and puts their estimates in one shape:
+
+- **modal** (:func:`lab.ident.modal.identify_modal`) on the free response after the input, fitted
+  jointly on the mode's channels (:data:`MODAL_CHANNELS`). The segment is chosen in two passes:
+  first the whole free response; then, for a well-damped mode, a segment of
+  :data:`SEGMENT_TIME_CONSTANTS` time constants of the mode found (at least
+  :data:`SEGMENT_MIN_PERIODS` periods), so that slower modes that a short record cannot resolve do
+  not bias it. A record too noisy for the whole segment is retried on shorter ones.
+- **equation error** (:func:`lab.ident.equation_error.equation_error`) on the decoupled model of
+  the mode's axis, with the inputs that actually move in the record (a rudder doublet does not
+  identify aileron derivatives), the differentiation window scaled to the mode's period.
+- **output error** (:func:`lab.ident.output_error.output_error_from_equation_error`) started from
+  the equation-error model.
+- **frequency domain** (:mod:`lab.ident.frequency`) when the input is a sweep or a multisine: the
+  frequency response of the mode's characteristic output to its control, with coherence, and a
+  low-order equivalent-system fit (:data:`FREQUENCY_FORMS`).
+
+Every estimate is reported as ``{"wn_rad_s", "zeta", "wn_ci95", "zeta_ci95", "method"}`` for the
+oscillatory modes, ``{"time_constant_s", "time_constant_ci95", ...}`` for the roll and
+``{"eigenvalue_1_s", "eigenvalue_ci95", ...}`` (positive when divergent) for the spiral. A method
+that cannot work on the record says why in ``failures`` instead of guessing.
+
+Pure numpy/scipy/pandas: no simulator.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lab.errors import FlightLabError, InsufficientDataError
+from lab.ident.equation_error import INPUT_CHANNELS, equation_error
+from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal
+from lab.ident.output_error import output_error_from_equation_error
+
+__all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
+           "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs"]
+
+METHODS = ("modal", "equation_error", "output_error", "frequency")
+
+#: Channels fitted jointly by the modal method (same roots, own amplitudes).
+MODAL_CHANNELS: dict[str, list[str]] = {
+    "short_period": ["q_rad_s", "alpha_rad"],
+    "phugoid": ["theta_rad"],
+    "dutch_roll": ["r_rad_s"],
+    "roll": ["p_rad_s"],
+    "spiral": ["phi_rad"],
+}
+
+#: The decoupled model each mode belongs to.
+AXES = {"short_period": "longitudinal", "phugoid": "longitudinal", "dutch_roll": "lateral",
+        "roll": "lateral", "spiral": "lateral"}
+
+#: States of the decoupled models fitted by equation and output error: Cook's four-state models
+#: (heading leaves the lateral one: it is a pure integrator, and a free ψ row only blurs the
+#: naming of the spiral).
+EE_STATES = {"longitudinal": ["u", "w", "q", "theta"], "lateral": ["v", "p", "r", "phi"]}
+
+#: Frequency-domain method: (input channel, output channel, transfer-function form) per mode.
+FREQUENCY_FORMS: dict[str, tuple[str, str, str]] = {
+    "short_period": ("elevator_rad", "q_rad_s", "short_period_q"),
+    "dutch_roll": ("rudder_rad", "r_rad_s", "dutch_roll_r"),
+    "roll": ("aileron_rad", "p_rad_s", "roll_p"),
+}
+
+#: Second modal pass: segment length in time constants 1/|Re λ| of the mode found ...
+SEGMENT_TIME_CONSTANTS = 8.0
+#: ... but never fewer than this many periods of it.
+SEGMENT_MIN_PERIODS = 2.0
+
+#: Order in which a mode's single "identified" estimate is chosen among the methods that worked.
+PREFERENCE = ("output_error", "modal", "frequency", "equation_error")
+
+#: An input moves when its range exceeds this many times its sample-to-sample noise estimate.
+MOVING_INPUT_RATIO = 10.0
+
+
+@dataclass
+class ModeIdentification:
+    """All the estimates of one mode from one record.
+
+    Attributes
+    ----------
+    mode : str
+    estimates : dict
+        method -> summary (the ``identified`` shape of the module docstring).
+    results : dict
+        method -> the method's own result object (ModalEstimate, EquationErrorResult,
+        OutputErrorResult, (FrequencyResponse, TransferFunctionFit)), for plots and detail.
+    failures : dict
+        method -> why it gave nothing on this record.
+    segment : dict
+        ``start_s``, ``end_s`` of the free response used by the modal method.
+    notes : list of str
+    """
+
+    mode: str
+    estimates: dict = field(default_factory=dict)
+    results: dict = field(default_factory=dict, repr=False)
+    failures: dict = field(default_factory=dict)
+    segment: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+    @property
+    def primary(self) -> dict | None:
+        """The preferred estimate (:data:`PREFERENCE`), or None when every method failed."""
+        return primary_estimate(self.estimates)
+
+    def to_dict(self) -> dict:
+        return {"name": self.mode, "identified": self.primary, "methods": dict(self.estimates),
+                "failures": dict(self.failures), "segment": dict(self.segment), "notes": list(self.notes)}
+
+
+def primary_method(estimates: dict) -> str | None:
+    """The method whose estimate is reported as *the* identified value (:data:`PREFERENCE`; an
+    output-error fit that did not converge is passed over)."""
+    for m in PREFERENCE:
+        if m in estimates and estimates[m].get("converged", True):
+            return m
+    return next(iter(estimates), None)
+
+
+def primary_estimate(estimates: dict) -> dict | None:
+    m = primary_method(estimates)
+    return None if m is None else estimates[m]
+
+
+# ------------------------------------------------------------------------------------------------
+def summary_of(mode: str, ident, method: str) -> dict:
+    """The common summary of an :class:`~lab.ident.equation_error.IdentifiedMode` (equation or
+    output error) for ``mode``."""
+    if mode in OSCILLATORY_MODES:
+        if not ident.oscillatory:
+            raise InsufficientDataError(f"the {method} model's {mode} is not oscillatory ({ident.eigenvalue:.4g})")
+        return {"wn_rad_s": float(ident.wn_rad_s), "zeta": float(ident.zeta),
+                "wn_ci95": _pair(ident.wn_ci_rad_s), "zeta_ci95": _pair(ident.zeta_ci),
+                "wn_se": ident.wn_std_rad_s, "zeta_se": ident.zeta_std, "method": method}
+    lam = float(ident.eigenvalue.real)
+    lo, hi = _pair(ident.real_ci_1_s) or (None, None)
+    if mode == "roll":
+        ci = None if lo is None or hi is None or hi >= 0 else [-1.0 / lo, -1.0 / hi]
+        return {"time_constant_s": -1.0 / lam, "time_constant_ci95": ci,
+                "time_constant_se": ident.time_constant_std_s, "eigenvalue_1_s": lam, "method": method}
+    return {"eigenvalue_1_s": lam, "eigenvalue_ci95": None if lo is None else [lo, hi],
+            "time_constant_s": -1.0 / lam if lam != 0 else None, "method": method}
+
+
+def _pair(v):
+    return None if v is None else [float(v[0]), float(v[1])]
+
+
+def compare_with_truth(mode: str, estimate: dict, truth: dict) -> dict:
+    """Errors of an estimate against the truth: ``wn_rel_error`` [-], ``zeta_error`` [-] and whether
+    each 95 % interval covers the truth (oscillatory); ``time_constant_rel_error`` (roll);
+    ``eigenvalue_error_1_s`` (spiral)."""
+    def covers(ci, x):
+        return None if ci is None or x is None else bool(ci[0] <= x <= ci[1])
+
+    if mode in OSCILLATORY_MODES:
+        return {"wn_rel_error": estimate["wn_rad_s"] / truth["wn_rad_s"] - 1.0,
+                "zeta_error": estimate["zeta"] - truth["zeta"],
+                "wn_covered": covers(estimate.get("wn_ci95"), truth["wn_rad_s"]),
+                "zeta_covered": covers(estimate.get("zeta_ci95"), truth["zeta"])}
+    if mode == "roll":
+        return {"time_constant_rel_error": estimate["time_constant_s"] / truth["time_constant_s"] - 1.0,
+                "time_constant_covered": covers(estimate.get("time_constant_ci95"), truth["time_constant_s"])}
+    return {"eigenvalue_error_1_s": estimate["eigenvalue_1_s"] - truth["eigenvalue_1_s"],
+            "eigenvalue_covered": covers(estimate.get("eigenvalue_ci95"), truth["eigenvalue_1_s"])}
+
+
+def moving_inputs(record, names=("eta", "xi", "zeta", "throttle")) -> list[str]:
+    """The model inputs whose channel moves in the record: range above :data:`MOVING_INPUT_RATIO`
+    times a noise estimate (sd of the first differences / √2) and above 1e-5 (rad or lever)."""
+    out = []
+    for n in names:
+        ch = INPUT_CHANNELS[n]
+        if ch not in record:
+            continue
+        x = np.asarray(record[ch], float)
+        x = x[np.isfinite(x)]
+        if x.size < 3:
+            continue
+        noise = float(np.std(np.diff(x)) / math.sqrt(2.0))
+        rng = float(np.ptp(x))
+        if rng > 1e-5 and rng > MOVING_INPUT_RATIO * noise:
+            out.append(n)
+    return out
+
+
+def _is_frequency_input(record, channel: str) -> bool:
+    for inp in (record.meta.get("inputs") or []) if hasattr(record, "meta") else []:
+        sig = inp.get("signal", inp) if isinstance(inp, dict) else {}
+        kinds = _signal_kinds(sig)
+        if kinds & {"sweep", "multisine"}:
+            return True
+    return False
+
+
+def _signal_kinds(d) -> set:
+    if not isinstance(d, dict):
+        return set()
+    out = {d.get("kind"), d.get("signal_kind"), d.get("type")}
+    for v in d.values():
+        if isinstance(v, dict):
+            out |= _signal_kinds(v)
+        elif isinstance(v, list):
+            for x in v:
+                out |= _signal_kinds(x)
+    return {k for k in out if isinstance(k, str)}
+
+
+# ------------------------------------------------------------------------------------------------
+def _modal(record, mode, start_s, end_s, channels):
+    chans = [c for c in (channels or MODAL_CHANNELS[mode]) if c in record] or [MODAL_CHANNELS[mode][0]]
+    est = None
+    try:
+        est = identify_modal(record, mode=mode, channels=chans, start_s=start_s, end_s=end_s)
+    except InsufficientDataError as first:
+        # too noisy or too weak over the whole free response: the mode may have died out long
+        # before the end (a well-damped short period in a long record). Try shorter segments.
+        t = record.t_s
+        t0 = start_s if start_s is not None else _free_start(record)
+        t1 = end_s if end_s is not None else float(t[-1])
+        length = (t1 - t0) / 2.0
+        err = first
+        while est is None and length > 0:
+            try:
+                est = identify_modal(record, mode=mode, channels=chans, start_s=t0, end_s=t0 + length)
+            except InsufficientDataError as e:
+                err = e
+                length /= 2.0
+                if "shorter than" in str(e) or "samples" in str(e):
+                    break
+        if est is None:
+            raise err from None
+    # second pass on a segment matched to the mode found
+    lam = est.eigenvalue
+    if mode in ("short_period", "dutch_roll", "roll") and lam.real < 0:
+        seg0 = est.diagnostics["start_s"]
+        length = SEGMENT_TIME_CONSTANTS / abs(lam.real)
+        if lam.imag > 0:
+            length = max(length, SEGMENT_MIN_PERIODS * 2 * math.pi / lam.imag)
+        if seg0 + length < est.diagnostics["end_s"] - 1e-9:
+            try:
+                est2 = identify_modal(record, mode=mode, channels=chans, start_s=seg0, end_s=seg0 + length)
+                est2.diagnostics["segment_pass"] = 2
+                est = est2
+            except InsufficientDataError:
+                pass
+    return est
+
+
+def _free_start(record) -> float:
+    from lab.ident.modal import _input_times
+    try:
+        w = _input_times(record.meta.get("inputs"))
+    except (TypeError, ValueError, KeyError, AttributeError):
+        w = None
+    return float(w[1]) if w is not None and math.isfinite(w[1]) else float(record.t_s[0])
+
+
+def identify_mode(record, mode: str, *, methods=None, start_s: float | None = None,
+                  end_s: float | None = None, channels: list[str] | None = None,
+                  seed: int | None = 0) -> ModeIdentification:
+    """Identify ``mode`` from ``record`` by the methods that apply (default all of :data:`METHODS`).
+
+    Parameters
+    ----------
+    record : FlightRecord
+        Canonical channels (SI, radians); a foreign table read through a column map works.
+    mode : str
+        ``short_period``, ``phugoid``, ``dutch_roll``, ``roll`` or ``spiral``.
+    methods : sequence of str, optional
+        Subset of :data:`METHODS`.
+    start_s, end_s : float, optional
+        The free response used by the modal method [s]; equation and output error use the record
+        from ``start_s - `` (the input included) — so pass the whole manoeuvre, input and response.
+    channels : list of str, optional
+        Modal channels (default :data:`MODAL_CHANNELS`).
+
+    Returns
+    -------
+    ModeIdentification
+        ``failures`` holds one message per method that gave nothing; if all fail the error of the
+        first is raised instead.
+
+    Raises
+    ------
+    lab.errors.InsufficientDataError, lab.errors.MissingChannelsError, lab.errors.RecordError
+        When no method can identify the mode from the record (the first method's reason).
+    """
+    if mode not in MODE_BANDS:
+        raise FlightLabError(f"unknown mode {mode!r}; modes: {', '.join(MODE_BANDS)}")
+    methods = list(methods) if methods is not None else list(METHODS)
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        raise FlightLabError(f"unknown method(s) {', '.join(bad)}; methods: {', '.join(METHODS)}")
+    out = ModeIdentification(mode)
+    first_error: Exception | None = None
+
+    def fail(method, e):
+        nonlocal first_error
+        out.failures[method] = str(e)
+        if first_error is None:
+            first_error = e
+
+    modal_est = None
+    if "modal" in methods:
+        try:
+            modal_est = _modal(record, mode, start_s, end_s, channels)
+            out.results["modal"] = modal_est
+            out.estimates["modal"] = modal_est.to_dict()["identified"]
+            out.segment = {"start_s": modal_est.diagnostics["start_s"], "end_s": modal_est.diagnostics["end_s"]}
+        except FlightLabError as e:
+            fail("modal", e)
+
+    rec_ee = record
+    if end_s is not None or start_s is not None:
+        t = record.t_s
+        lo = float(t[0])
+        hi = float(end_s) if end_s is not None else float(t[-1])
+        rec_ee = record.segment(lo, hi)
+
+    ee = None
+    if "equation_error" in methods or "output_error" in methods:
+        axes = AXES[mode]
+        inputs = moving_inputs(rec_ee, ("eta", "throttle") if axes == "longitudinal" else ("xi", "zeta"))
+        if not inputs:
+            e = InsufficientDataError(f"no {axes} control moves in the record: equation and output error need an "
+                                      f"input ({'elevator' if axes == 'longitudinal' else 'aileron or rudder'})")
+            for m in ("equation_error", "output_error"):
+                if m in methods:
+                    fail(m, e)
+        else:
+            window = _ee_window(mode, modal_est, rec_ee)
+            try:
+                ee = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=window,
+                                    seed=seed)
+                out.results["equation_error"] = ee
+                if "equation_error" in methods:
+                    out.estimates["equation_error"] = summary_of(mode, _named(ee, mode), "equation error "
+                                                                 f"(Savitzky-Golay {window:.2g} s; inputs {', '.join(inputs)})")
+            except (FlightLabError, KeyError) as e:
+                if "equation_error" in methods:
+                    fail("equation_error", e)
+            if ee is not None and "output_error" in methods:
+                try:
+                    oe = output_error_from_equation_error(rec_ee, ee, seed=seed)
+                    out.results["output_error"] = oe
+                    out.estimates["output_error"] = summary_of(
+                        mode, _named(oe, mode), "output error (maximum likelihood, started from equation error; "
+                        f"inputs {', '.join(inputs)}{'' if oe.converged else '; NOT converged'})")
+                    if not oe.converged:
+                        out.notes.append("output error did not converge; its estimate is shown but not preferred")
+                        out.estimates["output_error"]["converged"] = False
+                except (FlightLabError, KeyError) as e:
+                    fail("output_error", e)
+            elif ee is None and "output_error" in methods:
+                fail("output_error", InsufficientDataError(
+                    "output error starts from equation error, which failed: " + out.failures.get("equation_error", "")))
+
+    if "frequency" in methods:
+        if mode not in FREQUENCY_FORMS:
+            if methods != list(METHODS):
+                fail("frequency", InsufficientDataError(
+                    f"the frequency-domain method has no low-order form for the {mode}: it is a slow mode "
+                    "whose response a sweep of practical length does not resolve; use modal or output error"))
+        else:
+            u_ch, y_ch, form = FREQUENCY_FORMS[mode]
+            if not _is_frequency_input(record, u_ch) and methods == list(METHODS):
+                pass   # a pulse or doublet record: the frequency method is for sweeps, skip it quietly
+            else:
+                try:
+                    from lab.ident.frequency import fit_transfer_function, frequency_response
+                    fr = frequency_response(rec_ee, input=u_ch, output=y_ch)
+                    fit = fit_transfer_function(fr, form=form)
+                    out.results["frequency"] = (fr, fit)
+                    out.estimates["frequency"] = fit.to_dict()
+                except FlightLabError as e:
+                    fail("frequency", e)
+
+    if not out.estimates:
+        assert first_error is not None
+        raise first_error
+    return out
+
+
+def _named(result, mode):
+    try:
+        return result.mode(mode)
+    except KeyError:
+        raise InsufficientDataError(
+            f"the identified model has no {mode}: its roots are "
+            + ", ".join(f"{m.name} {m.eigenvalue:.4g}" for m in result.modes)) from None
+
+
+def _ee_window(mode: str, modal_est, record) -> float:
+    """Savitzky-Golay window: about a quarter period of the mode (a fifth of its time constant for
+    the real modes), between 5 samples and 2 s."""
+    dt = 1.0 / record.sample_rate_hz
+    if modal_est is not None:
+        lam = modal_est.eigenvalue
+        scale = (2 * math.pi / lam.imag) / 4.0 if lam.imag > 0 else 1.0 / max(abs(lam.real), 1e-3) / 2.0
+    else:
+        lo, hi = MODE_BANDS[mode]
+        scale = (2 * math.pi / max(math.sqrt(lo * hi), 1e-3)) / 4.0
+    if mode in ("roll", "dutch_roll", "spiral"):
+        scale = min(scale, 0.5)   # the lateral model holds the faster roll and Dutch roll as well
+    return float(min(max(scale, 5 * dt), 2.0))

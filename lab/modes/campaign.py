@@ -1,0 +1,363 @@
+"""A mode-identification flight test: fly each mode's manoeuvre, identify it, put the truth beside it.
+
+:func:`run_modes` trims the aircraft at the test condition, takes JSBSim's linearisation there
+(:func:`lab.flight.linearise.linearise`, decoupled per mode: the truth), then for every mode
+asked flies its excitation (:func:`lab.flight.excite.manoeuvre`; plus a frequency sweep,
+:func:`lab.flight.excite.sweep`, for the short period, Dutch roll and roll) from a fresh trim, with
+the noise level's turbulence and instrumentation, and identifies the mode from the record by
+every method that applies (:func:`lab.ident.pipeline.identify_mode`). Each estimate is compared
+with the truth (:func:`lab.ident.pipeline.compare_with_truth`).
+
+Noise levels (:data:`NOISE_LEVELS`): ``none`` (the simulator's truth record), ``light`` and
+``moderate`` (the :mod:`lab.sensors` instrumentation preset of that name, plus JSBSim's
+MIL-F-8785C turbulence of severity 1 / 3). Every flight takes its own seed from a
+:class:`numpy.random.SeedSequence` of the plan's seed, so repeats are independent and
+reproducible.
+
+Control-system dynamics: JSBSim's linearisation has no states for filters in the flight-control
+system (yaw dampers, washouts, actuators). :func:`control_activity` measures, in each record, how
+far the surfaces move that the pilot did not command after the input ends; where they do (or
+the fleet data declare a yaw damper) the result says so, and a mismatch with the truth for the
+modes that system acts on is flagged ``truth_mismatch_expected`` rather than called an
+identification error.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import units as U
+from ..errors import FlightConditionError, FlightLabError
+from ..flight.aircraft import Aircraft
+from ..flight.excite import MODES, SWEEP_MODES, aircraft_class, manoeuvre, sweep
+from ..flight.fly import Turbulence, fly
+from ..flight.linearise import linearise
+from ..flight.trim import FlightCondition, trim
+from ..ident.pipeline import METHODS, compare_with_truth, identify_mode, primary_method
+from ..sensors import MeasurementModel
+
+__all__ = ["NOISE_LEVELS", "ModesPlan", "ModeTest", "ModesOutcome", "run_modes", "control_activity",
+           "mode_truth_dict", "RECORD_RATE_HZ"]
+
+#: noise level -> (measurement preset, turbulence severity or None)
+NOISE_LEVELS = {"none": (None, None), "light": ("light", 1), "moderate": ("moderate", 3)}
+
+#: Recording rate per mode [Hz]: fast modes 60 Hz, the slow ones 10 Hz (ten samples a second is
+#: over 20 per period of the fastest phugoid in the band and keeps the long records small).
+RECORD_RATE_HZ = {"short_period": 60.0, "phugoid": 10.0, "dutch_roll": 60.0, "roll": 60.0, "spiral": 10.0}
+
+#: Modes a yaw damper acts on.
+YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
+
+#: A surface "moves by itself" when, after the input ends, its rms departure from its trim
+#: exceeds this fraction of the input's amplitude (and 0.01 deg).
+CONTROL_ACTIVITY_RATIO = 0.02
+
+
+@dataclass(frozen=True)
+class ModesPlan:
+    """What to fly: aircraft, condition, modes, noise, seed.
+
+    Attributes
+    ----------
+    aircraft : str
+    altitude_m, V_cas_m_s : float
+        Test condition (level trim).
+    modes : tuple of str
+        Subset of :data:`lab.flight.excite.MODES`.
+    noise : str
+        ``none``, ``light`` or ``moderate`` (:data:`NOISE_LEVELS`).
+    seed : int
+    methods : tuple of str
+        Identification methods (:data:`lab.ident.pipeline.METHODS`).
+    sweeps : bool
+        Fly the frequency sweeps for the frequency-domain method (short period, Dutch roll, roll).
+    mass_kg, cg_h : float, optional
+        Loading (default: the aircraft as loaded).
+    """
+
+    aircraft: str
+    altitude_m: float
+    V_cas_m_s: float
+    modes: tuple = MODES
+    noise: str = "none"
+    seed: int = 0
+    methods: tuple = METHODS
+    sweeps: bool = True
+    mass_kg: float | None = None
+    cg_h: float | None = None
+
+    def __post_init__(self):
+        bad = [m for m in self.modes if m not in MODES]
+        if bad or not self.modes:
+            raise FlightConditionError(f"unknown mode(s) {', '.join(bad) or '(none given)'}; modes: {', '.join(MODES)}")
+        if self.noise not in NOISE_LEVELS:
+            raise FlightConditionError(f"unknown noise level {self.noise!r}; levels: {', '.join(NOISE_LEVELS)}")
+        bad = [m for m in self.methods if m not in METHODS]
+        if bad or not self.methods:
+            raise FlightConditionError(f"unknown method(s) {', '.join(bad) or '(none given)'}; methods: {', '.join(METHODS)}")
+        for name, v in (("altitude_m", self.altitude_m), ("V_cas_m_s", self.V_cas_m_s)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise FlightConditionError(f"{name} must be a finite number, got {v!r}")
+        if self.V_cas_m_s <= 0:
+            raise FlightConditionError(f"V_cas_m_s must be positive, got {self.V_cas_m_s!r}")
+
+    def to_dict(self) -> dict:
+        return {"aircraft": self.aircraft, "altitude_m": self.altitude_m,
+                "altitude_ft": self.altitude_m / U.FT_TO_M, "V_cas_m_s": self.V_cas_m_s,
+                "V_cas_kt": self.V_cas_m_s / U.KT_TO_M_S, "modes": list(self.modes), "noise": self.noise,
+                "seed": self.seed, "methods": list(self.methods), "sweeps": self.sweeps,
+                "mass_kg": self.mass_kg, "cg_h": self.cg_h}
+
+
+@dataclass
+class ModeTest:
+    """One mode's test: the flights, the identification, the truth and the errors."""
+
+    mode: str
+    manoeuvre: dict
+    record: object = field(repr=False)
+    identification: object = field(repr=False)
+    truth: dict = field(default_factory=dict)
+    errors: dict = field(default_factory=dict)
+    sweep_manoeuvre: dict | None = None
+    sweep_record: object = field(default=None, repr=False)
+    sweep_identification: object = field(default=None, repr=False)
+    control_activity: dict = field(default_factory=dict)
+    truth_mismatch_expected: str | None = None
+    failure: str | None = None
+    timing_s: dict = field(default_factory=dict)
+
+    @property
+    def estimates(self) -> dict:
+        out = dict(self.identification.estimates) if self.identification is not None else {}
+        if self.sweep_identification is not None:
+            out.update({k: v for k, v in self.sweep_identification.estimates.items() if k == "frequency"})
+        return out
+
+    @property
+    def failures(self) -> dict:
+        out = dict(self.identification.failures) if self.identification is not None else {}
+        if self.sweep_identification is not None:
+            out.update({k: v for k, v in self.sweep_identification.failures.items() if k == "frequency"})
+        if self.failure:
+            out["all"] = self.failure
+        return out
+
+    def to_dict(self) -> dict:
+        est = self.estimates
+        key = primary_method(est)
+        d = {"name": self.mode, "identified": est.get(key) if key else None, "identified_by": key,
+             "truth": self.truth, "error": self.errors.get(key) if key else None,
+             "methods": [{"method": k, "estimate": v, "error": self.errors.get(k)} for k, v in self.estimates.items()],
+             "failures": self.failures, "manoeuvre": self.manoeuvre, "sweep": self.sweep_manoeuvre,
+             "control_activity": self.control_activity, "truth_mismatch_expected": self.truth_mismatch_expected,
+             "timing_s": self.timing_s}
+        if self.identification is not None:
+            d["segment"] = self.identification.segment
+            d["notes"] = list(self.identification.notes)
+        return d
+
+
+@dataclass
+class ModesOutcome:
+    """A whole mode-identification test at one condition."""
+
+    plan: ModesPlan
+    condition: dict
+    truth_source: dict
+    tests: list
+    control_system: dict
+    notes: list = field(default_factory=list)
+    timing_s: dict = field(default_factory=dict)
+
+    def test(self, mode: str) -> ModeTest:
+        for t in self.tests:
+            if t.mode == mode:
+                return t
+        raise KeyError(f"no {mode} in this test; flown: {[t.mode for t in self.tests]}")
+
+    def to_dict(self) -> dict:
+        return {"plan": self.plan.to_dict(), "condition": self.condition, "truth_source": self.truth_source,
+                "control_system": self.control_system, "modes": [t.to_dict() for t in self.tests],
+                "notes": list(self.notes), "timing_s": self.timing_s}
+
+
+# ------------------------------------------------------------------------------------------------
+def mode_truth_dict(m) -> dict:
+    """A :class:`lab.linear.modes.Mode` in the identified shape: ω_n, ζ (pairs) or λ, T (real)."""
+    lam = complex(m.eigenvalue)
+    d = {"eigenvalue": [lam.real, lam.imag]}
+    if m.oscillatory:
+        d.update(wn_rad_s=float(m.wn_rad_s), zeta=float(m.zeta), period_s=float(m.period_s))
+    else:
+        d.update(eigenvalue_1_s=lam.real, time_constant_s=-1.0 / lam.real if lam.real != 0 else None)
+    return d
+
+
+def control_activity(record, manoeuvre_info: dict) -> dict:
+    """How much each surface moves after the pilot's input ends: ``{surface: {rms_deg, ratio,
+    active}}`` with ``ratio`` the rms departure from the pre-input value over the input amplitude."""
+    inputs = manoeuvre_info.get("inputs", [])
+    amp = max((abs(float(i.get("amplitude", 0.0))) for i in inputs), default=0.0)
+    t_end = float(manoeuvre_info.get("input_end_s", record.t_s[0]))
+    t0 = min((float(i.get("start_s", t_end)) for i in inputs), default=t_end)
+    t = record.t_s
+    out = {}
+    for ch in ("elevator_rad", "aileron_rad", "rudder_rad"):
+        if ch not in record:
+            continue
+        x = record[ch]
+        pre = t < t0
+        ref = float(np.mean(x[pre])) if pre.sum() >= 3 else float(x[0])
+        post = t > t_end + 0.5
+        if post.sum() < 3:
+            continue
+        rms = float(np.sqrt(np.mean((x[post] - ref) ** 2)))
+        ratio = rms / amp if amp > 0 else math.inf
+        out[ch.replace("_rad", "")] = {"rms_deg": math.degrees(rms), "ratio": ratio,
+                                      "active": bool(ratio > CONTROL_ACTIVITY_RATIO and math.degrees(rms) > 0.01)}
+    return out
+
+
+def _lanchester(V_tas_m_s: float, lift_to_drag: float | None) -> dict:
+    """Lanchester's phugoid: ω = √2 g / V, ζ = 1/(√2 L/D) (flight-test-theory.md §5; Cook 6.26-6.27)."""
+    d = {"wn_rad_s": math.sqrt(2.0) * U.G0_M_S2 / V_tas_m_s, "source": "Lanchester approximation (Cook 6.26-6.27)"}
+    if lift_to_drag and lift_to_drag > 0:
+        d["zeta"] = 1.0 / (math.sqrt(2.0) * lift_to_drag)
+        d["lift_to_drag"] = lift_to_drag
+    return d
+
+
+def _lift_to_drag(ac) -> float | None:
+    try:
+        lift = float(ac.fdm["forces/fwz-aero-lbs"])
+        drag = float(ac.fdm["forces/fwx-aero-lbs"])
+    except (KeyError, RuntimeError):
+        return None
+    lift, drag = abs(lift), abs(drag)
+    return lift / drag if drag > 0 else None
+
+
+def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
+    """Fly and identify every mode of ``plan``; see the module notes.
+
+    Raises
+    ------
+    lab.errors.UnknownAircraftError, lab.errors.TrimError, lab.errors.FlightConditionError
+        For an aircraft, condition or loading the lab cannot fly (before anything is flown).
+    """
+    t_start = time.perf_counter()
+    say = progress or (lambda msg: None)
+    ac = Aircraft.load(plan.aircraft)
+    if plan.mass_kg is not None or plan.cg_h is not None:
+        mp = ac.mass_properties()
+        ac.set_loading(plan.mass_kg if plan.mass_kg is not None else mp.mass_kg,
+                       plan.cg_h if plan.cg_h is not None else mp.cg_h)
+    cond = FlightCondition(plan.altitude_m, V_cas_m_s=plan.V_cas_m_s)
+    tr = trim(ac, cond)
+    lift_to_drag = _lift_to_drag(ac)
+    t_lin = time.perf_counter()
+    lin = linearise(ac.fdm)
+    lin_s = time.perf_counter() - t_lin
+    truth_modes = lin.mode_truth()
+    mp = ac.mass_properties()
+    cls = aircraft_class(mp.mass_kg)
+    condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag}
+    truth_source = {"source": "JSBSim FGLinearization at the same trim, decoupled (lab.flight.linearise)",
+                    "models": {"short_period": "longitudinal [u, w, q, theta]",
+                               "phugoid": "longitudinal with height [u, w, q, theta, h]",
+                               "dutch_roll": "lateral [v, p, r, phi, psi]", "roll": "lateral", "spiral": "lateral"},
+                    "notes": list(lin.notes), "time_s": lin_s}
+    declared_damper = bool(getattr(ac, "yaw_damper", False))
+    preset, severity = NOISE_LEVELS[plan.noise]
+    seeds = np.random.SeedSequence(plan.seed).spawn(2 * len(plan.modes))
+    tests = []
+    for k, mode in enumerate(plan.modes):
+        say(f"{mode}: flying")
+        t0 = time.perf_counter()
+        man = manoeuvre(mode, cls)
+        mt = ModeTest(mode, man.to_dict(), None, None)
+        tm = truth_modes.get(mode)
+        if tm is not None:
+            mt.truth = mode_truth_dict(tm)
+            mt.truth["source"] = "JSBSim linearisation"
+        if mode == "phugoid":
+            mt.truth["lanchester"] = _lanchester(tr.state["V_tas_m_s"], lift_to_drag)
+        try:
+            rec = _fly(ac, cond, man, mode, preset, severity, seeds[2 * k])
+        except FlightLabError as e:
+            mt.failure = f"the {mode} flight failed: {e}"
+            tests.append(mt)
+            continue
+        mt.record = rec
+        mt.timing_s["fly"] = time.perf_counter() - t0
+        mt.control_activity = control_activity(rec, man.to_dict())
+        t1 = time.perf_counter()
+        methods = [m for m in plan.methods if m != "frequency"]
+        try:
+            mt.identification = identify_mode(rec, mode, methods=methods) if methods else None
+        except FlightLabError as e:
+            mt.failure = str(e)
+        mt.timing_s["identify"] = time.perf_counter() - t1
+        if plan.sweeps and "frequency" in plan.methods and mode in SWEEP_MODES:
+            t2 = time.perf_counter()
+            sw = sweep(mode, cls)
+            mt.sweep_manoeuvre = sw.to_dict()
+            try:
+                srec = _fly(ac, cond, sw, mode, preset, severity, seeds[2 * k + 1])
+                mt.sweep_record = srec
+                mt.sweep_identification = identify_mode(srec, mode, methods=["frequency"])
+            except FlightLabError as e:
+                from ..ident.pipeline import ModeIdentification
+                mt.sweep_identification = ModeIdentification(mode, failures={"frequency": str(e)})
+            mt.timing_s["sweep"] = time.perf_counter() - t2
+        # truth comparison
+        if mt.truth:
+            for meth, est in mt.estimates.items():
+                try:
+                    mt.errors[meth] = compare_with_truth(mode, est, mt.truth)
+                except (KeyError, TypeError, ZeroDivisionError):
+                    pass
+        active = [s for s, a in mt.control_activity.items() if a["active"]]
+        if mode in YAW_DAMPER_MODES and (declared_damper or "rudder" in active):
+            mt.truth_mismatch_expected = (
+                "the rudder moves without a pilot input (a yaw damper acts)" if "rudder" in active else
+                "the aircraft has a yaw damper (fleet data)") + (
+                ": its filter states are not in JSBSim's linearisation, so the truth may differ from the flown "
+                "closed-loop aircraft; a mismatch here is not an identification error")
+        elif active:
+            mt.truth_mismatch_expected = (f"the {', '.join(active)} moves without a pilot input: a control system "
+                                          "acts, whose dynamics JSBSim's linearisation does not hold")
+        tests.append(mt)
+        say(f"{mode}: done in {time.perf_counter() - t0:.1f} s")
+    control_system = {"yaw_damper_declared": declared_damper,
+                      "surfaces_active": sorted({s for t in tests for s, a in t.control_activity.items() if a["active"]}),
+                      "note": ("JSBSim's linearisation has no states for flight-control-system filters; modes "
+                               "flagged truth_mismatch_expected are compared with a truth that may not hold them")}
+    out = ModesOutcome(plan, condition, truth_source, tests, control_system,
+                       timing_s={"total": time.perf_counter() - t_start, "linearise": lin_s})
+    return out
+
+
+def _fly(ac, cond, man, mode, preset, severity, seed_seq):
+    seed = int(seed_seq.generate_state(1)[0])
+    tr = trim(ac, cond)
+    rate = RECORD_RATE_HZ[mode] if man.duration_s < 200 or mode in ("phugoid", "spiral") else 20.0
+    if "sweep" in man.description:
+        rate = 60.0
+    rate = _divisor_rate(ac, rate)
+    turb = Turbulence(severity=severity) if severity else None
+    meas = MeasurementModel.preset(preset, seed=seed) if preset else None
+    return fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate, turbulence=turb, measurement=meas, seed=seed,
+               freeze_fuel=True)
+
+
+def _divisor_rate(ac, rate: float) -> float:
+    """The recording rate nearest ``rate`` that divides the simulation rate."""
+    sim = round(1.0 / ac.fdm.get_delta_t())
+    divisors = [sim / k for k in range(1, sim + 1) if sim % k == 0]
+    return float(min(divisors, key=lambda d: abs(math.log(d / rate))))
