@@ -330,6 +330,120 @@ def cmd_replay(args) -> int:
     return 0
 
 
+def _csv_list(text: str | None, valid, what: str) -> tuple:
+    if text is None:
+        return tuple(valid)
+    items = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in items if x not in valid]
+    if bad or not items:
+        raise FlightLabError(f"unknown {what} {', '.join(bad) or '(none given)'}; choose from {', '.join(valid)} "
+                             "(comma-separated)")
+    return items
+
+
+def _estimate_text(mode: str, est: dict | None) -> str:
+    if not est:
+        return "not identified"
+
+    def ci(key):
+        v = est.get(key)
+        return "" if not v or v[0] is None or v[1] is None else f" [{v[0]:.4g}, {v[1]:.4g}]"
+
+    if "wn_rad_s" in est and mode not in ("roll", "spiral"):
+        return (f"wn = {est['wn_rad_s']:.4g} rad/s{ci('wn_ci95')}, zeta = {est['zeta']:.3f}{ci('zeta_ci95')}")
+    if mode == "roll":
+        return f"T = {est['time_constant_s']:.4g} s{ci('time_constant_ci95')}"
+    return f"lambda = {est['eigenvalue_1_s']:+.4g} 1/s{ci('eigenvalue_ci95')}"
+
+
+def cmd_modes(args) -> int:
+    from .flight.excite import MODES
+    from .ident.pipeline import METHODS
+    from .modes import ModesPlan, run_modes
+
+    if args.speed_kcas is None:
+        raise FlightLabError("flightlab modes needs --speed-kcas (calibrated airspeed of the test point, kt)")
+    plan = ModesPlan(args.aircraft, args.altitude_ft * U.FT_TO_M, args.speed_kcas * U.KT_TO_M_S,
+                     modes=_csv_list(args.modes, MODES, "mode(s)"), noise=args.noise, seed=args.seed,
+                     methods=_csv_list(args.methods, METHODS, "method(s)"), sweeps=not args.no_sweeps,
+                     mass_kg=args.weight_kg, cg_h=args.cg_h)
+    say = None if args.json else (lambda msg: print(msg, file=sys.stderr))
+    outcome = run_modes(plan, progress=say)
+    out = Path(args.out or f"reports/modes-{plan.aircraft}")
+    written = _write_modes(outcome, out)
+    d = outcome.to_dict()
+    if args.json:
+        _print_json({**d, "report": written})
+        return 0
+    for m in d["modes"]:
+        truth = m.get("truth") or {}
+        line = f"{m['name']:>12}: {_estimate_text(m['name'], m.get('identified'))}"
+        if m.get("identified_by"):
+            line += f" ({m['identified_by']})"
+        if truth:
+            line += f"; truth {_estimate_text(m['name'], truth)}"
+        print(line)
+        if m.get("truth_mismatch_expected"):
+            print(f"{'':>14}note: {m['truth_mismatch_expected']}")
+        if not m.get("identified"):
+            for meth, why in (m.get("failures") or {}).items():
+                print(f"{'':>14}{meth}: {why}")
+    print(f"report: {written.get('markdown', out)}")
+    return 0
+
+
+def _write_modes(outcome, out: Path) -> dict:
+    try:
+        from .report.modes import write_modes_report
+    except ImportError:   # the report module is optional at this stage
+        from .io import atomic_write_text
+
+        atomic_write_text(out / "results.json", json.dumps(outcome.to_dict(), indent=2, default=_json_default))
+        return {"results": str(out / "results.json")}
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in write_modes_report(outcome, out).items()}
+
+
+def cmd_identify(args) -> int:
+    from .flight.excite import MODES
+    from .ident.pipeline import METHODS, identify_mode
+    from .records import FlightRecord, read_foreign
+
+    modes = _csv_list(args.mode, MODES, "mode(s)")
+    methods = _csv_list(args.methods, METHODS, "method(s)")
+    path = Path(args.record)
+    if not path.exists():
+        raise FlightLabError(f"record {path} does not exist")
+    record = read_foreign(path, args.column_map) if args.column_map else FlightRecord.load(path)
+    if args.start_s is not None and args.end_s is not None and not args.end_s > args.start_s:
+        raise FlightLabError(f"--end-s ({args.end_s}) must be after --start-s ({args.start_s})")
+    results = []
+    for mode in modes:
+        try:
+            mi = identify_mode(record, mode, methods=methods, start_s=args.start_s, end_s=args.end_s)
+            results.append(mi.to_dict())
+        except FlightLabError as e:
+            if len(modes) == 1:
+                raise FlightLabError(f"cannot identify the {mode} from {path.name}: {e}") from e
+            results.append({"name": mode, "identified": None, "failures": {"all": str(e)}})
+    d = {"record": str(path), "duration_s": record.duration_s, "sample_rate_hz": record.sample_rate_hz,
+         "modes": results}
+    if args.out:
+        from .io import atomic_write_text
+
+        atomic_write_text(Path(args.out) / "identify.json", json.dumps(d, indent=2, default=_json_default))
+    if args.json:
+        _print_json(d)
+        return 0
+    for m in results:
+        print(f"{m['name']:>12}: {_estimate_text(m['name'], m.get('identified'))}"
+              + (f" ({m['identified']['method']})" if m.get("identified") else ""))
+        for meth, est in (m.get("methods") or {}).items():
+            print(f"{'':>14}{meth}: {_estimate_text(m['name'], est)}")
+        for meth, why in (m.get("failures") or {}).items():
+            print(f"{'':>14}{meth} gave nothing: {why}")
+    return 0
+
+
 # --------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flightlab", description="A JSBSim-backed flight-test laboratory.")
@@ -405,6 +519,34 @@ def build_parser() -> argparse.ArgumentParser:
     bk.add_argument("--out", default="reports/book", help="output directory (default reports/book)")
     bk.add_argument("--json", action="store_true")
     bk.set_defaults(func=cmd_book)
+
+    mo = sub.add_parser("modes", help="mode-identification flight test: fly each mode's excitation, identify it "
+                                      "by modal, equation-error, output-error and frequency methods, compare with truth")
+    mo.add_argument("--aircraft", required=True)
+    mo.add_argument("--altitude-ft", type=float, required=True, help="pressure altitude [ft]")
+    mo.add_argument("--speed-kcas", type=float, required=True, help="calibrated airspeed [kt]")
+    mo.add_argument("--modes", help="comma list (default short_period,phugoid,dutch_roll,roll,spiral)")
+    mo.add_argument("--methods", help="comma list (default modal,equation_error,output_error,frequency)")
+    mo.add_argument("--noise", choices=("none", "light", "moderate"), default="none",
+                    help="instrumentation noise and turbulence level (default none)")
+    mo.add_argument("--seed", type=int, default=0)
+    mo.add_argument("--no-sweeps", action="store_true", help="skip the frequency sweeps (and the frequency method)")
+    mo.add_argument("--weight-kg", type=float, help="total mass [kg]")
+    mo.add_argument("--cg-h", type=float, help="cg position as a fraction of the mean chord")
+    mo.add_argument("--out", help="report directory (default reports/modes-<aircraft>)")
+    mo.add_argument("--json", action="store_true", help="print one JSON object")
+    mo.set_defaults(func=cmd_modes)
+
+    idn = sub.add_parser("identify", help="identify a mode from a flight record you bring (CSV/Parquet)")
+    idn.add_argument("record", help="record file: the lab's CSV/Parquet, or any table with --column-map")
+    idn.add_argument("--mode", required=True, help="mode(s), comma list: short_period, phugoid, dutch_roll, roll, spiral")
+    idn.add_argument("--methods", help="comma list (default all that apply)")
+    idn.add_argument("--column-map", help="column map TOML: which foreign column is which channel, in what unit")
+    idn.add_argument("--start-s", type=float, help="start of the free response to use [s]")
+    idn.add_argument("--end-s", type=float, help="end of the segment [s]")
+    idn.add_argument("--out", help="also write identify.json here")
+    idn.add_argument("--json", action="store_true", help="print one JSON object")
+    idn.set_defaults(func=cmd_identify)
     return p
 
 

@@ -1,0 +1,198 @@
+"""Accuracy, robustness and speed of the mode-identification flight test (``lab.modes.run_modes``).
+
+For each aircraft at its test condition (:data:`CASES`) the five-mode test is flown and identified
+(modal, equation error, output error, and the frequency method from sweeps), repeated over seeded
+noise levels — ``none`` (one run: it is deterministic), ``light`` and ``moderate`` (``--repeats``
+seeds each; instrumentation preset plus MIL-F-8785C turbulence of that level) — in parallel worker
+processes. Every estimate is compared with the truth (JSBSim's linearisation at the same trim,
+decoupled). Reported per aircraft × mode × method × noise level:
+
+* ``bias`` and ``spread`` (mean and standard deviation over the seeds) of the error: relative error
+  of ω_n, absolute error of ζ (oscillatory modes), relative error of the roll time constant,
+  absolute error of the spiral eigenvalue [1/s];
+* ``coverage``: the fraction of seeds whose 95 % interval covers the truth;
+* ``failures``: seeds where the method gave no estimate.
+
+Targets (issue 6), checked and printed as ``pass``/``FAIL``:
+
+* noise-free: short period, phugoid, Dutch roll |ω_n error| <= 2 % and |ζ error| <= 0.02 by the
+  modal and output-error methods; roll time constant within 5 %; spiral eigenvalue within
+  0.01 1/s;
+* light noise: within 5 % / 0.04 (and 5 %, 0.01 1/s) in every seed, and the 95 % intervals
+  covering truth in at least 9 of 10 seeds;
+* one full five-mode run for one aircraft under 60 s (the noise-free c172p run, serial).
+
+Modes where the aircraft's control system has dynamics that the linearisation leaves out (the
+737's yaw damper) are reported but not judged (``judged: false``, with the reason). The 737 is
+judged on its longitudinal modes only.
+
+    python benchmarks/bench_modes.py [--quick] [--repeats N] [--workers W] [--aircraft a,b] [--out FILE]
+
+``--quick``: 3 seeds, c172p only. Results go to ``benchmarks/results/modes.json`` (atomic) and a
+table to stdout.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from lab import units as U
+from lab.io import atomic_write_text
+
+#: aircraft -> (altitude [ft], KCAS, modes judged)
+CASES = {
+    "c172p": (4000.0, 100.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
+    "pa28": (4000.0, 90.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
+    "jetstream": (10000.0, 160.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
+    "737": (30000.0, 280.0, ("short_period", "phugoid")),
+}
+JUDGED_METHODS = ("modal", "output_error")
+TARGETS = {"none": {"wn": 0.02, "zeta": 0.02, "roll": 0.05, "spiral": 0.01},
+           "light": {"wn": 0.05, "zeta": 0.04, "roll": 0.05, "spiral": 0.01}}
+COVERAGE_TARGET = 0.9
+TIME_TARGET_S = 60.0
+
+
+def _one(job):
+    """One run (worker process): returns the outcome dict with its timing, or the error."""
+    aircraft, noise, seed = job
+    from lab.modes import ModesPlan, run_modes
+
+    alt, kcas, _ = CASES[aircraft]
+    t0 = time.perf_counter()
+    try:
+        out = run_modes(ModesPlan(aircraft, alt * U.FT_TO_M, kcas * U.KT_TO_M_S, noise=noise, seed=seed))
+        d = out.to_dict()
+    except Exception as e:   # noqa: BLE001 - a benchmark reports every failure and goes on
+        return {"aircraft": aircraft, "noise": noise, "seed": seed, "error": f"{type(e).__name__}: {e}"}
+    return {"aircraft": aircraft, "noise": noise, "seed": seed, "wall_s": time.perf_counter() - t0,
+            "modes": d["modes"], "condition": {k: d["condition"].get(k) for k in ("V_tas_m_s", "altitude_m", "mass_kg")}}
+
+
+def _metrics(mode: str, err: dict) -> dict:
+    if "wn_rel_error" in err:
+        return {"wn": err["wn_rel_error"], "zeta": err["zeta_error"],
+                "covered": bool(err.get("wn_covered")) and bool(err.get("zeta_covered"))}
+    if "time_constant_rel_error" in err:
+        return {"roll": err["time_constant_rel_error"], "covered": bool(err.get("time_constant_covered"))}
+    return {"spiral": err["eigenvalue_error_1_s"], "covered": bool(err.get("eigenvalue_covered"))}
+
+
+def summarise(runs: list) -> list:
+    rows = {}
+    for run in runs:
+        if "error" in run:
+            continue
+        judged_modes = CASES[run["aircraft"]][2]
+        for m in run["modes"]:
+            for entry in m["methods"]:
+                key = (run["aircraft"], m["name"], entry["method"], run["noise"])
+                r = rows.setdefault(key, {"aircraft": key[0], "mode": key[1], "method": key[2], "noise": key[3],
+                                          "values": [], "covered": [], "failures": 0,
+                                          "judged": m["name"] in judged_modes and not m.get("truth_mismatch_expected"),
+                                          "why_not_judged": m.get("truth_mismatch_expected")
+                                          or (None if m["name"] in judged_modes else "not in the judged modes")})
+                if entry.get("error") is None:
+                    r["failures"] += 1
+                    continue
+                mt = _metrics(m["name"], entry["error"])
+                r["covered"].append(mt.pop("covered"))
+                r["values"].append(mt)
+            for meth in m.get("failures") or {}:
+                key = (run["aircraft"], m["name"], meth, run["noise"])
+                if key in rows:
+                    rows[key]["failures"] += 1
+    out = []
+    for r in rows.values():
+        stats = {}
+        for q in ("wn", "zeta", "roll", "spiral"):
+            v = [x[q] for x in r["values"] if q in x]
+            if v:
+                stats[q] = {"bias": float(np.mean(v)), "spread": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
+                            "max_abs": float(np.max(np.abs(v))), "n": len(v)}
+        cov = float(np.mean(r["covered"])) if r["covered"] else None
+        res = {k: r[k] for k in ("aircraft", "mode", "method", "noise", "failures", "judged", "why_not_judged")}
+        res.update(stats=stats, coverage=cov, n=len(r["values"]))
+        tgt = TARGETS.get(r["noise"])
+        if r["judged"] and tgt and r["method"] in JUDGED_METHODS:
+            ok = r["failures"] == 0 and all(s["max_abs"] <= tgt[q] for q, s in stats.items())
+            if r["noise"] != "none" and cov is not None:
+                ok = ok and cov >= COVERAGE_TARGET
+            res["target"] = {q: tgt[q] for q in stats}
+            res["pass"] = bool(ok) and bool(stats)
+        out.append(res)
+    return sorted(out, key=lambda x: (x["aircraft"], list(CASES[x["aircraft"]][2] + ("dutch_roll", "roll", "spiral")).index(x["mode"]),
+                                      x["noise"], x["method"]))
+
+
+def _fmt(res: dict) -> str:
+    parts = []
+    for q, s in res["stats"].items():
+        unit = "%" if q in ("wn", "roll") else ""
+        scale = 100 if unit else 1
+        parts.append(f"{q} {scale * s['bias']:+.3g}{unit}±{scale * s['spread']:.2g} (max {scale * s['max_abs']:.3g}{unit})")
+    cov = "" if res["coverage"] is None else f" cover {res['coverage']:.2f}"
+    verdict = {True: " pass", False: " FAIL"}.get(res.get("pass"), "")
+    nj = "" if res["judged"] else f" [not judged: {res['why_not_judged'][:60]}]"
+    return (f"{res['aircraft']:>9} {res['mode']:>12} {res['noise']:>8} {res['method']:>14}: " + "; ".join(parts)
+            + cov + (f" failures {res['failures']}" if res["failures"] else "") + verdict + nj)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--repeats", type=int, default=10)
+    ap.add_argument("--workers", type=int, default=os.cpu_count())
+    ap.add_argument("--aircraft", default=None)
+    ap.add_argument("--noise", default="none,light,moderate")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "modes.json"))
+    args = ap.parse_args(argv)
+    aircraft = args.aircraft.split(",") if args.aircraft else (["c172p"] if args.quick else list(CASES))
+    repeats = 3 if args.quick else args.repeats
+    levels = args.noise.split(",")
+
+    # timing: one serial noise-free five-mode run of the c172p (the target), measured first
+    t0 = time.perf_counter()
+    timing_run = _one(("c172p", "none", 0))
+    five_mode_s = time.perf_counter() - t0
+
+    jobs = [(a, "none", 0) for a in aircraft if not (a == "c172p" and "none" in levels)] if "none" in levels else []
+    for lvl in levels:
+        if lvl != "none":
+            jobs += [(a, lvl, 1000 + k) for a in aircraft for k in range(repeats)]
+    t1 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.workers) as ex:
+        runs = list(ex.map(_one, jobs))
+    if "c172p" in aircraft and "none" in levels:
+        runs.append(timing_run)
+    batch_s = time.perf_counter() - t1
+    rows = summarise(runs)
+    errors = [{k: r[k] for k in ("aircraft", "noise", "seed", "error")} for r in runs if "error" in r]
+    judged = [r for r in rows if "pass" in r]
+    result = {"cases": {a: CASES[a][:2] for a in aircraft}, "repeats": repeats, "noise_levels": levels,
+              "workers": args.workers, "cpu_count": os.cpu_count(),
+              "timing": {"five_mode_run_s": five_mode_s, "target_s": TIME_TARGET_S, "pass": five_mode_s < TIME_TARGET_S,
+                         "batch_wall_s": batch_s, "runs": len(runs),
+                         "run_wall_s_median": float(np.median([r["wall_s"] for r in runs if "wall_s" in r]))},
+              "rows": rows, "run_errors": errors,
+              "all_judged_pass": all(r["pass"] for r in judged) and not errors}
+    atomic_write_text(Path(args.out), json.dumps(result, indent=2))
+    for r in rows:
+        print(_fmt(r))
+    for e in errors:
+        print(f"RUN ERROR {e}")
+    print(f"five-mode c172p run: {five_mode_s:.1f} s (target < {TIME_TARGET_S:.0f} s)"
+          f" {'pass' if five_mode_s < TIME_TARGET_S else 'FAIL'}; {len(runs)} runs in {batch_s:.0f} s on {args.workers} workers")
+    print(f"judged rows: {sum(r['pass'] for r in judged)}/{len(judged)} pass; results: {args.out}")
+    return 0 if result["all_judged_pass"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""identify_mode and `flightlab identify` on real JSBSim flights and on foreign CSV records."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from lab.cli import main
+from lab.errors import FlightLabError, InsufficientDataError, MissingChannelsError
+from lab.flight.excite import manoeuvre
+from lab.flight.fly import fly
+from lab.flight.trim import trim
+from lab.ident.pipeline import compare_with_truth, identify_mode, moving_inputs
+from lab.records import ColumnMap, FlightRecord, write_foreign
+
+from conftest import C172_COND
+
+
+@pytest.fixture(scope="module")
+def dutch_roll_flight():
+    from lab.flight.aircraft import Aircraft
+
+    ac = Aircraft.load("c172p")
+    tr = trim(ac, C172_COND)
+    man = manoeuvre("dutch_roll", "light", amplitude_deg=2.0)
+    rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=60)
+    return man, rec
+
+
+def test_methods_agree_on_a_flown_dutch_roll(dutch_roll_flight):
+    man, rec = dutch_roll_flight
+    mi = identify_mode(rec, "dutch_roll")
+    assert set(mi.estimates) == {"modal", "equation_error", "output_error"}, mi.failures
+    assert "frequency" not in mi.failures        # a doublet record: the frequency method is skipped, not failed
+    assert moving_inputs(rec, ("xi", "zeta")) == ["zeta"]     # only the rudder moved
+    wn = [e["wn_rad_s"] for e in mi.estimates.values()]
+    zeta = [e["zeta"] for e in mi.estimates.values()]
+    # the three methods fit the same noise-free flight: measured spread 0.3 % in wn and 0.001 in zeta;
+    # 1 % / 0.005 leaves room for solver tolerances but catches a method fitting the wrong root
+    assert max(wn) / min(wn) - 1 < 0.01 and max(zeta) - min(zeta) < 0.005
+    assert 2.2 < wn[0] < 2.7 and 0.1 < zeta[0] < 0.3       # the c172p's Dutch roll (jsbsim-notes: 2.44, 0.19)
+    for e in mi.estimates.values():
+        lo, hi = e["wn_ci95"]
+        assert lo < e["wn_rad_s"] < hi
+    assert mi.primary is mi.estimates["output_error"]
+    assert mi.segment["start_s"] == pytest.approx(man.input_end_s, abs=0.02)
+
+
+def test_identify_a_foreign_csv_that_starts_mid_manoeuvre(dutch_roll_flight, tmp_path):
+    man, rec = dutch_roll_flight
+    ref = identify_mode(rec, "dutch_roll", methods=["modal"]).estimates["modal"]
+    # a real record: starts during the doublet, carries a yaw-rate gyro offset and drift, foreign
+    # names and units (deg, deg/s, kt, ft), and knows nothing of the input that was flown
+    t0 = man.inputs[0].signal.start_s + 0.6
+    frame = rec.segment(t0, rec.t_s[-1]).to_frame()
+    t = frame.index.to_numpy()
+    frame["r_rad_s"] = frame["r_rad_s"] + math.radians(0.3) + math.radians(0.02) * (t - t[0])
+    seg = FlightRecord(frame, {"aircraft": "c172p"})
+    cmap = ColumnMap.from_dict({"time": {"column": "TIME", "unit": "s"}, "channels": {
+        "r_rad_s": {"column": "YAW_RATE", "unit": "deg/s"}, "p_rad_s": {"column": "ROLL_RATE", "unit": "deg/s"},
+        "beta_rad": {"column": "AOS", "unit": "deg"}, "phi_rad": {"column": "BANK", "unit": "deg"},
+        "v_m_s": {"column": "VB", "unit": "ft/s"}, "rudder_rad": {"column": "RUD", "unit": "deg"},
+        "aileron_rad": {"column": "AIL", "unit": "deg"}, "V_tas_m_s": {"column": "TAS", "unit": "kt"}}})
+    path = tmp_path / "flight_042.csv"
+    write_foreign(seg, path, cmap)
+    map_path = tmp_path / "map.toml"
+    map_path.write_text('[time]\ncolumn = "TIME"\nunit = "s"\n[channels]\n'
+                        'r_rad_s = { column = "YAW_RATE", unit = "deg/s" }\np_rad_s = { column = "ROLL_RATE", unit = "deg/s" }\n'
+                        'beta_rad = { column = "AOS", unit = "deg" }\nphi_rad = { column = "BANK", unit = "deg" }\n'
+                        'v_m_s = { column = "VB", unit = "ft/s" }\nrudder_rad = { column = "RUD", unit = "deg" }\n'
+                        'aileron_rad = { column = "AIL", unit = "deg" }\nV_tas_m_s = { column = "TAS", unit = "kt" }\n')
+    out = tmp_path / "out"
+    code = main(["identify", str(path), "--mode", "dutch_roll", "--column-map", str(map_path),
+                 "--start-s", str(man.input_end_s), "--end-s", str(rec.t_s[-1]), "--methods", "modal", "--out", str(out)])
+    assert code == 0
+    d = json.loads((out / "identify.json").read_text())
+    (m,) = d["modes"]
+    est = m["identified"]
+    # offset and drift are fitted with the modes, so the root matches the clean record's: 0.5 % / 0.005
+    # (the same free response; the fit differs only by the added polynomial)
+    assert est["wn_rad_s"] == pytest.approx(ref["wn_rad_s"], rel=0.005)
+    assert est["zeta"] == pytest.approx(ref["zeta"], abs=0.005)
+
+
+def test_records_that_cannot_support_the_mode(dutch_roll_flight, tmp_path, capsys):
+    man, rec = dutch_roll_flight
+    short = rec.segment(0.0, man.input_end_s + 1.0)
+    with pytest.raises(InsufficientDataError, match="shorter than"):
+        identify_mode(short, "dutch_roll", methods=["modal"])
+    # no aileron or rudder channel at all
+    frame = rec.to_frame()[["r_rad_s"]]
+    with pytest.raises(MissingChannelsError):
+        identify_mode(FlightRecord(frame, dict(rec.meta)), "roll", methods=["modal"])
+    with pytest.raises(FlightLabError, match="unknown mode 'tumble'"):
+        identify_mode(rec, "tumble")
+    with pytest.raises(FlightLabError, match="unknown method"):
+        identify_mode(rec, "dutch_roll", methods=["magic"])
+    # the command line: a clear message and exit code 2
+    path = rec.save(tmp_path / "dr.csv")
+    assert main(["identify", str(path), "--mode", "phugoid"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot identify the phugoid" in err and "dr.csv" in err
+    assert main(["identify", str(tmp_path / "absent.csv"), "--mode", "roll"]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_compare_with_truth_signs():
+    osc = compare_with_truth("short_period", {"wn_rad_s": 7.07, "zeta": 0.6, "wn_ci95": [7.0, 7.1],
+                                              "zeta_ci95": [0.55, 0.58]}, {"wn_rad_s": 7.0, "zeta": 0.61})
+    assert osc["wn_rel_error"] == pytest.approx(0.01) and osc["zeta_error"] == pytest.approx(-0.01)
+    assert osc["wn_covered"] is True and osc["zeta_covered"] is False
+    roll = compare_with_truth("roll", {"time_constant_s": 0.15, "time_constant_ci95": None}, {"time_constant_s": 0.1})
+    assert roll["time_constant_rel_error"] == pytest.approx(0.5) and roll["time_constant_covered"] is None
+    sp = compare_with_truth("spiral", {"eigenvalue_1_s": 0.01, "eigenvalue_ci95": [0.0, 0.02]}, {"eigenvalue_1_s": -0.02})
+    assert sp["eigenvalue_error_1_s"] == pytest.approx(0.03) and sp["eigenvalue_covered"] is False
+    assert np.isfinite(sp["eigenvalue_error_1_s"])
