@@ -118,9 +118,10 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
 
 def sweep(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | None = None,
           f_start_hz: float | None = None, f_end_hz: float | None = None, duration_s: float | None = None,
-          start_s: float = 2.0, tail_s: float = 3.0) -> Manoeuvre:
+          start_s: float = 5.0, tail_s: float = 8.0) -> Manoeuvre:
     """A logarithmic frequency sweep of the mode's control (:data:`SWEEP_MODES`), tapered 2 s at
-    each end, followed by ``tail_s`` of free response.
+    each end, after ``start_s`` of steady trim and followed by ``tail_s`` of free response (so the
+    record starts and ends near trim, as the whole-record Fourier estimate wants).
 
     Raises
     ------

@@ -67,6 +67,11 @@ FREQUENCY_FORMS: dict[str, tuple[str, str, str]] = {
     "roll": ("aileron_rad", "p_rad_s", "roll_p"),
 }
 
+#: Spectral estimator of the frequency method: the whole-record Fourier ratio, unbiased on a sweep
+#: flown from trim back to trim (Welch's segment averaging biases short sweeps near the record
+#: ends without the coherence showing it; measured 8 % low in ω_n on a 40 s sweep).
+FREQUENCY_ESTIMATOR = "fourier"
+
 #: Second modal pass: segment length in time constants 1/|Re λ| of the mode found ...
 SEGMENT_TIME_CONSTANTS = 8.0
 #: ... but never fewer than this many periods of it.
@@ -313,7 +318,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         try:
             modal_est = _modal(record, mode, start_s, end_s, channels)
             out.results["modal"] = modal_est
-            out.estimates["modal"] = modal_est.to_dict()["identified"]
+            est = modal_est.to_dict()["identified"]
+            if mode in ("roll", "spiral"):
+                est.setdefault("eigenvalue_1_s", modal_est.eigenvalue_1_s)
+                est.setdefault("time_constant_s", modal_est.time_constant_s)
+            out.estimates["modal"] = est
             out.segment = {"start_s": modal_est.diagnostics["start_s"], "end_s": modal_est.diagnostics["end_s"]}
         except FlightLabError as e:
             fail("modal", e)
@@ -376,10 +385,14 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             else:
                 try:
                     from lab.ident.frequency import fit_transfer_function, frequency_response
-                    fr = frequency_response(rec_ee, input=u_ch, output=y_ch)
-                    fit = fit_transfer_function(fr, form=form)
+                    fr = frequency_response(rec_ee, input=u_ch, output=y_ch, method=FREQUENCY_ESTIMATOR)
+                    band, why = _frequency_band(mode, fr, rec_ee, u_ch)
+                    fit = fit_transfer_function(fr, form=form, w_min_rad_s=band[0], w_max_rad_s=band[1])
                     out.results["frequency"] = (fr, fit)
-                    out.estimates["frequency"] = fit.to_dict()
+                    est = fit.to_dict()["identified"]
+                    if why:
+                        est["method"] += f"; band: {why}"
+                    out.estimates["frequency"] = est
                 except FlightLabError as e:
                     fail("frequency", e)
 
@@ -387,6 +400,39 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         assert first_error is not None
         raise first_error
     return out
+
+
+def _peak_rad_s(fr, min_coherence: float = 0.6) -> float | None:
+    ok = np.isfinite(fr.H) & (fr.coherence >= min_coherence)
+    if not ok.any():
+        return None
+    return float(fr.w_rad_s[ok][np.argmax(np.abs(fr.H[ok]))])
+
+
+def _frequency_band(mode: str, fr, record, input_channel: str):
+    """The band of the low-order fit [rad/s] and why. A second-order LOES of r/ζ or p/ξ holds one
+    mode; the others in the lateral response (roll and spiral in r/ζ, the Dutch-roll dipole in
+    p/ξ) bias it unless the band excludes them:
+
+    - Dutch roll: ±60 % about the peak of |r/ζ|;
+    - roll: above twice the Dutch-roll frequency, taken from the peak of |r/ξ| in the same record
+      (adverse yaw excites it); the whole coherent band when there is no yaw-rate channel;
+    - short period: the whole coherent band (its q/η form already has the right order)."""
+    if mode == "dutch_roll":
+        pk = _peak_rad_s(fr)
+        if pk is not None:
+            return (pk / 1.6, pk * 1.6), f"{pk / 1.6:.3g}-{pk * 1.6:.3g} rad/s, +-60 % about the |r/zeta| peak"
+    if mode == "roll" and "r_rad_s" in record:
+        from lab.ident.frequency import frequency_response
+
+        try:
+            fr_r = frequency_response(record, input=input_channel, output="r_rad_s", method=FREQUENCY_ESTIMATOR)
+            pk = _peak_rad_s(fr_r)
+        except FlightLabError:
+            pk = None
+        if pk is not None:
+            return (2.0 * pk, None), f"above {2 * pk:.3g} rad/s, twice the Dutch-roll peak of |r/xi| at {pk:.3g} rad/s"
+    return (None, None), ""
 
 
 def _named(result, mode):

@@ -1,0 +1,1100 @@
+"""The mode-identification flight-test report: every mode's estimates beside the truth, with figures.
+
+Draws a :class:`lab.modes.campaign.ModesOutcome` (it flies nothing and fits nothing new: every
+curve, root and interval comes from the outcome's records and identification results). Per mode:
+
+* a table *method | estimate ± half-width (95 % CI) | truth | error* — ω_n [rad/s] and ζ [-]
+  for the short period, phugoid and Dutch roll; the time constant T [s] for the roll subsidence;
+  the root λ [1/s] (positive = divergent) for the spiral — and for the phugoid Lanchester's
+  approximation (Cook 6.26-6.27) beside it;
+* the manoeuvre flown, the free-response segment the modal fit used, every method that failed
+  and why, and a prominent note where a control system (yaw damper) makes the linearised truth
+  differ from the flown aircraft (``truth_mismatch_expected``);
+* a time history (:func:`plot_time_history`): the input, the measured characteristic channels
+  with the modal fit and the output-error model response overlaid, and the residuals;
+* a Bode plot (:func:`plot_bode`) for modes identified from a frequency sweep: measured response
+  and coherence with the fitted low-order equivalent system;
+
+and one s-plane pole map (:func:`plot_pole_map`) of every identified root with its 95 % interval
+and the truth eigenvalue, with zoomed panels for the slow modes near the origin.
+
+Angles and rates are *displayed* in degrees (deg, deg/s); every identified quantity is in SI
+(rad/s, s, 1/s). Headless (matplotlib Agg, ``Figure`` + ``FigureCanvasAgg``); every file is written
+atomically (:mod:`lab.io`).
+"""
+from __future__ import annotations
+
+import json
+import math
+import posixpath
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from ..io import atomic_path, atomic_write_text
+
+__all__ = [
+    "MODE_TITLES",
+    "figure_files",
+    "modes_markdown",
+    "modes_markdown_section",
+    "modes_results",
+    "plot_bode",
+    "plot_pole_map",
+    "plot_time_history",
+    "write_modes_figures",
+    "write_modes_report",
+]
+
+_DEG = 180.0 / math.pi
+_DPI = 110
+
+# big, readable-at-a-glance fonts (applied per figure, the global rcParams are left alone)
+_RC = {"font.size": 13, "axes.titlesize": 14, "axes.labelsize": 13.5, "xtick.labelsize": 12,
+       "ytick.labelsize": 12, "legend.fontsize": 11, "lines.linewidth": 2.0, "lines.markersize": 8,
+       "axes.grid": True, "grid.alpha": 0.35, "axes.axisbelow": True}
+
+MODE_TITLES = {"short_period": "Short period", "phugoid": "Phugoid", "dutch_roll": "Dutch roll",
+               "roll": "Roll subsidence", "spiral": "Spiral"}
+_MODE_ORDER = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
+_LONGITUDINAL = ("short_period", "phugoid")
+_LATERAL = ("dutch_roll", "roll", "spiral")
+_SLOW = ("phugoid", "spiral")
+_MODE_COLORS = {"short_period": "#1f77b4", "phugoid": "#2ca02c", "dutch_roll": "#d62728", "roll": "#9467bd",
+                "spiral": "#ff7f0e"}
+
+_METHOD_ORDER = ("output_error", "modal", "frequency", "equation_error")
+_METHOD_NAMES = {"modal": "modal (free response)", "equation_error": "equation error",
+                 "output_error": "output error", "frequency": "frequency domain (sweep)", "all": "all methods"}
+_METHOD_STYLE = {"modal": ("o", "#d62728"), "equation_error": ("s", "#2ca02c"),
+                 "output_error": ("D", "#1f77b4"), "frequency": ("^", "#9467bd")}
+
+#: Channels drawn in a mode's time history beside the modal ones (where the record has them).
+_EXTRA_CHANNELS = {"phugoid": ["u_m_s"], "dutch_roll": ["p_rad_s"]}
+_FALLBACK_MODAL_CHANNELS = {"short_period": ["q_rad_s", "alpha_rad"], "phugoid": ["theta_rad"],
+                            "dutch_roll": ["r_rad_s"], "roll": ["p_rad_s"], "spiral": ["phi_rad"]}
+
+#: channel -> (label, display scale, display unit)
+_CHANNEL_DISPLAY = {
+    "q_rad_s": ("pitch rate q", _DEG, "deg/s"), "p_rad_s": ("roll rate p", _DEG, "deg/s"),
+    "r_rad_s": ("yaw rate r", _DEG, "deg/s"), "alpha_rad": ("angle of attack α", _DEG, "deg"),
+    "beta_rad": ("sideslip β", _DEG, "deg"), "theta_rad": ("pitch attitude θ", _DEG, "deg"),
+    "phi_rad": ("bank angle φ", _DEG, "deg"), "psi_rad": ("heading ψ", _DEG, "deg"),
+    "u_m_s": ("axial velocity u", 1.0, "m/s"), "v_m_s": ("side velocity v", 1.0, "m/s"),
+    "w_m_s": ("normal velocity w", 1.0, "m/s"), "V_tas_m_s": ("true airspeed", 1.0, "m/s"),
+    "h_m": ("height h", 1.0, "m"), "elevator_rad": ("elevator η", _DEG, "deg"),
+    "aileron_rad": ("aileron ξ", _DEG, "deg"), "rudder_rad": ("rudder ζ", _DEG, "deg"),
+    "throttle": ("throttle", 1.0, "-"),
+}
+_SYMBOL = {"elevator_rad": "η", "aileron_rad": "ξ", "rudder_rad": "ζ", "q_rad_s": "q", "p_rad_s": "p",
+           "r_rad_s": "r", "alpha_rad": "α", "beta_rad": "β", "theta_rad": "θ", "phi_rad": "φ", "u_m_s": "u"}
+
+
+# ------------------------------------------------------------------------------------------------
+# small helpers
+
+def _float(x) -> float | None:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _f(x, fmt: str = ".4g") -> str:
+    """A number for the report ("—" for None or NaN)."""
+    if x is None:
+        return "—"
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if not math.isfinite(v):
+        return "—" if math.isnan(v) else ("+∞" if v > 0 else "−∞")
+    return format(v, fmt)
+
+
+def _cell(text) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _jsonable(x):
+    """Recursively JSON-safe: numpy scalars and arrays to Python, NaN/inf -> null, complex -> [re, im]."""
+    if isinstance(x, Mapping):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, set)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [_jsonable(v) for v in x.tolist()]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        x = float(x)
+        return x if math.isfinite(x) else None
+    if isinstance(x, (complex, np.complexfloating)):
+        return [_jsonable(float(x.real)), _jsonable(float(x.imag))]
+    if x is None or isinstance(x, str):
+        return x
+    if isinstance(x, Path):
+        return str(x)
+    if hasattr(x, "to_dict"):
+        try:
+            return _jsonable(x.to_dict())
+        except Exception:      # noqa: BLE001 - an object that cannot describe itself is written as text
+            pass
+    return str(x)
+
+
+def _display(channel: str) -> tuple[str, float, str]:
+    if channel in _CHANNEL_DISPLAY:
+        return _CHANNEL_DISPLAY[channel]
+    if channel.endswith("_rad_s"):
+        return channel[:-6], _DEG, "deg/s"
+    if channel.endswith("_rad"):
+        return channel[:-4], _DEG, "deg"
+    if channel.endswith("_m_s"):
+        return channel[:-4], 1.0, "m/s"
+    return channel, 1.0, "-"
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    FigureCanvasAgg(fig)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=_DPI, format="png")
+    return path
+
+
+def _summary(est) -> dict:
+    """An estimate in the common summary shape (a frequency-domain ``fit.to_dict()`` holds it under
+    ``identified``; its cost and form are kept beside it)."""
+    if not isinstance(est, Mapping):
+        return {}
+    if isinstance(est.get("identified"), Mapping):
+        out = dict(est["identified"])
+        for k in ("form", "cost", "good_fit", "tau_s", "band_rad_s", "eigenvalue"):
+            if k in est and k not in out:
+                out[k] = est[k]
+        return out
+    return dict(est)
+
+
+def _methods_in_order(estimates: Mapping) -> list[str]:
+    keys = list(estimates)
+    return sorted(keys, key=lambda k: (_METHOD_ORDER.index(k) if k in _METHOD_ORDER else len(_METHOD_ORDER), k))
+
+
+def _primary(mt) -> str | None:
+    try:
+        from ..ident.pipeline import primary_method
+        return primary_method({k: _summary(v) for k, v in _estimates(mt).items()})
+    except Exception:          # noqa: BLE001
+        est = _estimates(mt)
+        return next((m for m in _METHOD_ORDER if m in est), next(iter(est), None))
+
+
+def _estimates(mt) -> dict:
+    try:
+        return dict(mt.estimates)
+    except Exception:          # noqa: BLE001 - a hand-built test without identification objects
+        return {}
+
+
+def _failures(mt) -> dict:
+    try:
+        return dict(mt.failures)
+    except Exception:          # noqa: BLE001
+        return {"all": mt.failure} if getattr(mt, "failure", None) else {}
+
+
+def _result(ident, key):
+    if ident is None:
+        return None
+    try:
+        return ident.results.get(key)
+    except AttributeError:
+        return None
+
+
+# ------------------------------------------------------------------------------------------------
+# quantities per mode: (key, symbol, unit, ci key, relative error?)
+
+def _quantities(mode: str) -> list[tuple[str, str, str, str, bool]]:
+    if mode == "roll":
+        return [("time_constant_s", "T_R", "s", "time_constant_ci95", True)]
+    if mode == "spiral":
+        return [("eigenvalue_1_s", "λ_s", "1/s", "eigenvalue_ci95", False)]
+    return [("wn_rad_s", "ω_n", "rad/s", "wn_ci95", True), ("zeta", "ζ", "-", "zeta_ci95", False)]
+
+
+def _eigenvalue_of(mode: str, est: Mapping) -> complex | None:
+    """The root λ [1/s] (Im ≥ 0) of an estimate in the summary shape."""
+    if mode in ("roll", "spiral"):
+        lam = _float(est.get("eigenvalue_1_s"))
+        if lam is None:
+            T = _float(est.get("time_constant_s"))
+            lam = -1.0 / T if T else None
+        return None if lam is None else complex(lam, 0.0)
+    wn, z = _float(est.get("wn_rad_s")), _float(est.get("zeta"))
+    if wn is None or z is None:
+        return None
+    return complex(-z * wn, wn * math.sqrt(max(1.0 - z * z, 0.0)))
+
+
+def _eigenvalue_box(mode: str, est: Mapping) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """((Re lo, Re hi), (Im lo, Im hi)) of the root from the 95 % intervals (the corners of the
+    ω_n × ζ box; Re λ = −ζ ω_n and Im λ = ω_n √(1 − ζ²) are monotonic in each)."""
+    if mode == "spiral":
+        ci = est.get("eigenvalue_ci95")
+        if ci and _float(ci[0]) is not None and _float(ci[1]) is not None:
+            return (min(ci), max(ci)), (0.0, 0.0)
+        return None
+    if mode == "roll":
+        ci = est.get("time_constant_ci95")
+        if ci and all(_float(c) not in (None, 0.0) for c in ci):
+            re = sorted((-1.0 / float(ci[0]), -1.0 / float(ci[1])))
+            return (re[0], re[1]), (0.0, 0.0)
+        return None
+    wci, zci = est.get("wn_ci95"), est.get("zeta_ci95")
+    if not (wci and zci) or any(_float(c) is None for c in (*wci, *zci)):
+        return None
+    res, ims = [], []
+    for w in wci:
+        for z in zci:
+            w, z = float(w), float(z)
+            res.append(-z * w)
+            ims.append(w * math.sqrt(max(1.0 - z * z, 0.0)))
+    return (min(res), max(res)), (min(ims), max(ims))
+
+
+def _truth_eigenvalue(mt) -> complex | None:
+    ev = (mt.truth or {}).get("eigenvalue")
+    if ev is None:
+        return None
+    if isinstance(ev, complex):
+        return complex(ev.real, abs(ev.imag))
+    try:
+        return complex(float(ev[0]), abs(float(ev[1])))
+    except (TypeError, ValueError, IndexError):
+        return None
+
+
+# ------------------------------------------------------------------------------------------------
+# figure 1: time history
+
+def _input_channels(mt) -> list[str]:
+    rec = mt.record
+    out = []
+    for inp in (mt.manoeuvre or {}).get("inputs", []):
+        ch = str(inp.get("channel", ""))
+        for cand in (ch, f"{ch}_rad"):
+            if rec is not None and cand in rec and cand not in out:
+                out.append(cand)
+                break
+    return out
+
+
+def _oe_series(oe, channel: str):
+    """(t, model, residual) of an output-error result for ``channel`` (absolute values), or None."""
+    try:
+        outputs = list(oe.outputs)
+        chans = dict(oe.channels)
+        trim = dict(oe.trim)
+        t = np.asarray(oe.t_s, float)
+        ym = np.asarray(oe.y_model, float)
+        yv = np.asarray(oe.y_measured, float)
+    except (AttributeError, TypeError, ValueError):
+        return None
+    for i, name in enumerate(outputs):
+        if chans.get(name, name) == channel or name == channel:
+            ref = float(trim.get(channel, trim.get(name, 0.0)))
+            return t, ref + ym[:, i], yv[:, i] - ym[:, i]
+    return None
+
+
+def plot_time_history(mt, path, *, title: str | None = None) -> Path:
+    """One mode's record: input, measured characteristic channels with the modal fit and the
+    output-error model response overlaid (modal segment shaded), and the residuals below."""
+    rec = mt.record
+    if rec is None:
+        raise ValueError(f"the {mt.mode} has no record to draw")
+    ident = mt.identification
+    modal = _result(ident, "modal")
+    oe = _result(ident, "output_error")
+    mode_channels = list(getattr(modal, "channels", None) or _FALLBACK_MODAL_CHANNELS.get(mt.mode, []))
+    chans = [c for c in mode_channels + _EXTRA_CHANNELS.get(mt.mode, []) if c in rec]
+    chans = list(dict.fromkeys(chans))
+    inputs = _input_channels(mt)
+    char = getattr(modal, "characteristic_channel", None) or (mode_channels[0] if mode_channels else None)
+    has_resid = ident is not None and (modal is not None or oe is not None) and char is not None
+    t = np.asarray(rec.t_s, float)
+    n_rows = (1 if inputs else 0) + len(chans) + (1 if has_resid else 0)
+    heights = ([1.4] if inputs else []) + [2.2] * len(chans) + ([1.6] if has_resid else [])
+    seg = (ident.segment if ident is not None else None) or {}
+    with matplotlib.rc_context(_RC):
+        fig_h = 1.9 * sum(heights) / 1.6 + 1.9
+        fig = Figure(figsize=(11.5, fig_h))
+        gs = fig.add_gridspec(n_rows, 1, height_ratios=heights, hspace=0.12)
+        axes = []
+        row = 0
+
+        def new_ax():
+            nonlocal row
+            ax = fig.add_subplot(gs[row, 0], sharex=axes[0] if axes else None)
+            axes.append(ax)
+            row += 1
+            return ax
+
+        def shade(ax):
+            if seg.get("start_s") is not None and seg.get("end_s") is not None:
+                ax.axvspan(seg["start_s"], seg["end_s"], color="#ffd54f", alpha=0.18, lw=0)
+
+        if inputs:
+            ax = new_ax()
+            for i, ch in enumerate(inputs):
+                _, sc, unit = _display(ch)
+                ax.plot(t, np.asarray(rec[ch], float) * sc, color=("k", "#8c564b", "#7f7f7f")[i % 3], lw=1.8,
+                        label=f"{_display(ch)[0]} [{unit}]")
+            ax.set_ylabel(f"input\n[{_display(inputs[0])[2]}]")
+            ax.legend(loc="upper right", framealpha=0.9)
+            shade(ax)
+        for ch in chans:
+            ax = new_ax()
+            label, sc, unit = _display(ch)
+            shade(ax)
+            ax.plot(t, np.asarray(rec[ch], float) * sc, color="0.15", lw=1.6, label="measured")
+            if modal is not None and ch in getattr(modal, "y_fit", {}):
+                tm = np.asarray(modal.t_s, float)
+                ax.plot(tm, np.asarray(modal.y_fit[ch], float) * sc, color="#d62728", ls="--", lw=2.2,
+                        label="modal fit (all terms)")
+                off = (modal.diagnostics or {}).get("trim_offset", {}).get(ch) if hasattr(modal, "diagnostics") else None
+                if ch in getattr(modal, "y_mode", {}) and off is not None:
+                    ax.plot(tm, (np.asarray(modal.y_mode[ch], float) + off) * sc, color="#ff7f0e", ls=":",
+                            lw=2.0, label="modal: the mode alone (+ offset)")
+            if oe is not None:
+                s = _oe_series(oe, ch)
+                if s is not None:
+                    ax.plot(s[0], s[1] * sc, color="#1f77b4", lw=1.6, alpha=0.9,
+                            label="output-error model" + ("" if getattr(oe, "converged", True) else " (NOT converged)"))
+            ax.set_ylabel(f"{label}\n[{unit}]")
+            ax.legend(loc="best", framealpha=0.9, ncol=2 if len(ax.get_lines()) > 3 else 1)
+        if has_resid:
+            ax = new_ax()
+            label, sc, unit = _display(char)
+            shade(ax)
+            if modal is not None and char in getattr(modal, "y_fit", {}) and char in getattr(modal, "y", {}):
+                tm = np.asarray(modal.t_s, float)
+                r = (np.asarray(modal.y[char], float) - np.asarray(modal.y_fit[char], float)) * sc
+                ax.plot(tm, r, color="#d62728", lw=1.4, label=f"modal (rms {np.sqrt(np.mean(r * r)):.3g} {unit})")
+            if oe is not None:
+                s = _oe_series(oe, char)
+                if s is not None:
+                    r = s[2] * sc
+                    ax.plot(s[0], r, color="#1f77b4", lw=1.2, alpha=0.85,
+                            label=f"output error (rms {np.sqrt(np.mean(r * r)):.3g} {unit})")
+            ax.axhline(0.0, color="k", lw=0.8)
+            ax.set_ylabel(f"residual {_SYMBOL.get(char, label)}\n[{unit}]")
+            ax.legend(loc="best", framealpha=0.9, ncol=2)
+        for ax in axes[:-1]:
+            ax.tick_params(labelbottom=False)
+        if axes:
+            axes[-1].set_xlabel("time t [s]")
+            axes[0].set_xlim(t[0], t[-1])
+        name = MODE_TITLES.get(mt.mode, mt.mode)
+        head = title or f"{name}: {(mt.manoeuvre or {}).get('description', 'record')}"
+        if ident is None:
+            head += "  (identification FAILED)"
+        sub = ("measured and fitted" if ident is not None else "measured, no fit") + \
+            " (angles and rates shown in degrees)"
+        if seg.get("start_s") is not None:
+            sub += f"; shaded: modal segment {seg['start_s']:.3g}–{seg['end_s']:.3g} s"
+        axes[0].set_title(f"{head}\n{sub}", fontsize=13.5)
+        fig.subplots_adjust(left=0.11, right=0.98, top=1.0 - 0.85 / fig_h, bottom=0.65 / fig_h)
+        return _save(fig, Path(path))
+
+
+# ------------------------------------------------------------------------------------------------
+# figure 2: pole map
+
+def _pole_points(tests, modes) -> list[dict]:
+    """Per mode and method: the root, its interval box and the truth."""
+    out = []
+    for mt in tests:
+        if mt.mode not in modes:
+            continue
+        for meth, est in _estimates(mt).items():
+            s = _summary(est)
+            lam = _eigenvalue_of(mt.mode, s)
+            if lam is None:
+                continue
+            out.append({"mode": mt.mode, "method": meth, "lam": lam, "box": _eigenvalue_box(mt.mode, s)})
+        tl = _truth_eigenvalue(mt)
+        if tl is not None:
+            out.append({"mode": mt.mode, "method": "truth", "lam": tl, "box": None})
+    return out
+
+
+#: Real roots are drawn staggered off the real axis by method (in units of ``stagger``), so that
+#: estimates on top of each other stay legible.
+_STAGGER = {"modal": 1, "output_error": 2, "equation_error": -1, "frequency": -2}
+
+
+def _draw_poles(ax, pts, *, xlim=None, ylim=None) -> None:
+    ax.axhline(0.0, color="k", lw=0.9)
+    ax.axvline(0.0, color="k", lw=0.9)
+    stagger = 0.045 * (ylim[1] - ylim[0]) if ylim is not None else 0.0
+    staggered = False
+    for p in pts:
+        lam, color = p["lam"], _MODE_COLORS.get(p["mode"], "k")
+        if lam.imag == 0.0 and p["method"] != "truth" and stagger:
+            lam = complex(lam.real, _STAGGER.get(p["method"], 0) * stagger)
+            staggered = True
+        if p["method"] == "truth":
+            ax.plot([lam.real], [lam.imag], ls="none", marker="*", ms=19, mfc="none", mec="k", mew=1.6, zorder=6)
+            ax.plot([lam.real], [lam.imag], ls="none", marker="*", ms=17, mfc=color, mec="none", alpha=0.35,
+                    zorder=5)
+            continue
+        marker, _ = _METHOD_STYLE.get(p["method"], ("o", "k"))
+        xerr = yerr = None
+        if p["box"] is not None:
+            (r0, r1), (i0, i1) = p["box"]
+            xerr = [[max(lam.real - r0, 0.0)], [max(r1 - lam.real, 0.0)]]
+            if i1 > i0:
+                yerr = [[max(lam.imag - i0, 0.0)], [max(i1 - lam.imag, 0.0)]]
+        ax.errorbar([lam.real], [lam.imag], xerr=xerr, yerr=yerr, ls="none", marker=marker, ms=8, color=color,
+                    mec="k", mew=0.7, capsize=4, elinewidth=1.6, zorder=7)
+    if xlim is not None:
+        ax.set_xlim(*xlim)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
+    if staggered:
+        ax.text(0.02, 0.98, "real roots drawn off the axis by method, for legibility", transform=ax.transAxes,
+                fontsize=10, color="0.3", va="top", ha="left")
+    ax.set_xlabel("Re λ [1/s]")
+    ax.set_ylabel("Im λ [rad/s]")
+
+
+def _span(values, pad_frac=0.12, min_span=1e-3, include_zero=True):
+    v = [float(x) for x in values if x is not None and math.isfinite(x)]
+    if include_zero:
+        v.append(0.0)
+    lo, hi = min(v), max(v)
+    span = max(hi - lo, min_span)
+    return lo - pad_frac * span, hi + pad_frac * span
+
+
+def _box_extents(pts, part: str):
+    out = []
+    for p in pts:
+        out.append(p["lam"].real if part == "re" else p["lam"].imag)
+        if p["box"] is not None:
+            out += list(p["box"][0] if part == "re" else p["box"][1])
+    return out
+
+
+def plot_pole_map(outcome, path, *, title: str | None = None) -> Path:
+    """The s-plane (upper half; the conjugates are not drawn): every identified root per method,
+    with its 95 % interval as error bars in Re and Im, and the truth eigenvalue; longitudinal and
+    lateral panels, and zoomed panels near the origin for the phugoid and the spiral."""
+    flown = [t.mode for t in outcome.tests]
+    groups = [(name, modes) for name, modes in (("Longitudinal", _LONGITUDINAL), ("Lateral-directional", _LATERAL))
+              if any(m in flown for m in modes)]
+    if not groups:
+        raise ValueError("no modes to draw")
+    zooms = [(name, modes, [m for m in modes if m in _SLOW and m in flown]) for name, modes in groups]
+    has_zoom = any(z for _, _, z in zooms)
+    ncol = len(groups)
+    nrow = 2 if has_zoom else 1
+    with matplotlib.rc_context(_RC):
+        fig = Figure(figsize=(7.4 * ncol + 0.6, 6.0 * nrow + 1.6))
+        for j, (name, modes, slow) in enumerate(zooms):
+            pts = _pole_points(outcome.tests, modes)
+            ax = fig.add_subplot(nrow, ncol, j + 1)
+            xl = _span(_box_extents(pts, "re"))
+            yl = _span(_box_extents(pts, "im"), min_span=0.5)
+            has_real = any(p["lam"].imag == 0.0 for p in pts)
+            yl = (min(yl[0], -(0.14 if has_real else 0.05) * (yl[1] - yl[0])), yl[1])
+            _draw_poles(ax, pts, xlim=xl, ylim=yl)
+            ax.set_title(f"{name}: all roots")
+            if slow and has_zoom:
+                zp = [p for p in pts if p["mode"] in slow]
+                axz = fig.add_subplot(nrow, ncol, ncol + j + 1)
+                if zp:
+                    zx = _span(_box_extents(zp, "re"), pad_frac=0.3, min_span=0.004, include_zero=False)
+                    zy = _span(_box_extents(zp, "im"), pad_frac=0.3, min_span=0.004, include_zero=False)
+                    if all(p["lam"].imag == 0 for p in zp):   # real roots: a band about the axis
+                        h = 0.35 * (zx[1] - zx[0])
+                        zy = (-h, h)
+                    _draw_poles(axz, [p for p in pts if zx[0] <= p["lam"].real <= zx[1]
+                                      and zy[0] <= p["lam"].imag <= zy[1]], xlim=zx, ylim=zy)
+                    axz.set_title(f"Zoom: {', '.join(MODE_TITLES[m].lower() for m in slow)} (near the origin)")
+                else:
+                    axz.set_axis_off()
+            elif has_zoom:
+                fig.add_subplot(nrow, ncol, ncol + j + 1).set_axis_off()
+        # legend: modes by colour, methods by marker, truth
+        handles = []
+        for m in _MODE_ORDER:
+            if m in flown:
+                handles.append(Line2D([], [], ls="none", marker="o", ms=11, color=_MODE_COLORS[m],
+                                      label=MODE_TITLES[m]))
+        used = {p["method"] for p in _pole_points(outcome.tests, _MODE_ORDER)}
+        for meth in _METHOD_ORDER:
+            if meth in used:
+                mk, _ = _METHOD_STYLE[meth]
+                handles.append(Line2D([], [], ls="none", marker=mk, ms=9, mfc="0.75", mec="k",
+                                      label=_METHOD_NAMES[meth]))
+        if "truth" in used:
+            handles.append(Line2D([], [], ls="none", marker="*", ms=17, mfc="none", mec="k", mew=1.6,
+                                  label="truth (JSBSim linearisation)"))
+        fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5 if ncol > 1 else 3),
+                   framealpha=0.95, fontsize=11.5)
+        fig.suptitle(title or "Pole map (s-plane, Im λ ≥ 0): identified roots with 95 % intervals, and the truth",
+                     fontsize=14.5)
+        rows_legend = math.ceil(len(handles) / min(len(handles), 5 if ncol > 1 else 3))
+        fig.subplots_adjust(left=0.08 if ncol > 1 else 0.14, right=0.98, top=1 - 1.0 / fig.get_figheight(),
+                            bottom=(0.55 + 0.32 * rows_legend + 0.55) / fig.get_figheight(),
+                            hspace=0.32, wspace=0.22)
+        return _save(fig, Path(path))
+
+
+# ------------------------------------------------------------------------------------------------
+# figure 3: Bode plot
+
+_FR_ATTRS = ("w_rad_s", "H", "coherence", "magnitude_db", "phase_deg")
+_FIT_ATTRS = ("evaluate", "form")
+
+
+def _bode_data(mt):
+    """(fr, fit, None) when the mode has a drawable frequency-domain result, else (None, None, why)
+    — ``why`` None when no sweep was asked for the mode (nothing to say)."""
+    sid = getattr(mt, "sweep_identification", None)
+    if sid is None:
+        if getattr(mt, "sweep_manoeuvre", None):
+            return None, None, "the sweep was flown but not identified"
+        return None, None, None
+    res = _result(sid, "frequency")
+    if res is None:
+        why = (getattr(sid, "failures", {}) or {}).get("frequency")
+        return None, None, f"the frequency-domain method gave no result ({why})" if why else \
+            "the frequency-domain method gave no result"
+    try:
+        fr, fit = res
+    except (TypeError, ValueError):
+        return None, None, "the frequency-domain result is not a (response, fit) pair"
+    missing = [a for a in _FR_ATTRS if not hasattr(fr, a)] + [f"fit.{a}" for a in _FIT_ATTRS if not hasattr(fit, a)]
+    if missing:
+        return None, None, f"the frequency-domain result lacks {', '.join(missing)}"
+    return fr, fit, None
+
+
+def plot_bode(mt, path, *, title: str | None = None) -> Path:
+    """Measured frequency response (magnitude dB, phase deg) and coherence of a sweep, with the
+    fitted low-order equivalent system; the fitted natural frequency or break and the truth marked."""
+    fr, fit, why = _bode_data(mt)
+    if fr is None:
+        raise ValueError(why or f"the {mt.mode} has no frequency-domain result")
+    w = np.asarray(fr.w_rad_s, float)
+    mag = np.asarray(fr.magnitude_db, float)
+    ph = np.asarray(fr.phase_deg, float)
+    coh = np.asarray(fr.coherence, float)
+    used = np.asarray(getattr(fit, "used", np.ones_like(w, bool)), bool)
+    if used.shape != w.shape:
+        used = np.ones_like(w, bool)
+    ok = np.isfinite(w) & (w > 0)
+    wd = np.geomspace(w[ok].min(), w[ok].max(), 400)
+    Hf = np.asarray(fit.evaluate(wd), complex)
+    mag_f = 20.0 * np.log10(np.abs(Hf))
+    ph_f = np.degrees(np.unwrap(np.angle(Hf)))
+    # the fit's phase by whole turns onto the measured one at the most coherent point
+    k = int(np.nanargmax(np.where(ok, coh, -np.inf)))
+    ph_f += 360.0 * round((ph[k] - np.interp(w[k], wd, ph_f)) / 360.0)
+    u_in = getattr(fr, "input", None) or getattr(fit, "input", "input")
+    u_out = getattr(fr, "output", None) or getattr(fit, "output", "output")
+    uo, ui = getattr(fr, "output_unit", None), getattr(fr, "input_unit", None)
+    unit = f"({uo})/{ui}" if uo and ui and "/" in uo else (getattr(fr, "unit", None) or getattr(fit, "unit", ""))
+    ratio = f"{_SYMBOL.get(u_out, u_out)}/{_SYMBOL.get(u_in, u_in)}"
+    with matplotlib.rc_context(_RC):
+        fig = Figure(figsize=(10.5, 10.0))
+        gs = fig.add_gridspec(3, 1, height_ratios=[2.2, 2.0, 1.1], hspace=0.1)
+        a1 = fig.add_subplot(gs[0, 0])
+        a2 = fig.add_subplot(gs[1, 0], sharex=a1)
+        a3 = fig.add_subplot(gs[2, 0], sharex=a1)
+        lab_fit = f"LOES fit ({getattr(fit, 'form', '?')}"
+        cost = _float(getattr(fit, "cost", None))
+        lab_fit += f", J = {cost:.3g})" if cost is not None else ")"
+        for ax, y, yf in ((a1, mag, mag_f), (a2, ph, ph_f)):
+            ax.plot(w[used & ok], y[used & ok], ls="none", marker="o", ms=5, color="0.15", label="measured (fitted)")
+            if (~used & ok).any():
+                ax.plot(w[~used & ok], y[~used & ok], ls="none", marker="o", ms=5, mfc="none", color="0.5",
+                        label="measured (not fitted)")
+            ax.plot(wd, yf, color="#d62728", lw=2.2, label=lab_fit)
+        a3.plot(w[ok], coh[ok], color="#1f77b4", lw=1.8, marker=".", label="coherence γ²")
+        a3.axhline(0.6, color="#7f7f7f", ls="--", lw=1.4, label="γ² = 0.6")
+        a3.set_ylim(0.0, 1.05)
+        marks = []
+        wn_fit = _float(getattr(fit, "wn_rad_s", None))
+        T_fit = _float(getattr(fit, "time_constant_s", None))
+        if wn_fit:
+            marks.append((wn_fit, "#d62728", "--", f"fit ω_n = {wn_fit:.4g} rad/s"))
+        elif T_fit:
+            marks.append((1.0 / T_fit, "#d62728", "--", f"fit 1/T = {1.0 / T_fit:.4g} rad/s"))
+        tr = mt.truth or {}
+        if _float(tr.get("wn_rad_s")):
+            marks.append((float(tr["wn_rad_s"]), "k", ":", f"truth ω_n = {float(tr['wn_rad_s']):.4g} rad/s"))
+        elif _float(tr.get("time_constant_s")):
+            marks.append((1.0 / float(tr["time_constant_s"]), "k", ":",
+                          f"truth 1/T = {1.0 / float(tr['time_constant_s']):.4g} rad/s"))
+        for ax in (a1, a2, a3):
+            for i, (x, c, ls, lab) in enumerate(marks):
+                ax.axvline(x, color=c, ls=ls, lw=1.5, label=lab if ax is a1 else None)
+            ax.set_xscale("log")
+        a1.set_ylabel(f"|{ratio}| [dB re 1 {unit}]")
+        a2.set_ylabel(f"phase ∠{ratio} [deg]")
+        a3.set_ylabel("coherence γ² [-]")
+        a3.set_xlabel("frequency ω [rad/s]")
+        a1.legend(loc="best", framealpha=0.9, fontsize=10.5)
+        a3.legend(loc="lower left", framealpha=0.9, fontsize=10.5, ncol=2)
+        for ax in (a1, a2):
+            ax.tick_params(labelbottom=False)
+        name = MODE_TITLES.get(mt.mode, mt.mode)
+        desc = (mt.sweep_manoeuvre or {}).get("description", "frequency sweep")
+        a1.set_title(title or f"{name}: frequency response {ratio} from the sweep\n({desc})", fontsize=13.5)
+        fig.subplots_adjust(left=0.12, right=0.97, top=0.92, bottom=0.07)
+        return _save(fig, Path(path))
+
+
+# ------------------------------------------------------------------------------------------------
+# which figures, and writing them
+
+def figure_files(outcome) -> dict:
+    """The figures a report of ``outcome`` draws: key -> file name (``pole_map``,
+    ``<mode>_time_history``, ``<mode>_bode``)."""
+    out = {}
+    if any(_pole_points([t], (t.mode,)) for t in outcome.tests):
+        out["pole_map"] = "pole_map.png"
+    for mt in outcome.tests:
+        if mt.record is not None:
+            out[f"{mt.mode}_time_history"] = f"{mt.mode}_time_history.png"
+        if _bode_data(mt)[0] is not None:
+            out[f"{mt.mode}_bode"] = f"{mt.mode}_bode.png"
+    return out
+
+
+def write_modes_figures(outcome, out_dir) -> tuple[dict, dict]:
+    """Draw every figure of :func:`figure_files` into ``out_dir``.
+
+    Returns
+    -------
+    (figures, skipped) : (dict, dict)
+        key -> path written; key -> why a figure was not drawn (a Bode plot a sweep could not
+        give, or a drawing error, which is reported rather than stopping the report).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figures, skipped = {}, {}
+    planned = figure_files(outcome)
+    for key, name in planned.items():
+        try:
+            if key == "pole_map":
+                plot_pole_map(outcome, out / name)
+            elif key.endswith("_time_history"):
+                plot_time_history(outcome.test(key[: -len("_time_history")]), out / name)
+            elif key.endswith("_bode"):
+                plot_bode(outcome.test(key[: -len("_bode")]), out / name)
+            figures[key] = str(out / name)
+        except Exception as e:  # noqa: BLE001 - one figure must not lose the whole report
+            skipped[key] = f"{type(e).__name__}: {e}"
+    for mt in outcome.tests:
+        key = f"{mt.mode}_bode"
+        if key not in planned:
+            why = _bode_data(mt)[2]
+            if why:
+                skipped[key] = why
+    return figures, skipped
+
+
+# ------------------------------------------------------------------------------------------------
+# markdown
+
+def _est_text(est: Mapping, key: str, ci_key: str) -> tuple[str, str]:
+    """("value ± half-width", "lo – hi") of one quantity."""
+    v = _float(est.get(key))
+    ci = est.get(ci_key)
+    lo = hi = None
+    if ci is not None:
+        try:
+            lo, hi = _float(ci[0]), _float(ci[1])
+        except (TypeError, IndexError):
+            lo = hi = None
+    if v is None:
+        return "—", "—"
+    if lo is not None and hi is not None:
+        return f"{v:.4g} ± {(hi - lo) / 2:.2g}", f"{lo:.4g} – {hi:.4g}"
+    return f"{v:.4g}", "—"
+
+
+def _error_text(est: Mapping, truth: Mapping, key: str, unit: str, relative: bool) -> tuple[str, str]:
+    """("error", "CI covers truth") of one quantity."""
+    v, tv = _float(est.get(key)), _float((truth or {}).get(key))
+    if v is None or tv is None:
+        return "—", "—"
+    d = v - tv
+    u = "" if unit == "-" else f" {unit}"
+    text = f"{d:+.3g}{u}"
+    if relative and tv != 0:
+        text += f" ({100.0 * d / tv:+.2f} %)"
+    cov = "—"
+    ci = est.get(_quantity_ci(key))
+    if ci is not None:
+        try:
+            lo, hi = float(ci[0]), float(ci[1])
+            cov = "yes" if lo <= tv <= hi else "no"
+        except (TypeError, ValueError, IndexError):
+            pass
+    return text, cov
+
+
+def _quantity_ci(key: str) -> str:
+    return {"wn_rad_s": "wn_ci95", "zeta": "zeta_ci95", "time_constant_s": "time_constant_ci95",
+            "eigenvalue_1_s": "eigenvalue_ci95"}.get(key, key + "_ci95")
+
+
+def _mode_table(mt) -> list[str]:
+    est = {k: _summary(v) for k, v in _estimates(mt).items()}
+    truth = mt.truth or {}
+    prim = _primary(mt)
+    L = ["| method | quantity | estimate ± half-width of 95 % CI | 95 % CI | truth | error (estimate − truth) "
+         "| CI covers truth |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for meth in _methods_in_order(est):
+        e = est[meth]
+        name = _METHOD_NAMES.get(meth, meth)
+        if meth == prim:
+            name = f"**{name}** (primary)"
+        if e.get("converged") is False:
+            name += " — NOT converged"
+        for key, sym, unit, ci_key, rel in _quantities(mt.mode):
+            val, ci = _est_text(e, key, ci_key)
+            err, cov = _error_text(e, truth, key, unit, rel)
+            L.append(f"| {_cell(name)} | {sym} [{unit}] | {val} | {ci} | {_f(truth.get(key))} | {_cell(err)} | {cov} |")
+    if not est:
+        for key, sym, unit, _, _ in _quantities(mt.mode):
+            L.append(f"| — (identification failed) | {sym} [{unit}] | — | — | {_f(truth.get(key))} | — | — |")
+    return L
+
+
+def _truth_line(mt) -> str:
+    tr = mt.truth or {}
+    if not tr:
+        return "Truth: none (the linearisation has no such mode at this condition)."
+    ev = tr.get("eigenvalue")
+    parts = []
+    if ev is not None:
+        try:
+            parts.append(f"λ = {float(ev[0]):.4g} {'+' if float(ev[1]) >= 0 else '−'} {abs(float(ev[1])):.4g}j 1/s")
+        except (TypeError, ValueError, IndexError):
+            pass
+    if tr.get("wn_rad_s") is not None:
+        parts.append(f"ω_n = {_f(tr['wn_rad_s'])} rad/s, ζ = {_f(tr.get('zeta'))}, period "
+                     f"{_f(tr.get('period_s'))} s")
+    elif tr.get("eigenvalue_1_s") is not None:
+        lam = _float(tr["eigenvalue_1_s"])
+        parts.append(f"T = −1/λ = {_f(tr.get('time_constant_s'))} s")
+        if lam is not None and lam != 0:
+            parts.append(("divergent, time to double " if lam > 0 else "convergent, time to half ")
+                         + f"{math.log(2) / abs(lam):.4g} s")
+    return f"Truth ({tr.get('source', 'linearisation')}): " + "; ".join(parts) + "."
+
+
+def _lanchester_rows(mt) -> list[str]:
+    lan = (mt.truth or {}).get("lanchester")
+    if not lan:
+        return []
+    prim = _primary(mt)
+    est = _summary(_estimates(mt).get(prim)) if prim else {}
+    tr = mt.truth or {}
+    L = ["Lanchester's phugoid check (Cook eq 6.26-6.27: ω_n = √2 g / V, ζ = 1 / (√2 L/D)"
+         + (f", L/D = {_f(lan.get('lift_to_drag'))}" if lan.get("lift_to_drag") else "") + "):", "",
+         "| quantity | Lanchester | identified" + (f" ({_METHOD_NAMES.get(prim, prim)})" if prim else "")
+         + " | truth | Lanchester / identified |", "| --- | --- | --- | --- | --- |"]
+    for key, sym, unit in (("wn_rad_s", "ω_n", "rad/s"), ("zeta", "ζ", "-")):
+        la, ide = _float(lan.get(key)), _float(est.get(key))
+        ratio = f"{la / ide:.3f}" if la is not None and ide else "—"
+        L.append(f"| {sym} [{unit}] | {_f(la)} | {_f(ide)} | {_f(tr.get(key))} | {ratio} |")
+    L += ["", "Lanchester's approximation (constant incidence, thrust balancing drag, no compressibility) is an "
+          "order-of-magnitude check on the identification, not a truth.", ""]
+    return L
+
+
+def _manoeuvre_text(man: Mapping | None) -> str:
+    if not man:
+        return "—"
+    parts = [str(man.get("description", "?"))]
+    starts = [float(i["start_s"]) for i in man.get("inputs", []) or [] if _float(i.get("start_s")) is not None]
+    if starts:
+        parts.append(f"input from t = {min(starts):.3g} s")
+    if _float(man.get("input_end_s")) is not None:
+        parts.append(f"ends at {float(man['input_end_s']):.3g} s")
+    if _float(man.get("duration_s")) is not None:
+        parts.append(f"recorded for {float(man['duration_s']):.4g} s")
+    return "; ".join(parts)
+
+
+def _figure_ref(key: str, figures: Mapping, rel_dir: str) -> str | None:
+    if key not in figures:
+        return None
+    name = Path(str(figures[key])).name
+    return posixpath.join(rel_dir, name) if rel_dir not in ("", ".") else name
+
+
+def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) -> list[str]:
+    name = MODE_TITLES.get(mt.mode, mt.mode)
+    L = [f"{h} {name}", ""]
+    ident = mt.identification
+    prim = _primary(mt)
+    if ident is None and not _estimates(mt):
+        L += [f"> **IDENTIFICATION FAILED.** {_cell(mt.failure or 'no method gave an estimate')}", ""]
+    if mt.truth_mismatch_expected:
+        L += [f"> **⚠ Truth mismatch expected — not an identification error.** {_cell(mt.truth_mismatch_expected)}",
+              ""]
+    L += [f"- **Manoeuvre flown:** {_cell(_manoeuvre_text(mt.manoeuvre))}"]
+    if mt.sweep_manoeuvre:
+        L.append(f"- **Frequency sweep:** {_cell(_manoeuvre_text(mt.sweep_manoeuvre))}")
+    seg = (ident.segment if ident is not None else None) or {}
+    if seg.get("start_s") is not None:
+        L.append(f"- **Segment used (modal free response):** {float(seg['start_s']):.4g} s – "
+                 f"{float(seg['end_s']):.4g} s ({float(seg['end_s']) - float(seg['start_s']):.4g} s)")
+    else:
+        L.append("- **Segment used:** —")
+    if prim:
+        L.append(f"- **Identified by:** {_METHOD_NAMES.get(prim, prim)} (the preferred method that worked)")
+    active = [s for s, a in (mt.control_activity or {}).items() if isinstance(a, Mapping) and a.get("active")]
+    if active:
+        L.append("- **Surfaces moving without a pilot input:** " + ", ".join(
+            f"{s} (rms {_f(mt.control_activity[s].get('rms_deg'), '.3g')} deg)" for s in active))
+    L += ["", _truth_line(mt), ""]
+    L += _mode_table(mt) + [""]
+    if mt.mode == "spiral":
+        L += ["λ_s > 0 is a divergent spiral (time to double ln 2 / λ_s), λ_s < 0 a convergent one.", ""]
+    L += _lanchester_rows(mt)
+    est = _estimates(mt)
+    if est:
+        L += ["Methods:", ""]
+        for meth in _methods_in_order(est):
+            s = _summary(est[meth])
+            extra = ""
+            if meth == "frequency" and s.get("cost") is not None and "cost" not in str(s.get("method", "")):
+                extra = f" (LOES cost J = {_f(s['cost'], '.3g')}; J ≤ 100 a good fit)"
+            L.append(f"- {_METHOD_NAMES.get(meth, meth)}: {_cell(s.get('method', ''))}{extra}")
+        L.append("")
+    fails = _failures(mt)
+    if fails:
+        L += ["Failures:", ""] + [f"- **{_METHOD_NAMES.get(k, k)}** → {_cell(v)}" for k, v in fails.items()] + [""]
+    notes = list(getattr(ident, "notes", []) or []) if ident is not None else []
+    if notes:
+        L += ["Notes:", ""] + [f"- {_cell(n)}" for n in notes] + [""]
+    th_cap = (f"{name}: input, measured response with the modal fit and the output-error model, and residuals "
+              "(angles and rates in degrees; the modal segment shaded)." if ident is not None else
+              f"{name}: input and measured response (angles and rates in degrees); no fit: the identification failed.")
+    for key, cap in ((f"{mt.mode}_time_history", th_cap),
+                     (f"{mt.mode}_bode",
+                      f"{name}: frequency response from the sweep (magnitude, phase, coherence) with the fitted "
+                      "low-order equivalent system.")):
+        ref = _figure_ref(key, figures, rel_dir)
+        if ref:
+            L += [f"![{cap.split(':')[0]} — {key.split('_')[-1].replace('history', 'time history')}]({ref})", "",
+                  f"*{cap}*", ""]
+        elif key in skipped:
+            L += [f"*Figure `{key}` not drawn: {_cell(skipped[key])}.*", ""]
+    return L
+
+
+def _summary_rows(outcome) -> list[str]:
+    L = ["| mode | quantity | identified ± half-width of 95 % CI | 95 % CI | identified by | truth | error |",
+         "| --- | --- | --- | --- | --- | --- | --- |"]
+    for mt in outcome.tests:
+        prim = _primary(mt)
+        est = _summary(_estimates(mt).get(prim)) if prim else {}
+        name = MODE_TITLES.get(mt.mode, mt.mode)
+        if mt.truth_mismatch_expected:
+            name += " ⚠"
+        for key, sym, unit, ci_key, rel in _quantities(mt.mode):
+            if prim:
+                val, ci = _est_text(est, key, ci_key)
+                err, _ = _error_text(est, mt.truth or {}, key, unit, rel)
+                by = _METHOD_NAMES.get(prim, prim)
+            else:
+                val, ci, err, by = "FAILED", "—", "—", "—"
+            L.append(f"| {name} | {sym} [{unit}] | {val} | {ci} | {by} | {_f((mt.truth or {}).get(key))} | "
+                     f"{_cell(err)} |")
+    return L
+
+
+def modes_markdown_section(outcome, figures_rel_dir: str = ".", *, figures: Mapping | None = None,
+                           skipped: Mapping | None = None, level: int = 2) -> str:
+    """The per-mode part of the report as Markdown, for embedding in another report.
+
+    Parameters
+    ----------
+    outcome : ModesOutcome
+    figures_rel_dir : str
+        Where the figures are, relative to the Markdown file (``"."`` beside it).
+    figures : dict, optional
+        key -> path of the figures drawn (:func:`write_modes_figures`); by default the figures
+        :func:`figure_files` plans, assumed drawn into ``figures_rel_dir``.
+    skipped : dict, optional
+        key -> why a figure was not drawn.
+    level : int
+        Heading level of the section's own headings (modes one level below).
+    """
+    figures = dict(figure_files(outcome) if figures is None else figures)
+    skipped = dict(skipped or {})
+    if not skipped:
+        for mt in outcome.tests:
+            why = _bode_data(mt)[2]
+            if why and f"{mt.mode}_bode" not in figures:
+                skipped[f"{mt.mode}_bode"] = why
+    h = "#" * level
+    L = [f"{h} Summary of the modes", "",
+         "The primary estimate of each mode (output error, else modal, else frequency domain, else equation error) "
+         "beside the truth. ω_n in rad/s, ζ dimensionless, T_R in s, λ_s in 1/s (positive = divergent)."
+         + (" ⚠: truth mismatch expected (control system)." if any(t.truth_mismatch_expected for t in outcome.tests)
+            else ""), ""]
+    L += _summary_rows(outcome) + [""]
+    ref = _figure_ref("pole_map", figures, figures_rel_dir)
+    if ref:
+        L += [f"![Pole map]({ref})", "",
+              "*Pole map: every identified root (Im λ ≥ 0; conjugates not drawn) by method, with error bars spanning "
+              "its 95 % interval in Re λ and Im λ, and the truth eigenvalue (star); the lower panels zoom in on the "
+              "slow modes near the origin.*", ""]
+    elif "pole_map" in skipped:
+        L += [f"*Pole map not drawn: {_cell(skipped['pole_map'])}.*", ""]
+    for mt in sorted(outcome.tests, key=lambda t: _MODE_ORDER.index(t.mode) if t.mode in _MODE_ORDER else 99):
+        L += _mode_section(mt, figures, skipped, figures_rel_dir, h + "#")
+    return "\n".join(L)
+
+
+def _noise_text(noise) -> str:
+    if noise is None:
+        return "—"
+    try:
+        from ..modes.campaign import NOISE_LEVELS
+        preset, severity = NOISE_LEVELS[noise]
+    except (ImportError, KeyError, TypeError, ValueError):
+        return str(noise)
+    if preset is None and severity is None:
+        return f"{noise} (the simulator's exact record, no turbulence)"
+    return (f"{noise} (instrumentation preset {preset!r}"
+            + (f", MIL-F-8785C turbulence severity {severity}" if severity else ", no turbulence") + ")")
+
+
+def _condition_rows(outcome) -> list[str]:
+    c, p = outcome.condition or {}, outcome.plan
+    alt = _float(c.get("altitude_m", getattr(p, "altitude_m", None)))
+    cas = _float(c.get("V_cas_m_s", getattr(p, "V_cas_m_s", None)))
+    tas = _float(c.get("V_tas_m_s"))
+    kt = 0.514444444444
+    rows = [("aircraft", c.get("aircraft", getattr(p, "aircraft", "?"))),
+            ("altitude", f"{alt / 0.3048:.0f} ft ({alt:.1f} m)" if alt is not None else "—"),
+            ("calibrated airspeed", f"{cas / kt:.1f} KCAS ({cas:.2f} m/s)" if cas is not None else "—"),
+            ("true airspeed", f"{tas / kt:.1f} KTAS ({tas:.2f} m/s)" if tas is not None else "—")]
+    if _float(c.get("mach")) is not None:
+        rows.append(("Mach number", f"{float(c['mach']):.3f}"))
+    if _float(c.get("rho_kg_m3")) is not None:
+        rows.append(("air density", f"{float(c['rho_kg_m3']):.4f} kg/m³"))
+    if _float(c.get("mass_kg")) is not None:
+        rows.append(("mass", f"{float(c['mass_kg']):.1f} kg" + (f" (weight {float(c['weight_N']):.0f} N)"
+                                                                if _float(c.get("weight_N")) else "")))
+    if _float(c.get("cg_h")) is not None:
+        rows.append(("cg position h", f"{float(c['cg_h']):.4f} (fraction of c̄)"))
+    rows.append(("aircraft class", c.get("aircraft_class", "—")))
+    for k, lab, unit in (("alpha_rad", "trim angle of attack", "deg"), ("elevator_rad", "trim elevator η", "deg")):
+        if _float(c.get(k)) is not None:
+            rows.append((lab, f"{float(c[k]) * _DEG:.3f} {unit}"))
+    if _float(c.get("throttle")) is not None:
+        rows.append(("trim throttle", f"{float(c['throttle']):.3f} (0–1)"))
+    if _float(c.get("lift_to_drag")) is not None:
+        rows.append(("lift/drag at trim", f"{float(c['lift_to_drag']):.2f}"))
+    rows += [("noise level", _noise_text(getattr(p, "noise", None))), ("seed", getattr(p, "seed", "—")),
+             ("methods", ", ".join(_METHOD_NAMES.get(m, m) for m in getattr(p, "methods", ()))),
+             ("frequency sweeps", "yes" if getattr(p, "sweeps", False) else "no")]
+    return ["| condition | value |", "| --- | --- |"] + [f"| {_cell(k)} | {_cell(v)} |" for k, v in rows]
+
+
+def modes_markdown(outcome, *, title: str | None = None, figures: Mapping | None = None,
+                   skipped: Mapping | None = None) -> str:
+    """The whole report as Markdown (see :func:`write_modes_report`)."""
+    p = outcome.plan
+    aircraft = (outcome.condition or {}).get("aircraft", getattr(p, "aircraft", "?"))
+    title = title or f"Mode identification flight test — {aircraft}"
+    L = [f"# {title}", "",
+         "Dynamic-stability flight test: each mode is excited by its manoeuvre from a fresh trim, identified from the "
+         "record by every method that applies, and compared with the truth (M. V. Cook, *Flight Dynamics "
+         "Principles*, ch. 6-7; estimates with 95 % confidence intervals).", ""]
+    L += ["## Test condition", ""] + _condition_rows(outcome) + [""]
+    ts = outcome.truth_source or {}
+    L += ["## Truth", "", f"{_cell(ts.get('source', '—'))}.", ""]
+    models = ts.get("models") or {}
+    if models:
+        L += ["| mode | truth model |", "| --- | --- |"]
+        L += [f"| {MODE_TITLES.get(k, k)} | {_cell(v)} |" for k, v in models.items()] + [""]
+    if ts.get("notes"):
+        L += ["Linearisation notes:", ""] + [f"- {_cell(n)}" for n in ts["notes"]] + [""]
+    cs = outcome.control_system or {}
+    flagged = [t for t in outcome.tests if t.truth_mismatch_expected]
+    if flagged or cs.get("yaw_damper_declared") or cs.get("surfaces_active"):
+        L += ["## Control system", "",
+              f"> **⚠ {len(flagged)} mode(s) flagged *truth mismatch expected*: "
+              f"{', '.join(MODE_TITLES.get(t.mode, t.mode) for t in flagged) or 'none'}.** "
+              f"Yaw damper declared: {'yes' if cs.get('yaw_damper_declared') else 'no'}; surfaces moving without a "
+              f"pilot input: {', '.join(cs.get('surfaces_active') or []) or 'none'}. {_cell(cs.get('note', '')).rstrip('.')}.",
+              ""]
+    L.append(modes_markdown_section(outcome, ".", figures=figures, skipped=skipped, level=2))
+    L.append("")
+    if outcome.notes:
+        L += ["## Notes", ""] + [f"- {_cell(n)}" for n in outcome.notes] + [""]
+    tm = outcome.timing_s or {}
+    L += ["## Files", "", "`results.json` holds every number of this report (`outcome.to_dict()`); the figures are "
+          "PNG beside this file." + (f" Test flown and identified in {float(tm['total']):.1f} s."
+                                     if _float(tm.get("total")) is not None else ""), ""]
+    return "\n".join(L)
+
+
+def modes_results(outcome) -> dict:
+    """``outcome.to_dict()`` made JSON-safe (numpy scalars, NaN/inf -> null, complex -> [re, im])."""
+    return _jsonable(outcome.to_dict())
+
+
+# ------------------------------------------------------------------------------------------------
+# the report
+
+def write_modes_report(outcome, out_dir, *, title: str | None = None) -> dict:
+    """Write the mode-identification report of ``outcome`` into ``out_dir`` (created).
+
+    Files: ``report.md`` (the flight-test report), ``results.json`` (:func:`modes_results`), and
+    the figures of :func:`figure_files` (``pole_map.png``, ``<mode>_time_history.png``,
+    ``<mode>_bode.png``). Every file is written atomically.
+
+    Returns
+    -------
+    dict
+        ``{"markdown": path, "results": path, "figures": {key: path}, "skipped": {key: why}}``
+        (paths as strings).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figures, skipped = write_modes_figures(outcome, out)
+    results_path = out / "results.json"
+    atomic_write_text(results_path, json.dumps(modes_results(outcome), indent=2, allow_nan=False,
+                                               ensure_ascii=False) + "\n")
+    md_path = out / "report.md"
+    atomic_write_text(md_path, modes_markdown(outcome, title=title, figures=figures, skipped=skipped))
+    return {"markdown": str(md_path), "results": str(results_path), "figures": figures, "skipped": skipped}

@@ -1,0 +1,55 @@
+"""The mode-identification flight test end to end on real JSBSim flights (short ones)."""
+import json
+
+import pytest
+
+from lab import units as U
+from lab.cli import main
+from lab.errors import FlightConditionError
+from lab.modes import ModesPlan, run_modes
+
+
+def test_plan_validation():
+    with pytest.raises(FlightConditionError, match="unknown mode"):
+        ModesPlan("c172p", 1000.0, 50.0, modes=("tumble",))
+    with pytest.raises(FlightConditionError, match="unknown noise level 'heavy'"):
+        ModesPlan("c172p", 1000.0, 50.0, noise="heavy")
+    with pytest.raises(FlightConditionError, match="unknown method"):
+        ModesPlan("c172p", 1000.0, 50.0, methods=("guess",))
+    with pytest.raises(FlightConditionError, match="V_cas_m_s must be positive"):
+        ModesPlan("c172p", 1000.0, -5.0)
+
+
+def test_737_yaw_damper_is_detected_and_not_called_an_identification_error():
+    out = run_modes(ModesPlan("737", 30000 * U.FT_TO_M, 280 * U.KT_TO_M_S, modes=("dutch_roll",),
+                              methods=("modal",), sweeps=False))
+    (mt,) = out.tests
+    # after the rudder doublet ends the pilot's rudder is fixed, yet the surface keeps moving
+    assert mt.control_activity["rudder"]["active"]
+    assert mt.control_activity["elevator"]["active"] is False
+    assert "yaw damper" in mt.truth_mismatch_expected and "not an identification error" in mt.truth_mismatch_expected
+    assert out.control_system["yaw_damper_declared"] and "rudder" in out.control_system["surfaces_active"]
+    d = out.to_dict()["modes"][0]
+    assert d["truth_mismatch_expected"] and d["identified"]["wn_rad_s"] > 0
+
+
+def test_modes_command_json_shape(tmp_path, capsys):
+    code = main(["modes", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100",
+                 "--modes", "roll,spiral", "--methods", "modal,output_error", "--no-sweeps",
+                 "--out", str(tmp_path / "r"), "--json"])
+    assert code == 0
+    d = json.loads(capsys.readouterr().out)
+    roll, spiral = d["modes"]
+    assert roll["name"] == "roll" and spiral["name"] == "spiral"
+    for key in ("time_constant_s", "time_constant_ci95", "method"):
+        assert key in roll["identified"]
+    assert roll["truth"]["time_constant_s"] > 0
+    assert "eigenvalue_1_s" in spiral["identified"] and "eigenvalue_ci95" in spiral["identified"]
+    assert spiral["truth"]["eigenvalue_1_s"] < 0          # the c172p's spiral is stable at this condition
+    assert (tmp_path / "r" / "results.json").exists()
+    # bad input: one clear line and exit code 2
+    assert main(["modes", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100",
+                 "--modes", "roll,wobble", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown mode(s) wobble" in capsys.readouterr().err
+    assert main(["modes", "--aircraft", "nosuchplane", "--altitude-ft", "4000", "--speed-kcas", "100",
+                 "--out", str(tmp_path / "y")]) == 2

@@ -1,0 +1,166 @@
+"""The mode-identification report (lab.report.modes): files, figures and numbers from a real outcome.
+
+One real test is flown once for the module (c172p, 4000 ft, 100 KCAS; short period and roll, every
+method, with the frequency sweeps) and drawn several ways; a failed identification and a missing
+frequency result are built by hand from it.
+"""
+import copy
+import dataclasses
+import json
+import struct
+
+import pytest
+
+from lab import units as U
+from lab.modes import ModesPlan, run_modes
+from lab.report.modes import figure_files, modes_markdown_section, write_modes_report
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+MODES = ("short_period", "roll")
+
+
+@pytest.fixture(scope="module")
+def outcome():
+    plan = ModesPlan("c172p", 4000 * U.FT_TO_M, 100 * U.KT_TO_M_S, modes=MODES,
+                     methods=("modal", "equation_error", "output_error", "frequency"))
+    return run_modes(plan)
+
+
+@pytest.fixture(scope="module")
+def report(outcome, tmp_path_factory):
+    out = tmp_path_factory.mktemp("modes-c172p")
+    return out, write_modes_report(outcome, out)
+
+
+def _png_size(path):
+    data = path.read_bytes()
+    assert data[:8] == PNG_MAGIC, f"{path.name} is not a PNG"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def _failed(outcome, mode, why):
+    """The outcome with ``mode``'s identification removed, as if every method had failed."""
+    tests = []
+    for t in outcome.tests:
+        if t.mode == mode:
+            t = copy.copy(t)
+            t.identification = None
+            t.sweep_identification = None
+            t.errors = {}
+            t.failure = why
+        tests.append(t)
+    return dataclasses.replace(outcome, tests=tests)
+
+
+def test_files_exist_and_are_valid(report):
+    out, files = report
+    assert set(files) >= {"markdown", "results", "figures"}
+    assert files["markdown"].endswith("report.md") and files["results"].endswith("results.json")
+    expected = {"pole_map", *(f"{m}_time_history" for m in MODES)}
+    assert expected <= set(files["figures"]), files
+    for key, path in files["figures"].items():
+        w, h = _png_size(out / path.split("/")[-1])
+        assert w > 600 and h > 400, (key, w, h)
+    json.loads((out / "results.json").read_text(encoding="utf-8"))
+
+
+def test_bode_when_the_frequency_module_gave_a_result(outcome, report):
+    _, files = report
+    for mode in MODES:
+        sid = outcome.test(mode).sweep_identification
+        if sid is not None and "frequency" in sid.results:
+            assert f"{mode}_bode" in files["figures"]
+            assert files["figures"][f"{mode}_bode"].endswith(f"{mode}_bode.png")
+
+
+def test_results_round_trip(outcome, report):
+    out, _ = report
+    doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert json.loads(json.dumps(doc, allow_nan=False)) == doc
+    assert doc["plan"]["aircraft"] == "c172p"
+    by_name = {m["name"]: m for m in doc["modes"]}
+    assert set(by_name) == set(MODES)
+    sp, roll = by_name["short_period"], by_name["roll"]
+    for key in ("wn_rad_s", "zeta", "wn_ci95"):
+        assert sp["identified"][key] is not None
+    assert len(sp["identified"]["wn_ci95"]) == 2
+    assert sp["truth"]["wn_rad_s"] == pytest.approx(outcome.test("short_period").truth["wn_rad_s"])
+    assert roll["identified"]["time_constant_s"] > 0
+    assert roll["truth"]["time_constant_s"] > 0
+    assert len(sp["truth"]["eigenvalue"]) == 2
+
+
+def test_markdown_has_each_mode_with_its_truth(outcome, report):
+    out, _ = report
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert md.startswith("# Mode identification flight test")
+    for text in ("4000 ft", "100.0 KCAS", "KTAS", "kg", "aircraft class", "noise level", "seed",
+                 "JSBSim FGLinearization", "## Summary of the modes", "### Short period", "### Roll subsidence",
+                 "| method | quantity | estimate", "ω_n [rad/s]", "ζ [-]", "T_R [s]", "Manoeuvre flown",
+                 "Segment used", "![Pole map](pole_map.png)", "(short_period_time_history.png)"):
+        assert text in md, text
+    sp, roll = outcome.test("short_period").truth, outcome.test("roll").truth
+    for v in (sp["wn_rad_s"], sp["zeta"], roll["time_constant_s"]):
+        assert f"{v:.4g}" in md
+    # the primary estimate is named and its error against the truth printed
+    wn = outcome.test("short_period").to_dict()["identified"]["wn_rad_s"]
+    assert f"{wn:.4g}" in md
+    assert f"({100 * (wn / sp['wn_rad_s'] - 1):+.2f} %)" in md
+
+
+def test_rewrite_leaves_no_temporary_files(outcome, report):
+    out, _ = report
+    before = sorted(p.name for p in out.iterdir())
+    write_modes_report(outcome, out, title="Second pass")
+    after = sorted(p.name for p in out.iterdir())
+    assert after == before
+    assert not [n for n in after if n.startswith(".") or ".tmp" in n]
+    assert (out / "report.md").read_text(encoding="utf-8").startswith("# Second pass")
+
+
+def test_failed_identification_is_reported_not_fatal(outcome, tmp_path):
+    why = "modal: the record is too noisy; equation error: no input moves"
+    bad = _failed(outcome, "roll", why)
+    files = write_modes_report(bad, tmp_path)
+    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "IDENTIFICATION FAILED" in md and why in md
+    assert "| Roll subsidence | T_R [s] | FAILED |" in md
+    assert f"{bad.test('roll').truth['time_constant_s']:.4g}" in md      # the truth is still shown
+    assert "roll_bode" not in files["figures"]
+    assert "roll_time_history" in files["figures"]                         # the record is still drawn
+    doc = json.loads((tmp_path / "results.json").read_text(encoding="utf-8"))
+    roll = next(m for m in doc["modes"] if m["name"] == "roll")
+    assert roll["identified"] is None and roll["failures"]["all"] == why
+
+    # and with no record at all (the flight itself failed)
+    t = bad.test("roll")
+    t.record = None
+    files = write_modes_report(bad, tmp_path / "no-record")
+    assert "roll_time_history" not in files["figures"]
+    assert "IDENTIFICATION FAILED" in (tmp_path / "no-record" / "report.md").read_text(encoding="utf-8")
+
+
+def test_missing_or_malformed_frequency_result_skips_the_bode(outcome, tmp_path):
+    tests = []
+    for t in outcome.tests:
+        t = copy.copy(t)
+        if t.sweep_identification is not None:
+            sid = copy.copy(t.sweep_identification)
+            sid.results = {"frequency": (object(), object())}
+            t.sweep_identification = sid
+        tests.append(t)
+    odd = dataclasses.replace(outcome, tests=tests)
+    files = write_modes_report(odd, tmp_path)
+    assert not [k for k in files["figures"] if k.endswith("_bode")]
+    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    if any(t.sweep_identification is not None for t in tests):
+        assert "not drawn" in md and "lacks" in md
+
+
+def test_section_for_embedding(outcome):
+    md = modes_markdown_section(outcome, "modes", level=3)
+    assert md.startswith("### Summary of the modes")
+    assert "#### Short period" in md and "#### Roll subsidence" in md
+    assert "(modes/pole_map.png)" in md and "(modes/roll_time_history.png)" in md
+    assert set(figure_files(outcome)) >= {"pole_map", "short_period_time_history", "roll_time_history"}
