@@ -58,7 +58,7 @@ the trend is not fitted, nor the offset when a pre-input trim window exists.
 
 Checks (:class:`lab.errors.InsufficientDataError`, each saying what to do): too few samples; a
 segment shorter than 1.5 periods (oscillatory modes; first of the fastest mode in the band, then
-of the identified one), 2 time constants (roll) or 1 time constant (spiral); a record whose
+of the identified one), 2 time constants (roll) or 1 time constant (spiral, unless the free record lasts 60 s or more: a near-neutral spiral is then reported as an eigenvalue near zero with its interval); a record whose
 fitted response does not stand out of its residual (peak/rms < ``min_snr``); no root in the
 band. Missing channels raise :class:`lab.errors.MissingChannelsError`.
 
@@ -135,6 +135,10 @@ REAL_MODES = ("roll", "spiral")
 #: Shortest usable segment: periods of an oscillatory mode, time constants of a real one.
 MIN_PERIODS = 1.5
 MIN_TIME_CONSTANTS = {"roll": 2.0, "spiral": 1.0}
+#: A spiral slower than one time constant per record is still identified (as an eigenvalue near
+#: zero, its interval saying how well: the time constant is then not resolved) when the free
+#: record lasts at least this long [s]: a near-neutral spiral has no time constant a test could wait out.
+NEAR_NEUTRAL_SPIRAL_RECORD_S = 60.0
 #: Fewest samples in a segment.
 MIN_SAMPLES = 20
 #: Largest pencil parameter L (bounds the SVD; L = N/3 below it).
@@ -971,7 +975,8 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
     else:
         tc = 1.0 / abs(lam.real)
         n_tc = duration / tc
-        if n_tc < MIN_TIME_CONSTANTS[mode]:
+        near_neutral = mode == "spiral" and duration >= NEAR_NEUTRAL_SPIRAL_RECORD_S
+        if n_tc < MIN_TIME_CONSTANTS[mode] and not near_neutral:
             raise InsufficientDataError(
                 f"the segment [{t[0]:g}, {t[-1]:g}] s lasts {duration:.3g} s = {n_tc:.2g} time constants of the "
                 f"{mode} root found (λ = {lam.real:.3g} 1/s, |T| = {tc:.3g} s); at least "
