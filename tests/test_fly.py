@@ -119,6 +119,10 @@ def test_turbulence_and_noise_are_seeded(c172p):
         outs.append(rec["q_rad_s"])
     np.testing.assert_array_equal(outs[0], outs[1])
     assert np.max(np.abs(outs[0] - outs[2])) > 1e-4
+    # JSBSim's generator treats seed 0 as 1: the lab maps seeds so that their gusts differ
+    gusts = [fly(c172p, trim(c172p, C172_COND), [], 3.0, rate_hz=30, turbulence=Turbulence(severity=3),
+                 seed=seed)["q_rad_s"] for seed in (0, 1)]
+    assert np.max(np.abs(gusts[0] - gusts[1])) > 1e-4
     # turbulence really moves the aircraft (q std well above the light noise preset's level)
     assert np.std(outs[0]) > 0.005
 

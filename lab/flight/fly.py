@@ -72,6 +72,9 @@ class SpeedHold:
         return -self.k_p * err - self.k_i * state["integral"]
 
 
+_LCG_MODULUS = 2**31 - 1
+
+
 @dataclass(frozen=True)
 class Turbulence:
     """JSBSim's MIL-F-8785C (Tustin) turbulence, off unless given.
@@ -258,8 +261,11 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
 
     # ---- environment
     if turbulence is not None:
-        f["simulation/randomseed"] = int(seed)
-        f["atmosphere/randomseed"] = int(seed)
+        # JSBSim's generator is a minimal-standard LCG (modulus 2^31 - 1) that replaces a zero
+        # seed by 1, so seeds 0 and 1 gave the same gusts: map every seed into 1 .. 2^31 - 2
+        jsb_seed = int(seed) % (_LCG_MODULUS - 1) + 1
+        f["simulation/randomseed"] = jsb_seed
+        f["atmosphere/randomseed"] = jsb_seed
         f["atmosphere/turb-type"] = 3
         f["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = turbulence.wind_at_20ft_m_s * U.M_TO_FT
         f["atmosphere/turbulence/milspec/severity"] = int(turbulence.severity)
