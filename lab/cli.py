@@ -321,13 +321,56 @@ def cmd_replay(args) -> int:
         "| part | result | book | report |", "| --- | --- | --- | --- |",
         f"| controls-fixed neutral point h_n | {np_text(fixed)} | 0.37 | [static/README.md](static/README.md) |",
         f"| controls-free neutral point h_n' | {np_text(free)} | 0.44 | [static/README.md](static/README.md) |", ""])
+    modes_d, modes_written, modes_rows = None, None, []
+    if not args.no_modes:
+        from .modes import ModesPlan, run_modes
+        from .report.modes import write_modes_report
+
+        bar = _progress_bar("flying the Jetstream mode tests")
+        mplan = ModesPlan("jetstream", REPLAY_MODES_ALTITUDE_FT * U.FT_TO_M, REPLAY_MODES_KCAS * U.KT_TO_M_S,
+                          noise="calm", seed=args.seed)
+        done = []
+
+        def tick(msg):
+            if msg.endswith("s") and "done" in msg:
+                done.append(msg)
+                if bar:
+                    bar(len(done) / len(mplan.modes))
+
+        moutcome = run_modes(mplan, progress=tick)
+        modes_written = write_modes_report(
+            moutcome, out / "modes", title=(f"Mode identification: the lab's Jetstream at {REPLAY_MODES_ALTITUDE_FT:.0f} ft, "
+                                            f"{REPLAY_MODES_KCAS:.0f} KCAS (light instrumentation noise, calm air)"))
+        modes_d = moutcome.to_dict()
+        for m in modes_d["modes"]:
+            modes_rows.append(f"| {m['name'].replace('_', ' ')} | {_estimate_text(m['name'], m.get('identified'))}"
+                              f" ({m.get('identified_by') or 'none'}) | {_estimate_text(m['name'], m.get('truth'))} "
+                              "| [modes/report.md](modes/report.md) |")
+    if modes_rows:
+        index += "\n".join([
+            "", "## Modes", "",
+            f"Each mode excited as a flight-test engineer flies it (doublets, pulses, bank and release, and frequency "
+            f"sweeps), at {REPLAY_MODES_ALTITUDE_FT:.0f} ft and {REPLAY_MODES_KCAS:.0f} KCAS with light instrumentation "
+            "noise in calm air, identified by modal, equation-error, output-error and frequency-domain methods; truth is "
+            "JSBSim's linearisation at the same trim. Intervals are 95 %.", "",
+            "| mode | identified | truth (linearisation) | report |", "| --- | --- | --- | --- |", *modes_rows, ""])
     atomic_write_text(out / "README.md", index)
     if args.json:
-        _print_json({"static": d, "report": str(out / "README.md"), "static_report": written})
+        _print_json({"static": d, "modes": modes_d, "report": str(out / "README.md"), "static_report": written,
+                     "modes_report": modes_written})
     else:
         print(f"h_n = {np_text(fixed)} (book 0.37), h_n' = {np_text(free)} (book 0.44)")
+        if modes_d:
+            for m in modes_d["modes"]:
+                print(f"{m['name']:>12}: {_estimate_text(m['name'], m.get('identified'))}; truth "
+                      f"{_estimate_text(m['name'], m.get('truth'))}")
         print(f"report: {out / 'README.md'}")
     return 0
+
+
+#: The replay's mode-identification test point (the Jetstream's mid-envelope cruise).
+REPLAY_MODES_ALTITUDE_FT = 10000.0
+REPLAY_MODES_KCAS = 160.0
 
 
 def _csv_list(text: str | None, valid, what: str) -> tuple:
@@ -502,9 +545,11 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_static)
 
-    rp = sub.add_parser("replay", help="the book's Jetstream static exercises, replayed; writes reports/replay/")
+    rp = sub.add_parser("replay", help="the book's Jetstream static exercises, replayed, and the Jetstream's mode "
+                                       "tests; writes reports/replay/")
     rp.add_argument("--out", default="reports/replay")
     rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--no-modes", action="store_true", help="only the static exercises (skip the mode tests)")
     rp.add_argument("--json", action="store_true")
     rp.set_defaults(func=cmd_replay)
 
@@ -527,8 +572,9 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--speed-kcas", type=float, required=True, help="calibrated airspeed [kt]")
     mo.add_argument("--modes", help="comma list (default short_period,phugoid,dutch_roll,roll,spiral)")
     mo.add_argument("--methods", help="comma list (default modal,equation_error,output_error,frequency)")
-    mo.add_argument("--noise", choices=("none", "light", "moderate"), default="none",
-                    help="instrumentation noise and turbulence level (default none)")
+    mo.add_argument("--noise", choices=("none", "calm", "light", "moderate"), default="none",
+                    help="none; calm (light instrumentation noise, still air); light or moderate (instrumentation "
+                         "noise and MIL-F-8785C turbulence of that level). Default none")
     mo.add_argument("--seed", type=int, default=0)
     mo.add_argument("--no-sweeps", action="store_true", help="skip the frequency sweeps (and the frequency method)")
     mo.add_argument("--weight-kg", type=float, help="total mass [kg]")

@@ -59,7 +59,7 @@ def test_cli_static_errors():
     assert out.returncode == 2 and "--aircraft-geometry" in out.stderr
 
 
-def test_replay_writes_the_static_report(tmp_path):
+def test_replay_writes_the_static_and_modes_reports(tmp_path):
     out = subprocess.run([sys.executable, "-m", "lab.cli", "replay", "--out", str(tmp_path / "replay"), "--json"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
@@ -71,6 +71,14 @@ def test_replay_writes_the_static_report(tmp_path):
     assert "static/README.md" in index
     figs = sorted(p.name for p in (tmp_path / "replay" / "static").glob("*.png"))
     assert len(figs) == 4
+    # the modes part: every mode identified with an interval and the truth beside it
+    assert "## Modes" in index and "modes/report.md" in index
+    names = [m["name"] for m in d["modes"]["modes"]]
+    assert names == ["short_period", "phugoid", "dutch_roll", "roll", "spiral"]
+    for m in d["modes"]["modes"]:
+        assert m["identified"] is not None and m["truth"], m
+    assert (tmp_path / "replay" / "modes" / "results.json").exists()
+    assert (tmp_path / "replay" / "modes" / "pole_map.png").exists()
 
 
 def test_example_data_set_regenerates_exactly(tmp_path):

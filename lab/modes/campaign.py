@@ -8,9 +8,9 @@ the noise level's turbulence and instrumentation, and identifies the mode from t
 every method that applies (:func:`lab.ident.pipeline.identify_mode`). Each estimate is compared
 with the truth (:func:`lab.ident.pipeline.compare_with_truth`).
 
-Noise levels (:data:`NOISE_LEVELS`): ``none`` (the simulator's truth record), ``light`` and
-``moderate`` (the :mod:`lab.sensors` instrumentation preset of that name, plus JSBSim's
-MIL-F-8785C turbulence of severity 1 / 3). Every flight takes its own seed from a
+Noise levels (:data:`NOISE_LEVELS`): ``none`` (the simulator's truth record), ``calm`` (light
+instrumentation noise in still air), ``light`` and ``moderate`` (the :mod:`lab.sensors`
+instrumentation preset of that name, plus JSBSim's MIL-F-8785C turbulence of severity 1 / 3). Every flight takes its own seed from a
 :class:`numpy.random.SeedSequence` of the plan's seed, so repeats are independent and
 reproducible.
 
@@ -42,8 +42,10 @@ from ..sensors import MeasurementModel
 __all__ = ["NOISE_LEVELS", "ModesPlan", "ModeTest", "ModesOutcome", "run_modes", "control_activity",
            "mode_truth_dict", "RECORD_RATE_HZ"]
 
-#: noise level -> (measurement preset, turbulence severity or None)
-NOISE_LEVELS = {"none": (None, None), "light": ("light", 1), "moderate": ("moderate", 3)}
+#: noise level -> (measurement preset, turbulence severity or None). ``calm`` is light
+#: instrumentation in still air, the condition mode tests are normally flown in (early morning,
+#: smooth air); ``light`` and ``moderate`` add MIL-F-8785C turbulence of that severity.
+NOISE_LEVELS = {"none": (None, None), "calm": ("light", None), "light": ("light", 1), "moderate": ("moderate", 3)}
 
 #: Recording rate per mode [Hz]: fast modes 60 Hz, the slow ones 10 Hz (ten samples a second is
 #: over 20 per period of the fastest phugoid in the band and keeps the long records small).
@@ -53,8 +55,10 @@ RECORD_RATE_HZ = {"short_period": 60.0, "phugoid": 10.0, "dutch_roll": 60.0, "ro
 YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
 
 #: A surface "moves by itself" when, after the input ends, its rms departure from its trim
-#: exceeds this fraction of the input's amplitude (and 0.01 deg).
-CONTROL_ACTIVITY_RATIO = 0.02
+#: (half-second averages, so that sensor noise does not count) exceeds this fraction of the
+#: input's amplitude (and 0.01 deg). Measured: 0.089 for the 737's yaw-damped rudder after a
+#: 2 deg doublet; below 0.002 for a stock c172p with light instrumentation noise.
+CONTROL_ACTIVITY_RATIO = 0.03
 
 
 @dataclass(frozen=True)
@@ -210,10 +214,14 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
     for ch in ("elevator_rad", "aileron_rad", "rudder_rad"):
         if ch not in record:
             continue
-        x = record[ch]
-        pre = t < t0
+        x = np.asarray(record[ch], float)
+        # half-second moving average: surface-position noise (a potentiometer's) is not activity
+        k = max(1, int(round(0.5 * record.sample_rate_hz)))
+        if x.size > k:
+            x = np.convolve(x, np.ones(k) / k, mode="same")
+        pre = (t < t0) & (t > t[0] + 0.25)
         ref = float(np.mean(x[pre])) if pre.sum() >= 3 else float(x[0])
-        post = t > t_end + 0.5
+        post = (t > t_end + 0.5) & (t < t[-1] - 0.25)
         if post.sum() < 3:
             continue
         rms = float(np.sqrt(np.mean((x[post] - ref) ** 2)))
@@ -270,7 +278,8 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     truth_source = {"source": "JSBSim FGLinearization at the same trim, decoupled (lab.flight.linearise)",
                     "models": {"short_period": "longitudinal [u, w, q, theta]",
                                "phugoid": "longitudinal with height [u, w, q, theta, h]",
-                               "dutch_roll": "lateral [v, p, r, phi, psi]", "roll": "lateral", "spiral": "lateral"},
+                               "dutch_roll": "lateral [v, p, r, phi, psi]", "roll": "lateral [v, p, r, phi, psi]",
+                               "spiral": "lateral [v, p, r, phi, psi]"},
                     "notes": list(lin.notes), "time_s": lin_s}
     declared_damper = bool(getattr(ac, "yaw_damper", False))
     preset, severity = NOISE_LEVELS[plan.noise]
