@@ -53,3 +53,42 @@ def test_modes_command_json_shape(tmp_path, capsys):
     assert "unknown mode(s) wobble" in capsys.readouterr().err
     assert main(["modes", "--aircraft", "nosuchplane", "--altitude-ft", "4000", "--speed-kcas", "100",
                  "--out", str(tmp_path / "y")]) == 2
+
+
+def test_noise_free_c172p_modes_match_the_linearisation():
+    """Issue 6's noise-free accuracy, on the fast modes of one aircraft (the benchmark covers the
+    rest): short period and Dutch roll ω_n within 2 % and ζ within 0.02, roll time constant within
+    5 %, by the modal and the output-error methods (the issue's tolerances, unchanged)."""
+    out = run_modes(ModesPlan("c172p", 4000 * U.FT_TO_M, 100 * U.KT_TO_M_S,
+                              modes=("short_period", "dutch_roll", "roll"), sweeps=False,
+                              methods=("modal", "equation_error", "output_error")))
+    for mt in out.tests:
+        assert mt.truth_mismatch_expected is None
+        for method in ("modal", "output_error"):
+            err = mt.errors[method]
+            if mt.mode == "roll":
+                assert abs(err["time_constant_rel_error"]) < 0.05, (mt.mode, method, err)
+            else:
+                assert abs(err["wn_rel_error"]) < 0.02, (mt.mode, method, err)
+                assert abs(err["zeta_error"]) < 0.02, (mt.mode, method, err)
+
+
+def test_control_activity_ignores_the_input_and_sensor_noise_but_not_a_damper():
+    import numpy as np
+
+    from lab.modes import control_activity
+    from lab.records import FlightRecord
+    from lab.signals import Doublet
+
+    t = np.arange(0, 15, 1 / 60)
+    rng = np.random.default_rng(1)
+    dbl = Doublet(np.radians(2.0), start_s=1.0, width_s=0.8)
+    noise = lambda: 0.0005 * rng.standard_normal(t.size)      # the 'light' potentiometer noise [rad]
+    damper = np.where(t > 2.6, np.radians(0.3) * np.exp(-(t - 2.6) / 3) * np.sin(2.4 * t), 0.0)
+    rec = FlightRecord.from_arrays(t, rudder_rad=0.01 + dbl(t) + noise() + damper,
+                                   elevator_rad=-0.03 + noise(), aileron_rad=noise())
+    info = {"input_end_s": 2.6, "inputs": [dict(channel="rudder", **dbl.describe())]}
+    act = control_activity(rec, info)
+    assert act["rudder"]["active"] and not act["elevator"]["active"] and not act["aileron"]["active"]
+    quiet = FlightRecord.from_arrays(t, rudder_rad=0.01 + dbl(t) + noise(), elevator_rad=noise(), aileron_rad=noise())
+    assert not any(a["active"] for a in control_activity(quiet, info).values())

@@ -30,16 +30,18 @@ MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
 _DEG = math.pi / 180.0
 
-# class -> mode -> (channel, kind, amplitude [deg], width [s], record length [s])
+# class -> mode -> (channel, kind, amplitude [deg], width [s], record length [s]). Small-perturbation
+# amplitudes: a 4 deg rudder doublet on the c172p gave a Dutch-roll damping 0.02 low (amplitude-
+# dependent, i.e. nonlinear); 2 deg reproduces the linearisation within 0.001.
 _DEFAULTS = {
     "light": {"short_period": ("elevator", "doublet", 2.0, 0.5, 8.0),
               "phugoid": ("elevator", "pulse", -3.0, 2.0, 120.0),
-              "dutch_roll": ("rudder", "doublet", 4.0, 0.8, 15.0),
+              "dutch_roll": ("rudder", "doublet", 2.0, 0.8, 15.0),
               "roll": ("aileron", "pulse", 4.0, 1.0, 5.0),
               "spiral": ("aileron", "pulse", 3.0, 1.0, 90.0)},
     "commuter": {"short_period": ("elevator", "doublet", 1.5, 0.8, 10.0),
                  "phugoid": ("elevator", "pulse", -1.5, 2.0, 180.0),
-                 "dutch_roll": ("rudder", "doublet", 3.0, 1.0, 20.0),
+                 "dutch_roll": ("rudder", "doublet", 2.0, 1.0, 20.0),
                  "roll": ("aileron", "pulse", 4.0, 1.5, 6.0),
                  "spiral": ("aileron", "pulse", 3.0, 1.5, 120.0)},
     "jet": {"short_period": ("elevator", "doublet", 1.0, 1.0, 12.0),

@@ -74,6 +74,9 @@ class SpeedHold:
 
 _LCG_MODULUS = 2**31 - 1
 
+#: Surface-position channels re-timed to the interval they act over (see :func:`fly`).
+SURFACE_CHANNELS = ("elevator_rad", "aileron_rad", "rudder_rad", "tab_rad", "flap_rad")
+
 
 @dataclass(frozen=True)
 class Turbulence:
@@ -210,7 +213,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     Returns
     -------
     FlightRecord
-        Time from 0 at the trim; the first row is the trimmed state.
+        Time from 0 at the trim; the first row is the trimmed state. Surface positions in each
+        row are those acting from that instant on (zero-order hold), like the ``*_cmd_rad``
+        commands: JSBSim's surfaces read after a step lag its states by one step otherwise.
     """
     if turbulence is not None:
         # JSBSim's turbulence filters keep their state across flights: rebuild the simulator and
@@ -337,6 +342,14 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     t = np.arange(arr.shape[0]) * every * dt
     raw["mass"] = np.interp(t, mass_t, mass_v)
     data = _convert(ac, raw, sm)
+    # Surface positions are read after each step, when they have already driven that step: the
+    # row at t_k would hold the surface that acted over [t_k - dt, t_k] and lag the states by one
+    # simulation step (measured: an output-error short period 2 % fast on the c172p). Shift them
+    # so that each row holds the surface acting from t_k on, as a zero-order-hold model reads it
+    # (exact when every step is recorded; interpolated between recorded rows otherwise).
+    for ch in SURFACE_CHANNELS:
+        if ch in data and len(t) > 1:
+            data[ch] = np.interp(t + dt, t, data[ch])
     # the commands in force at each recorded instant (Cook signs; holds not included)
     thr = commands.get("fcs/throttle-cmd-norm[0]")
     data["throttle"] = thr[::every] if thr is not None else np.full(len(t), trim_controls["throttle"])

@@ -214,14 +214,14 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
     for ch in ("elevator_rad", "aileron_rad", "rudder_rad"):
         if ch not in record:
             continue
-        x = np.asarray(record[ch], float)
-        # half-second moving average: surface-position noise (a potentiometer's) is not activity
+        raw = np.asarray(record[ch], float)
+        # half-second moving average: surface-position noise (a potentiometer's) is not activity;
+        # the windows keep clear of the input and of the record's ends by more than half of it
         k = max(1, int(round(0.5 * record.sample_rate_hz)))
-        if x.size > k:
-            x = np.convolve(x, np.ones(k) / k, mode="same")
-        pre = (t < t0) & (t > t[0] + 0.25)
-        ref = float(np.mean(x[pre])) if pre.sum() >= 3 else float(x[0])
-        post = (t > t_end + 0.5) & (t < t[-1] - 0.25)
+        x = np.convolve(raw, np.ones(k) / k, mode="same") if raw.size > k else raw
+        pre = (t < t0 - 0.3) & (t > t[0] + 0.3)
+        ref = float(np.mean(x[pre])) if pre.sum() >= 3 else float(np.mean(raw[t < t0])) if np.any(t < t0) else float(raw[0])
+        post = (t > t_end + 0.5) & (t < t[-1] - 0.3)
         if post.sum() < 3:
             continue
         rms = float(np.sqrt(np.mean((x[post] - ref) ** 2)))
