@@ -19,7 +19,8 @@ Targets (issue 6), checked and printed as ``pass``/``FAIL``:
   modal and output-error methods; roll time constant within 5 %; spiral eigenvalue within
   0.01 1/s;
 * light noise: within 5 % / 0.04 (and 5 %, 0.01 1/s) in every seed, and the 95 % intervals
-  covering truth in at least 9 of 10 seeds;
+  covering truth in at least 9 of 10 seeds; judged both for ``calm`` (the instrumentation alone,
+  still air) and ``light`` (plus light turbulence);
 * one full five-mode run for one aircraft under 60 s (the noise-free c172p run, serial).
 
 Modes where the aircraft's control system has dynamics that the linearisation leaves out (the
@@ -55,6 +56,7 @@ CASES = {
 }
 JUDGED_METHODS = ("modal", "output_error")
 TARGETS = {"none": {"wn": 0.02, "zeta": 0.02, "roll": 0.05, "spiral": 0.01},
+           "calm": {"wn": 0.05, "zeta": 0.04, "roll": 0.05, "spiral": 0.01},
            "light": {"wn": 0.05, "zeta": 0.04, "roll": 0.05, "spiral": 0.01}}
 COVERAGE_TARGET = 0.9
 TIME_TARGET_S = 60.0
@@ -151,7 +153,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=10)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
     ap.add_argument("--aircraft", default=None)
-    ap.add_argument("--noise", default="none,light,moderate")
+    ap.add_argument("--noise", default="none,calm,light,moderate")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "modes.json"))
     args = ap.parse_args(argv)
     aircraft = args.aircraft.split(",") if args.aircraft else (["c172p"] if args.quick else list(CASES))

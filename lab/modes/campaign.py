@@ -272,10 +272,19 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     lin = linearise(ac.fdm)
     lin_s = time.perf_counter() - t_lin
     truth_modes = lin.mode_truth()
+    flown = getattr(lin, "flown", None) is not None
+    try:
+        continuous_modes = lin.mode_truth(source="continuous") if flown else {}
+    except FlightLabError:
+        continuous_modes = {}
     mp = ac.mass_properties()
     cls = aircraft_class(mp.mass_kg)
     condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag}
-    truth_source = {"source": "JSBSim FGLinearization at the same trim, decoupled (lab.flight.linearise)",
+    truth_source = {"source": ("the aircraft as JSBSim flies it at the same trim: discrete step map of short "
+                               "perturbation flights at the simulation time step, decoupled (lab.flight.linearise); "
+                               "JSBSim's FGLinearization (continuous Jacobian) beside it") if flown else
+                    "JSBSim FGLinearization at the same trim, decoupled (lab.flight.linearise)",
+                    "as_flown": flown,
                     "models": {"short_period": "longitudinal [u, w, q, theta]",
                                "phugoid": "longitudinal with height [u, w, q, theta, h]",
                                "dutch_roll": "lateral [v, p, r, phi, psi]", "roll": "lateral [v, p, r, phi, psi]",
@@ -293,7 +302,9 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
         tm = truth_modes.get(mode)
         if tm is not None:
             mt.truth = mode_truth_dict(tm)
-            mt.truth["source"] = "JSBSim linearisation"
+            mt.truth["source"] = "linearisation as flown" if flown else "JSBSim FGLinearization"
+            if mode in continuous_modes:
+                mt.truth["fglinearization"] = mode_truth_dict(continuous_modes[mode])
         if mode == "phugoid":
             mt.truth["lanchester"] = _lanchester(tr.state["V_tas_m_s"], lift_to_drag)
         try:
@@ -336,8 +347,10 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             mt.truth_mismatch_expected = (
                 "the rudder moves without a pilot input (a yaw damper acts)" if "rudder" in active else
                 "the aircraft has a yaw damper (fleet data)") + (
-                ": its filter states are not in JSBSim's linearisation, so the truth may differ from the flown "
-                "closed-loop aircraft; a mismatch here is not an identification error")
+                ". The modal method sees the closed-loop aircraft; equation error, output error and the "
+                "frequency method take the measured rudder as an input and so identify the bare airframe. The "
+                "truth holds the damper's static gain but not its filter states: a mismatch here is not an "
+                "identification error")
         elif active:
             mt.truth_mismatch_expected = (f"the {', '.join(active)} moves without a pilot input: a control system "
                                           "acts, whose dynamics JSBSim's linearisation does not hold")
