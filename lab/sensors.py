@@ -36,6 +36,9 @@ _RATES = ("p_rad_s", "q_rad_s", "r_rad_s")
 _ANGLES = ("phi_rad", "theta_rad", "psi_rad")
 _FLOW = ("alpha_rad", "beta_rad")
 _SPEEDS = ("V_tas_m_s", "V_cas_m_s", "V_eas_m_s")
+#: Body-axis air velocities, as a flight-test system derives them from airspeed and the vanes
+#: (u = V cos α cos β, v = V sin β, w = V sin α cos β): their noise is about V σ_vane.
+_BODY_VELOCITIES = ("u_m_s", "v_m_s", "w_m_s")
 _LOAD = ("nx", "ny", "nz")
 _ACCEL = ("ax_m_s2", "ay_m_s2", "az_m_s2")
 _SURFACES = ("elevator_rad", "aileron_rad", "rudder_rad", "tab_rad")
@@ -50,7 +53,8 @@ MEASUREMENT_PRESETS: dict[str, dict[str, dict[str, float]]] = {
     "light": {
         "noise_std": {
             **dict.fromkeys(_RATES, 0.002), **dict.fromkeys(_ANGLES, 0.002), **dict.fromkeys(_FLOW, 0.002),
-            **dict.fromkeys(_SPEEDS, 0.3), "mach": 0.001, "h_m": 1.0, "hdot_m_s": 0.2,
+            **dict.fromkeys(_SPEEDS, 0.3), **dict.fromkeys(_BODY_VELOCITIES, 0.15), "mach": 0.001, "h_m": 1.0,
+            "hdot_m_s": 0.2,
             **dict.fromkeys(_LOAD, 0.005), **dict.fromkeys(_ACCEL, 0.05),
             **dict.fromkeys(_SURFACES, 0.0005), "throttle": 0.002, "stick_force_N": 1.0,
         },
@@ -60,7 +64,8 @@ MEASUREMENT_PRESETS: dict[str, dict[str, dict[str, float]]] = {
     "moderate": {
         "noise_std": {
             **dict.fromkeys(_RATES, 0.005), **dict.fromkeys(_ANGLES, 0.005), **dict.fromkeys(_FLOW, 0.005),
-            **dict.fromkeys(_SPEEDS, 0.5), "mach": 0.002, "h_m": 3.0, "hdot_m_s": 0.5,
+            **dict.fromkeys(_SPEEDS, 0.5), **dict.fromkeys(_BODY_VELOCITIES, 0.4), "mach": 0.002, "h_m": 3.0,
+            "hdot_m_s": 0.5,
             **dict.fromkeys(_LOAD, 0.01), **dict.fromkeys(_ACCEL, 0.1),
             **dict.fromkeys(_SURFACES, 0.001), "throttle": 0.005, "stick_force_N": 2.0,
         },

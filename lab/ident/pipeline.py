@@ -5,7 +5,7 @@ that suit the mode and the record, and puts their estimates in one shape:
 
 - **modal** (:func:`lab.ident.modal.identify_modal`) on the free response after the input, fitted
   jointly on the mode's channels (:data:`MODAL_CHANNELS`). The segment is chosen in two passes:
-  first the whole free response; then, for a well-damped mode, a segment of
+  first the whole free response; then, for the short period and Dutch roll, a segment of
   :data:`SEGMENT_TIME_CONSTANTS` time constants of the mode found (at least
   :data:`SEGMENT_MIN_PERIODS` periods), so that slower modes that a short record cannot resolve do
   not bias it. A record too noisy for the whole segment is retried on shorter ones.
@@ -72,6 +72,11 @@ FREQUENCY_FORMS: dict[str, tuple[str, str, str]] = {
 #: ends without the coherence showing it; measured 8 % low in ω_n on a 40 s sweep).
 FREQUENCY_ESTIMATOR = "fourier"
 
+#: Modes given the second modal pass. Not the roll: a segment of a few roll time constants leaves
+#: the Dutch roll (in p through the roll-yaw coupling) unresolved, and with light instrumentation
+#: noise the roll time constant came out 20-35 % long on the c172p (the whole free response,
+#: Dutch roll fitted with it: within 3 %).
+SECOND_PASS_MODES = ("short_period", "dutch_roll")
 #: Second modal pass: segment length in time constants 1/|Re λ| of the mode found ...
 SEGMENT_TIME_CONSTANTS = 8.0
 #: ... but never fewer than this many periods of it.
@@ -244,7 +249,7 @@ def _modal(record, mode, start_s, end_s, channels):
             raise err from None
     # second pass on a segment matched to the mode found
     lam = est.eigenvalue
-    if mode in ("short_period", "dutch_roll", "roll") and lam.real < 0:
+    if mode in SECOND_PASS_MODES and lam.real < 0:
         seg0 = est.diagnostics["start_s"]
         length = SEGMENT_TIME_CONSTANTS / abs(lam.real)
         if lam.imag > 0:
