@@ -219,10 +219,11 @@ def test_jsbsim_short_period_in_turbulence(c172p_trimmed):
     # output-error residuals in turbulence: most lags outside the band (measured 0.7-1.0); the
     # filter-error innovations: few (measured < 0.1)
     assert np.mean([v["whiteness"]["fraction_outside_band"] for v in fe.residuals.values()]) < 0.2
-    # the noise model: turbulence as process noise on q̇ (measured 0.008 ± 0.0009 rad/s/√s), and the
-    # light preset's sensors: 0.002 rad (/s) on q and θ (measured 0.0018, 0.0021: 25 % band), none
-    # on the air-data u and w (measured 3e-6 m/s)
-    assert fe.F["q"] > 0.003
+    # the noise model: turbulence as process noise where the gusts enter, the air-relative w
+    # (measured 0.12-0.19 m/s/√s over seeds 1-3), and the light preset's sensors: 0.002 rad (/s) on
+    # q and θ, 0.15 m/s on the air-data u and w (measured 0.0018-0.0021 and 0.148-0.159: 25 % band)
+    assert fe.F["w"] > 0.05
     assert fe.noise_std["q"] == pytest.approx(0.002, rel=0.25)
     assert fe.noise_std["theta"] == pytest.approx(0.002, rel=0.25)
-    assert max(fe.noise_std["u"], fe.noise_std["w"]) < 1e-3
+    assert fe.noise_std["u"] == pytest.approx(0.15, rel=0.25)
+    assert fe.noise_std["w"] == pytest.approx(0.15, rel=0.25)

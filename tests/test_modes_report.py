@@ -96,7 +96,7 @@ def test_markdown_has_each_mode_with_its_truth(outcome, report):
     md = (out / "report.md").read_text(encoding="utf-8")
     assert md.startswith("# Mode identification flight test")
     for text in ("4000 ft", "100.0 KCAS", "KTAS", "kg", "aircraft class", "noise level", "seed",
-                 "JSBSim FGLinearization", "## Summary of the modes", "### Short period", "### Roll subsidence",
+                 "as JSBSim flies it", "FGLinearization (continuous)", "## Summary of the modes", "### Short period", "### Roll subsidence",
                  "| method | quantity | estimate", "ω_n [rad/s]", "ζ [-]", "T_R [s]", "Manoeuvre flown",
                  "Segment used", "![Pole map](pole_map.png)", "(short_period_time_history.png)"):
         assert text in md, text

@@ -811,7 +811,14 @@ def _truth_line(mt) -> str:
         if lam is not None and lam != 0:
             parts.append(("divergent, time to double " if lam > 0 else "convergent, time to half ")
                          + f"{math.log(2) / abs(lam):.4g} s")
-    return f"Truth ({tr.get('source', 'linearisation')}): " + "; ".join(parts) + "."
+    text = f"Truth ({tr.get('source', 'linearisation')}): " + "; ".join(parts) + "."
+    fg = tr.get("fglinearization")
+    if fg:
+        if fg.get("wn_rad_s") is not None:
+            text += f" JSBSim's FGLinearization (continuous): ω_n = {_f(fg['wn_rad_s'])} rad/s, ζ = {_f(fg.get('zeta'))}."
+        elif fg.get("eigenvalue_1_s") is not None:
+            text += f" JSBSim's FGLinearization (continuous): λ = {_f(fg['eigenvalue_1_s'])} 1/s."
+    return text
 
 
 def _lanchester_rows(mt) -> list[str]:
