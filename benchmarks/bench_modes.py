@@ -39,7 +39,7 @@ import json
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -170,10 +170,15 @@ def main(argv=None) -> int:
         if lvl != "none":
             jobs += [(a, lvl, 1000 + k) for a in aircraft for k in range(repeats)]
     t1 = time.perf_counter()
+    runs = [timing_run] if "c172p" in aircraft and "none" in levels else []
+    partial = Path(args.out).with_suffix(".partial.json")
     with ProcessPoolExecutor(max_workers=args.workers) as ex:
-        runs = list(ex.map(_one, jobs))
-    if "c172p" in aircraft and "none" in levels:
-        runs.append(timing_run)
+        futures = [ex.submit(_one, j) for j in jobs]
+        for fut in as_completed(futures):
+            runs.append(fut.result())
+            # every finished run is kept: a long campaign cut short still leaves its results
+            atomic_write_text(partial, json.dumps({"runs_done": len(runs), "runs_total": len(jobs) + 1,
+                                                   "rows": summarise(runs)}, indent=2))
     batch_s = time.perf_counter() - t1
     rows = summarise(runs)
     errors = [{k: r[k] for k in ("aircraft", "noise", "seed", "error")} for r in runs if "error" in r]
