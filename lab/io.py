@@ -8,12 +8,15 @@ removed and the target is left as it was.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write_text", "atomic_write_bytes"]
+import numpy as np
+
+__all__ = ["atomic_path", "atomic_write_text", "atomic_write_bytes", "jsonable"]
 
 
 def _current_umask() -> int:
@@ -115,3 +118,33 @@ def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8
         ``path``.
     """
     return atomic_write_bytes(path, text.encode(encoding))
+
+
+def jsonable(x):
+    """Recursively JSON-safe, for every results file the lab writes: numpy scalars and arrays to
+    Python, NaN/inf -> null, complex -> [re, im], paths to text, objects through their ``to_dict()``."""
+    if isinstance(x, Mapping):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, set)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [jsonable(v) for v in x.tolist()]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        x = float(x)
+        return x if math.isfinite(x) else None
+    if isinstance(x, (complex, np.complexfloating)):
+        return [jsonable(float(x.real)), jsonable(float(x.imag))]
+    if x is None or isinstance(x, str):
+        return x
+    if isinstance(x, Path):
+        return str(x)
+    if hasattr(x, "to_dict"):
+        try:
+            return jsonable(x.to_dict())
+        except Exception:      # noqa: BLE001 - an object that cannot describe itself is written as text
+            pass
+    return str(x)

@@ -39,6 +39,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..io import atomic_path, atomic_write_text
+from ..io import jsonable as _jsonable
 
 __all__ = [
     "MODE_TITLES",
@@ -123,35 +124,6 @@ def _f(x, fmt: str = ".4g") -> str:
 
 def _cell(text) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
-
-
-def _jsonable(x):
-    """Recursively JSON-safe: numpy scalars and arrays to Python, NaN/inf -> null, complex -> [re, im]."""
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, set)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_jsonable(v) for v in x.tolist()]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        return x if math.isfinite(x) else None
-    if isinstance(x, (complex, np.complexfloating)):
-        return [_jsonable(float(x.real)), _jsonable(float(x.imag))]
-    if x is None or isinstance(x, str):
-        return x
-    if isinstance(x, Path):
-        return str(x)
-    if hasattr(x, "to_dict"):
-        try:
-            return _jsonable(x.to_dict())
-        except Exception:      # noqa: BLE001 - an object that cannot describe itself is written as text
-            pass
-    return str(x)
 
 
 def _display(channel: str) -> tuple[str, float, str]:

@@ -30,6 +30,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..io import atomic_path, atomic_write_text
+from ..io import jsonable as _jsonable
 from ..static.points import StaticGeometry, dynamic_pressure_Pa, prepare_points
 from ..static.reduction import StaticResult, hinge_moment_coefficient, lift_coefficient
 
@@ -102,28 +103,6 @@ def _value_text(v) -> str:
     if isinstance(v, (list, tuple, np.ndarray)):
         return ", ".join(_value_text(x) for x in v)
     return str(v)
-
-
-def _jsonable(x):
-    """Recursively turn numpy values, paths and non-finite floats into JSON (NaN/inf -> null)."""
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, set)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_jsonable(v) for v in x.tolist()]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        return x if math.isfinite(x) else None
-    if x is None or isinstance(x, str):
-        return x
-    if hasattr(x, "to_dict"):
-        return _jsonable(x.to_dict())
-    return str(x)
 
 
 def _cg_label(h: float, series: str) -> str:
