@@ -69,21 +69,18 @@ import numpy as np
 from scipy.linalg import expm, schur, solve_discrete_are
 from scipy.optimize import least_squares
 
-from lab.errors import InsufficientDataError, LinearModelError, RecordError
+from lab.errors import InsufficientDataError, LinearModelError
 from lab.ident.equation_error import (
     INPUT_CHANNELS,
     STATE_CHANNELS,
     IdentifiedMode,
     _draws,
     _lag_window,
-    _resolve_channels,
-    _trim_values,
-    _uniform_dt,
     coloured_middle,
     modes_with_intervals,
     whiteness,
 )
-from lab.ident.output_error import _kinematic_rows, _parse_free, _typical, discretise, simulate_discrete
+from lab.ident.output_error import _free_entries, _prepare, _typical, _x0_and_bias, discretise, simulate_discrete
 from lab.linear.model import LinearModel, from_matrices
 
 __all__ = ["filter_error", "filter_error_from_equation_error", "FilterErrorResult", "process_noise_covariance",
@@ -370,65 +367,18 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         model whose predictor is not finite.
     """
     t_start = time.perf_counter()
-    if input_hold not in ("zoh", "linear"):
-        raise RecordError(f"input_hold must be 'zoh' or 'linear', got {input_hold!r}")
     model = initial_model
     states, inputs = list(model.states), list(model.inputs)
     n, m = len(states), len(inputs)
     all_out = list(model.outputs)
-    if outputs is None:
-        extra = channels or {}
-        outputs = [o for o in all_out if (o in extra and extra[o] in record)
-                   or (o in STATE_CHANNELS and STATE_CHANNELS[o] in record)]
-        if not outputs:
-            raise InsufficientDataError(
-                f"none of the model's outputs {all_out} has a channel in the record (channels: "
-                f"{', '.join(record.channels)}); give outputs= and channels=")
-    outputs = list(outputs)
-    oidx = [model.output_index(o) for o in outputs]
-    y_ch = _resolve_channels(outputs, STATE_CHANNELS, channels, "output")
-    u_ch = _resolve_channels(inputs, INPUT_CHANNELS, channels, "input")
-    record.require(*y_ch, *u_ch)
-    C = model.C[oidx]
-    Dm = model.D[oidx]
+    (outputs, y_ch, u_ch, C, Dm, t, dt, y, u, trim_vals, trim_note,
+     still) = _prepare(record, model, outputs, channels, trim, trim_window_s, input_hold, "filter error")
     p = len(outputs)
-
-    t = record.t_s
-    dt = _uniform_dt(t, "filter error")
-    Y = np.column_stack([record[c] for c in y_ch])
-    U = np.column_stack([record[c] for c in u_ch])
-    for arr, chs in ((Y, y_ch), (U, u_ch)):
-        bad = [c for j, c in enumerate(chs) if not np.all(np.isfinite(arr[:, j]))]
-        if bad:
-            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them first")
-    for j, o in enumerate(outputs):
-        if o == "psi":
-            Y[:, j] = np.unwrap(Y[:, j])
-    trim_vals, trim_note = _trim_values(t, Y, U, y_ch + u_ch, trim_window_s,
-                                        {k: v for k, v in (trim or {}).items() if k in y_ch + u_ch})
-    still = [inputs[j] for j in range(m) if np.ptp(U[:, j]) <= 1e-9 * max(1.0, abs(trim_vals[u_ch[j]]))]
-    if len(still) == m:
-        raise InsufficientDataError(
-            f"no input moves in the record ({', '.join(f'{i} ({c})' for i, c in zip(inputs, u_ch))} are constant): "
-            "there is no forced response to fit. Fly an input (doublet, 3-2-1-1, sweep)")
-    y = Y - np.array([trim_vals[c] for c in y_ch])
-    u = U - np.array([trim_vals[c] for c in u_ch])
     N = t.size
 
     # ---- parameters: A, B entries, F diagonal, x0, biases
-    kin = _kinematic_rows(states)
     A0, B0 = model.A.copy(), model.B.copy()
-    if free_parameters is None:
-        free = [("A", i, j) for i in range(n) if i not in kin for j in range(n) if A0[i, j] != 0]
-        free += [("B", i, j) for i in range(n) if i not in kin for j in range(m) if B0[i, j] != 0]
-    else:
-        free = _parse_free(free_parameters, states, inputs)
-    names = [f"{w}[{states[i]},{(states if w == 'A' else inputs)[j]}]" for w, i, j in free]
-    dead_b = [nm for nm, (w, i, j) in zip(names, free) if w == "B" and inputs[j] in still]
-    if dead_b:
-        raise InsufficientDataError(
-            f"parameter(s) {', '.join(dead_b)} belong to input(s) {', '.join(still)} that never move in the record: "
-            "they cannot be identified. Excite the input, or leave those entries out of free_parameters=")
+    kin, free, names = _free_entries(model, free_parameters, still)
     n_ab = len(free)
     if process_noise_states is None:
         noise_idx = [i for i in range(n) if i not in kin]
@@ -449,24 +399,9 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     names += [f"F[{states[i]}]" if i == noise_idx[k] else f"F[{states[i]},{states[noise_idx[k]]}]"
               for i, k in f_entries]
 
-    state_out = {}
-    for k in range(p):
-        nz = np.flatnonzero(C[k])
-        if nz.size == 1 and C[k, nz[0]] == 1.0 and not np.any(Dm[k]):
-            state_out.setdefault(int(nz[0]), k)
-    head = y[: min(5, N)].mean(axis=0)
-    x0_init = np.array([head[state_out[i]] if i in state_out else 0.0 for i in range(n)])
+    x0_init, bias_out, state_out = _x0_and_bias(y, C, Dm, outputs, states, estimate_initial_state, estimate_bias)
     if estimate_initial_state:
         names += [f"x0[{s}]" for s in states]
-    if estimate_bias is True:
-        bias_out = [k for k, o in enumerate(outputs) if not (o == "psi" and estimate_initial_state)]
-    elif estimate_bias is False or estimate_bias is None:
-        bias_out = []
-    else:
-        unknown = [o for o in estimate_bias if o not in outputs]
-        if unknown:
-            raise LinearModelError(f"estimate_bias names output(s) {unknown} that are not fitted; outputs: {outputs}")
-        bias_out = [outputs.index(o) for o in estimate_bias]
     names += [f"bias[{outputs[k]}]" for k in bias_out]
     P_par = len(names)
     if n_ab == 0 and nf == 0 and not bias_out and not estimate_initial_state:

@@ -274,6 +274,98 @@ def _parse_free(free_parameters, states, inputs) -> list[tuple[str, int, int]]:
     return out
 
 
+def _prepare(record, model: LinearModel, outputs, channels, trim, trim_window_s, input_hold: str, what: str):
+    """The record as the output- and filter-error fits use it: outputs and their channels, C and D
+    rows, uniform times, perturbations ``y``, ``u`` about the trim, and the inputs that never move.
+
+    Raises RecordError (option, NaN, sampling), InsufficientDataError (no output channel, no input
+    that moves), MissingChannelsError."""
+    if input_hold not in ("zoh", "linear"):
+        raise RecordError(f"input_hold must be 'zoh' or 'linear', got {input_hold!r}")
+    inputs = list(model.inputs)
+    all_out = list(model.outputs)
+    if outputs is None:
+        extra = channels or {}
+        outputs = [o for o in all_out if (o in extra and extra[o] in record)
+                   or (o in STATE_CHANNELS and STATE_CHANNELS[o] in record)]
+        if not outputs:
+            raise InsufficientDataError(
+                f"none of the model's outputs {all_out} has a channel in the record (channels: "
+                f"{', '.join(record.channels)}); give outputs= and channels=")
+    outputs = list(outputs)
+    oidx = [model.output_index(o) for o in outputs]
+    y_ch = _resolve_channels(outputs, STATE_CHANNELS, channels, "output")
+    u_ch = _resolve_channels(inputs, INPUT_CHANNELS, channels, "input")
+    record.require(*y_ch, *u_ch)
+    t = record.t_s
+    dt = _uniform_dt(t, what)
+    Y = np.column_stack([record[c] for c in y_ch])
+    U = np.column_stack([record[c] for c in u_ch])
+    for arr, chs in ((Y, y_ch), (U, u_ch)):
+        bad = [c for j, c in enumerate(chs) if not np.all(np.isfinite(arr[:, j]))]
+        if bad:
+            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them first")
+    for j, o in enumerate(outputs):
+        if o == "psi":
+            Y[:, j] = np.unwrap(Y[:, j])
+    trim_vals, trim_note = _trim_values(t, Y, U, y_ch + u_ch, trim_window_s,
+                                        {k: v for k, v in (trim or {}).items() if k in y_ch + u_ch})
+    still = [inputs[j] for j in range(len(inputs)) if np.ptp(U[:, j]) <= 1e-9 * max(1.0, abs(trim_vals[u_ch[j]]))]
+    if len(still) == len(inputs):
+        raise InsufficientDataError(
+            f"no input moves in the record ({', '.join(f'{i} ({c})' for i, c in zip(inputs, u_ch))} are constant): "
+            "there is no forced response to fit, so no B entry, and no A entry beyond the free response from the "
+            "initial state, can be identified. Fly an input (doublet, 3-2-1-1, sweep)")
+    y = Y - np.array([trim_vals[c] for c in y_ch])
+    u = U - np.array([trim_vals[c] for c in u_ch])
+    return (outputs, y_ch, u_ch, model.C[oidx], model.D[oidx], t, dt, y, u, trim_vals, trim_note, still)
+
+
+def _free_entries(model: LinearModel, free_parameters, still):
+    """The A and B entries to estimate (``(which, row, col)``) and their names; default the
+    non-zero entries outside the kinematic rows. Raises InsufficientDataError for a B entry of an
+    input that never moves."""
+    states, inputs = list(model.states), list(model.inputs)
+    n, m = len(states), len(inputs)
+    kin = _kinematic_rows(states)
+    if free_parameters is None:
+        free = [("A", i, j) for i in range(n) if i not in kin for j in range(n) if model.A[i, j] != 0]
+        free += [("B", i, j) for i in range(n) if i not in kin for j in range(m) if model.B[i, j] != 0]
+    else:
+        free = _parse_free(free_parameters, states, inputs)
+    names = [f"{w}[{states[i]},{(states if w == 'A' else inputs)[j]}]" for w, i, j in free]
+    dead_b = [nm for nm, (w, i, j) in zip(names, free) if w == "B" and inputs[j] in still]
+    if dead_b:
+        raise InsufficientDataError(
+            f"parameter(s) {', '.join(dead_b)} belong to input(s) {', '.join(still)} that never move in the record: "
+            "they cannot be identified. Excite the input, or leave those entries out of free_parameters=")
+    return kin, free, names
+
+
+def _x0_and_bias(y, C, Dm, outputs, states, estimate_initial_state, estimate_bias):
+    """Start of the initial state (the first five samples' mean perturbation of the outputs that
+    are states), the output columns with an estimated bias, and ``{state index: output column}``
+    for the outputs that are a state."""
+    n, p, N = len(states), C.shape[0], y.shape[0]
+    state_out = {}   # state index -> output column for outputs that are a state (C row a unit vector)
+    for k in range(p):
+        nz = np.flatnonzero(C[k])
+        if nz.size == 1 and C[k, nz[0]] == 1.0 and not np.any(Dm[k]):
+            state_out.setdefault(int(nz[0]), k)
+    head = y[: min(5, N)].mean(axis=0)
+    x0_init = np.array([head[state_out[i]] if i in state_out else 0.0 for i in range(n)])
+    if estimate_bias is True:
+        bias_out = [k for k, o in enumerate(outputs) if not (o == "psi" and estimate_initial_state)]
+    elif estimate_bias is False or estimate_bias is None:
+        bias_out = []
+    else:
+        unknown = [o for o in estimate_bias if o not in outputs]
+        if unknown:
+            raise LinearModelError(f"estimate_bias names output(s) {unknown} that are not fitted; outputs: {outputs}")
+        bias_out = [outputs.index(o) for o in estimate_bias]
+    return x0_init, bias_out, state_out
+
+
 def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] | None = None,
                  free_parameters: Sequence[str] | None = None, estimate_initial_state: bool = True,
                  estimate_bias: bool | Sequence[str] = True, channels: Mapping[str, str] | None = None,
@@ -331,85 +423,22 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     lab.errors.LinearModelError
         For a malformed ``free_parameters`` entry or an unknown output.
     """
-    if input_hold not in ("zoh", "linear"):
-        raise RecordError(f"input_hold must be 'zoh' or 'linear', got {input_hold!r}")
     model = initial_model
     states, inputs = list(model.states), list(model.inputs)
     n, m = len(states), len(inputs)
     all_out = list(model.outputs)
-    if outputs is None:
-        extra = channels or {}
-        outputs = [o for o in all_out if (o in extra and extra[o] in record)
-                   or (o in STATE_CHANNELS and STATE_CHANNELS[o] in record)]
-        if not outputs:
-            raise InsufficientDataError(
-                f"none of the model's outputs {all_out} has a channel in the record (channels: "
-                f"{', '.join(record.channels)}); give outputs= and channels=")
-    outputs = list(outputs)
-    oidx = [model.output_index(o) for o in outputs]
-    y_ch = _resolve_channels(outputs, STATE_CHANNELS, channels, "output")
-    u_ch = _resolve_channels(inputs, INPUT_CHANNELS, channels, "input")
-    record.require(*y_ch, *u_ch)
-    C = model.C[oidx]
-    Dm = model.D[oidx]
+    (outputs, y_ch, u_ch, C, Dm, t, dt, y, u, trim_vals, trim_note,
+     still) = _prepare(record, model, outputs, channels, trim, trim_window_s, input_hold, "output error")
     p = len(outputs)
-
-    t = record.t_s
-    dt = _uniform_dt(t, "output error")
-    Y = np.column_stack([record[c] for c in y_ch])
-    U = np.column_stack([record[c] for c in u_ch])
-    for arr, chs in ((Y, y_ch), (U, u_ch)):
-        bad = [c for j, c in enumerate(chs) if not np.all(np.isfinite(arr[:, j]))]
-        if bad:
-            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them first")
-    for j, o in enumerate(outputs):
-        if o == "psi":
-            Y[:, j] = np.unwrap(Y[:, j])
-    trim_vals, trim_note = _trim_values(t, Y, U, y_ch + u_ch, trim_window_s,
-                                        {k: v for k, v in (trim or {}).items() if k in y_ch + u_ch})
-    still = [inputs[j] for j in range(m) if np.ptp(U[:, j]) <= 1e-9 * max(1.0, abs(trim_vals[u_ch[j]]))]
-    if len(still) == m:
-        raise InsufficientDataError(
-            f"no input moves in the record ({', '.join(f'{i} ({c})' for i, c in zip(inputs, u_ch))} are constant): "
-            "there is no forced response to fit, so no B entry, and no A entry beyond the free response from the "
-            "initial state, can be identified. Fly an input (doublet, 3-2-1-1, sweep)")
-    y = Y - np.array([trim_vals[c] for c in y_ch])
-    u = U - np.array([trim_vals[c] for c in u_ch])
     N = t.size
 
     # ---- parameters
-    kin = _kinematic_rows(states)
     A0, B0 = model.A.copy(), model.B.copy()
-    if free_parameters is None:
-        free = [("A", i, j) for i in range(n) if i not in kin for j in range(n) if A0[i, j] != 0]
-        free += [("B", i, j) for i in range(n) if i not in kin for j in range(m) if B0[i, j] != 0]
-    else:
-        free = _parse_free(free_parameters, states, inputs)
-    names = [f"{w}[{states[i]},{(states if w == 'A' else inputs)[j]}]" for w, i, j in free]
-    dead_b = [nm for nm, (w, i, j) in zip(names, free) if w == "B" and inputs[j] in still]
-    if dead_b:
-        raise InsufficientDataError(
-            f"parameter(s) {', '.join(dead_b)} belong to input(s) {', '.join(still)} that never move in the record: "
-            "they cannot be identified. Excite the input, or leave those entries out of free_parameters=")
+    kin, free, names = _free_entries(model, free_parameters, still)
     n_ab = len(free)
-    state_out = {}   # state index -> output column for outputs that are a state (C row a unit vector)
-    for k in range(p):
-        nz = np.flatnonzero(C[k])
-        if nz.size == 1 and C[k, nz[0]] == 1.0 and not np.any(Dm[k]):
-            state_out.setdefault(int(nz[0]), k)
-    head = y[: min(5, N)].mean(axis=0)      # start (or fixed) x0: the first samples' mean perturbation
-    x0_init = np.array([head[state_out[i]] if i in state_out else 0.0 for i in range(n)])
+    x0_init, bias_out, state_out = _x0_and_bias(y, C, Dm, outputs, states, estimate_initial_state, estimate_bias)
     if estimate_initial_state:
         names += [f"x0[{s}]" for s in states]
-    if estimate_bias is True:
-        bias_out = [k for k, o in enumerate(outputs) if not (o == "psi" and estimate_initial_state)]
-    elif estimate_bias is False or estimate_bias is None:
-        bias_out = []
-    else:
-        unknown = [o for o in estimate_bias if o not in outputs]
-        if unknown:
-            raise LinearModelError(f"estimate_bias names output(s) {unknown} that are not fitted; outputs: {outputs}")
-        bias_out = [outputs.index(o) for o in estimate_bias]
     names += [f"bias[{outputs[k]}]" for k in bias_out]
     P = len(names)
     if P == 0:
