@@ -332,7 +332,7 @@ def cmd_replay(args) -> int:
         done = []
 
         def tick(msg):
-            if msg.endswith("s") and "done" in msg:
+            if ": done in " in msg:
                 done.append(msg)
                 if bar:
                     bar(len(done) / len(mplan.modes))
@@ -436,13 +436,8 @@ def cmd_modes(args) -> int:
 
 
 def _write_modes(outcome, out: Path) -> dict:
-    try:
-        from .report.modes import write_modes_report
-    except ImportError:   # the report module is optional at this stage
-        from .io import atomic_write_text
+    from .report.modes import write_modes_report
 
-        atomic_write_text(out / "results.json", json.dumps(outcome.to_dict(), indent=2, default=_json_default))
-        return {"results": str(out / "results.json")}
     return {k: (str(v) if isinstance(v, Path) else v) for k, v in write_modes_report(outcome, out).items()}
 
 

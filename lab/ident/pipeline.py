@@ -201,26 +201,14 @@ def moving_inputs(record, names=("eta", "xi", "zeta", "throttle")) -> list[str]:
     return out
 
 
-def _is_frequency_input(record, channel: str) -> bool:
-    for inp in (record.meta.get("inputs") or []) if hasattr(record, "meta") else []:
-        sig = inp.get("signal", inp) if isinstance(inp, dict) else {}
-        kinds = _signal_kinds(sig)
-        if kinds & {"sweep", "multisine"}:
+def _is_frequency_input(record, input_channel: str) -> bool:
+    """Whether the record's ``meta["inputs"]`` (as :func:`lab.flight.fly.fly` writes them) hold a
+    sweep or a multisine on the control whose surface channel is ``input_channel``."""
+    for entry in record.meta.get("inputs") or []:
+        if (isinstance(entry, dict) and entry.get("kind") in ("sweep", "multisine")
+                and input_channel.startswith(str(entry.get("channel", "")) + "_")):
             return True
     return False
-
-
-def _signal_kinds(d) -> set:
-    if not isinstance(d, dict):
-        return set()
-    out = {d.get("kind"), d.get("signal_kind"), d.get("type")}
-    for v in d.values():
-        if isinstance(v, dict):
-            out |= _signal_kinds(v)
-        elif isinstance(v, list):
-            for x in v:
-                out |= _signal_kinds(x)
-    return {k for k in out if isinstance(k, str)}
 
 
 # ------------------------------------------------------------------------------------------------

@@ -51,6 +51,9 @@ NOISE_LEVELS = {"none": (None, None), "calm": ("light", None), "light": ("light"
 #: over 20 per period of the fastest phugoid in the band and keeps the long records small).
 RECORD_RATE_HZ = {"short_period": 60.0, "phugoid": 10.0, "dutch_roll": 60.0, "roll": 60.0, "spiral": 10.0}
 
+#: Recording rate of the frequency sweeps [Hz] (the sweeps reach 3 Hz).
+SWEEP_RATE_HZ = 60.0
+
 #: Modes a yaw damper acts on.
 YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
 
@@ -308,7 +311,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
         if mode == "phugoid":
             mt.truth["lanchester"] = _lanchester(tr.state["V_tas_m_s"], lift_to_drag)
         try:
-            rec = _fly(ac, cond, man, mode, preset, severity, seeds[2 * k])
+            rec = _fly(ac, cond, man, RECORD_RATE_HZ[mode], preset, severity, seeds[2 * k])
         except FlightLabError as e:
             mt.failure = f"the {mode} flight failed: {e}"
             tests.append(mt)
@@ -328,7 +331,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             sw = sweep(mode, cls)
             mt.sweep_manoeuvre = sw.to_dict()
             try:
-                srec = _fly(ac, cond, sw, mode, preset, severity, seeds[2 * k + 1])
+                srec = _fly(ac, cond, sw, SWEEP_RATE_HZ, preset, severity, seeds[2 * k + 1])
                 mt.sweep_record = srec
                 mt.sweep_identification = identify_mode(srec, mode, methods=["frequency"])
             except FlightLabError as e:
@@ -365,13 +368,10 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     return out
 
 
-def _fly(ac, cond, man, mode, preset, severity, seed_seq):
+def _fly(ac, cond, man, rate_hz, preset, severity, seed_seq):
     seed = int(seed_seq.generate_state(1)[0])
     tr = trim(ac, cond)
-    rate = RECORD_RATE_HZ[mode] if man.duration_s < 200 or mode in ("phugoid", "spiral") else 20.0
-    if "sweep" in man.description:
-        rate = 60.0
-    rate = _divisor_rate(ac, rate)
+    rate = _divisor_rate(ac, rate_hz)
     turb = Turbulence(severity=severity) if severity else None
     meas = MeasurementModel.preset(preset, seed=seed) if preset else None
     return fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate, turbulence=turb, measurement=meas, seed=seed,
