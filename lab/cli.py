@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import __version__
 from . import units as U
-from .errors import FlightLabError, TrimError
+from .errors import FlightLabError, RecordError, TrimError
 
 __all__ = ["main", "build_parser"]
 
@@ -451,7 +451,14 @@ def cmd_identify(args) -> int:
     path = Path(args.record)
     if not path.exists():
         raise FlightLabError(f"record {path} does not exist")
-    record = read_foreign(path, args.column_map) if args.column_map else FlightRecord.load(path)
+    if args.column_map:
+        record = read_foreign(path, args.column_map)
+    else:
+        try:
+            record = FlightRecord.load(path)
+        except RecordError as e:
+            raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
+                              "column names or units") from e
     if args.start_s is not None and args.end_s is not None and not args.end_s > args.start_s:
         raise FlightLabError(f"--end-s ({args.end_s}) must be after --start-s ({args.start_s})")
     results = []
