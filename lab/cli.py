@@ -169,7 +169,7 @@ def cmd_fly(args) -> int:
     ac, tr = _trim_from_args(args)
     turb = None
     if args.turbulence != "none":
-        turb = Turbulence(severity={"light": 1, "moderate": 3, "severe": 4}[args.turbulence])
+        turb = Turbulence.level(args.turbulence)
     meas = MeasurementModel.preset(args.noise, seed=args.seed) if args.noise != "none" else None
     rec = fly(ac, tr, inputs, args.duration_s, rate_hz=args.rate_hz, holds=holds, turbulence=turb,
               measurement=meas, seed=args.seed, progress=_progress_bar("flying"))

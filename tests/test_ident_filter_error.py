@@ -187,7 +187,8 @@ def test_error_paths():
 
 # ------------------------------------------------------------------------------------------------
 def test_jsbsim_short_period_in_turbulence(c172p_trimmed):
-    """One c172p elevator doublet in MIL-F-8785C light turbulence with light instrumentation noise.
+    """One c172p elevator doublet in MIL-F-8785C turbulence of probability-of-exceedance index 1
+    (0.2: below the spec's light, index 3) with light instrumentation noise.
 
     Over seeds 1..10 filter error gave ω_n +5.7 % ± 6.5 % and ζ +6 % ± 2.7 % about the linearised
     truth, the 95 % intervals holding it 7 of 10 times (report of the module's author). This seed is

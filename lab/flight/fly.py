@@ -78,23 +78,40 @@ _LCG_MODULUS = 2**31 - 1
 SURFACE_CHANNELS = ("elevator_rad", "aileron_rad", "rudder_rad", "tab_rad", "flap_rad")
 
 
+#: Turbulence level -> JSBSim's MIL-F-8785C probability-of-exceedance index (FGWinds: "3 = light,
+#: 4 = moderate, 6 = severe"; indices 1 and 2, probabilities 2e-1 and 1e-1, are below light and
+#: vanish above 7500 ft). Light at 4000 ft: sigma_u,w = 2.2 m/s (7.4 ft/s, Figure 7 of the spec).
+TURBULENCE_LEVELS: dict[str, int] = {"light": 3, "moderate": 4, "severe": 6}
+
+
 @dataclass(frozen=True)
 class Turbulence:
-    """JSBSim's MIL-F-8785C (Tustin) turbulence, off unless given.
+    """JSBSim's MIL-F-8785C turbulence (its Dryden "milspec" form), off unless given.
 
     Parameters
     ----------
     wind_at_20ft_m_s : float
-        Wind speed at 20 ft AGL [m/s] (sets the low-altitude intensity).
+        Wind speed at 20 ft AGL [m/s] (sets the intensity below 1000 ft AGL; the spec's light,
+        moderate and severe turbulence are 15, 30 and 45 kt).
     severity : int
-        MIL-spec probability-of-exceedance index: 1 light, 3 moderate, 4 severe [-].
+        MIL-F-8785C probability-of-exceedance index (above 2000 ft AGL): 3 light, 4 moderate,
+        6 severe [-] (:data:`TURBULENCE_LEVELS`; :meth:`level` builds one by name).
     """
 
-    wind_at_20ft_m_s: float = 7.5
-    severity: int = 1
+    wind_at_20ft_m_s: float = 15.0 * U.KT_TO_M_S
+    severity: int = 3
+
+    @classmethod
+    def level(cls, name: str) -> "Turbulence":
+        """``light``, ``moderate`` or ``severe`` turbulence (:data:`TURBULENCE_LEVELS`)."""
+        try:
+            sev = TURBULENCE_LEVELS[name]
+        except KeyError:
+            raise FlightConditionError(f"unknown turbulence level {name!r}; levels: {', '.join(TURBULENCE_LEVELS)}") from None
+        return cls(wind_at_20ft_m_s={"light": 15.0, "moderate": 30.0, "severe": 45.0}[name] * U.KT_TO_M_S, severity=sev)
 
     def describe(self) -> dict:
-        return {"model": "milspec-tustin", "wind_at_20ft_m_s": self.wind_at_20ft_m_s, "severity": self.severity}
+        return {"model": "MIL-F-8785C (JSBSim milspec, Dryden form)", "wind_at_20ft_m_s": self.wind_at_20ft_m_s, "severity": self.severity}
 
 
 #: Raw JSBSim properties recorded each sample: (key, property). Converted after the flight.

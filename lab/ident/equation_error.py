@@ -559,10 +559,108 @@ def _collinear_message(Zn: np.ndarray, names: Sequence[str], cond: float, max_co
             "several surfaces, longer record), drop a state or input, or fix the derivative")
 
 
+def _simulated_instruments(A, B, dU, dt, regressor_filter, smoothing, win, w, s0):
+    """The model's state response to the inputs alone (zero initial perturbation, zero-order hold),
+    filtered as the regressors are; None when it diverges (grows past 1e6 or non-finite)."""
+    from scipy.linalg import expm
+
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = expm(M * dt)
+    Phi, Gam = E[:n, :n], E[:n, n:]
+    N = dU.shape[0]
+    X = np.zeros((N, n))
+    x = np.zeros(n)
+    for k in range(N):
+        X[k] = x
+        x = Phi @ x + Gam @ dU[k]
+    if not np.all(np.isfinite(X)) or np.max(np.abs(X)) > 1e6:
+        return None
+    if smoothing != "savgol":
+        return X
+    if regressor_filter == "consistent":
+        return _conv_valid(X, w)
+    if regressor_filter == "smooth":
+        return _conv_valid(X, s0)
+    return X[win // 2:N - win // 2]
+
+
+#: Translational state -> accelerometer channel of its equation (``translational="accelerometer"``).
+ACCELEROMETER_CHANNELS: dict[str, str] = {"u": "ax_m_s2", "w": "az_m_s2", "v": "ay_m_s2"}
+_ATTITUDE_STATES = ("theta", "phi", "psi")
+_G0_M_S2 = 9.80665
+
+
+def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows) -> dict:
+    """The air-data (accelerometer) form of the translational equations.
+
+    Linearised about wings-level trim (V_e = 0, φ_e = 0; Cook 4.20 and the body-axis kinematics),
+    with f the specific force the accelerometers sense:
+
+        Δu̇ = Δf_x − W_e Δq − g cos θ_e Δθ,   Δẇ = Δf_z + U_e Δq − g sin θ_e Δθ,
+        Δv̇ = Δf_y + W_e Δp − U_e Δr + g cos θ_e Δφ,
+        Δθ̇ = Δq,   Δφ̇ = Δp + tan θ_e Δr,   Δψ̇ = Δr / cos θ_e.
+
+    The aerodynamic and thrust part ``Δf`` is regressed on the air-relative velocities, the body
+    rates and the controls (no attitudes: gravity is known), the kinematic and gravity terms are
+    added as known. Returns the filtered-to-be specific-force perturbations, the coupling matrix,
+    the exact kinematic rows and the columns regressed.
+    """
+    bad = [s for s in states if s in ("alpha", "beta")]
+    if bad:
+        raise RecordError(f"translational='accelerometer' is written for the body-axis velocity states u, w, v; "
+                          f"the states include {', '.join(bad)}. Use u/w/v (or translational='derivative')")
+    force = [i for i, s in enumerate(states) if s in ACCELEROMETER_CHANNELS]
+    if not force:
+        raise RecordError("translational='accelerometer' needs a translational state (u, w or v) among the states")
+    f_ch = [ACCELEROMETER_CHANNELS[states[i]] for i in force]
+    need = list(f_ch) + [c for c in ("u_m_s", "w_m_s", "theta_rad") if c not in x_ch]
+    record.require(*need)
+    k = _input_start_index(U)
+    quiet = slice(0, k) if k >= 2 else slice(0, 1)
+
+    def trim_of(channel):
+        if channel in trim_vals:
+            return float(trim_vals[channel])
+        return float(np.mean(np.asarray(record[channel], float)[quiet]))
+
+    U_e, W_e, th_e = trim_of("u_m_s"), trim_of("w_m_s"), trim_of("theta_rad")
+    F = np.column_stack([np.asarray(record[c], float) for c in f_ch])
+    if not np.all(np.isfinite(F)):
+        raise RecordError(f"accelerometer channel(s) {', '.join(f_ch)} hold NaN or infinite samples; drop or fill "
+                          "them before identification")
+    dF = F - F[quiet].mean(axis=0)
+    n = len(states)
+    idx = {s: i for i, s in enumerate(states)}
+    C = np.zeros((n, n))
+    g, ct, st = _G0_M_S2, math.cos(th_e), math.sin(th_e)
+    terms = {"u": {"q": -W_e, "theta": -g * ct}, "w": {"q": U_e, "theta": -g * st},
+             "v": {"p": W_e, "r": -U_e, "phi": g * ct}}
+    for i in force:
+        for col, c in terms[states[i]].items():
+            if col in idx:
+                C[i, idx[col]] = c
+    exact = {"theta": {"q": 1.0}, "phi": {"p": 1.0, "r": math.tan(th_e)}, "psi": {"r": 1.0 / ct}}
+    rows = {}
+    for i, s in enumerate(states):
+        if s in exact:
+            rows[i] = {idx[src]: c for src, c in exact[s].items() if src in idx}
+    rows.update({i: r for i, r in fixed_rows.items() if i not in rows})
+    reg = [j for j, s in enumerate(states) if s not in _ATTITUDE_STATES]
+    note = (f"translational equations from the accelerometers ({', '.join(f_ch)}), regressed on the air-relative "
+            f"velocities, rates and controls; known terms added with U_e = {U_e:.4g} m/s, W_e = {W_e:.4g} m/s, "
+            f"theta_e = {math.degrees(th_e):.4g} deg")
+    return dict(dF=dF, coupling=C, fixed_rows=rows, regressor_states=reg,
+                force_rows={i: k for k, i in enumerate(force)}, note=note,
+                trim={"U_e_m_s": U_e, "W_e_m_s": W_e, "theta_e_rad": th_e})
+
+
 def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] | None = None,
                    inputs: Sequence[str] | None = None, smoothing: str = "savgol", window_s: float = 1.0,
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
-                   kinematics: str = "fixed",
+                   kinematics: str = "fixed", translational: str = "derivative",
+                   instruments: str = "none", iv_iterations: int = 3,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
                    n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
@@ -594,6 +692,17 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         sample to the next (default, as the discrete output-error model assumes) or linear.
     kinematics : {"fixed", "estimated"}
         Fix the rows ``θ̇ = q``, ``φ̇ = p``, ``ψ̇ = r`` (default) or estimate them.
+    translational : {"derivative", "accelerometer"}
+        How the translational equations (``u``, ``w``, ``v``) are formed: from the differentiated
+        velocities (default), or from the accelerometers (the air-data form, see the module notes:
+        unbiased in turbulence). ``"accelerometer"`` needs ``ax_m_s2, az_m_s2`` (``ay_m_s2``),
+        the velocity states ``u, w`` / ``v`` (not α, β) and the ``theta_rad`` channel.
+    instruments : {"none", "simulated"}
+        ``"simulated"``: after least squares, ``iv_iterations`` passes of instrumental variables
+        with the identified model's response to the measured inputs as instruments (see the
+        module notes): consistent under process noise (turbulence), at the price of variance.
+    iv_iterations : int
+        Instrumental-variable passes (each re-simulates with the previous estimate); default 3.
     trim_window_s : float, optional
         Average the first ``trim_window_s`` [s] for the trim; default the samples before any input
         moves (by > 1 % of its range), or the first sample if it moves at once.
@@ -636,6 +745,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         raise RecordError(f"input_hold must be 'zoh' or 'linear', got {input_hold!r}")
     if kinematics not in ("fixed", "estimated"):
         raise RecordError(f"kinematics must be 'fixed' or 'estimated', got {kinematics!r}")
+    if instruments not in ("none", "simulated"):
+        raise RecordError(f"instruments must be 'none' or 'simulated', got {instruments!r}")
+    if translational not in ("derivative", "accelerometer"):
+        raise RecordError(f"translational must be 'derivative' or 'accelerometer', got {translational!r}")
 
     states = list(states) if states is not None else list(
         LONGITUDINAL_STATES if axes == "longitudinal" else LATERAL_STATES)
@@ -678,8 +791,15 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         for i, s in enumerate(states):
             if s in KINEMATIC_ROWS and all(src in states for src in KINEMATIC_ROWS[s]):
                 fixed_rows[i] = {states.index(src): c for src, c in KINEMATIC_ROWS[s].items()}
+    accel = None
+    if translational == "accelerometer":
+        accel = _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows)
+        fixed_rows = accel["fixed_rows"]
     est_rows = [i for i in range(n) if i not in fixed_rows]
-    k_par = n + m + 1
+    #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
+    reg_cols = list(range(n)) if accel is None else accel["regressor_states"]
+    nr = len(reg_cols)
+    k_par = nr + m + 1
     N = t.size
 
     # ---- derivatives and regressors
@@ -707,6 +827,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         else:
             half = win // 2
             Xr, Ur = dX[half:N - half], dU[half:N - half]
+        if accel is not None:
+            # the specific force is the translational equations' "derivative": filtered like the
+            # states (k * f), so that k * f = A (k * x) + B (k * u) holds as the rotational rows' g * x does
+            dF = accel["dF"]
+            Fr = (_conv_valid(dF, w) if regressor_filter == "consistent" else _conv_valid(dF, s0)
+                  if regressor_filter == "smooth" else dF[win // 2:N - win // 2])
         t_used = t[win // 2: N - win // 2]
         window_used = win * dt
     else:
@@ -725,16 +851,21 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         if regressor_filter == "none":
             Xr = dX.copy()
         Ur = dU.copy()
+        if accel is not None:
+            dF = accel["dF"]
+            Fr = dF.copy() if regressor_filter == "none" else np.column_stack(
+                [make_smoothing_spline(t, dF[:, j])(t) for j in range(dF.shape[1])])
         t_used = t
         window_used = None
 
-    reg_names = [*states, *inputs, "bias"]
-    Z = np.hstack([Xr, Ur, np.ones((Xr.shape[0], 1))])
+    reg_names = [*(states[j] for j in reg_cols), *inputs, "bias"]
+    Z = np.hstack([Xr[:, reg_cols], Ur, np.ones((Xr.shape[0], 1))])
     Nu = Z.shape[0]
     norms = np.linalg.norm(Z, axis=0)
     scale_ref = np.max(norms[:-1]) if norms[:-1].size else 1.0
-    dead = [reg_names[j] for j in range(n + m) if norms[j] <= 1e-12 * max(scale_ref, 1e-300)
-            or np.ptp(Z[:, j]) <= 1e-12 * max(abs(trim_vals[(x_ch + u_ch)[j]]), 1.0)]
+    reg_ch = [x_ch[j] for j in reg_cols] + u_ch
+    dead = [reg_names[j] for j in range(nr + m) if norms[j] <= 1e-12 * max(scale_ref, 1e-300)
+            or np.ptp(Z[:, j]) <= 1e-12 * max(abs(trim_vals[reg_ch[j]]), 1.0)]
     if dead:
         raise InsufficientDataError(
             f"regressor(s) {', '.join(dead)} do not move in the record (constant after removing the trim): "
@@ -746,41 +877,64 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     if not cond <= max_condition:
         raise InsufficientDataError(_collinear_message(Zn, reg_names, cond, max_condition))
 
-    # ---- least squares, row by row
-    ZtZ_inv = np.linalg.inv(Zn.T @ Zn)
-    A = np.zeros((n, n))
-    B = np.zeros((n, m))
-    bias = np.full(n, np.nan)
-    theta_rows, resid, r2, white = [], [], {}, {}
-    for i, row in fixed_rows.items():
-        for j, c in row.items():
-            A[i, j] = c
-    for i in est_rows:
-        y = Xd[:, i]
-        th_n = ZtZ_inv @ (Zn.T @ y)
-        th = th_n / norms
-        v = y - Z @ th
-        theta_rows.append(th)
-        resid.append(v)
-        A[i] = th[:n]
-        B[i] = th[n:n + m]
-        bias[i] = th[-1]
-        ss = float(np.sum((y - y.mean()) ** 2))
-        r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
-        white[states[i]] = whiteness(v)
+    # ---- least squares, row by row; with instruments="simulated", then instrumental variables:
+    # the regressors' part driven by the inputs alone (the model simulated from the inputs) is
+    # uncorrelated with turbulence and other process noise, and so is the estimate it gives
+    Wn = Zn
+    iv_note = None
+    passes = 1 + (int(iv_iterations) if instruments == "simulated" else 0)
+    for it in range(passes):
+        if it > 0:
+            sim = _simulated_instruments(A + (0.0 if accel is None else accel["coupling"]), B, dU, dt,
+                                         regressor_filter, smoothing, win if smoothing == "savgol" else 1,
+                                         w if smoothing == "savgol" else None, s0 if smoothing == "savgol" else None)
+            if sim is None:
+                iv_note = ("instrumental variables skipped: the least-squares model's simulated response diverges "
+                           "over the record; the least-squares estimate is kept")
+                break
+            Wz = np.hstack([sim[:, reg_cols], Ur, np.ones((Nu, 1))]) / norms
+            if np.linalg.matrix_rank(Wz.T @ Zn) < k_par:
+                iv_note = "instrumental variables skipped: the simulated instruments are rank deficient"
+                break
+            Wn = Wz
+        ZtZ_inv = np.linalg.inv(Wn.T @ Zn)
+        A = np.zeros((n, n))
+        B = np.zeros((n, m))
+        bias = np.full(n, np.nan)
+        theta_rows, resid, r2, white = [], [], {}, {}
+        for i, row in fixed_rows.items():
+            for j, c in row.items():
+                A[i, j] = c
+        for i in est_rows:
+            y = Xd[:, i] if accel is None or i not in accel["force_rows"] else Fr[:, accel["force_rows"][i]]
+            th_n = ZtZ_inv @ (Wn.T @ y)
+            th = th_n / norms
+            v = y - Z @ th
+            theta_rows.append(th)
+            resid.append(v)
+            A[i, reg_cols] = th[:nr]
+            B[i] = th[nr:nr + m]
+            bias[i] = th[-1]
+            ss = float(np.sum((y - y.mean()) ** 2))
+            r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
+            white[states[i]] = whiteness(v)
+    if passes > 1 and iv_note is None:
+        iv_note = (f"instrumental variables ({passes - 1} passes): instruments are the regressors of the model "
+                   "simulated from the measured inputs alone")
 
-    # ---- covariance: coloured-residual sandwich over all estimated rows (Morelli & Klein 5.73)
+    # ---- covariance: coloured-residual sandwich over all estimated rows (Morelli & Klein 5.73);
+    # for instrumental variables (WᵀZ)⁻¹ [Σ w_i R_vv w_jᵀ] (ZᵀW)⁻¹
     dof = Nu / max(Nu - k_par, 1)
-    G = ZtZ_inv / np.outer(norms, norms)          # (ZᵀZ)⁻¹ in the original scaling
+    G = (ZtZ_inv @ (Wn.T @ Wn) @ ZtZ_inv.T) / np.outer(norms, norms)   # white covariance / σ², original scaling
     E_res = np.column_stack(resid) if resid else np.zeros((Nu, 0))
     max_lag = _lag_window(E_res, minimum=win if smoothing == "savgol" else 1) if resid else 0
-    middle_n = _coloured_middle_shared_regressors(Zn, E_res, max_lag, COVARIANCE_TAPER) * dof
+    middle_n = _coloured_middle_shared_regressors(Wn, E_res, max_lag, COVARIANCE_TAPER) * dof
     P = len(est_rows) * k_par
     Ginv_blk = np.zeros((P, P))
     for b in range(len(est_rows)):
         sl = slice(b * k_par, (b + 1) * k_par)
         Ginv_blk[sl, sl] = ZtZ_inv
-    cov_n = Ginv_blk @ middle_n @ Ginv_blk
+    cov_n = Ginv_blk @ middle_n @ Ginv_blk.T
     D = np.concatenate([1.0 / norms for _ in est_rows])
     cov = cov_n * np.outer(D, D)
     colour = {}
@@ -799,16 +953,19 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     par_names = []
     for b, i in enumerate(est_rows):
         sl = se[b * k_par:(b + 1) * k_par]
-        A_se[i] = sl[:n]
-        B_se[i] = sl[n:n + m]
+        A_se[i, reg_cols] = sl[:nr]
+        B_se[i] = sl[nr:nr + m]
         bias_se[i] = sl[-1]
-        par_names += [f"A[{states[i]},{s}]" for s in states] + [f"B[{states[i]},{u}]" for u in inputs] \
+        par_names += [f"A[{states[i]},{states[j]}]" for j in reg_cols] + [f"B[{states[i]},{u}]" for u in inputs] \
             + [f"bias[{states[i]}]"]
     params = np.concatenate(theta_rows) if theta_rows else np.zeros(0)
     est_A = np.zeros((n, n), bool)
     est_B = np.zeros((n, m), bool)
-    est_A[est_rows] = True
+    est_A[np.ix_(est_rows, reg_cols)] = True
     est_B[est_rows] = True
+    if accel is not None:
+        # the known kinematic and gravity terms of the translational rows (added to the estimates)
+        A += accel["coupling"]
 
     # ---- model and modes
     su = default_units(states)
@@ -822,15 +979,21 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     draws = _draws(params, cov, int(n_samples), seed) if params.size else np.zeros((0, 0))
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for b, i in enumerate(est_rows):
-        A_samples[:, i, :] = draws[:, b * k_par: b * k_par + n]
+        A_samples[:, i, reg_cols] = draws[:, b * k_par: b * k_par + nr] + (
+            0.0 if accel is None else accel["coupling"][i, reg_cols])
     modes = modes_with_intervals(model, A_samples, confidence=confidence)
 
     notes = []
     if fixed_rows:
         notes.append("kinematic rows fixed: " + ", ".join(
-            f"d{states[i]}/dt = " + " + ".join(f"{c:g} {states[j]}" for j, c in row.items())
+            f"d{states[i]}/dt = " + " + ".join(f"{c:.6g} {states[j]}" for j, c in row.items())
             for i, row in fixed_rows.items()))
-    settings = dict(smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
+    if accel is not None:
+        notes.append(accel["note"])
+    if iv_note:
+        notes.append(iv_note)
+    settings = dict(translational=translational, instruments=instruments if passes > 1 and Wn is not Zn else "none",
+                    smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
                     sample_interval_s=dt, trim=trim_note, max_condition=max_condition,
                     n_samples=int(n_samples), confidence=confidence, seed=seed)

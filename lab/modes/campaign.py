@@ -10,7 +10,7 @@ with the truth (:func:`lab.ident.pipeline.compare_with_truth`).
 
 Noise levels (:data:`NOISE_LEVELS`): ``none`` (the simulator's truth record), ``calm`` (light
 instrumentation noise in still air), ``light`` and ``moderate`` (the :mod:`lab.sensors`
-instrumentation preset of that name, plus JSBSim's MIL-F-8785C turbulence of severity 1 / 3). Every flight takes its own seed from a
+instrumentation preset of that name, plus JSBSim's MIL-F-8785C turbulence of that level). Every flight takes its own seed from a
 :class:`numpy.random.SeedSequence` of the plan's seed, so repeats are independent and
 reproducible.
 
@@ -42,10 +42,12 @@ from ..sensors import MeasurementModel
 __all__ = ["NOISE_LEVELS", "ModesPlan", "ModeTest", "ModesOutcome", "run_modes", "control_activity",
            "mode_truth_dict", "RECORD_RATE_HZ"]
 
-#: noise level -> (measurement preset, turbulence severity or None). ``calm`` is light
+#: noise level -> (measurement preset, turbulence level or None). ``calm`` is light
 #: instrumentation in still air, the condition mode tests are normally flown in (early morning,
-#: smooth air); ``light`` and ``moderate`` add MIL-F-8785C turbulence of that severity.
-NOISE_LEVELS = {"none": (None, None), "calm": ("light", None), "light": ("light", 1), "moderate": ("moderate", 3)}
+#: smooth air); ``light`` and ``moderate`` add MIL-F-8785C turbulence of that level
+#: (:data:`lab.flight.fly.TURBULENCE_LEVELS`).
+NOISE_LEVELS = {"none": (None, None), "calm": ("light", None), "light": ("light", "light"),
+                "moderate": ("moderate", "moderate")}
 
 #: Recording rate per mode [Hz]: fast modes 60 Hz, the slow ones 10 Hz (ten samples a second is
 #: over 20 per period of the fastest phugoid in the band and keeps the long records small).
@@ -294,7 +296,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
                                "spiral": "lateral [v, p, r, phi, psi]"},
                     "notes": list(lin.notes), "time_s": lin_s}
     declared_damper = bool(getattr(ac, "yaw_damper", False))
-    preset, severity = NOISE_LEVELS[plan.noise]
+    preset, turbulence = NOISE_LEVELS[plan.noise]
     seeds = np.random.SeedSequence(plan.seed).spawn(2 * len(plan.modes))
     tests = []
     for k, mode in enumerate(plan.modes):
@@ -311,7 +313,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
         if mode == "phugoid":
             mt.truth["lanchester"] = _lanchester(tr.state["V_tas_m_s"], lift_to_drag)
         try:
-            rec = _fly(ac, cond, man, RECORD_RATE_HZ[mode], preset, severity, seeds[2 * k])
+            rec = _fly(ac, cond, man, RECORD_RATE_HZ[mode], preset, turbulence, seeds[2 * k])
         except FlightLabError as e:
             mt.failure = f"the {mode} flight failed: {e}"
             tests.append(mt)
@@ -331,7 +333,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             sw = sweep(mode, cls)
             mt.sweep_manoeuvre = sw.to_dict()
             try:
-                srec = _fly(ac, cond, sw, SWEEP_RATE_HZ, preset, severity, seeds[2 * k + 1])
+                srec = _fly(ac, cond, sw, SWEEP_RATE_HZ, preset, turbulence, seeds[2 * k + 1])
                 mt.sweep_record = srec
                 mt.sweep_identification = identify_mode(srec, mode, methods=["frequency"])
             except FlightLabError as e:
@@ -368,11 +370,11 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     return out
 
 
-def _fly(ac, cond, man, rate_hz, preset, severity, seed_seq):
+def _fly(ac, cond, man, rate_hz, preset, turbulence, seed_seq):
     seed = int(seed_seq.generate_state(1)[0])
     tr = trim(ac, cond)
     rate = _divisor_rate(ac, rate_hz)
-    turb = Turbulence(severity=severity) if severity else None
+    turb = Turbulence.level(turbulence) if turbulence else None
     meas = MeasurementModel.preset(preset, seed=seed) if preset else None
     return fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate, turbulence=turb, measurement=meas, seed=seed,
                freeze_fuel=True)

@@ -966,13 +966,15 @@ def _noise_text(noise) -> str:
         return "—"
     try:
         from ..modes.campaign import NOISE_LEVELS
-        preset, severity = NOISE_LEVELS[noise]
+        from ..flight.fly import TURBULENCE_LEVELS
+        preset, turbulence = NOISE_LEVELS[noise]
     except (ImportError, KeyError, TypeError, ValueError):
         return str(noise)
-    if preset is None and severity is None:
+    if preset is None and turbulence is None:
         return f"{noise} (the simulator's exact record, no turbulence)"
     return (f"{noise} (instrumentation preset {preset!r}"
-            + (f", MIL-F-8785C turbulence severity {severity}" if severity else ", no turbulence") + ")")
+            + (f", MIL-F-8785C {turbulence} turbulence (probability-of-exceedance index "
+               f"{TURBULENCE_LEVELS[turbulence]})" if turbulence else ", no turbulence") + ")")
 
 
 def _condition_rows(outcome) -> list[str]:

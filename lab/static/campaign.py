@@ -231,7 +231,7 @@ def _test_point(job: _Job) -> dict:
     # independent streams per (plan seed, point): seed + index would share streams across plans
     seed = int(np.random.SeedSequence([plan.seed, job.index]).generate_state(1)[0])
     meas = MeasurementModel.preset(plan.noise, seed=seed) if plan.noise != "none" else None
-    turb = None if plan.turbulence == "none" else Turbulence(severity={"light": 1, "moderate": 3}[plan.turbulence])
+    turb = None if plan.turbulence == "none" else Turbulence.level(plan.turbulence)
     initial = None
     if plan.friction_band_N:
         # The trim solves the aerodynamic balance without friction; then the band (full width

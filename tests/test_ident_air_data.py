@@ -1,0 +1,191 @@
+"""Equation error in the air-data (accelerometer) form and with instrumental variables.
+
+Synthetic records of book models made physical (gravity and kinematic rows as the accelerometer
+form writes them, Cook 4.20 linearised about wings-level trim), flown with and without gusts:
+the aerodynamic forces act on the air-relative velocities, which are what vanes and airspeed
+measure; the accelerometers sense those forces. Both forms must be exact noise-free; in gusts the
+accelerometer form stays unbiased where the differentiated-velocity form does not; and with an
+unmeasured disturbance in the moment equation (a rotary gust) instrumental variables remove the
+least-squares bias.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.signal as ss
+
+from lab.errors import MissingChannelsError, RecordError
+from lab.ident.equation_error import equation_error
+from lab.linear.book import book_dir
+from lab.linear.modelfile import read_model_file
+from lab.linear.modes import analyse
+from lab.records import FlightRecord
+from lab.signals import Doublet, Multistep3211
+
+G = 9.80665
+U_E, W_E, TH_E = 92.9, 3.0, 0.05
+CH = {"u": "u_m_s", "w": "w_m_s", "q": "q_rad_s", "theta": "theta_rad", "v": "v_m_s", "p": "p_rad_s",
+      "r": "r_rad_s", "phi": "phi_rad", "psi": "psi_rad", "eta": "elevator_rad", "xi": "aileron_rad",
+      "zeta": "rudder_rad"}
+ACC = {"u": "ax_m_s2", "w": "az_m_s2", "v": "ay_m_s2"}
+
+
+def _physical(name):
+    """A book model with the gravity and kinematic terms of the accelerometer form at (U_E, W_E, TH_E)."""
+    m = read_model_file(book_dir() / name)[0].to_si()
+    A = m.A.copy()
+    st = list(m.states)
+    i = {s: k for k, s in enumerate(st)}
+    C = np.zeros_like(A)
+    if "u" in i:
+        C[i["u"], i["q"]], C[i["u"], i["theta"]] = -W_E, -G * math.cos(TH_E)
+        C[i["w"], i["q"]], C[i["w"], i["theta"]] = U_E, -G * math.sin(TH_E)
+        A[i["u"], i["theta"]], A[i["w"], i["theta"]] = C[i["u"], i["theta"]], C[i["w"], i["theta"]]
+    else:
+        C[i["v"], i["p"]], C[i["v"], i["r"]], C[i["v"], i["phi"]] = W_E, -U_E, G * math.cos(TH_E)
+        A[i["v"], i["phi"]] = C[i["v"], i["phi"]]
+        A[i["v"], i["psi"]] = 0.0          # the book's g sin(theta_e) psi term is not body-axis gravity
+        A[i["phi"]] = 0.0
+        A[i["phi"], i["p"]], A[i["phi"], i["r"]] = 1.0, math.tan(TH_E)
+        A[i["psi"]] = 0.0
+        A[i["psi"], i["r"]] = 1.0 / math.cos(TH_E)
+    return st, list(m.inputs), A, m.B.copy(), C
+
+
+def _fly(model, signals, *, gust=None, moment_noise=None, duration_s=30.0, dt_s=0.02, seed=0):
+    """Simulate ẋ = A x + B u − A_air g(t) + d(t): the aerodynamic part A_air = A − C acts on the
+    air-relative velocities x − g; records air-relative u, w / v, inertial rates and attitudes,
+    and the accelerometers f = A_air (x − g) + B u (the specific force of the translational rows)."""
+    st, inp, A, B, C = model
+    n = len(st)
+    t = np.arange(int(round(duration_s / dt_s)) + 1) * dt_s
+    U = np.column_stack([s(t) for s in signals])
+    rng = np.random.default_rng(seed)
+    gvec = np.zeros((t.size, n))
+    trans = [k for k, s in enumerate(st) if s in ACC]
+    if gust is not None:
+        b, a = ss.butter(1, 0.3, fs=1 / dt_s)          # gusts below ~0.3 Hz, sd `gust` m/s
+        for k in trans:
+            x = ss.lfilter(b, a, rng.standard_normal(t.size))
+            gvec[:, k] = gust * x / np.std(x)
+    d = np.zeros((t.size, n))
+    if moment_noise is not None:
+        for s, sd in moment_noise.items():
+            b, a = ss.butter(1, 1.0, fs=1 / dt_s)
+            x = ss.lfilter(b, a, rng.standard_normal(t.size))
+            d[:, st.index(s)] = sd * x / np.std(x)
+    A_air = A - C
+    Ad = np.hstack([B, -A_air, np.eye(n)])
+    drive = np.hstack([U, gvec, d])
+    _, _, x = ss.lsim((A, Ad, np.eye(n), np.zeros((n, drive.shape[1]))), drive, t, interp=False)
+    f = (A_air @ (x - gvec).T).T + (B @ U.T).T
+    ch = {}
+    for k, s in enumerate(st):
+        air = x[:, k] - gvec[:, k]
+        ch[CH[s]] = air + {"u": U_E, "w": W_E, "theta": TH_E}.get(s, 0.0)
+    for k in trans:
+        ch[ACC[st[k]]] = f[:, k] + (-G if st[k] == "w" else 0.0)
+    for k, s in enumerate(inp):
+        ch[CH[s]] = U[:, k]
+    ch.setdefault("u_m_s", np.full(t.size, U_E))
+    ch.setdefault("w_m_s", np.full(t.size, W_E))
+    ch.setdefault("theta_rad", np.full(t.size, TH_E))
+    return FlightRecord.from_arrays(t, meta={"aircraft": "synthetic"}, **ch), A
+
+
+LON = [Multistep3211(np.deg2rad(1.0), 2.0, 0.6)]
+LAT = [Doublet(np.deg2rad(2.0), 2.0, 1.0), Doublet(np.deg2rad(2.0), 8.0, 1.0)]
+
+
+@pytest.fixture(scope="module")
+def f104():
+    return _physical("f104_sea_level_longitudinal.toml")
+
+
+@pytest.fixture(scope="module")
+def f4c():
+    return _physical("f4c_m06_35kft_lateral.toml")
+
+
+def _modes(A, states, inputs):
+    from lab.linear.model import from_matrices
+    return {m.name: m for m in analyse(from_matrices(A, np.zeros((len(states), len(inputs))), states=states,
+                                                     inputs=inputs, axes="longitudinal" if "u" in states
+                                                     else "lateral")).modes}
+
+
+def test_noise_free_accelerometer_form_is_exact(f104, f4c):
+    for model, sig, axes in ((f104, LON, "longitudinal"), (f4c, LAT, "lateral")):
+        st, inp, A, B, _ = model
+        rec, _ = _fly(model, sig)
+        r = equation_error(rec, axes=axes, states=st, inputs=inp, translational="accelerometer")
+        # the consistent filter makes it exact up to the regressor quadrature (measured 0.05 % of the
+        # row scale, as for the derivative form); allow 0.3 %
+        T = np.hstack([A, B])
+        err = np.max(np.abs(np.hstack([r.A, r.B]) - T) / np.max(np.abs(T), axis=1, keepdims=True))
+        assert err < 3e-3, axes
+        # gravity and attitude columns are not estimated, the kinematic rows are exact
+        for s in ("theta", "phi", "psi"):
+            if s in st:
+                assert not r.estimated_A[:, st.index(s)].any()
+        assert r.settings["translational"] == "accelerometer"
+        assert any("accelerometers" in note for note in r.notes)
+
+
+def test_gusts_bias_the_derivative_form_not_the_accelerometer_form(f104):
+    st, inp, A, B, _ = f104
+    truth = _modes(A, st, inp)["short_period"]
+    for seed in range(3):
+        rec, _ = _fly(f104, LON, gust=1.0, seed=seed)
+        der = equation_error(rec, states=st, inputs=inp, seed=seed).mode("short_period")
+        acc = equation_error(rec, states=st, inputs=inp, translational="accelerometer",
+                             seed=seed).mode("short_period")
+        # measured over six seeds: the derivative form reads the damping 0.085-0.155 low (the gust
+        # is an unmeasured input of its u and w rows); the accelerometer form regresses the forces
+        # on the measured air-relative velocities, within 0.6 % and 0.004 (quadrature only)
+        assert der.zeta - truth.zeta < -0.05
+        assert abs(acc.wn_rad_s / truth.wn_rad_s - 1) < 0.01
+        assert abs(acc.zeta - truth.zeta) < 0.01
+
+
+def test_instrumental_variables_remove_the_process_noise_bias(f104):
+    st, inp, A, B, _ = f104
+    truth = _modes(A, st, inp)["short_period"]
+    steps = [Multistep3211(np.deg2rad(1.0), t0, 0.6) for t0 in (2.0, 20.0, 40.0)]
+    signal = [lambda t: sum(s(t) for s in steps)]
+    ls, iv, cov_iv = [], [], 0
+    for seed in range(8):
+        # an unmeasured pitching-moment disturbance (0.02 rad/s2 below 1 Hz, a rotary gust's part)
+        rec, _ = _fly(f104, signal, moment_noise={"q": 0.02}, seed=seed, duration_s=60.0)
+        r_ls = equation_error(rec, states=st, inputs=inp, translational="accelerometer", seed=seed)
+        r_iv = equation_error(rec, states=st, inputs=inp, translational="accelerometer", instruments="simulated",
+                              seed=seed)
+        assert r_iv.settings["instruments"] == "simulated" and r_ls.settings["instruments"] == "none"
+        ls.append(r_ls.mode("short_period").zeta - truth.zeta)
+        m = r_iv.mode("short_period")
+        iv.append(m.zeta - truth.zeta)
+        cov_iv += m.zeta_ci[0] <= truth.zeta <= m.zeta_ci[1]
+    # measured: least squares reads the damping low in every seed (mean -0.034; its intervals hold
+    # the truth 4 of 8 times); instrumental variables, whose instruments (the model's response to
+    # the input alone) do not see the disturbance: mean -0.005, intervals 8 of 8
+    assert max(ls) < 0 and np.mean(ls) < -0.02
+    assert abs(np.mean(iv)) < 0.3 * abs(np.mean(ls))
+    assert cov_iv >= 7
+
+
+def test_accelerometer_form_errors(f104):
+    st, inp, *_ = f104
+    rec, _ = _fly(f104, LON)
+    with pytest.raises(RecordError, match="u, w, v"):
+        equation_error(rec, states=["u", "alpha", "q", "theta"], inputs=inp, translational="accelerometer",
+                       channels={"alpha": "w_m_s"})
+    with pytest.raises(MissingChannelsError):
+        frame = rec.to_frame()
+        no_az = FlightRecord.from_arrays(rec.t_s, **{c: frame[c].to_numpy() for c in rec.channels if c != "az_m_s2"})
+        equation_error(no_az, states=st, inputs=inp, translational="accelerometer")
+    with pytest.raises(RecordError, match="translational"):
+        equation_error(rec, translational="gps")
+    with pytest.raises(RecordError, match="instruments"):
+        equation_error(rec, instruments="lagged")
