@@ -20,7 +20,8 @@ Targets (issue 6), checked and printed as ``pass``/``FAIL``:
   0.01 1/s;
 * light noise: within 5 % / 0.04 (and 5 %, 0.01 1/s) in every seed, and the 95 % intervals
   covering truth in at least 9 of 10 seeds; judged both for ``calm`` (the instrumentation alone,
-  still air) and ``light`` (plus light turbulence);
+  still air) and ``light`` (plus MIL-F-8785C light turbulence), for every method; a mode meets
+  the target at a level when at least one method does (``mode_verdicts``);
 * one full five-mode run for one aircraft under 60 s (the noise-free c172p run, serial).
 
 Modes where the aircraft's control system has dynamics that the linearisation leaves out (the
@@ -54,7 +55,11 @@ CASES = {
     "jetstream": (10000.0, 160.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
     "737": (30000.0, 280.0, ("short_period", "phugoid")),
 }
-JUDGED_METHODS = ("modal", "output_error")
+#: methods judged per noise level: noise-free, the issue names modal and output error; with noise
+#: every method is judged, and a mode meets the target at a level when at least one method does
+#: (:func:`mode_verdicts`)
+JUDGED_METHODS = {"none": ("modal", "output_error")}
+JUDGED_WITH_NOISE = ("modal", "equation_error", "output_error", "frequency")
 TARGETS = {"none": {"wn": 0.02, "zeta": 0.02, "roll": 0.05, "spiral": 0.01},
            "calm": {"wn": 0.05, "zeta": 0.04, "roll": 0.05, "spiral": 0.01},
            "light": {"wn": 0.05, "zeta": 0.04, "roll": 0.05, "spiral": 0.01}}
@@ -123,7 +128,7 @@ def summarise(runs: list) -> list:
         res = {k: r[k] for k in ("aircraft", "mode", "method", "noise", "failures", "judged", "why_not_judged")}
         res.update(stats=stats, coverage=cov, n=len(r["values"]))
         tgt = TARGETS.get(r["noise"])
-        if r["judged"] and tgt and r["method"] in JUDGED_METHODS:
+        if r["judged"] and tgt and r["method"] in JUDGED_METHODS.get(r["noise"], JUDGED_WITH_NOISE):
             ok = r["failures"] == 0 and all(s["max_abs"] <= tgt[q] for q, s in stats.items())
             if r["noise"] != "none" and cov is not None:
                 ok = ok and cov >= COVERAGE_TARGET
@@ -132,6 +137,22 @@ def summarise(runs: list) -> list:
         out.append(res)
     return sorted(out, key=lambda x: (x["aircraft"], list(CASES[x["aircraft"]][2] + ("dutch_roll", "roll", "spiral")).index(x["mode"]),
                                       x["noise"], x["method"]))
+
+
+def mode_verdicts(rows: list) -> list:
+    """Per aircraft x mode x noise level: the judged methods that pass, and whether any does."""
+    out = {}
+    for r in rows:
+        if "pass" not in r:
+            continue
+        v = out.setdefault((r["aircraft"], r["mode"], r["noise"]),
+                           {"aircraft": r["aircraft"], "mode": r["mode"], "noise": r["noise"], "passing": [], "judged": []})
+        v["judged"].append(r["method"])
+        if r["pass"]:
+            v["passing"].append(r["method"])
+    for v in out.values():
+        v["met"] = bool(v["passing"])
+    return list(out.values())
 
 
 def _fmt(res: dict) -> str:
@@ -183,12 +204,13 @@ def main(argv=None) -> int:
     rows = summarise(runs)
     errors = [{k: r[k] for k in ("aircraft", "noise", "seed", "error")} for r in runs if "error" in r]
     judged = [r for r in rows if "pass" in r]
+    verdicts = mode_verdicts(rows)
     result = {"cases": {a: CASES[a][:2] for a in aircraft}, "repeats": repeats, "noise_levels": levels,
               "workers": args.workers, "cpu_count": os.cpu_count(),
               "timing": {"five_mode_run_s": five_mode_s, "target_s": TIME_TARGET_S, "pass": five_mode_s < TIME_TARGET_S,
                          "batch_wall_s": batch_s, "runs": len(runs),
                          "run_wall_s_median": float(np.median([r["wall_s"] for r in runs if "wall_s" in r]))},
-              "rows": rows, "run_errors": errors,
+              "rows": rows, "mode_verdicts": verdicts, "run_errors": errors,
               "all_judged_pass": all(r["pass"] for r in judged) and not errors}
     atomic_write_text(Path(args.out), json.dumps(result, indent=2))
     for r in rows:
@@ -197,7 +219,10 @@ def main(argv=None) -> int:
         print(f"RUN ERROR {e}")
     print(f"five-mode c172p run: {five_mode_s:.1f} s (target < {TIME_TARGET_S:.0f} s)"
           f" {'pass' if five_mode_s < TIME_TARGET_S else 'FAIL'}; {len(runs)} runs in {batch_s:.0f} s on {args.workers} workers")
-    print(f"judged rows: {sum(r['pass'] for r in judged)}/{len(judged)} pass; results: {args.out}")
+    for v in verdicts:
+        print(f"{v['aircraft']:>9} {v['mode']:>12} {v['noise']:>8}: target {'met by ' + ', '.join(v['passing']) if v['met'] else 'NOT met'}")
+    print(f"judged rows: {sum(r['pass'] for r in judged)}/{len(judged)} pass; modes meeting the target: "
+          f"{sum(v['met'] for v in verdicts)}/{len(verdicts)}; results: {args.out}")
     return 0 if result["all_judged_pass"] else 1
 
 

@@ -40,6 +40,26 @@ Regressors
     from each sample to the next, ``input_hold="zoh"``, or linear, ``"linear"``: a step between two
     samples is otherwise a quadrature error of about ``jump · dt · max k``). ``"smooth"`` uses the Savitzky–Golay
     smoother of the same window on the regressors; ``"none"`` the measured values.
+Translational equations: the air-data form
+    ``translational="derivative"`` (default) regresses the differentiated velocities ``u̇, ẇ, v̇``.
+    In turbulence those hold the gust: the vanes and airspeed measure the velocities relative to the
+    air, the aircraft moves relative to the ground, and the difference is an unmeasured input that
+    biases every row it enters. ``translational="accelerometer"`` uses instead what the
+    accelerometers sense, the specific force ``f`` (aerodynamic and thrust force over mass), which
+    depends on the *air-relative* velocities the vanes measure: ``Δf`` is regressed on the
+    air-relative velocities, the body rates and the controls (no attitudes: gravity is known), and
+    the gravity and kinematic terms of the linearised body-axis equations (Cook 4.20 about
+    wings-level trim) are added as known (:func:`_accelerometer_form`). The rows ``θ̇, φ̇, ψ̇`` are
+    then the exact linearised kinematics (``φ̇ = p + tan θ_e r``, ``ψ̇ = r / cos θ_e``). Gusts
+    no longer bias the force rows; what remains is the rotary gust (JSBSim's MIL-F-8785C
+    ``p_g, q_g, r_g``), which enters the aerodynamic damping and no sensor at the cg measures.
+Instrumental variables
+    ``instruments="simulated"``: after the least-squares fit, the regressors are replaced as
+    *instruments* by those of the identified model simulated from the measured inputs alone
+    (``iv_iterations`` passes), ``θ = (WᵀZ)⁻¹ Wᵀ y`` (Söderström & Stoica 1983). The inputs do
+    not see the turbulence, so the estimate is consistent under process noise such as the rotary
+    gusts, at the price of using only the input-driven part of the response (a larger variance).
+    The covariance is the same coloured-residual sandwich with ``W`` in place of ``Z``.
 Kinematic rows
     ``kinematics="fixed"`` (default): the rows ``θ̇ = q``, ``φ̇ = p``, ``ψ̇ = r`` are not estimated
     but set as in the lab's linear models (Cook 4.65; the small ``r tan θ_e`` and ``sec θ_e`` terms of
@@ -882,6 +902,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     # uncorrelated with turbulence and other process noise, and so is the estimate it gives
     Wn = Zn
     iv_note = None
+    A = B = None   # set by the first (least-squares) pass, which the instrumental passes start from
     passes = 1 + (int(iv_iterations) if instruments == "simulated" else 0)
     for it in range(passes):
         if it > 0:

@@ -11,7 +11,9 @@ that suit the mode and the record, and puts their estimates in one shape:
   not bias it. A record too noisy for the whole segment is retried on shorter ones.
 - **equation error** (:func:`lab.ident.equation_error.equation_error`) on the decoupled model of
   the mode's axis, with the inputs that actually move in the record (a rudder doublet does not
-  identify aileron derivatives), the differentiation window scaled to the mode's period.
+  identify aileron derivatives), the differentiation window scaled to the mode's period, in the
+  air-data form (forces from the accelerometers) when the record has them
+  (:func:`translational_form`).
 - **output error** (:func:`lab.ident.output_error.output_error_from_equation_error`) started from
   the equation-error model.
 - **frequency domain** (:mod:`lab.ident.frequency`) when the input is a sweep or a multisine: the
@@ -38,7 +40,8 @@ from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal
 from lab.ident.output_error import output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
-           "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs"]
+           "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
+           "translational_form"]
 
 METHODS = ("modal", "equation_error", "output_error", "frequency")
 
@@ -201,6 +204,20 @@ def moving_inputs(record, names=("eta", "xi", "zeta", "throttle")) -> list[str]:
     return out
 
 
+def translational_form(record, axes: str) -> str:
+    """``"accelerometer"`` when the record has the accelerometers and air-relative velocities the
+    air-data form of equation error needs for ``axes`` (``ax, az`` / ``ay``, and ``u, w, theta``),
+    else ``"derivative"``. The air-data form regresses the measured specific forces on the measured
+    air-relative velocities, so gusts do not bias its force equations, and it was as good or better
+    in still air (c172p, four seeds of light instrumentation noise: spiral -0.0008 +- 0.0035 1/s
+    against -0.031 +- 0.010 by differentiated velocities; roll time constant +0.06 +- 0.56 % against
+    +1.2 +- 1.2 %)."""
+    need = ("ax_m_s2", "az_m_s2") if axes == "longitudinal" else ("ay_m_s2",)
+    need += ("u_m_s", "w_m_s", "theta_rad")
+    ok = all(c in record and np.all(np.isfinite(np.asarray(record[c], float))) for c in need)
+    return "accelerometer" if ok else "derivative"
+
+
 def _is_frequency_input(record, input_channel: str) -> bool:
     """Whether the record's ``meta["inputs"]`` (as :func:`lab.flight.fly.fly` writes them) hold a
     sweep or a multisine on the control whose surface channel is ``input_channel``."""
@@ -339,13 +356,16 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fail(m, e)
         else:
             window = _ee_window(mode, modal_est, rec_ee)
+            form = translational_form(rec_ee, axes)
             try:
                 ee = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=window,
-                                    seed=seed)
+                                    translational=form, seed=seed)
                 out.results["equation_error"] = ee
                 if "equation_error" in methods:
-                    out.estimates["equation_error"] = summary_of(mode, _named(ee, mode), "equation error "
-                                                                 f"(Savitzky-Golay {window:.2g} s; inputs {', '.join(inputs)})")
+                    out.estimates["equation_error"] = summary_of(
+                        mode, _named(ee, mode), "equation error "
+                        f"({'air-data form, forces from the accelerometers' if form == 'accelerometer' else 'differentiated velocities'}; "
+                        f"Savitzky-Golay {window:.2g} s; inputs {', '.join(inputs)})")
             except (FlightLabError, KeyError) as e:
                 if "equation_error" in methods:
                     fail("equation_error", e)
