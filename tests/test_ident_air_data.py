@@ -189,3 +189,45 @@ def test_accelerometer_form_errors(f104):
         equation_error(rec, translational="gps")
     with pytest.raises(RecordError, match="instruments"):
         equation_error(rec, instruments="lagged")
+
+
+def test_jsbsim_dutch_roll_in_light_turbulence(c172p_trimmed):
+    """A c172p rudder doublet in MIL-F-8785C light turbulence (sigma 2.2 m/s at 4000 ft) with the
+    light instrumentation: the air-data form against the differentiated velocities.
+
+    Over seeds 0-3: accelerometer form ω_n +2.1 ± 0.7 % (max 3.2 %), ζ −0.018 ± 0.008 (max 0.031);
+    differentiated velocities ζ −0.149 ± 0.022 (the side gust, unmeasured in v̇, reads as damping).
+    Bands: the issue's 5 % / 0.04 for the air-data form; the derivative form must be off by more
+    than twice that in ζ (it is by four times).
+    """
+    from lab.flight.excite import manoeuvre
+    from lab.flight.fly import Turbulence, fly
+    from lab.flight.linearise import linearise
+    from lab.ident.pipeline import translational_form
+    from lab.sensors import MeasurementModel
+
+    ac, tr = c172p_trimmed
+    truth = linearise(ac.fdm).mode_truth()["dutch_roll"]
+    man = manoeuvre("dutch_roll", "light")
+    rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=60, turbulence=Turbulence.level("light"),
+              measurement=MeasurementModel.preset("light", seed=0), seed=0)
+    assert translational_form(rec, "lateral") == "accelerometer"
+    kw = dict(axes="lateral", states=["v", "p", "r", "phi"], inputs=["zeta"], window_s=0.5, n_samples=200)
+    acc = equation_error(rec, translational="accelerometer", **kw).mode("dutch_roll")
+    der = equation_error(rec, translational="derivative", **kw).mode("dutch_roll")
+    assert acc.wn_rad_s == pytest.approx(truth.wn_rad_s, rel=0.05)
+    assert acc.zeta == pytest.approx(truth.zeta, abs=0.04)
+    assert der.zeta - truth.zeta < -0.08
+
+
+def test_turbulence_levels_are_the_spec_s():
+    from lab.errors import FlightConditionError
+    from lab.flight.fly import TURBULENCE_LEVELS, Turbulence
+
+    # JSBSim FGWinds: "3 = light, 4 = moderate, 6 = severe"; MIL-F-8785C 15 / 30 / 45 kt at 20 ft
+    assert TURBULENCE_LEVELS == {"light": 3, "moderate": 4, "severe": 6}
+    t = Turbulence.level("moderate")
+    assert t.severity == 4 and t.wind_at_20ft_m_s == pytest.approx(30 * 0.514444, rel=1e-4)
+    assert Turbulence().severity == 3
+    with pytest.raises(FlightConditionError, match="levels: light, moderate, severe"):
+        Turbulence.level("choppy")
