@@ -464,7 +464,8 @@ def cmd_identify(args) -> int:
     results = []
     for mode in modes:
         try:
-            mi = identify_mode(record, mode, methods=methods, start_s=args.start_s, end_s=args.end_s)
+            mi = identify_mode(record, mode, methods=methods, start_s=args.start_s, end_s=args.end_s,
+                               turbulent=args.turbulent)
             results.append(mi.to_dict())
         except FlightLabError as e:
             if len(modes) == 1:
@@ -592,6 +593,9 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("--column-map", help="column map TOML: which foreign column is which channel, in what unit")
     idn.add_argument("--start-s", type=float, help="start of the free response to use [s]")
     idn.add_argument("--end-s", type=float, help="end of the segment [s]")
+    idn.add_argument("--turbulent", action=argparse.BooleanOptionalAction, default=None,
+                     help="the record was flown in turbulence: report the air-data equation error first "
+                          "(default: what the record's sidecar says)")
     idn.add_argument("--out", help="also write identify.json here")
     idn.add_argument("--json", action="store_true", help="print one JSON object")
     idn.set_defaults(func=cmd_identify)

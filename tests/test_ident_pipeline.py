@@ -115,3 +115,20 @@ def test_compare_with_truth_signs():
     sp = compare_with_truth("spiral", {"eigenvalue_1_s": 0.01, "eigenvalue_ci95": [0.0, 0.02]}, {"eigenvalue_1_s": -0.02})
     assert sp["eigenvalue_error_1_s"] == pytest.approx(0.03) and sp["eigenvalue_covered"] is False
     assert np.isfinite(sp["eigenvalue_error_1_s"])
+
+
+def test_turbulent_records_report_the_air_data_equation_error(dutch_roll_flight):
+    from lab.ident.pipeline import primary_method, record_turbulent
+
+    man, rec = dutch_roll_flight
+    assert not record_turbulent(rec)                  # flown in still air: meta["turbulence"] is None
+    calm = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error", "output_error"])
+    assert not calm.turbulent and calm.primary is calm.estimates["output_error"]
+    gusty = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error", "output_error"], turbulent=True)
+    assert gusty.turbulent and gusty.primary is gusty.estimates["equation_error"]
+    assert "air-data" in gusty.primary["method"] and any("turbulence" in n for n in gusty.notes)
+    est = {m: {"eigenvalue_1_s": -0.01} for m in ("modal", "equation_error", "output_error")}
+    assert primary_method(est, mode="spiral", turbulent=True) == "modal"
+    assert primary_method(est, mode="spiral") == "output_error"
+    assert record_turbulent(FlightRecord.from_arrays(rec.t_s[:3], meta={"turbulence": {"severity": 3}},
+                                                     q_rad_s=np.zeros(3)))

@@ -33,23 +33,37 @@ So, exactly as JSBSim computes them, the body-axis coefficients about the cg are
     C_l = C_l,RP,                           C_n = C_n,RP + (h − h_0)(c̄/b) C_Y,body
 
 — the last two terms are what put the cg into the derivatives: ``M_w`` carries the static margin
-and ``N_v`` loses ``(h − h_0)(c̄/b)|C_Yβ|`` (about 9 % of C_nβ at the nominal cg).
+and ``N_v`` loses ``(h − h_0)(c̄/b)|C_Yβ − C_D|`` (about 10 % of C_nβ at the nominal cg).
 
 Derivatives (Hopkin/Cook dimensionless, body axes unless ``axes="wind"``)
 ------------------------------------------------------------------------
 Dimensional derivatives are formed first (``X̊_u = ∂X/∂u`` …, with ``∂V/∂u = cos α_e``,
 ``∂α/∂u = −sin α_e/V``, ``∂V/∂w = sin α_e``, ``∂α/∂w = cos α_e/V``, ``∂α̇/∂ẇ = cos α_e/V``) and
-normalised as Cook does (Example 4.3/4.4): forces and moments by ``½ρVS`` and ``½ρVSc̄`` (``½ρVSb``
-lateral) for velocities, by one more ``c̄`` (``b``) for rates, ``½ρSc̄`` (``½ρSc̄²``) for ẇ, and
-``½ρV²S`` (``·c̄``, ``·b``) for controls. In wind axes (α_e = 0) this gives the textbook forms,
-e.g. ``X_u = −2C_D + …``, ``Z_w = −(C_Lα + C_D)``, ``M_w = C_mα`` (Cook ch. 13).
+normalised as Cook does (Example 4.3/4.4, the builders' eq 4.65/4.70): forces by ``½ρVS`` and
+moments by ``½ρVSc̄`` (``½ρVSb`` lateral) for velocities, one more ``c̄`` (``b``) for rates,
+``½ρSc̄`` (``½ρSc̄²``) for ẇ, ``½ρV²S`` (``·c̄``, ``·b``) for controls. So, with
+``C_A = C_L sin α − C_D cos α`` and the thrust T(u) apart::
 
-**Factors of 2.** JSBSim and ``design.toml`` give rate coefficients per ``q c̄/(2V)`` and
-per ``p b/(2V)``, ``r b/(2V)``; Cook's Hopkin derivatives are per ``q c̄/V`` and ``p b/V``,
-``r b/V``. Hence ``M_q = ½ [C_mq,wb + 2 C_m,αT (l_T/c̄)]``-type terms: ``L_p = ½ C_lp``,
-``N_r = ½ C_nr``, ``Y_p = ½ C_Yp`` etc., and the tail's ``q l_T/V`` enters ``M_q`` with
-``∂α_T/∂(q c̄/V) = l_T/c̄`` (no ½: it is written per q l_T/V). The α̇ (downwash-lag) term is
-``(S_T/S) k_s a_1 (dε/dα) (l_T/c̄)`` per ``α̇ c̄/V`` — Cook's ``Z_ẇ``, ``M_ẇ``.
+    X_u = 2 C_A cos α_e + V ∂C_A/∂V cos α_e − ∂C_A/∂α sin α_e + (∂X/∂T) (dT/du)/(½ρVS)
+    X_w = 2 C_A sin α_e + V ∂C_A/∂V sin α_e + ∂C_A/∂α cos α_e        (likewise Z with −C_N, M)
+
+(``∂/∂V`` only through ``k_s``). In wind axes (α_e = 0) these are the textbook forms
+``X_u = −2C_D + …``, ``Z_w = −(C_Lα + C_D)``, ``M_w = C_mα`` (Cook ch. 13), and
+``h_n − h = M_w/(Z_w + C_D) = −C_mα/C_Lα`` (Cook eq 3.14-3.18).
+
+**Factors of 2.** JSBSim and ``design.toml`` give rate coefficients per ``q c̄/(2V)``,
+``p b/(2V)``, ``r b/(2V)``; Cook's Hopkin derivatives are per ``q c̄/V``, ``p b/V``, ``r b/V``
+(and ẇ per ``ẇ c̄/V²``). Hence::
+
+    M_q = ½ C_mq,wb − k_s V_T a_1 (l_T/c̄) + (h − h_0)(S_T/S) k_s a_1 (l_T/c̄) cos α_e
+    Z_q = −(S_T/S) k_s a_1 (l_T/c̄) cos α_e,         X_q = (S_T/S) k_s a_1 (l_T/c̄) sin α_e
+    M_ẇ = [−V_T + (h − h_0)(S_T/S) cos α_e] k_s a_1 (dε/dα)(l_T/c̄) cos α_e
+    Y_p = ½ C_Yp,   Y_r = ½ C_Yr,   L_p = ½ C_lp,   L_r = ½ (C_lr + C_lr,CL C_Lwb)
+    N_p = ½ [C_np,CL C_Lwb + (h − h_0)(c̄/b) C_Yp],  N_r = ½ [C_nr + (h − h_0)(c̄/b) C_Yr] + propellers
+    Y_v = C_Yβ − C_D,  L_v = C_lβ,  N_v = C_nβ + (h − h_0)(c̄/b)(C_Yβ − C_D)
+
+— the tail's pitch damping carries no ½ because the XML writes it as ``q l_T/V`` in α_T (its
+``2 (l_T/c̄) · q c̄/(2V)``); the wing-body share ``C_mq,wb`` is per ``q c̄/(2V)`` and is halved.
 
 Signs are Cook's: η positive trailing edge down (= JSBSim's ``fcs/elevator-pos-rad``), ξ
 positive right aileron down (= −``fcs/aileron-pos-rad``, so ``L_ξ = −C_lδa``), ζ positive
@@ -92,20 +106,21 @@ from bisect import bisect_right
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
 from lab.errors import FlightConditionError, FlightLabError, finite_number
-from lab.linear.model import (LinearModel, from_matrices, lateral_from_dimensionless,
+from lab.linear.model import (from_matrices, lateral_from_dimensionless,
                               longitudinal_from_dimensionless)
 from lab.units import G0_M_S2
 
 __all__ = [
+    "THRUST_MODELS",
     "DesignModelError",
     "design_linear_models",
     "design_linear_models_at_trim",
-    "THRUST_MODELS",
 ]
 
 #: How the thrust varies with the perturbations (see the module docstring).
@@ -206,7 +221,7 @@ class _Propeller:
 def _propeller_cached(key: tuple) -> _Propeller:
     from lab.aircraft_design import jetstream as js
     d = js.Design({k: {"value": v, "unit": "", "source": ""} for k, v in key})
-    Js = tuple(round(0.1 * i, 1) for i in range(0, 41))
+    Js = tuple(round(0.1 * i, 1) for i in range(41))
     pmin, pmax = d["propulsion.prop_pitch_min_deg"], d["propulsion.prop_pitch_max_deg"]
     nb = int(round((pmax - pmin) / 5.0))
     exact = [pmin + (pmax - pmin) * k / nb for k in range(nb + 1)]
@@ -318,7 +333,7 @@ def _solve_trim(p, *, V, rho, mass, g, h, theta, gamma, tab, power_effects, flap
         return [(X - W * math.sin(th)) / W, (Z + W * math.cos(th)) / W, M / (W * p["c"])]
 
     x0 = [a_guess, 0.0, qS * p["cd0"] + W * math.sin(gamma if theta is None else theta)]
-    x, info, ok, msg = fsolve(resid, x0, full_output=True, xtol=1e-13)
+    x, _, ok, msg = fsolve(resid, x0, full_output=True, xtol=1e-13)
     if ok != 1 or max(abs(r) for r in resid(x)) > 1e-9:
         raise FlightConditionError(f"the design model does not trim at V = {V:.2f} m/s, "
                                    f"rho = {rho:.4f} kg/m3, m = {mass:.0f} kg, h = {h:.3f}: {msg}")
@@ -558,7 +573,9 @@ def design_linear_models(design=None, *, V_tas_m_s: float, rho_kg_m3: float, mas
     throttle = rpm = blade = None
     if thrust_model == "propeller":
         from scipy.optimize import brentq
-        f_thr = lambda th: prop.thrust(u_e, rho, th)[0] - T_each  # noqa: E731
+        def f_thr(th):
+            return prop.thrust(u_e, rho, th)[0] - T_each
+
         if f_thr(1.0) < 0:
             raise FlightConditionError(f"the trim needs {T:.0f} N of thrust; the design's "
                                        f"propellers give {2 * prop.thrust(u_e, rho, 1.0)[0]:.0f} N "
@@ -772,6 +789,8 @@ def design_linear_models(design=None, *, V_tas_m_s: float, rho_kg_m3: float, mas
     notes.append(f"height: ISA density gradient (1/rho) drho/dh = {grad:.4g} 1/m at {alt:.0f} m")
     notes.append("propeller gyroscopic and torque moments cancel (handed propellers); Mach "
                  "effects: none in the XML; stall round-off: zero in the linear lift range")
+    notes.append("lateral kinematics as Cook eq 4.70 (phi-dot = p, psi-dot = r, g sin theta_e psi in "
+                 "Y); JSBSim's Euler-angle rates carry tan/sec theta_e terms instead, with the same modes")
 
     dim = dict(D)
     dim.update(L)
@@ -890,8 +909,9 @@ def design_linear_models_at_trim(ac, trim_result, *, thrust_model: str = "propel
         flap_deg=flap, gear_down=gear, power_effects=pe, g_m_s2=g_app,
         thrust_model=thrust_model, axes=axes, altitude_m=s.get("h_m"), tail_delay_s=tail_delay_s,
         name=f"{ac.name} design model at {trim_result.condition.describe()}")
-    out["notes"] = notes + [f"flight condition from the JSBSim trim ({trim_result.condition.describe()}); "
-                            f"apparent gravity {g_app:.5g} m/s2, inertias from the simulator"] + out["notes"]
+    notes.append(f"flight condition from the JSBSim trim ({trim_result.condition.describe()}); "
+                 f"apparent gravity {g_app:.5g} m/s2, inertias from the simulator")
+    out["notes"] = notes + out["notes"]
     if out["trim"]["throttle"] is not None and ctl.get("throttle") is not None:
         out["notes"].append(f"throttle for the trim thrust from the design's propeller tables "
                             f"{out['trim']['throttle']:.5f}; JSBSim's {ctl['throttle']:.5f}")

@@ -41,7 +41,7 @@ from lab.ident.output_error import output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
-           "translational_form"]
+           "translational_form", "record_turbulent", "PREFERENCE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "output_error", "frequency")
 
@@ -88,6 +88,14 @@ SEGMENT_MIN_PERIODS = 2.0
 #: Order in which a mode's single "identified" estimate is chosen among the methods that worked.
 PREFERENCE = ("output_error", "modal", "frequency", "equation_error")
 
+#: The same in turbulence. Output error and the modal method assume that only the controls drive
+#: the aircraft; gusts break that, and the air-data equation error, whose force equations use the
+#: measured air-relative velocities, was the best of the methods in light turbulence for every mode
+#: but the spiral (bench_modes, c172p and Jetstream, 10 seeds: short period -4 +- 3 % against
+#: output error -30 +- 42 %); the spiral's free response is best read by the modal method there.
+TURBULENT_PREFERENCE = ("equation_error", "frequency", "output_error", "modal")
+TURBULENT_PREFERENCE_BY_MODE = {"spiral": ("modal", "equation_error", "output_error")}
+
 #: An input moves when its range exceeds this many times its sample-to-sample noise estimate.
 MOVING_INPUT_RATIO = 10.0
 
@@ -118,28 +126,41 @@ class ModeIdentification:
     segment: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
 
+    turbulent: bool = False
+
     @property
     def primary(self) -> dict | None:
-        """The preferred estimate (:data:`PREFERENCE`), or None when every method failed."""
-        return primary_estimate(self.estimates)
+        """The preferred estimate (:data:`PREFERENCE`, or :data:`TURBULENT_PREFERENCE` when the
+        record was flown in turbulence), or None when every method failed."""
+        return primary_estimate(self.estimates, mode=self.mode, turbulent=self.turbulent)
 
     def to_dict(self) -> dict:
         return {"name": self.mode, "identified": self.primary, "methods": dict(self.estimates),
-                "failures": dict(self.failures), "segment": dict(self.segment), "notes": list(self.notes)}
+                "failures": dict(self.failures), "segment": dict(self.segment), "notes": list(self.notes),
+                "turbulent": self.turbulent}
 
 
-def primary_method(estimates: dict) -> str | None:
-    """The method whose estimate is reported as *the* identified value (:data:`PREFERENCE`; an
-    output-error fit that did not converge is passed over)."""
-    for m in PREFERENCE:
+def primary_method(estimates: dict, *, mode: str | None = None, turbulent: bool = False) -> str | None:
+    """The method whose estimate is reported as *the* identified value (:data:`PREFERENCE`, or in
+    turbulence :data:`TURBULENT_PREFERENCE`; an output-error fit that did not converge is passed
+    over)."""
+    order = (TURBULENT_PREFERENCE_BY_MODE.get(mode, TURBULENT_PREFERENCE) if turbulent else PREFERENCE)
+    for m in order:
         if m in estimates and estimates[m].get("converged", True):
             return m
     return next(iter(estimates), None)
 
 
-def primary_estimate(estimates: dict) -> dict | None:
-    m = primary_method(estimates)
+def primary_estimate(estimates: dict, *, mode: str | None = None, turbulent: bool = False) -> dict | None:
+    m = primary_method(estimates, mode=mode, turbulent=turbulent)
     return None if m is None else estimates[m]
+
+
+def record_turbulent(record) -> bool:
+    """Whether the record says it was flown in turbulence (``meta["turbulence"]``, as
+    :func:`lab.flight.fly.fly` writes it, or ``true`` in a foreign record's sidecar)."""
+    t = (getattr(record, "meta", None) or {}).get("turbulence")
+    return bool(t) and str(t).lower() not in ("none", "off", "false", "0", "calm")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -280,7 +301,7 @@ def _free_start(record) -> float:
 
 def identify_mode(record, mode: str, *, methods=None, start_s: float | None = None,
                   end_s: float | None = None, channels: list[str] | None = None,
-                  seed: int | None = 0) -> ModeIdentification:
+                  seed: int | None = 0, turbulent: bool | None = None) -> ModeIdentification:
     """Identify ``mode`` from ``record`` by the methods that apply (default all of :data:`METHODS`).
 
     Parameters
@@ -296,6 +317,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         from ``start_s - `` (the input included) — so pass the whole manoeuvre, input and response.
     channels : list of str, optional
         Modal channels (default :data:`MODAL_CHANNELS`).
+    turbulent : bool, optional
+        The record was flown in turbulence: the reported estimate is then chosen by
+        :data:`TURBULENT_PREFERENCE`. Default: what the record's meta says (:func:`record_turbulent`).
 
     Returns
     -------
@@ -314,7 +338,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     bad = [m for m in methods if m not in METHODS]
     if bad:
         raise FlightLabError(f"unknown method(s) {', '.join(bad)}; methods: {', '.join(METHODS)}")
-    out = ModeIdentification(mode)
+    out = ModeIdentification(mode, turbulent=record_turbulent(record) if turbulent is None else bool(turbulent))
+    if out.turbulent:
+        out.notes.append("flown in turbulence: the reported estimate is the first of "
+                         + ", ".join(TURBULENT_PREFERENCE_BY_MODE.get(mode, TURBULENT_PREFERENCE))
+                         + " that worked (gusts are an input output error and the modal method do not model)")
     first_error: Exception | None = None
 
     def fail(method, e):

@@ -156,15 +156,24 @@ class ModeTest:
             out["all"] = self.failure
         return out
 
+    @property
+    def turbulent(self) -> bool:
+        return bool(getattr(self.identification, "turbulent", False))
+
+    @property
+    def identified_by(self) -> str | None:
+        """The method whose estimate is reported (:func:`lab.ident.pipeline.primary_method`)."""
+        return primary_method(self.estimates, mode=self.mode, turbulent=self.turbulent)
+
     def to_dict(self) -> dict:
         est = self.estimates
-        key = primary_method(est)
+        key = self.identified_by
         d = {"name": self.mode, "identified": est.get(key) if key else None, "identified_by": key,
              "truth": self.truth, "error": self.errors.get(key) if key else None,
              "methods": [{"method": k, "estimate": v, "error": self.errors.get(k)} for k, v in self.estimates.items()],
              "failures": self.failures, "manoeuvre": self.manoeuvre, "sweep": self.sweep_manoeuvre,
              "control_activity": self.control_activity, "truth_mismatch_expected": self.truth_mismatch_expected,
-             "timing_s": self.timing_s}
+             "timing_s": self.timing_s, "turbulent": self.turbulent}
         if self.identification is not None:
             d["segment"] = self.identification.segment
             d["notes"] = list(self.identification.notes)

@@ -167,7 +167,8 @@ def _methods_in_order(estimates: Mapping) -> list[str]:
 def _primary(mt) -> str | None:
     try:
         from ..ident.pipeline import primary_method
-        return primary_method({k: _summary(v) for k, v in _estimates(mt).items()})
+        return primary_method({k: _summary(v) for k, v in _estimates(mt).items()}, mode=getattr(mt, "mode", None),
+                              turbulent=bool(getattr(mt, "turbulent", False)))
     except Exception:          # noqa: BLE001
         est = _estimates(mt)
         return next((m for m in _METHOD_ORDER if m in est), next(iter(est), None))
