@@ -77,6 +77,12 @@ def test_replay_writes_the_static_and_modes_reports(tmp_path):
     assert names == ["short_period", "phugoid", "dutch_roll", "roll", "spiral"]
     for m in d["modes"]["modes"]:
         assert m["identified"] is not None and m["truth"], m
+        # the lab aircraft's design model beside the as-flown truth (within 5 % on every mode's
+        # frequency or eigenvalue at this condition: tests/test_jetstream_design_linear.py)
+        design = m["truth"]["design"]
+        key = "wn_rad_s" if "wn_rad_s" in design else "eigenvalue_1_s"
+        assert design[key] == pytest.approx(m["truth"][key], rel=0.05), m["name"]
+    assert "design model" in (tmp_path / "replay" / "modes" / "report.md").read_text()
     assert (tmp_path / "replay" / "modes" / "results.json").exists()
     assert (tmp_path / "replay" / "modes" / "pole_map.png").exists()
 

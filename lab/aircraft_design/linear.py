@@ -73,7 +73,7 @@ Choices where JSBSim holds more than a derivative model can (listed in ``notes``
 -------------------------------------------------------------------------------
 * **Propellers.** The electric engines deliver constant power; the FCS governor schedules the
   blade angle from the cg's ``u`` (ideal constant-speed unit); each propeller's speed is a
-  dynamic state (JSBSim's 120 kg m² effective inertia, about 1 s time constant). The derivative
+  dynamic state (JSBSim's 120 kg m² effective inertia: a 1-1.7 s time constant). The derivative
   model takes the propellers quasi-steady (speed settled), as FGLinearization does: thrust from the
   same C_T/C_P tables and governor table the XML carries (bilinear, as JSBSim interpolates), so
   ``X_u`` holds the governed ``dT/du`` (≈ −T/V: constant power), the slipstream's ``k_s(T(u), V)``
@@ -90,6 +90,14 @@ Choices where JSBSim holds more than a derivative model can (listed in ``notes``
 * **Mach, stall.** The XML has no Mach terms; a trim beyond the linear lift range is refused.
 * **Gravity.** ``g_m_s2`` (default g₀); :func:`design_linear_models_at_trim` takes the apparent
   gravity JSBSim trimmed against (its WGS84 gravity less the Earth-rotation centrifugal term).
+
+Measured against JSBSim (tests/test_jetstream_design_linear.py, 10000 ft, 160 KCAS): the model
+is FGLinearization's continuous Jacobian derivative for derivative (lateral to 1e-8), except the
+q and θ columns where FGLinearization misses the FCS-computed tail incidence. Against the
+aircraft *as flown* at dt = 1/120 s: roll −1.2 % (JSBSim's Euler-integrated rates:
+``ln(1 + λ dt)/dt`` closes it to 0.03 %), short-period ζ +4.6 % (the one-frame FCS delay of α_T,
+``tail_delay_s``, plus Euler close it to 0.1 %), Dutch roll ω_n +0.4 %, ζ −2 %, phugoid ζ +2 %
+(propeller-speed dynamics), spiral −0.1 %.
 
 Inertias are JSBSim's convention when given (``Ixz`` = the XML's ``<ixz>`` = the
 ``inertia/ixz-slugs_ft2`` property = ``MassProperties.Ixz_kg_m2`` = −∫xz dm in body axes, as
@@ -599,7 +607,8 @@ def design_linear_models(design=None, *, V_tas_m_s: float, rho_kg_m3: float, mas
             f"propellers quasi-steady (shaft speed settled, as FGLinearization): dT/du = "
             f"{T_u:.4g} N s/m for both (governed; -T/u = {-T / u_e:.4g}), one propeller at fixed "
             f"blade angle {T_ax:.4g} N s/m and {60 * n_ax:.4g} rpm per m/s; JSBSim flies each "
-            f"shaft speed as a state (about 1 s time constant), which the derivative model cannot hold")
+            f"shaft speed as a state (1-1.7 s time constant), which the derivative model cannot "
+            f"hold: it moves the flown Dutch-roll and phugoid damping by a few per cent")
     elif thrust_model == "constant_power":
         T_u = -T / u_e
         T_rho = 0.0

@@ -31,7 +31,11 @@ Why FGLinearization alone is not the truth (measured, JSBSim 1.3.3):
   accelerations of the previous internal run, in which the flight-control system (it runs before
   FGAuxiliary) had not seen the perturbed state. Aerodynamics computed in the FCS are missed: the
   lab's jetstream builds its tail angle of attack from q there, and FGLinearization's ∂α̇/∂q is
-  exactly 1 (Z_q = 0; −0.77 m/s/rad with the FCS converged).
+  exactly 1 (Z_q = 0; −0.77 m/s/rad with the FCS converged). In flight the same ordering makes the
+  jetstream's tail see α and q one frame late, which lowers its short-period damping by about
+  3 % (ζ 0.474 flown against 0.495 from the design derivatives; with a one-frame tail delay and
+  the Euler map the design model gives 0.473: :mod:`lab.aircraft_design.linear`) — there the
+  gap is mostly this delay, not the integrator.
 * It settles the engines at every perturbation (quasi-steady propeller speed). The jetstream's
   propellers have a 1.4 s speed time constant: its flown Dutch-roll ζ is 0.144 against 0.139,
   its phugoid ζ 0.084 against 0.079.

@@ -281,6 +281,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
                        plan.cg_h if plan.cg_h is not None else mp.cg_h)
     cond = FlightCondition(plan.altitude_m, V_cas_m_s=plan.V_cas_m_s)
     tr = trim(ac, cond)
+    design_modes, design_note = _design_modes(ac, tr)
     lift_to_drag = _lift_to_drag(ac)
     t_lin = time.perf_counter()
     lin = linearise(ac.fdm)
@@ -319,6 +320,8 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             mt.truth["source"] = "linearisation as flown" if flown else "JSBSim FGLinearization"
             if mode in continuous_modes:
                 mt.truth["fglinearization"] = mode_truth_dict(continuous_modes[mode])
+        if mode in design_modes:
+            mt.truth["design"] = {**mode_truth_dict(design_modes[mode]), "source": design_note}
         if mode == "phugoid":
             mt.truth["lanchester"] = _lanchester(tr.state["V_tas_m_s"], lift_to_drag)
         try:
@@ -377,6 +380,25 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     out = ModesOutcome(plan, condition, truth_source, tests, control_system,
                        timing_s={"total": time.perf_counter() - t_start, "linearise": lin_s})
     return out
+
+
+def _design_modes(ac, tr) -> tuple[dict, str | None]:
+    """The modes of the aircraft's design linear model at the trim (lab design aircraft only:
+    :func:`lab.aircraft_design.linear.design_linear_models_at_trim`), by mode name; ``{}`` for an
+    aircraft without a ``design.toml``."""
+    from ..aircraft_design.linear import DesignModelError, design_linear_models_at_trim
+    from ..linear.modes import analyse
+
+    try:
+        models = design_linear_models_at_trim(ac, tr)
+    except DesignModelError:
+        return {}, None
+    out = {}
+    for key in ("longitudinal_with_height", "lateral"):
+        for m in analyse(models[key]).modes:
+            out.setdefault(m.name, m)
+    return out, ("design model: the design.toml derivatives at the same trim (lab.aircraft_design.linear; "
+                 "continuous, propellers settled)")
 
 
 def _fly(ac, cond, man, rate_hz, preset, turbulence, seed_seq):

@@ -785,12 +785,15 @@ def _truth_line(mt) -> str:
             parts.append(("divergent, time to double " if lam > 0 else "convergent, time to half ")
                          + f"{math.log(2) / abs(lam):.4g} s")
     text = f"Truth ({tr.get('source', 'linearisation')}): " + "; ".join(parts) + "."
-    fg = tr.get("fglinearization")
-    if fg:
-        if fg.get("wn_rad_s") is not None:
-            text += f" JSBSim's FGLinearization (continuous): ω_n = {_f(fg['wn_rad_s'])} rad/s, ζ = {_f(fg.get('zeta'))}."
-        elif fg.get("eigenvalue_1_s") is not None:
-            text += f" JSBSim's FGLinearization (continuous): λ = {_f(fg['eigenvalue_1_s'])} 1/s."
+    for key, label in (("fglinearization", "JSBSim's FGLinearization (continuous)"),
+                       ("design", "The design model (design.toml derivatives, continuous, propellers settled)")):
+        other = tr.get(key)
+        if not other:
+            continue
+        if other.get("wn_rad_s") is not None:
+            text += f" {label}: ω_n = {_f(other['wn_rad_s'])} rad/s, ζ = {_f(other.get('zeta'))}."
+        elif other.get("eigenvalue_1_s") is not None:
+            text += f" {label}: λ = {_f(other['eigenvalue_1_s'])} 1/s."
     return text
 
 

@@ -1,0 +1,137 @@
+"""Identification in MIL-F-8785C light turbulence: which estimator and which input it takes.
+
+A study, not a pass/fail benchmark: for one mode of one aircraft, fly a manoeuvre (the lab's
+default, or a 3-2-1-1 of chosen amplitude, unit and number of repeats) over seeded light
+turbulence with the light instrumentation, and identify it by equation error in the
+differentiated-velocity and the air-data (accelerometer) forms, by instrumental variables on the
+air-data form, and by output error started from it. Prints the bias, spread, worst error and
+95 %-interval coverage of each against the as-flown truth (lab.flight.linearise), and writes them
+as JSON.
+
+    python benchmarks/study_turbulence_inputs.py short_period [--aircraft c172p] [--seeds 6]
+        [--kind doublet|3211] [--amplitude-deg A] [--unit-s W] [--repeats N] [--tail-s T]
+        [--noise light|calm|none] [--out FILE]
+
+Findings recorded in docs/modes.md ("Identification in turbulence").
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lab import units as U
+from lab.flight.aircraft import Aircraft
+from lab.flight.excite import Manoeuvre, aircraft_class, manoeuvre
+from lab.flight.fly import Input, Turbulence, fly
+from lab.flight.linearise import linearise
+from lab.flight.trim import FlightCondition, trim
+from lab.ident.equation_error import equation_error
+from lab.ident.output_error import output_error_from_equation_error
+from lab.ident.pipeline import AXES, EE_STATES, _named, compare_with_truth, moving_inputs, summary_of
+from lab.io import atomic_write_text
+from lab.modes.campaign import RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
+from lab.sensors import MeasurementModel
+from lab.signals import Multistep3211
+
+CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
+WINDOWS_S = {"short_period": 0.25, "phugoid": 2.0}
+ESTIMATORS = ("ee_derivative", "ee_air_data", "iv_air_data", "output_error")
+
+
+def _manoeuvre(mode, cls, a) -> Manoeuvre:
+    base = manoeuvre(mode, cls, amplitude_deg=a.amplitude_deg, width_s=a.unit_s, duration_s=a.tail_s)
+    if a.kind != "3211":
+        return base
+    ch = base.inputs[0].channel
+    amp = base.inputs[0].signal.amplitude
+    w = a.unit_s or base.inputs[0].signal.width_s
+    gap = 7 * w + 2.0
+    inputs = tuple(Input(ch, Multistep3211(amp, 1.0 + k * gap, w)) for k in range(a.repeats))
+    end = 1.0 + (a.repeats - 1) * gap + 7 * w
+    return Manoeuvre(mode, inputs, end, end + (a.tail_s or 8.0),
+                     f"{a.repeats} x {ch} 3-2-1-1, {np.degrees(amp):g} deg, unit {w:g} s")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("mode", choices=("short_period", "phugoid", "dutch_roll", "roll", "spiral"))
+    ap.add_argument("--aircraft", default="c172p", choices=sorted(CONDITIONS))
+    ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--kind", default="default", choices=("default", "3211"))
+    ap.add_argument("--amplitude-deg", type=float)
+    ap.add_argument("--unit-s", type=float, help="doublet half width / 3-2-1-1 unit [s]")
+    ap.add_argument("--repeats", type=int, default=1, help="3-2-1-1s in the record")
+    ap.add_argument("--tail-s", type=float, help="free response recorded after the input [s]")
+    ap.add_argument("--noise", default="light", choices=("light", "calm", "none"))
+    ap.add_argument("--out", help="JSON file (default benchmarks/results/turbulence-<mode>-<aircraft>.json)")
+    a = ap.parse_args(argv)
+
+    alt_ft, kcas = CONDITIONS[a.aircraft]
+    ac = Aircraft.load(a.aircraft)
+    cond = FlightCondition(alt_ft * U.FT_TO_M, V_cas_m_s=kcas * U.KT_TO_M_S)
+    trim(ac, cond)
+    truth = mode_truth_dict(linearise(ac.fdm).mode_truth()[a.mode])
+    man = _manoeuvre(a.mode, aircraft_class(ac.mass_properties().mass_kg), a)
+    axes = AXES[a.mode]
+    rate = _divisor_rate(ac, RECORD_RATE_HZ[a.mode])
+    errors = {k: [] for k in ESTIMATORS}
+    failures = {k: 0 for k in ESTIMATORS}
+    t0 = time.perf_counter()
+    for seed in range(a.seeds):
+        tr = trim(ac, cond)
+        rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate,
+                  turbulence=Turbulence.level("light") if a.noise == "light" else None,
+                  measurement=MeasurementModel.preset("light", seed=seed) if a.noise != "none" else None,
+                  seed=seed, freeze_fuel=True)
+        inputs = moving_inputs(rec, ("eta",) if axes == "longitudinal" else ("xi", "zeta"))
+        kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=WINDOWS_S.get(a.mode, 0.5), seed=seed)
+        fits = {}
+        for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer"}),
+                            ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated"})):
+            try:
+                fits[name] = equation_error(rec, **kw, **extra)
+            except Exception as e:   # noqa: BLE001 - a study reports every failure and goes on
+                print(f"seed {seed} {name}: {type(e).__name__}: {e}", file=sys.stderr)
+        if "ee_air_data" in fits:
+            try:
+                fits["output_error"] = output_error_from_equation_error(rec, fits["ee_air_data"], seed=seed)
+            except Exception as e:   # noqa: BLE001
+                print(f"seed {seed} output_error: {type(e).__name__}: {e}", file=sys.stderr)
+        for name in ESTIMATORS:
+            try:
+                errors[name].append(compare_with_truth(a.mode, summary_of(a.mode, _named(fits[name], a.mode), name),
+                                                       truth))
+            except Exception:   # noqa: BLE001
+                failures[name] += 1
+    rows = {}
+    for name, errs in errors.items():
+        stats = {}
+        if errs:
+            for k in errs[0]:
+                if k.endswith("covered"):
+                    stats[k] = int(sum(bool(e[k]) for e in errs))
+                else:
+                    v = np.array([e[k] for e in errs], float)
+                    stats[k] = {"bias": float(v.mean()), "spread": float(v.std(ddof=1)) if v.size > 1 else 0.0,
+                                "max_abs": float(np.max(np.abs(v)))}
+        rows[name] = {"n": len(errs), "failures": failures[name], **stats}
+        line = "; ".join(f"{k} {s['bias']:+.4f} +- {s['spread']:.4f} (max {s['max_abs']:.4f})"
+                         for k, s in stats.items() if isinstance(s, dict))
+        cov = ", ".join(f"{k} {s}/{len(errs)}" for k, s in stats.items() if not isinstance(s, dict))
+        print(f"{name:>14}: {line}; covered {cov}; failures {failures[name]}")
+    result = {"mode": a.mode, "aircraft": a.aircraft, "condition": {"altitude_ft": alt_ft, "kcas": kcas},
+              "noise": a.noise, "manoeuvre": man.to_dict(), "seeds": a.seeds, "truth": truth, "rows": rows,
+              "wall_s": time.perf_counter() - t0}
+    out = Path(a.out or Path(__file__).parent / "results" / f"turbulence-{a.mode}-{a.aircraft}.json")
+    atomic_write_text(out, json.dumps(result, indent=2, default=float))
+    print(f"results: {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
