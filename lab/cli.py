@@ -574,7 +574,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--altitude-ft", type=float, required=True, help="pressure altitude [ft]")
     mo.add_argument("--speed-kcas", type=float, required=True, help="calibrated airspeed [kt]")
     mo.add_argument("--modes", help="comma list (default short_period,phugoid,dutch_roll,roll,spiral)")
-    mo.add_argument("--methods", help="comma list (default modal,equation_error,output_error,frequency)")
+    mo.add_argument("--methods", help="comma list (default modal,equation_error,instrumental_variable,output_error,frequency)")
     mo.add_argument("--noise", choices=("none", "calm", "light", "moderate"), default="none",
                     help="none; calm (light instrumentation noise, still air); light or moderate (instrumentation "
                          "noise and MIL-F-8785C turbulence of that level). Default none")

@@ -30,12 +30,12 @@ def dutch_roll_flight():
 def test_methods_agree_on_a_flown_dutch_roll(dutch_roll_flight):
     man, rec = dutch_roll_flight
     mi = identify_mode(rec, "dutch_roll")
-    assert set(mi.estimates) == {"modal", "equation_error", "output_error"}, mi.failures
+    assert set(mi.estimates) == {"modal", "equation_error", "instrumental_variable", "output_error"}, mi.failures
     assert "frequency" not in mi.failures        # a doublet record: the frequency method is skipped, not failed
     assert moving_inputs(rec, ("xi", "zeta")) == ["zeta"]     # only the rudder moved
     wn = [e["wn_rad_s"] for e in mi.estimates.values()]
     zeta = [e["zeta"] for e in mi.estimates.values()]
-    # the three methods fit the same noise-free flight: measured spread 0.5 % in wn and 0.006 in zeta
+    # the four methods fit the same noise-free flight: measured spread 0.5 % in wn and 0.006 in zeta
     # (the air-data equation error reads zeta +0.006 against the truth, modal and output error within
     # 0.001); 1 % / 0.01 leaves room for that but catches a method fitting the wrong root
     assert max(wn) / min(wn) - 1 < 0.01 and max(zeta) - min(zeta) < 0.01
@@ -127,6 +127,9 @@ def test_turbulent_records_report_the_air_data_equation_error(dutch_roll_flight)
     gusty = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error", "output_error"], turbulent=True)
     assert gusty.turbulent and gusty.primary is gusty.estimates["equation_error"]
     assert "air-data" in gusty.primary["method"] and any("turbulence" in n for n in gusty.notes)
+    full = identify_mode(rec, "dutch_roll", turbulent=True)
+    assert full.primary is full.estimates["instrumental_variable"]
+    assert "instrumental variables" in full.primary["method"]
     est = {m: {"eigenvalue_1_s": -0.01} for m in ("modal", "equation_error", "output_error")}
     assert primary_method(est, mode="spiral", turbulent=True) == "modal"
     assert primary_method(est, mode="spiral") == "output_error"

@@ -43,7 +43,7 @@ __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
            "translational_form", "record_turbulent", "PREFERENCE", "TURBULENT_PREFERENCE"]
 
-METHODS = ("modal", "equation_error", "output_error", "frequency")
+METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
 
 #: Channels fitted jointly by the modal method (same roots, own amplitudes).
 MODAL_CHANNELS: dict[str, list[str]] = {
@@ -86,15 +86,17 @@ SEGMENT_TIME_CONSTANTS = 8.0
 SEGMENT_MIN_PERIODS = 2.0
 
 #: Order in which a mode's single "identified" estimate is chosen among the methods that worked.
-PREFERENCE = ("output_error", "modal", "frequency", "equation_error")
+PREFERENCE = ("output_error", "modal", "frequency", "equation_error", "instrumental_variable")
 
 #: The same in turbulence. Output error and the modal method assume that only the controls drive
-#: the aircraft; gusts break that, and the air-data equation error, whose force equations use the
-#: measured air-relative velocities, was the best of the methods in light turbulence for every mode
-#: but the spiral (bench_modes, c172p and Jetstream, 10 seeds: short period -4 +- 3 % against
-#: output error -30 +- 42 %); the spiral's free response is best read by the modal method there.
-TURBULENT_PREFERENCE = ("equation_error", "frequency", "output_error", "modal")
-TURBULENT_PREFERENCE_BY_MODE = {"spiral": ("modal", "equation_error", "output_error")}
+#: the aircraft; gusts break that. The air-data equation error's force equations use the measured
+#: air-relative velocities, so the translational gusts do not bias it, but the rotary gusts do;
+#: instrumental variables on it are consistent under them, with intervals to match (c172p, light
+#: turbulence, 8 seeds, benchmarks/study_turbulence_inputs.py: Dutch roll +1.3 +- 1.7 %, intervals
+#: 8/8, against least squares +2.7 +- 1.4 %, 5/8; output error +0.5 +- 16 %); the spiral's free
+#: response is best read by the modal method there.
+TURBULENT_PREFERENCE = ("instrumental_variable", "equation_error", "frequency", "output_error", "modal")
+TURBULENT_PREFERENCE_BY_MODE = {"spiral": ("modal", "instrumental_variable", "equation_error", "output_error")}
 
 #: An input moves when its range exceeds this many times its sample-to-sample noise estimate.
 MOVING_INPUT_RATIO = 10.0
@@ -373,13 +375,13 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         rec_ee = record.segment(lo, hi)
 
     ee = None
-    if "equation_error" in methods or "output_error" in methods:
+    if {"equation_error", "output_error", "instrumental_variable"} & set(methods):
         axes = AXES[mode]
         inputs = moving_inputs(rec_ee, ("eta", "throttle") if axes == "longitudinal" else ("xi", "zeta"))
         if not inputs:
             e = InsufficientDataError(f"no {axes} control moves in the record: equation and output error need an "
                                       f"input ({'elevator' if axes == 'longitudinal' else 'aileron or rudder'})")
-            for m in ("equation_error", "output_error"):
+            for m in ("equation_error", "instrumental_variable", "output_error"):
                 if m in methods:
                     fail(m, e)
         else:
@@ -397,6 +399,22 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             except (FlightLabError, KeyError) as e:
                 if "equation_error" in methods:
                     fail("equation_error", e)
+            if ee is not None and "instrumental_variable" in methods:
+                if form != "accelerometer":
+                    fail("instrumental_variable", InsufficientDataError(
+                        "instrumental variables are run on the air-data form of equation error, which needs the "
+                        "accelerometers (ax, az / ay) and the air-relative u, w, theta channels"))
+                else:
+                    try:
+                        iv = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs,
+                                            window_s=window, translational=form, instruments="simulated", seed=seed)
+                        out.results["instrumental_variable"] = iv
+                        out.estimates["instrumental_variable"] = summary_of(
+                            mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
+                            f"from the model's response to the inputs alone; Savitzky-Golay {window:.2g} s; "
+                            f"inputs {', '.join(inputs)})")
+                    except (FlightLabError, KeyError) as e:
+                        fail("instrumental_variable", e)
             if ee is not None and "output_error" in methods:
                 try:
                     oe = output_error_from_equation_error(rec_ee, ee, seed=seed)
@@ -409,9 +427,12 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         out.estimates["output_error"]["converged"] = False
                 except (FlightLabError, KeyError) as e:
                     fail("output_error", e)
-            elif ee is None and "output_error" in methods:
-                fail("output_error", InsufficientDataError(
-                    "output error starts from equation error, which failed: " + out.failures.get("equation_error", "")))
+            elif ee is None:
+                for m in ("instrumental_variable", "output_error"):
+                    if m in methods:
+                        fail(m, InsufficientDataError(
+                            f"{m.replace('_', ' ')} starts from equation error, which failed: "
+                            + out.failures.get("equation_error", "")))
 
     if "frequency" in methods:
         if mode not in FREQUENCY_FORMS:

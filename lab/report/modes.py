@@ -71,11 +71,13 @@ _SLOW = ("phugoid", "spiral")
 _MODE_COLORS = {"short_period": "#1f77b4", "phugoid": "#2ca02c", "dutch_roll": "#d62728", "roll": "#9467bd",
                 "spiral": "#ff7f0e"}
 
-_METHOD_ORDER = ("output_error", "modal", "frequency", "equation_error")
+_METHOD_ORDER = ("output_error", "modal", "frequency", "equation_error", "instrumental_variable")
 _METHOD_NAMES = {"modal": "modal (free response)", "equation_error": "equation error",
+                 "instrumental_variable": "instrumental variables",
                  "output_error": "output error", "frequency": "frequency domain (sweep)", "all": "all methods"}
 _METHOD_STYLE = {"modal": ("o", "#d62728"), "equation_error": ("s", "#2ca02c"),
-                 "output_error": ("D", "#1f77b4"), "frequency": ("^", "#9467bd")}
+                 "output_error": ("D", "#1f77b4"), "frequency": ("^", "#9467bd"),
+                 "instrumental_variable": ("v", "#8c564b")}
 
 #: Channels drawn in a mode's time history beside the modal ones (where the record has them).
 _EXTRA_CHANNELS = {"phugoid": ["u_m_s"], "dutch_roll": ["p_rad_s"]}
@@ -417,7 +419,7 @@ def _pole_points(tests, modes) -> list[dict]:
 
 #: Real roots are drawn staggered off the real axis by method (in units of ``stagger``), so that
 #: estimates on top of each other stay legible.
-_STAGGER = {"modal": 1, "output_error": 2, "equation_error": -1, "frequency": -2}
+_STAGGER = {"modal": 1, "output_error": 2, "equation_error": -1, "frequency": -2, "instrumental_variable": -3}
 
 
 def _draw_poles(ax, pts, *, xlim=None, ylim=None) -> None:
