@@ -405,3 +405,11 @@ def test_too_few_coherent_points_to_fit():
     fr = q_response("sweep", "welch")
     with pytest.raises(InsufficientDataError, match="at least"):
         fit_transfer_function(fr, form="short_period_q", w_min_rad_s=10.0, w_max_rad_s=11.0)
+
+
+def test_an_empty_band_is_insufficient_not_a_crash():
+    # the pipeline's roll band starts at twice the Dutch-roll peak; in moderate turbulence that
+    # peak was once found above half the highest frequency, and the ValueError ended a campaign
+    fr = q_response("sweep", "welch")
+    with pytest.raises(InsufficientDataError, match="band is empty"):
+        fit_transfer_function(fr, form="short_period_q", w_min_rad_s=23.2, w_max_rad_s=18.8)

@@ -1049,7 +1049,9 @@ def fit_transfer_function(fr: FrequencyResponse, *, form: str, w_min_rad_s: floa
     lo = float(w_min_rad_s) if w_min_rad_s is not None else float(w_all[0])
     hi = float(w_max_rad_s) if w_max_rad_s is not None else float(w_all[-1])
     if not 0 <= lo < hi:
-        raise ValueError(f"the band is w_min_rad_s < w_max_rad_s, got {lo!r}, {hi!r}")
+        raise InsufficientDataError(
+            f"the fitting band is empty: w_min_rad_s = {lo:.4g} is not below w_max_rad_s = {hi:.4g} rad/s (the "
+            "response does not reach the band the form needs; sweep to higher frequency or give the band)")
     coh_all = np.asarray(fr.coherence, dtype=float)
     used = ((w_all >= lo * (1 - 1e-9)) & (w_all <= hi * (1 + 1e-9)) & np.isfinite(fr.H) & (np.abs(fr.H) > 0)
             & np.isfinite(coh_all) & (coh_all >= min_coherence))

@@ -467,9 +467,14 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
 
     def predict(th):
         A, B, x0, b = unpack(th)
-        Phi, G0, G1 = discretise(A, B, dt, input_hold)
-        X = simulate_discrete(Phi, G0, G1, u, x0)
-        return X @ C.T + u @ Dm.T + b
+        with np.errstate(over="ignore", invalid="ignore"):
+            Phi, G0, G1 = discretise(A, B, dt, input_hold)
+            if not (np.all(np.isfinite(Phi)) and np.all(np.isfinite(G0)) and np.all(np.isfinite(G1))):
+                # a trial step of the optimiser into a wildly unstable model: no response, the
+                # residual weighting below turns it into a large penalty
+                return np.full((N, p), np.nan)
+            X = simulate_discrete(Phi, G0, G1, u, x0)
+            return X @ C.T + u @ Dm.T + b
 
     def residual(th):
         return y - predict(th)

@@ -396,7 +396,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         mode, _named(ee, mode), "equation error "
                         f"({'air-data form, forces from the accelerometers' if form == 'accelerometer' else 'differentiated velocities'}; "
                         f"Savitzky-Golay {window:.2g} s; inputs {', '.join(inputs)})")
-            except (FlightLabError, KeyError) as e:
+            except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                 if "equation_error" in methods:
                     fail("equation_error", e)
             if ee is not None and "instrumental_variable" in methods:
@@ -413,7 +413,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
                             f"from the model's response to the inputs alone; Savitzky-Golay {window:.2g} s; "
                             f"inputs {', '.join(inputs)})")
-                    except (FlightLabError, KeyError) as e:
+                    except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                         fail("instrumental_variable", e)
             if ee is not None and "output_error" in methods:
                 try:
@@ -425,7 +425,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     if not oe.converged:
                         out.notes.append("output error did not converge; its estimate is shown but not preferred")
                         out.estimates["output_error"]["converged"] = False
-                except (FlightLabError, KeyError) as e:
+                except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                     fail("output_error", e)
             elif ee is None:
                 for m in ("instrumental_variable", "output_error"):
