@@ -592,11 +592,12 @@ def _simulated_instruments(A, B, dU, dt, regressor_filter, smoothing, win, w, s0
     N = dU.shape[0]
     X = np.zeros((N, n))
     x = np.zeros(n)
-    for k in range(N):
-        X[k] = x
-        x = Phi @ x + Gam @ dU[k]
-    if not np.all(np.isfinite(X)) or np.max(np.abs(X)) > 1e6:
-        return None
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(N):
+            X[k] = x
+            x = Phi @ x + Gam @ dU[k]
+            if not np.all(np.abs(x) < 1e6):       # diverging: the instruments are useless
+                return None
     if smoothing != "savgol":
         return X
     if regressor_filter == "consistent":
