@@ -59,7 +59,7 @@ CASES = {
 #: every method is judged, and a mode meets the target at a level when at least one method does
 #: (:func:`mode_verdicts`)
 JUDGED_METHODS = {"none": ("modal", "output_error")}
-JUDGED_WITH_NOISE = ("modal", "equation_error", "output_error", "frequency")
+JUDGED_WITH_NOISE = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
 TARGETS = {"none": {"wn": 0.02, "zeta": 0.02, "roll": 0.05, "spiral": 0.01},
            "calm": {"wn": 0.05, "zeta": 0.04, "roll": 0.05, "spiral": 0.01},
            "light": {"wn": 0.05, "zeta": 0.04, "roll": 0.05, "spiral": 0.01}}
@@ -127,16 +127,36 @@ def summarise(runs: list) -> list:
         cov = float(np.mean(r["covered"])) if r["covered"] else None
         res = {k: r[k] for k in ("aircraft", "mode", "method", "noise", "failures", "judged", "why_not_judged")}
         res.update(stats=stats, coverage=cov, n=len(r["values"]))
-        tgt = TARGETS.get(r["noise"])
-        if r["judged"] and tgt and r["method"] in JUDGED_METHODS.get(r["noise"], JUDGED_WITH_NOISE):
-            ok = r["failures"] == 0 and all(s["max_abs"] <= tgt[q] for q, s in stats.items())
-            if r["noise"] != "none" and cov is not None:
-                ok = ok and cov >= COVERAGE_TARGET
-            res["target"] = {q: tgt[q] for q in stats}
-            res["pass"] = bool(ok) and bool(stats)
+        _judge(res)
         out.append(res)
     return sorted(out, key=lambda x: (x["aircraft"], list(CASES[x["aircraft"]][2] + ("dutch_roll", "roll", "spiral")).index(x["mode"]),
                                       x["noise"], x["method"]))
+
+
+def _judge(res: dict) -> None:
+    """Set ``target`` and ``pass`` on a summary row (in place) when its method is judged at its level."""
+    res.pop("target", None)
+    res.pop("pass", None)
+    tgt = TARGETS.get(res["noise"])
+    stats, cov = res["stats"], res["coverage"]
+    if res["judged"] and tgt and res["method"] in JUDGED_METHODS.get(res["noise"], JUDGED_WITH_NOISE):
+        ok = res["failures"] == 0 and all(s["max_abs"] <= tgt[q] for q, s in stats.items())
+        if res["noise"] != "none" and cov is not None:
+            ok = ok and cov >= COVERAGE_TARGET
+        res["target"] = {q: tgt[q] for q in stats}
+        res["pass"] = bool(ok) and bool(stats)
+
+
+def rejudge(path: Path) -> dict:
+    """Re-apply the current targets and judged methods to a saved results file (atomic rewrite)."""
+    result = json.loads(Path(path).read_text())
+    for r in result["rows"]:
+        _judge(r)
+    result["mode_verdicts"] = mode_verdicts(result["rows"])
+    judged = [r for r in result["rows"] if "pass" in r]
+    result["all_judged_pass"] = all(r["pass"] for r in judged) and not result.get("run_errors")
+    atomic_write_text(Path(path), json.dumps(result, indent=2))
+    return result
 
 
 def mode_verdicts(rows: list) -> list:
@@ -176,7 +196,16 @@ def main(argv=None) -> int:
     ap.add_argument("--aircraft", default=None)
     ap.add_argument("--noise", default="none,calm,light,moderate")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "modes.json"))
+    ap.add_argument("--rejudge", metavar="FILE", help="re-apply the targets to a saved results file and print it")
     args = ap.parse_args(argv)
+    if args.rejudge:
+        result = rejudge(Path(args.rejudge))
+        for r in result["rows"]:
+            print(_fmt(r))
+        for v in result["mode_verdicts"]:
+            print(f"{v['aircraft']:>9} {v['mode']:>12} {v['noise']:>8}: "
+                  f"target {'met by ' + ', '.join(v['passing']) if v['met'] else 'NOT met'}")
+        return 0 if result["all_judged_pass"] else 1
     aircraft = args.aircraft.split(",") if args.aircraft else (["c172p"] if args.quick else list(CASES))
     repeats = 3 if args.quick else args.repeats
     levels = args.noise.split(",")
