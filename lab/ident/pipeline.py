@@ -93,10 +93,13 @@ PREFERENCE = ("output_error", "modal", "frequency", "equation_error", "instrumen
 #: air-relative velocities, so the translational gusts do not bias it, but the rotary gusts do;
 #: instrumental variables on it are consistent under them, with intervals to match (c172p, light
 #: turbulence, 8 seeds, benchmarks/study_turbulence_inputs.py: Dutch roll +1.3 +- 1.7 %, intervals
-#: 8/8, against least squares +2.7 +- 1.4 %, 5/8; output error +0.5 +- 16 %); the spiral's free
-#: response is best read by the modal method there.
+#: 8/8, against least squares +2.7 +- 1.4 %, 5/8; output error +0.5 +- 16 %). Two exceptions
+#: (bench_modes, c172p, light turbulence, 10 seeds): the phugoid, where the long gust-driven
+#: record leaves the instruments weak (instrumental variables +20 +- 41 %, least squares
+#: +0.5 +- 1.8 %), and the spiral, whose free response the modal method reads best.
 TURBULENT_PREFERENCE = ("instrumental_variable", "equation_error", "frequency", "output_error", "modal")
-TURBULENT_PREFERENCE_BY_MODE = {"spiral": ("modal", "instrumental_variable", "equation_error", "output_error")}
+TURBULENT_PREFERENCE_BY_MODE = {"spiral": ("modal", "instrumental_variable", "equation_error", "output_error"),
+                                "phugoid": ("equation_error", "instrumental_variable", "output_error", "modal")}
 
 #: An input moves when its range exceeds this many times its sample-to-sample noise estimate.
 MOVING_INPUT_RATIO = 10.0
