@@ -419,7 +419,7 @@ def _pole_points(tests, modes) -> list[dict]:
 
 #: Real roots are drawn staggered off the real axis by method (in units of ``stagger``), so that
 #: estimates on top of each other stay legible.
-_STAGGER = {"modal": 1, "output_error": 2, "equation_error": -1, "frequency": -2, "instrumental_variable": -3}
+_STAGGER = {"modal": 1, "output_error": 2, "equation_error": -1, "frequency": -2, "instrumental_variable": 3}
 
 
 def _draw_poles(ax, pts, *, xlim=None, ylim=None) -> None:
