@@ -29,6 +29,29 @@ def test_manoeuvres_per_mode_and_class():
         manoeuvre("tumble")
 
 
+def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
+    from lab.flight.excite import TURBULENT
+
+    for cls in ("light", "commuter", "jet"):
+        for m in MODES:
+            calm, gusty = manoeuvre(m, cls), manoeuvre(m, cls, turbulent=True)
+            if m not in TURBULENT[cls]:
+                assert gusty == calm                     # phugoid and spiral keep their pulses
+                continue
+            channel, amp, unit, reps, tail = TURBULENT[cls][m]
+            (inp,) = gusty.inputs
+            assert inp.channel == channel and "3-2-1-1" in gusty.description
+            assert gusty.input_end_s == pytest.approx(1.0 + (reps - 1) * (7 * unit + 2.0) + 7 * unit)
+            assert gusty.duration_s == pytest.approx(gusty.input_end_s + tail)
+            t = np.linspace(1.0, gusty.input_end_s, 4001)
+            u = inp.signal(t)
+            assert np.max(np.abs(u)) == pytest.approx(math.radians(amp))
+            # a 3-2-1-1's integral is one unit of amplitude: the aircraft ends near its trim
+            assert np.trapezoid(u, t) == pytest.approx(reps * math.radians(amp) * unit, rel=0.01)
+            after = np.linspace(gusty.input_end_s + 1e-6, gusty.duration_s, 200)
+            assert np.all(inp.signal(after) == 0.0)
+
+
 def test_short_period_doublet_stays_linear_and_truth_has_every_mode(c172p_trimmed):
     ac, tr = c172p_trimmed
     lin = linearise(ac.fdm)

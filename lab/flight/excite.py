@@ -14,6 +14,15 @@ control over the band that brackets the mode (short period: elevator; Dutch roll
 aileron), amplitudes kept small so that the aircraft stays near trim for the whole sweep.
 
 The input ends at :attr:`Manoeuvre.input_end_s`; identification uses the free response after it.
+
+In turbulence (``manoeuvre(..., turbulent=True)``) the short period, Dutch roll and roll are
+flown as 3-2-1-1 multisteps instead (:data:`TURBULENT`; the short period five of them): the gusts
+drive the aircraft as hard as a small doublet does, and the richer, longer input is what lets the
+air-data methods separate the response from them (c172p in MIL-F-8785C light turbulence, 8
+seeds, ``benchmarks/study_turbulence_inputs.py``: Dutch roll by instrumental variables from
++1.3 +- 1.7 % / ζ worst 0.061 to -1.7 +- 1.4 % / ζ worst 0.034; short period from +2.3 +- 8.0 %
+to +2.4 +- 1.2 %; roll from +5.7 +- 34 % to +2.1 +- 3.5 %). The phugoid and spiral keep their
+pulses.
 """
 from __future__ import annotations
 
@@ -21,10 +30,10 @@ import math
 from dataclasses import dataclass
 
 from ..errors import FlightConditionError
-from ..signals import Doublet, Pulse, Signal, Sweep
+from ..signals import Doublet, Multistep3211, Pulse, Signal, SumSignal, Sweep
 from .fly import Input
 
-__all__ = ["MODES", "SWEEP_MODES", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
+__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
@@ -49,6 +58,19 @@ _DEFAULTS = {
             "dutch_roll": ("rudder", "doublet", 2.0, 1.5, 25.0),
             "roll": ("aileron", "pulse", 3.0, 1.5, 6.0),
             "spiral": ("aileron", "pulse", 2.5, 2.0, 150.0)},
+}
+
+
+#: class -> mode -> (channel, amplitude [deg], 3-2-1-1 unit [s], repeats, free response [s]) flown
+#: in turbulence. The light class's values are the study's; the commuter's and jet's units scale
+#: with their doublet widths (the mode periods), amplitudes as their doublets' x 1.5.
+TURBULENT = {
+    "light": {"short_period": ("elevator", 3.0, 0.25, 5, 4.0), "dutch_roll": ("rudder", 3.0, 0.6, 1, 12.0),
+              "roll": ("aileron", 10.0, 0.4, 1, 6.0)},
+    "commuter": {"short_period": ("elevator", 2.25, 0.4, 5, 6.0), "dutch_roll": ("rudder", 3.0, 0.75, 1, 16.0),
+                 "roll": ("aileron", 8.0, 0.6, 1, 8.0)},
+    "jet": {"short_period": ("elevator", 1.5, 0.5, 5, 8.0), "dutch_roll": ("rudder", 3.0, 1.1, 1, 20.0),
+            "roll": ("aileron", 6.0, 0.6, 1, 8.0)},
 }
 
 
@@ -91,8 +113,12 @@ def aircraft_class(mass_kg: float) -> str:
 
 
 def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | None = None,
-              width_s: float | None = None, duration_s: float | None = None, start_s: float = 1.0) -> Manoeuvre:
+              width_s: float | None = None, duration_s: float | None = None, start_s: float = 1.0,
+              turbulent: bool = False) -> Manoeuvre:
     """The default excitation of ``mode`` for an aircraft class, with optional overrides.
+
+    ``turbulent=True``: the turbulence variant (:data:`TURBULENT`) where the mode has one; then
+    ``width_s`` is the 3-2-1-1 unit and ``duration_s`` the free response after the last one.
 
     Raises
     ------
@@ -103,6 +129,18 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         raise FlightConditionError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
     if aircraft_cls not in _DEFAULTS:
         raise FlightConditionError(f"unknown aircraft class {aircraft_cls!r}; classes: {', '.join(_DEFAULTS)}")
+    if turbulent and mode in TURBULENT[aircraft_cls]:
+        channel, amp, unit, reps, tail = TURBULENT[aircraft_cls][mode]
+        amp = amplitude_deg if amplitude_deg is not None else amp
+        unit = width_s if width_s is not None else unit
+        tail = duration_s if duration_s is not None else tail
+        gap = 7 * unit + 2.0                      # each 3-2-1-1 lasts 7 units; 2 s of free response between
+        steps = [Multistep3211(amp * _DEG, start_s=start_s + k * gap, unit_width_s=unit) for k in range(reps)]
+        sig_t: Signal = steps[0] if reps == 1 else SumSignal(tuple(steps))
+        end = start_s + (reps - 1) * gap + 7 * unit
+        desc = (f"{channel} 3-2-1-1{f' x {reps}' if reps > 1 else ''}, {amp:g} deg, unit {unit:g} s "
+                "(the turbulence variant)")
+        return Manoeuvre(mode, (Input(channel, sig_t),), end, end + tail, desc)
     channel, kind, amp, width, dur = _DEFAULTS[aircraft_cls][mode]
     amp = amplitude_deg if amplitude_deg is not None else amp
     width = width_s if width_s is not None else width

@@ -312,7 +312,8 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     for k, mode in enumerate(plan.modes):
         say(f"{mode}: flying")
         t0 = time.perf_counter()
-        man = manoeuvre(mode, cls)
+        # in turbulence the fast modes are flown with the richer turbulence variants (lab.flight.excite)
+        man = manoeuvre(mode, cls, turbulent=turbulence is not None)
         mt = ModeTest(mode, man.to_dict(), None, None)
         tm = truth_modes.get(mode)
         if tm is not None:
