@@ -92,3 +92,21 @@ def test_control_activity_ignores_the_input_and_sensor_noise_but_not_a_damper():
     assert act["rudder"]["active"] and not act["elevator"]["active"] and not act["aileron"]["active"]
     quiet = FlightRecord.from_arrays(t, rudder_rad=0.01 + dbl(t) + noise(), elevator_rad=noise(), aileron_rad=noise())
     assert not any(a["active"] for a in control_activity(quiet, info).values())
+
+
+def test_control_activity_reads_the_terms_of_repeated_inputs():
+    # the turbulence variant of the short period is a sum of five 3-2-1-1s: their amplitude and
+    # start are in the terms (measured: a c172p flown with it was flagged as having a control
+    # system, and its short period left unjudged, before the terms were read)
+    import numpy as np
+
+    from lab.flight.excite import manoeuvre
+    from lab.modes import control_activity
+    from lab.records import FlightRecord
+
+    man = manoeuvre("short_period", "light", turbulent=True)
+    t = np.arange(0, man.duration_s, 1 / 60)
+    rng = np.random.default_rng(2)
+    rec = FlightRecord.from_arrays(t, elevator_rad=-0.02 + man.inputs[0].signal(t) + 0.0005 * rng.standard_normal(t.size))
+    act = control_activity(rec, man.to_dict())
+    assert not act["elevator"]["active"] and act["elevator"]["ratio"] < 0.01

@@ -219,7 +219,15 @@ def mode_truth_dict(m) -> dict:
 def control_activity(record, manoeuvre_info: dict) -> dict:
     """How much each surface moves after the pilot's input ends: ``{surface: {rms_deg, ratio,
     active}}`` with ``ratio`` the rms departure from the pre-input value over the input amplitude."""
-    inputs = manoeuvre_info.get("inputs", [])
+    def flat(entries):
+        # a sum of signals (repeated 3-2-1-1s) describes its terms; their amplitudes and starts count
+        for e in entries or []:
+            if isinstance(e, dict) and e.get("terms"):
+                yield from flat(e["terms"])
+            elif isinstance(e, dict):
+                yield e
+
+    inputs = list(flat(manoeuvre_info.get("inputs", [])))
     amp = max((abs(float(i.get("amplitude", 0.0))) for i in inputs), default=0.0)
     t_end = float(manoeuvre_info.get("input_end_s", record.t_s[0]))
     t0 = min((float(i.get("start_s", t_end)) for i in inputs), default=t_end)
