@@ -94,6 +94,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.signal import savgol_coeffs
 
 from lab.errors import InsufficientDataError, RecordError
+from lab.units import G0_M_S2
 from lab.linear.model import LinearModel, default_units, from_matrices
 from lab.linear.modes import analyse
 
@@ -102,6 +103,7 @@ __all__ = [
     "EquationErrorResult",
     "IdentifiedMode",
     "modes_with_intervals",
+    "find_mode",
     "coloured_middle",
     "whiteness",
     "STATE_CHANNELS",
@@ -191,6 +193,15 @@ class IdentifiedMode:
                     real_ci_1_s=pair(self.real_ci_1_s), wn_std_rad_s=self.wn_std_rad_s,
                     zeta_std=self.zeta_std, time_constant_std_s=self.time_constant_std_s,
                     confidence=self.confidence, n_samples=self.n_samples, description=self.description)
+
+
+def find_mode(modes: Sequence[IdentifiedMode], name: str) -> IdentifiedMode:
+    """The first of ``modes`` called ``name`` (the result classes' ``mode()``); KeyError naming
+    the modes there are otherwise."""
+    for m in modes:
+        if m.name == name:
+            return m
+    raise KeyError(f"no {name} mode; identified: {[m.name for m in modes]}")
 
 
 def _interval(x: np.ndarray, confidence: float):
@@ -512,10 +523,7 @@ class EquationErrorResult:
 
     def mode(self, name: str) -> IdentifiedMode:
         """The first identified mode called ``name``."""
-        for m in self.modes:
-            if m.name == name:
-                return m
-        raise KeyError(f"no {name} mode; identified: {[m.name for m in self.modes]}")
+        return find_mode(self.modes, name)
 
     def table(self):
         """Parameters as a :class:`pandas.DataFrame`: value, standard error, |t| = |value|/se."""
@@ -580,24 +588,19 @@ def _collinear_message(Zn: np.ndarray, names: Sequence[str], cond: float, max_co
 
 
 def _simulated_instruments(A, B, dU, dt, regressor_filter, smoothing, win, w, s0):
-    """The model's state response to the inputs alone (zero initial perturbation, zero-order hold),
-    filtered as the regressors are; None when it diverges (grows past 1e6 or non-finite)."""
-    from scipy.linalg import expm
+    """The model's state response to the inputs alone (zero initial perturbation, zero-order hold,
+    :func:`lab.ident.output_error.simulate_discrete`), filtered as the regressors are; None when it
+    diverges (grows past 1e6 or non-finite)."""
+    from lab.ident.output_error import discretise, simulate_discrete   # output_error imports this module
 
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A, B
-    E = expm(M * dt)
-    Phi, Gam = E[:n, :n], E[:n, n:]
-    N = dU.shape[0]
-    X = np.zeros((N, n))
-    x = np.zeros(n)
     with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(N):
-            X[k] = x
-            x = Phi @ x + Gam @ dU[k]
-            if not np.all(np.abs(x) < 1e6):       # diverging: the instruments are useless
-                return None
+        Phi, G0, G1 = discretise(A, B, dt, "zoh")
+        if not np.all(np.isfinite(Phi)):
+            return None
+        X = simulate_discrete(Phi, G0, G1, dU, np.zeros(A.shape[0]))
+    if not np.all(np.isfinite(X)) or np.max(np.abs(X)) > 1e6:
+        return None                               # diverging: the instruments would be useless
+    N = dU.shape[0]
     if smoothing != "savgol":
         return X
     if regressor_filter == "consistent":
@@ -610,7 +613,6 @@ def _simulated_instruments(A, B, dU, dt, regressor_filter, smoothing, win, w, s0
 #: Translational state -> accelerometer channel of its equation (``translational="accelerometer"``).
 ACCELEROMETER_CHANNELS: dict[str, str] = {"u": "ax_m_s2", "w": "az_m_s2", "v": "ay_m_s2"}
 _ATTITUDE_STATES = ("theta", "phi", "psi")
-_G0_M_S2 = 9.80665
 
 
 def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows) -> dict:
@@ -655,7 +657,7 @@ def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows) -> di
     n = len(states)
     idx = {s: i for i, s in enumerate(states)}
     C = np.zeros((n, n))
-    g, ct, st = _G0_M_S2, math.cos(th_e), math.sin(th_e)
+    g, ct, st = G0_M_S2, math.cos(th_e), math.sin(th_e)
     terms = {"u": {"q": -W_e, "theta": -g * ct}, "w": {"q": U_e, "theta": -g * st},
              "v": {"p": W_e, "r": -U_e, "phi": g * ct}}
     for i in force:

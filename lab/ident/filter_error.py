@@ -77,6 +77,7 @@ from lab.ident.equation_error import (
     _draws,
     _lag_window,
     coloured_middle,
+    find_mode,
     modes_with_intervals,
     whiteness,
 )
@@ -257,10 +258,7 @@ class FilterErrorResult:
 
     def mode(self, name: str) -> IdentifiedMode:
         """The first identified mode called ``name``."""
-        for m in self.modes:
-            if m.name == name:
-                return m
-        raise KeyError(f"no {name} mode; identified: {[m.name for m in self.modes]}")
+        return find_mode(self.modes, name)
 
     def table(self):
         """Parameters as a :class:`pandas.DataFrame`: value, Cramér–Rao and colouring-corrected errors."""

@@ -63,6 +63,7 @@ from lab.ident.equation_error import (
     _trim_values,
     _uniform_dt,
     coloured_middle,
+    find_mode,
     modes_with_intervals,
     whiteness,
 )
@@ -218,10 +219,7 @@ class OutputErrorResult:
 
     def mode(self, name: str) -> IdentifiedMode:
         """The first identified mode called ``name``."""
-        for m in self.modes:
-            if m.name == name:
-                return m
-        raise KeyError(f"no {name} mode; identified: {[m.name for m in self.modes]}")
+        return find_mode(self.modes, name)
 
     def table(self):
         """Parameters as a :class:`pandas.DataFrame`: value, corrected and Cramér–Rao standard errors."""
