@@ -26,8 +26,8 @@ import numpy as np
 
 from lab import units as U
 from lab.flight.aircraft import Aircraft
-from lab.flight.excite import Manoeuvre, aircraft_class, manoeuvre
-from lab.flight.fly import Input, Turbulence, fly
+from lab.flight.excite import TURBULENT, Manoeuvre, aircraft_class, manoeuvre
+from lab.flight.fly import Turbulence, fly
 from lab.flight.linearise import linearise
 from lab.flight.trim import FlightCondition, trim
 from lab.ident.equation_error import equation_error
@@ -36,7 +36,6 @@ from lab.ident.pipeline import AXES, EE_STATES, _named, compare_with_truth, movi
 from lab.io import atomic_write_text
 from lab.modes.campaign import RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
 from lab.sensors import MeasurementModel
-from lab.signals import Multistep3211
 
 CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
 WINDOWS_S = {"short_period": 0.25, "phugoid": 2.0}
@@ -44,17 +43,11 @@ ESTIMATORS = ("ee_derivative", "ee_air_data", "iv_air_data", "output_error")
 
 
 def _manoeuvre(mode, cls, a) -> Manoeuvre:
-    base = manoeuvre(mode, cls, amplitude_deg=a.amplitude_deg, width_s=a.unit_s, duration_s=a.tail_s)
-    if a.kind != "3211":
-        return base
-    ch = base.inputs[0].channel
-    amp = base.inputs[0].signal.amplitude
-    w = a.unit_s or base.inputs[0].signal.width_s
-    gap = 7 * w + 2.0
-    inputs = tuple(Input(ch, Multistep3211(amp, 1.0 + k * gap, w)) for k in range(a.repeats))
-    end = 1.0 + (a.repeats - 1) * gap + 7 * w
-    return Manoeuvre(mode, inputs, end, end + (a.tail_s or 8.0),
-                     f"{a.repeats} x {ch} 3-2-1-1, {np.degrees(amp):g} deg, unit {w:g} s")
+    """The lab's default manoeuvre, or (``--kind 3211``) its turbulence variant with the overrides."""
+    if a.kind == "3211" and mode not in TURBULENT[cls]:
+        raise SystemExit(f"no 3-2-1-1 variant for the {mode}: --kind 3211 applies to {', '.join(TURBULENT[cls])}")
+    return manoeuvre(mode, cls, amplitude_deg=a.amplitude_deg, width_s=a.unit_s, duration_s=a.tail_s,
+                     turbulent=a.kind == "3211", repeats=a.repeats if a.kind == "3211" else None)
 
 
 def main(argv=None) -> int:
@@ -65,7 +58,7 @@ def main(argv=None) -> int:
     ap.add_argument("--kind", default="default", choices=("default", "3211"))
     ap.add_argument("--amplitude-deg", type=float)
     ap.add_argument("--unit-s", type=float, help="doublet half width / 3-2-1-1 unit [s]")
-    ap.add_argument("--repeats", type=int, default=1, help="3-2-1-1s in the record")
+    ap.add_argument("--repeats", type=int, help="3-2-1-1s in the record (default the variant's)")
     ap.add_argument("--tail-s", type=float, help="free response recorded after the input [s]")
     ap.add_argument("--noise", default="light", choices=("light", "calm", "none"))
     ap.add_argument("--out", help="JSON file (default benchmarks/results/turbulence-<mode>-<aircraft>.json)")

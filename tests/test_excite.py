@@ -50,6 +50,10 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
             assert np.trapezoid(u, t) == pytest.approx(reps * math.radians(amp) * unit, rel=0.01)
             after = np.linspace(gusty.input_end_s + 1e-6, gusty.duration_s, 200)
             assert np.all(inp.signal(after) == 0.0)
+    two = manoeuvre("dutch_roll", "light", turbulent=True, repeats=2)
+    assert two.input_end_s == pytest.approx(1.0 + 2 * 7 * 0.6 + 2.0) and "x 2" in two.description
+    with pytest.raises(FlightConditionError, match="repeats"):
+        manoeuvre("roll", "light", turbulent=True, repeats=0)
 
 
 def test_short_period_doublet_stays_linear_and_truth_has_every_mode(c172p_trimmed):

@@ -114,11 +114,12 @@ def aircraft_class(mass_kg: float) -> str:
 
 def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | None = None,
               width_s: float | None = None, duration_s: float | None = None, start_s: float = 1.0,
-              turbulent: bool = False) -> Manoeuvre:
+              turbulent: bool = False, repeats: int | None = None) -> Manoeuvre:
     """The default excitation of ``mode`` for an aircraft class, with optional overrides.
 
     ``turbulent=True``: the turbulence variant (:data:`TURBULENT`) where the mode has one; then
-    ``width_s`` is the 3-2-1-1 unit and ``duration_s`` the free response after the last one.
+    ``width_s`` is the 3-2-1-1 unit, ``repeats`` the number of 3-2-1-1s and ``duration_s`` the free
+    response after the last one.
 
     Raises
     ------
@@ -134,6 +135,10 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         amp = amplitude_deg if amplitude_deg is not None else amp
         unit = width_s if width_s is not None else unit
         tail = duration_s if duration_s is not None else tail
+        if repeats is not None:
+            if int(repeats) != repeats or repeats < 1:
+                raise FlightConditionError(f"repeats is a number of 3-2-1-1s (1 or more), got {repeats!r}")
+            reps = int(repeats)
         gap = 7 * unit + 2.0                      # each 3-2-1-1 lasts 7 units; 2 s of free response between
         steps = [Multistep3211(amp * _DEG, start_s=start_s + k * gap, unit_width_s=unit) for k in range(reps)]
         sig_t: Signal = steps[0] if reps == 1 else SumSignal(tuple(steps))
