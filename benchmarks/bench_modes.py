@@ -29,6 +29,8 @@ Modes where the aircraft's control system has dynamics that the linearisation le
 judged on its longitudinal modes only.
 
     python benchmarks/bench_modes.py [--quick] [--repeats N] [--workers W] [--aircraft a,b] [--out FILE]
+        [--merge-into SAVED.json]       # replace the run's noisy levels in a saved campaign
+    python benchmarks/bench_modes.py --rejudge SAVED.json   # re-apply the targets
 
 ``--quick``: 3 seeds, c172p only. Results go to ``benchmarks/results/modes.json`` (atomic) and a
 table to stdout.
@@ -159,6 +161,23 @@ def rejudge(path: Path) -> dict:
     return result
 
 
+def merge_levels(into: Path, new: dict) -> dict:
+    """Replace the rows of ``new``'s noisy levels in the saved results ``into`` (the other levels kept),
+    re-judge and rewrite it atomically: a re-run of some levels updates a campaign without re-flying it all."""
+    old = json.loads(Path(into).read_text())
+    levels = [lvl for lvl in new["noise_levels"] if lvl != "none"]
+    old["rows"] = [r for r in old["rows"] if r["noise"] not in levels] + [r for r in new["rows"] if r["noise"] in levels]
+    old["noise_levels"] = [lvl for lvl in ("none", "calm", "light", "moderate")
+                           if lvl in old["noise_levels"] or lvl in levels]
+    old["run_errors"] = [e for e in old.get("run_errors", []) if e["noise"] not in levels] + new.get("run_errors", [])
+    old["timing"] = new["timing"]
+    history = old.get("merged") or []
+    old["merged"] = ([history] if isinstance(history, dict) else list(history)) + [
+        {"levels": levels, "note": "these levels from a later run"}]
+    atomic_write_text(Path(into), json.dumps(old, indent=2))
+    return rejudge(Path(into))
+
+
 def mode_verdicts(rows: list) -> list:
     """Per aircraft x mode x noise level: the judged methods that pass, and whether any does."""
     out = {}
@@ -196,6 +215,7 @@ def main(argv=None) -> int:
     ap.add_argument("--aircraft", default=None)
     ap.add_argument("--noise", default="none,calm,light,moderate")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "modes.json"))
+    ap.add_argument("--merge-into", metavar="FILE", help="also merge this run's noisy levels into a saved results file")
     ap.add_argument("--rejudge", metavar="FILE", help="re-apply the targets to a saved results file and print it")
     args = ap.parse_args(argv)
     if args.rejudge:
@@ -242,6 +262,11 @@ def main(argv=None) -> int:
               "rows": rows, "mode_verdicts": verdicts, "run_errors": errors,
               "all_judged_pass": all(r["pass"] for r in judged) and not errors}
     atomic_write_text(Path(args.out), json.dumps(result, indent=2))
+    if args.merge_into:
+        merged = merge_levels(Path(args.merge_into), result)
+        print(f"merged the {', '.join(lv for lv in levels if lv != 'none')} rows into {args.merge_into}")
+        rows, verdicts = merged["rows"], merged["mode_verdicts"]
+        judged = [r for r in rows if "pass" in r]
     for r in rows:
         print(_fmt(r))
     for e in errors:
