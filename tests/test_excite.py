@@ -43,15 +43,19 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
             assert inp.channel == channel and "3-2-1-1" in gusty.description
             assert gusty.input_end_s == pytest.approx(1.0 + (reps - 1) * (7 * unit + 2.0) + 7 * unit)
             assert gusty.duration_s == pytest.approx(gusty.input_end_s + tail)
-            t = np.linspace(1.0, gusty.input_end_s, 4001)
+            t = np.linspace(1.0, gusty.input_end_s, 400001)
             u = inp.signal(t)
             assert np.max(np.abs(u)) == pytest.approx(math.radians(amp))
-            # a 3-2-1-1's integral is one unit of amplitude: the aircraft ends near its trim
-            assert np.trapezoid(u, t) == pytest.approx(reps * math.radians(amp) * unit, rel=0.01)
+            # a 3-2-1-1's integral is one unit of amplitude, and repeats alternate in sign, so
+            # the aircraft ends near its trim and does not drift away from it between repeats
+            net = (reps % 2) * math.radians(amp) * unit
+            assert np.trapezoid(u, t) == pytest.approx(net, abs=0.02 * math.radians(amp) * unit)
             after = np.linspace(gusty.input_end_s + 1e-6, gusty.duration_s, 200)
             assert np.all(inp.signal(after) == 0.0)
     two = manoeuvre("dutch_roll", "light", turbulent=True, repeats=2)
     assert two.input_end_s == pytest.approx(1.0 + 2 * 7 * 0.6 + 2.0) and "x 2" in two.description
+    first, second = two.inputs[0].signal.terms
+    assert first.amplitude == -second.amplitude > 0                 # the second 3-2-1-1 mirrored
     with pytest.raises(FlightConditionError, match="repeats"):
         manoeuvre("roll", "light", turbulent=True, repeats=0)
 

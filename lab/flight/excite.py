@@ -140,10 +140,14 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
                 raise FlightConditionError(f"repeats is a number of 3-2-1-1s (1 or more), got {repeats!r}")
             reps = int(repeats)
         gap = 7 * unit + 2.0                      # each 3-2-1-1 lasts 7 units; 2 s of free response between
-        steps = [Multistep3211(amp * _DEG, start_s=start_s + k * gap, unit_width_s=unit) for k in range(reps)]
+        # alternate the signs: a 3-2-1-1's mean is a seventh of its amplitude, and five of one sign
+        # trim the aircraft away (c172p, noise-free, 3 deg: short period +2.3 % with one sign,
+        # +0.2 % alternating; +0.7 %/deg, first order in the amplitude, as a drift is)
+        steps = [Multistep3211((-1) ** k * amp * _DEG, start_s=start_s + k * gap, unit_width_s=unit)
+                 for k in range(reps)]
         sig_t: Signal = steps[0] if reps == 1 else SumSignal(tuple(steps))
         end = start_s + (reps - 1) * gap + 7 * unit
-        desc = (f"{channel} 3-2-1-1{f' x {reps}' if reps > 1 else ''}, {amp:g} deg, unit {unit:g} s "
+        desc = (f"{channel} 3-2-1-1{f' x {reps} (alternating signs)' if reps > 1 else ''}, {amp:g} deg, unit {unit:g} s "
                 "(the turbulence variant)")
         return Manoeuvre(mode, (Input(channel, sig_t),), end, end + tail, desc)
     channel, kind, amp, width, dur = _DEFAULTS[aircraft_cls][mode]

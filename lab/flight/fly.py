@@ -74,8 +74,9 @@ class SpeedHold:
 
 _LCG_MODULUS = 2**31 - 1
 
-#: Surface-position channels re-timed to the interval they act over (see :func:`fly`).
-SURFACE_CHANNELS = ("elevator_rad", "aileron_rad", "rudder_rad", "tab_rad", "flap_rad")
+#: Recorded surface properties (keys of :data:`RECORDED_PROPERTIES` / ``_OPTIONAL_PROPERTIES``)
+#: re-timed to the record interval they act over (see :func:`fly`).
+_SURFACE_KEYS = ("elev", "rud", "flap", "ail_l", "ail_r", "ail", "tab")
 
 
 #: Turbulence level -> JSBSim's MIL-F-8785C probability-of-exceedance index (FGWinds: "3 = light,
@@ -231,8 +232,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     -------
     FlightRecord
         Time from 0 at the trim; the first row is the trimmed state. Surface positions in each
-        row are those acting from that instant on (zero-order hold), like the ``*_cmd_rad``
-        commands: JSBSim's surfaces read after a step lag its states by one step otherwise.
+        row are those acting over the row's interval (zero-order hold): at the full rate the
+        surface read with the row (it drives the next step), in decimated rows the mean over the
+        row's interval. A command acts one step late (``*_cmd_rad`` are the commands as given).
     """
     if turbulence is not None:
         # JSBSim's turbulence filters keep their state across flights: rebuild the simulator and
@@ -309,6 +311,12 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     record_row = buf.extend
     call = operator.call
     record_row(map(call, getters))
+    # surfaces read every step when rows are decimated: a row holds their mean over its interval
+    srf_keys = [k for k in keys if k in _SURFACE_KEYS] if every > 1 else []
+    srf_getters = [getters[keys.index(k)] for k in srf_keys]
+    srf_buf = array("d")
+    srf_row = srf_buf.extend
+    srf_row(map(call, srf_getters))
 
     for prop, value in (initial_properties or {}).items():
         ac.node(prop).set_double_value(float(value))
@@ -318,7 +326,8 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     # ---- the step loop (kept minimal: see the module docstring)
     run = f.run
     if holds:
-        _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, trim_result, sm, progress)
+        _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, trim_result, sm, progress,
+                        srf_row if srf_getters else None, srf_getters)
         mass_t.append(n_steps * dt)
         mass_v.append(mass_node())
     else:
@@ -332,6 +341,14 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
                         setter(hist[k])
                     run()
                     record_row(map(call, getters))
+            elif srf_getters:
+                for k in range(i, j):
+                    for setter, hist in cmd_nodes:
+                        setter(hist[k])
+                    run()
+                    srf_row(map(call, srf_getters))
+                    if (k + 1) % every == 0:
+                        record_row(map(call, getters))
             else:
                 for k in range(i, j):
                     for setter, hist in cmd_nodes:
@@ -357,16 +374,24 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
             "reduce the input amplitude or the duration")
     raw = {k: arr[:, j] for j, k in enumerate(keys)}
     t = np.arange(arr.shape[0]) * every * dt
+    if srf_getters:
+        # JSBSim runs the FCS after propagating, so a surface read after step k is the one that
+        # drives the step from t_k to t_k+1 (measured: the as-flown model reproduces the recorded
+        # pitch rate to 0.7 % rms with it, and lags it by a step with the surface read a step
+        # later). A decimated row k stands for the record interval [t_k, t_k+1): it holds the mean
+        # of the surfaces acting over that interval, the zero-order-hold value of the same
+        # integral. Point samples instead put a step input up to one record interval late: the
+        # c172p short period came out 6 % fast (ζ +0.05) at 60 Hz from 960 Hz steps.
+        full = np.frombuffer(srf_buf, dtype=float).reshape(-1, len(srf_getters))
+        n_rows = arr.shape[0]
+        csum = np.vstack([np.zeros((1, full.shape[1])), np.cumsum(full, axis=0)])
+        lo = np.arange(n_rows) * every
+        hi = np.minimum(lo + every, full.shape[0])
+        means = (csum[hi] - csum[lo]) / (hi - lo)[:, None]
+        for j, k in enumerate(srf_keys):
+            raw[k] = means[:, j]
     raw["mass"] = np.interp(t, mass_t, mass_v)
     data = _convert(ac, raw, sm)
-    # Surface positions are read after each step, when they have already driven that step: the
-    # row at t_k would hold the surface that acted over [t_k - dt, t_k] and lag the states by one
-    # simulation step (measured: an output-error short period 2 % fast on the c172p). Shift them
-    # so that each row holds the surface acting from t_k on, as a zero-order-hold model reads it
-    # (exact when every step is recorded; interpolated between recorded rows otherwise).
-    for ch in SURFACE_CHANNELS:
-        if ch in data and len(t) > 1:
-            data[ch] = np.interp(t + dt, t, data[ch])
     # the commands in force at each recorded instant (Cook signs; holds not included)
     thr = commands.get("fcs/throttle-cmd-norm[0]")
     data["throttle"] = thr[::every] if thr is not None else np.full(len(t), trim_controls["throttle"])
@@ -383,8 +408,10 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     return rec
 
 
-def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, trim_result, sm, progress):
-    """The step loop with feedback holds: each hold adds its command to its channel's input history."""
+def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt, trim_result, sm, progress,
+                    srf_row=None, srf_getters=()):
+    """The step loop with feedback holds: each hold adds its command to its channel's input history
+    (``srf_row``: also read the surfaces every step, for decimated rows)."""
     f = ac.fdm
     phi_n, p_n, v_n = (ac.node(p).get_double_value for p in ("attitude/phi-rad", "velocities/p-rad_sec", "velocities/vt-fps"))
     held: dict[str, tuple] = {}  # property -> (hold, state, base history, lo, hi, surface or None)
@@ -416,6 +443,8 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
             du = float(angle_to_command(sm, surf, u)) if surf else u
             setter(min(hi, max(lo, base[k] + du)))
         f.run()
+        if srf_row is not None:
+            srf_row(map(operator.call, srf_getters))
         if (k + 1) % every == 0:
             record_row(map(operator.call, getters))
         if progress is not None and (k + 1) % chunk == 0:
