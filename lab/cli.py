@@ -409,7 +409,8 @@ def cmd_modes(args) -> int:
     plan = ModesPlan(args.aircraft, args.altitude_ft * U.FT_TO_M, args.speed_kcas * U.KT_TO_M_S,
                      modes=_csv_list(args.modes, MODES, "mode(s)"), noise=args.noise, seed=args.seed,
                      methods=_csv_list(args.methods, METHODS, "method(s)"), sweeps=not args.no_sweeps,
-                     mass_kg=args.weight_kg, cg_h=args.cg_h)
+                     mass_kg=args.weight_kg, cg_h=args.cg_h,
+                     **({} if args.sim_rate_hz is None else {"sim_rate_hz": args.sim_rate_hz}))
     say = None if args.json else (lambda msg: print(msg, file=sys.stderr))
     outcome = run_modes(plan, progress=say)
     out = Path(args.out or f"reports/modes-{plan.aircraft}")
@@ -582,6 +583,9 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--no-sweeps", action="store_true", help="skip the frequency sweeps (and the frequency method)")
     mo.add_argument("--weight-kg", type=float, help="total mass [kg]")
     mo.add_argument("--cg-h", type=float, help="cg position as a fraction of the mean chord")
+    mo.add_argument("--sim-rate-hz", type=float, default=None,
+                    help="JSBSim steps per second for the flights and the truth (default 480: JSBSim's 120 Hz Euler "
+                         "integration shifts the short-period damping by 0.01)")
     mo.add_argument("--out", help="report directory (default reports/modes-<aircraft>)")
     mo.add_argument("--json", action="store_true", help="print one JSON object")
     mo.set_defaults(func=cmd_modes)

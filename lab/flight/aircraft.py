@@ -25,6 +25,7 @@ from pathlib import Path
 from .. import units as U
 from ..errors import (
     CgOutOfRangeError,
+    FlightConditionError,
     UnknownAircraftError,
     WeightOutOfRangeError,
 )
@@ -274,6 +275,7 @@ class Aircraft:
         self.engine_types = [_engine_type(self._root, info.xml_path.parent, e["file"]) for e in self._xml["engines"]]
         self._loading: dict[str, float | None] = {"weight_kg": None, "cg_h": None}
         self._settings: dict[str, float] = {}
+        self._sim_dt_s: float | None = None
         self.fdm = None
         self._build()
         self.geometry = self._read_geometry()
@@ -297,6 +299,8 @@ class Aircraft:
     def _build(self) -> None:
         aircraft_path = self.info.xml_path.parent.parent
         self.fdm = jsbsim_io.new_exec(self._root, self.name, aircraft_path=aircraft_path)
+        if self._sim_dt_s is not None:
+            self.fdm.set_dt(self._sim_dt_s)
         self._pm = self.fdm.get_property_manager()
         for prop, value in self.fleet_entry.get("set", {}).items():
             self.fdm[prop] = value
@@ -311,6 +315,30 @@ class Aircraft:
             self.node(prop)  # raises KeyError for an unknown property
             self.fdm[prop] = float(value)
             self._settings[prop] = float(value)
+
+    @property
+    def sim_rate_hz(self) -> float:
+        """The simulation rate [Hz] (JSBSim's default is 120 Hz)."""
+        return 1.0 / self.fdm.get_delta_t()
+
+    def set_sim_rate(self, hz: float) -> None:
+        """Run JSBSim at ``hz`` steps per second from now on (kept across :meth:`reload`).
+
+        Trim again afterwards. JSBSim integrates the body rates and the attitude with rectangular
+        Euler, an error of first order in λ·dt (:mod:`lab.flight.linearise`): at the default
+        120 Hz the c172p's short period flies 2 % faster and 0.012 less damped than its continuous
+        equations, at 480 Hz 0.5 % and 0.003.
+
+        Raises
+        ------
+        FlightConditionError
+            For a rate that is not a whole number of steps per second between 20 and 4800 Hz.
+        """
+        if not (isinstance(hz, (int, float)) and math.isfinite(hz) and 20 <= hz <= 4800 and float(hz).is_integer()):
+            raise FlightConditionError(f"the simulation rate must be a whole number of steps per second "
+                                       f"between 20 and 4800 Hz, got {hz!r}")
+        self._sim_dt_s = 1.0 / float(hz)
+        self.fdm.set_dt(self._sim_dt_s)
 
     def reload(self) -> None:
         """Rebuild the simulator (fresh ``FGFDMExec``) and re-apply the settings and the loading."""

@@ -40,7 +40,7 @@ from ..ident.pipeline import METHODS, compare_with_truth, identify_mode, primary
 from ..sensors import MeasurementModel
 
 __all__ = ["NOISE_LEVELS", "ModesPlan", "ModeTest", "ModesOutcome", "run_modes", "control_activity",
-           "mode_truth_dict", "RECORD_RATE_HZ"]
+           "mode_truth_dict", "RECORD_RATE_HZ", "MODE_SIM_RATE_HZ"]
 
 #: noise level -> (measurement preset, turbulence level or None). ``calm`` is light
 #: instrumentation in still air, the condition mode tests are normally flown in (early morning,
@@ -55,6 +55,14 @@ RECORD_RATE_HZ = {"short_period": 60.0, "phugoid": 10.0, "dutch_roll": 60.0, "ro
 
 #: Recording rate of the frequency sweeps [Hz] (the sweeps reach 3 Hz).
 SWEEP_RATE_HZ = 60.0
+
+#: Simulation rate of the mode flights [Hz]. JSBSim's default 120 Hz integrates the rates and the
+#: attitude by rectangular Euler, an error of first order in λ·dt that the as-flown truth holds but
+#: the accelerometers (the physical forces) do not: noise-free, 1 deg 3-2-1-1s, the air-data
+#: equation error read the c172p short-period ζ 0.0095 above the as-flown truth at 120 Hz and
+#: 0.0015 below it at 960 Hz; the five-mode run at 480 Hz gives 0.6056 against 0.6062, and takes
+#: 8.6 s against 8.9 s at 120 Hz (JSBSim's steps are cheap beside the identification).
+MODE_SIM_RATE_HZ = 480.0
 
 #: Modes a yaw damper acts on.
 YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
@@ -86,6 +94,8 @@ class ModesPlan:
         Fly the frequency sweeps for the frequency-domain method (short period, Dutch roll, roll).
     mass_kg, cg_h : float, optional
         Loading (default: the aircraft as loaded).
+    sim_rate_hz : float
+        JSBSim's simulation rate for the flights and the truth [Hz] (:data:`MODE_SIM_RATE_HZ`).
     """
 
     aircraft: str
@@ -98,6 +108,7 @@ class ModesPlan:
     sweeps: bool = True
     mass_kg: float | None = None
     cg_h: float | None = None
+    sim_rate_hz: float = MODE_SIM_RATE_HZ
 
     def __post_init__(self):
         bad = [m for m in self.modes if m not in MODES]
@@ -108,18 +119,21 @@ class ModesPlan:
         bad = [m for m in self.methods if m not in METHODS]
         if bad or not self.methods:
             raise FlightConditionError(f"unknown method(s) {', '.join(bad) or '(none given)'}; methods: {', '.join(METHODS)}")
-        for name, v in (("altitude_m", self.altitude_m), ("V_cas_m_s", self.V_cas_m_s)):
+        for name, v in (("altitude_m", self.altitude_m), ("V_cas_m_s", self.V_cas_m_s), ("sim_rate_hz", self.sim_rate_hz)):
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise FlightConditionError(f"{name} must be a finite number, got {v!r}")
         if self.V_cas_m_s <= 0:
             raise FlightConditionError(f"V_cas_m_s must be positive, got {self.V_cas_m_s!r}")
+        if not (20 <= self.sim_rate_hz <= 4800 and float(self.sim_rate_hz).is_integer()):
+            raise FlightConditionError(f"sim_rate_hz must be a whole number of steps per second between 20 and "
+                                       f"4800, got {self.sim_rate_hz!r}")
 
     def to_dict(self) -> dict:
         return {"aircraft": self.aircraft, "altitude_m": self.altitude_m,
                 "altitude_ft": self.altitude_m / U.FT_TO_M, "V_cas_m_s": self.V_cas_m_s,
                 "V_cas_kt": self.V_cas_m_s / U.KT_TO_M_S, "modes": list(self.modes), "noise": self.noise,
                 "seed": self.seed, "methods": list(self.methods), "sweeps": self.sweeps,
-                "mass_kg": self.mass_kg, "cg_h": self.cg_h}
+                "mass_kg": self.mass_kg, "cg_h": self.cg_h, "sim_rate_hz": self.sim_rate_hz}
 
 
 @dataclass
@@ -283,6 +297,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     t_start = time.perf_counter()
     say = progress or (lambda msg: None)
     ac = Aircraft.load(plan.aircraft)
+    ac.set_sim_rate(plan.sim_rate_hz)
     if plan.mass_kg is not None or plan.cg_h is not None:
         mp = ac.mass_properties()
         ac.set_loading(plan.mass_kg if plan.mass_kg is not None else mp.mass_kg,
@@ -302,7 +317,8 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
         continuous_modes = {}
     mp = ac.mass_properties()
     cls = aircraft_class(mp.mass_kg)
-    condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag}
+    condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag,
+                 "sim_rate_hz": ac.sim_rate_hz}
     truth_source = {"source": ("the aircraft as JSBSim flies it at the same trim: discrete step map of short "
                                "perturbation flights at the simulation time step, decoupled (lab.flight.linearise); "
                                "JSBSim's FGLinearization (continuous Jacobian) beside it") if flown else

@@ -1010,6 +1010,8 @@ def _condition_rows(outcome) -> list[str]:
         rows.append(("trim throttle", f"{float(c['throttle']):.3f} (0–1)"))
     if _float(c.get("lift_to_drag")) is not None:
         rows.append(("lift/drag at trim", f"{float(c['lift_to_drag']):.2f}"))
+    if _float(c.get("sim_rate_hz")) is not None:
+        rows.append(("JSBSim simulation rate", f"{float(c['sim_rate_hz']):.0f} Hz (flights and truth)"))
     rows += [("noise level", _noise_text(getattr(p, "noise", None))), ("seed", getattr(p, "seed", "—")),
              ("methods", ", ".join(_METHOD_NAMES.get(m, m) for m in getattr(p, "methods", ()))),
              ("frequency sweeps", "yes" if getattr(p, "sweeps", False) else "no")]
