@@ -10,7 +10,7 @@ as JSON.
 
     python benchmarks/study_turbulence_inputs.py short_period [--aircraft c172p] [--seeds 6]
         [--kind doublet|3211] [--amplitude-deg A] [--unit-s W] [--repeats N] [--tail-s T]
-        [--noise light|calm|none] [--out FILE]
+        [--noise light|calm|none] [--sim-rate-hz 480] [--out FILE]
 
 Findings recorded in docs/modes.md ("Identification in turbulence").
 """
@@ -34,7 +34,7 @@ from lab.ident.equation_error import equation_error
 from lab.ident.output_error import output_error_from_equation_error
 from lab.ident.pipeline import AXES, EE_STATES, _named, compare_with_truth, moving_inputs, summary_of
 from lab.io import atomic_write_text
-from lab.modes.campaign import RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
+from lab.modes.campaign import MODE_SIM_RATE_HZ, RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
 from lab.sensors import MeasurementModel
 
 CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
@@ -61,11 +61,14 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, help="3-2-1-1s in the record (default the variant's)")
     ap.add_argument("--tail-s", type=float, help="free response recorded after the input [s]")
     ap.add_argument("--noise", default="light", choices=("light", "calm", "none"))
+    ap.add_argument("--iv-horizon-s", type=float, help="instrumental variables: truncate the instruments' impulse response [s]")
+    ap.add_argument("--sim-rate-hz", type=float, default=MODE_SIM_RATE_HZ, help="JSBSim steps per second (default %(default)s)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/turbulence-<mode>-<aircraft>.json)")
     a = ap.parse_args(argv)
 
     alt_ft, kcas = CONDITIONS[a.aircraft]
     ac = Aircraft.load(a.aircraft)
+    ac.set_sim_rate(a.sim_rate_hz)
     cond = FlightCondition(alt_ft * U.FT_TO_M, V_cas_m_s=kcas * U.KT_TO_M_S)
     trim(ac, cond)
     truth = mode_truth_dict(linearise(ac.fdm).mode_truth()[a.mode])
@@ -85,7 +88,8 @@ def main(argv=None) -> int:
         kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=WINDOWS_S.get(a.mode, 0.5), seed=seed)
         fits = {}
         for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer"}),
-                            ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated"})):
+                            ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated",
+                                             "iv_horizon_s": a.iv_horizon_s})):
             try:
                 fits[name] = equation_error(rec, **kw, **extra)
             except Exception as e:   # noqa: BLE001 - a study reports every failure and goes on
@@ -117,7 +121,8 @@ def main(argv=None) -> int:
                          for k, s in stats.items() if isinstance(s, dict))
         cov = ", ".join(f"{k} {s}/{len(errs)}" for k, s in stats.items() if not isinstance(s, dict))
         print(f"{name:>14}: {line}; covered {cov}; failures {failures[name]}")
-    result = {"mode": a.mode, "aircraft": a.aircraft, "condition": {"altitude_ft": alt_ft, "kcas": kcas},
+    result = {"mode": a.mode, "aircraft": a.aircraft,
+              "condition": {"altitude_ft": alt_ft, "kcas": kcas, "sim_rate_hz": ac.sim_rate_hz},
               "noise": a.noise, "manoeuvre": man.to_dict(), "seeds": a.seeds, "truth": truth, "rows": rows,
               "wall_s": time.perf_counter() - t0}
     out = Path(a.out or Path(__file__).parent / "results" / f"turbulence-{a.mode}-{a.aircraft}.json")

@@ -16,13 +16,13 @@ aileron), amplitudes kept small so that the aircraft stays near trim for the who
 The input ends at :attr:`Manoeuvre.input_end_s`; identification uses the free response after it.
 
 In turbulence (``manoeuvre(..., turbulent=True)``) the short period, Dutch roll and roll are
-flown as 3-2-1-1 multisteps instead (:data:`TURBULENT`; the short period five of them): the gusts
-drive the aircraft as hard as a small doublet does, and the richer, longer input is what lets the
-air-data methods separate the response from them (c172p in MIL-F-8785C light turbulence, 8
-seeds, ``benchmarks/study_turbulence_inputs.py``: Dutch roll by instrumental variables from
-+1.3 +- 1.7 % / ζ worst 0.061 to -1.7 +- 1.4 % / ζ worst 0.034; short period from +2.3 +- 8.0 %
-to +2.4 +- 1.2 %; roll from +5.7 +- 34 % to +2.1 +- 3.5 %). The phugoid and spiral keep their
-pulses.
+flown as repeated 3-2-1-1 multisteps of alternating sign instead (:data:`TURBULENT`: twelve, three
+and six of them): the gusts drive the aircraft as hard as a small doublet does, and the richer,
+longer input is what lets the air-data methods separate the response from them (c172p in
+MIL-F-8785C light turbulence, 10 seeds, ``benchmarks/study_turbulence_inputs.py``: Dutch roll by
+instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 seeds, 120 Hz) to -0.3 +- 1.4 % /
+ζ worst 0.017; short period from +2.3 +- 8.0 % to +0.8 +- 0.7 %; roll from +5.7 +- 34 % to
+-1.1 +- 3.1 %). The phugoid and spiral keep their pulses.
 """
 from __future__ import annotations
 
@@ -62,15 +62,23 @@ _DEFAULTS = {
 
 
 #: class -> mode -> (channel, amplitude [deg], 3-2-1-1 unit [s], repeats, free response [s]) flown
-#: in turbulence. The light class's values are the study's; the commuter's and jet's units scale
-#: with their doublet widths (the mode periods), amplitudes as their doublets' x 1.5.
+#: in turbulence, the repeats alternating in sign. Measured with
+#: ``benchmarks/study_turbulence_inputs.py`` (MIL-F-8785C light turbulence, light instrumentation,
+#: 480 Hz, 10 seeds; instrumental variables unless said), the light class on the c172p and the
+#: commuter on the jetstream: short period 12 repeats (c172p +0.8 +- 0.7 %, worst 2.1 %, ζ worst
+#: 0.033, intervals 9/10; five repeats left 1.8 % spread, jetstream at 2.25 deg ζ worst 0.052);
+#: Dutch roll three (c172p -0.3 +- 1.4 %, ζ worst 0.017, 10/10; one left a 9 % seed); roll six
+#: (c172p 6 deg: -1.1 +- 3.1 %, worst 5.5 %, 10/10; jetstream 8 deg by least squares: -2.9 +- 1.8 %,
+#: worst 4.8 %). Larger roll inputs bank the aircraft past 40 deg and bias the roll mode (noise-free,
+#: six 10 deg 3-2-1-1s: -6.7 %, one: +0.3 %); shorter units lose the roll rate to the gusts. The jet
+#: class is scaled from the commuter's and not studied.
 TURBULENT = {
-    "light": {"short_period": ("elevator", 3.0, 0.25, 5, 4.0), "dutch_roll": ("rudder", 3.0, 0.6, 1, 12.0),
-              "roll": ("aileron", 10.0, 0.4, 1, 6.0)},
-    "commuter": {"short_period": ("elevator", 2.25, 0.4, 5, 6.0), "dutch_roll": ("rudder", 3.0, 0.75, 1, 16.0),
-                 "roll": ("aileron", 8.0, 0.6, 1, 8.0)},
-    "jet": {"short_period": ("elevator", 1.5, 0.5, 5, 8.0), "dutch_roll": ("rudder", 3.0, 1.1, 1, 20.0),
-            "roll": ("aileron", 6.0, 0.6, 1, 8.0)},
+    "light": {"short_period": ("elevator", 3.0, 0.25, 12, 4.0), "dutch_roll": ("rudder", 3.0, 0.6, 3, 12.0),
+              "roll": ("aileron", 6.0, 0.4, 6, 6.0)},
+    "commuter": {"short_period": ("elevator", 3.0, 0.4, 12, 6.0), "dutch_roll": ("rudder", 3.0, 0.75, 3, 16.0),
+                 "roll": ("aileron", 8.0, 0.6, 6, 8.0)},
+    "jet": {"short_period": ("elevator", 2.0, 0.5, 12, 8.0), "dutch_roll": ("rudder", 3.0, 1.1, 3, 20.0),
+            "roll": ("aileron", 6.0, 0.6, 6, 8.0)},
 }
 
 

@@ -587,17 +587,35 @@ def _collinear_message(Zn: np.ndarray, names: Sequence[str], cond: float, max_co
             "several surfaces, longer record), drop a state or input, or fix the derivative")
 
 
-def _simulated_instruments(A, B, dU, dt, regressor_filter, smoothing, win, w, s0):
+def _simulated_instruments(A, B, dU, dt, regressor_filter, smoothing, win, w, s0, horizon_s=None):
     """The model's state response to the inputs alone (zero initial perturbation, zero-order hold,
     :func:`lab.ident.output_error.simulate_discrete`), filtered as the regressors are; None when it
-    diverges (grows past 1e6 or non-finite)."""
+    diverges (grows past 1e6 or non-finite). With ``horizon_s``, the response to the last
+    ``horizon_s`` seconds of input only (the impulse response truncated there)."""
     from lab.ident.output_error import discretise, simulate_discrete   # output_error imports this module
 
     with np.errstate(over="ignore", invalid="ignore"):
         Phi, G0, G1 = discretise(A, B, dt, "zoh")
         if not np.all(np.isfinite(Phi)):
             return None
-        X = simulate_discrete(Phi, G0, G1, dU, np.zeros(A.shape[0]))
+        if horizon_s is None:
+            X = simulate_discrete(Phi, G0, G1, dU, np.zeros(A.shape[0]))
+        else:
+            from scipy.signal import fftconvolve
+
+            H = max(1, int(round(horizon_s / dt)))
+            n, m = B.shape
+            h = np.empty((H, n, m))               # h[j] = Φ^(j-1) Γ0 for j >= 1, h[0] = 0
+            h[0] = 0.0
+            P = G0.copy()
+            for j in range(1, H):
+                h[j] = P
+                P = Phi @ P
+            N = dU.shape[0]
+            X = np.zeros((N, n))
+            for a in range(n):
+                for b in range(m):
+                    X[:, a] += fftconvolve(dU[:, b], h[:, a, b])[:N]
     if not np.all(np.isfinite(X)) or np.max(np.abs(X)) > 1e6:
         return None                               # diverging: the instruments would be useless
     N = dU.shape[0]
@@ -683,7 +701,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    inputs: Sequence[str] | None = None, smoothing: str = "savgol", window_s: float = 1.0,
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
                    kinematics: str = "fixed", translational: str = "derivative",
-                   instruments: str = "none", iv_iterations: int = 3,
+                   instruments: str = "none", iv_iterations: int = 3, iv_horizon_s: float | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
                    n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
@@ -911,7 +929,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         if it > 0:
             sim = _simulated_instruments(A + (0.0 if accel is None else accel["coupling"]), B, dU, dt,
                                          regressor_filter, smoothing, win if smoothing == "savgol" else 1,
-                                         w if smoothing == "savgol" else None, s0 if smoothing == "savgol" else None)
+                                         w if smoothing == "savgol" else None, s0 if smoothing == "savgol" else None,
+                                         iv_horizon_s)
             if sim is None:
                 iv_note = ("instrumental variables skipped: the least-squares model's simulated response diverges "
                            "over the record; the least-squares estimate is kept")
