@@ -175,6 +175,22 @@ def test_instrumental_variables_remove_the_process_noise_bias(f104):
     assert cov_iv >= 7
 
 
+def test_instrument_horizon(f104):
+    """Truncating the instruments' impulse response: a horizon longer than the record changes
+    nothing (to rounding), and a short one still gives consistent instruments (noise-free: exact)."""
+    st, inp, A, B, _ = f104
+    truth = _modes(A, st, inp)["short_period"]
+    rec, _ = _fly(f104, LON)
+    kw = dict(states=st, inputs=inp, translational="accelerometer", instruments="simulated")
+    full = equation_error(rec, **kw)
+    long = equation_error(rec, **kw, iv_horizon_s=100.0)
+    short = equation_error(rec, **kw, iv_horizon_s=3.0)
+    np.testing.assert_allclose(long.model.A, full.model.A, rtol=1e-9, atol=1e-12)
+    for r in (full, short):
+        m = r.mode("short_period")
+        assert abs(m.wn_rad_s / truth.wn_rad_s - 1) < 1e-3 and abs(m.zeta - truth.zeta) < 1e-3
+
+
 def test_accelerometer_form_errors(f104):
     st, inp, *_ = f104
     rec, _ = _fly(f104, LON)

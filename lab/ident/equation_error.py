@@ -744,6 +744,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         module notes): consistent under process noise (turbulence), at the price of variance.
     iv_iterations : int
         Instrumental-variable passes (each re-simulates with the previous estimate); default 3.
+    iv_horizon_s : float, optional
+        Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
+        impulse response truncated there), so that a slow or unstable mode of the estimate cannot
+        make them drift over a long record; default the whole record.
     trim_window_s : float, optional
         Average the first ``trim_window_s`` [s] for the trim; default the samples before any input
         moves (by > 1 % of its range), or the first sample if it moves at once.
@@ -788,6 +792,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         raise RecordError(f"kinematics must be 'fixed' or 'estimated', got {kinematics!r}")
     if instruments not in ("none", "simulated"):
         raise RecordError(f"instruments must be 'none' or 'simulated', got {instruments!r}")
+    if iv_horizon_s is not None and not (np.isfinite(iv_horizon_s) and iv_horizon_s > 0):
+        raise RecordError(f"iv_horizon_s must be a positive time [s], got {iv_horizon_s!r}")
     if translational not in ("derivative", "accelerometer"):
         raise RecordError(f"translational must be 'derivative' or 'accelerometer', got {translational!r}")
 
