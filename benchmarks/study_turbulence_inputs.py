@@ -55,6 +55,7 @@ def main(argv=None) -> int:
     ap.add_argument("mode", choices=("short_period", "phugoid", "dutch_roll", "roll", "spiral"))
     ap.add_argument("--aircraft", default="c172p", choices=sorted(CONDITIONS))
     ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--kind", default="default", choices=("default", "3211"))
     ap.add_argument("--amplitude-deg", type=float)
     ap.add_argument("--unit-s", type=float, help="doublet half width / 3-2-1-1 unit [s]")
@@ -62,6 +63,7 @@ def main(argv=None) -> int:
     ap.add_argument("--tail-s", type=float, help="free response recorded after the input [s]")
     ap.add_argument("--noise", default="light", choices=("light", "calm", "none"))
     ap.add_argument("--iv-horizon-s", type=float, help="instrumental variables: truncate the instruments' impulse response [s]")
+    ap.add_argument("--window-s", type=float, help="Savitzky-Golay window of the equation error [s] (default per mode)")
     ap.add_argument("--sim-rate-hz", type=float, default=MODE_SIM_RATE_HZ, help="JSBSim steps per second (default %(default)s)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/turbulence-<mode>-<aircraft>.json)")
     a = ap.parse_args(argv)
@@ -78,14 +80,14 @@ def main(argv=None) -> int:
     errors = {k: [] for k in ESTIMATORS}
     failures = {k: 0 for k in ESTIMATORS}
     t0 = time.perf_counter()
-    for seed in range(a.seeds):
+    for seed in range(a.first_seed, a.first_seed + a.seeds):
         tr = trim(ac, cond)
         rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate,
                   turbulence=Turbulence.level("light") if a.noise == "light" else None,
                   measurement=MeasurementModel.preset("light", seed=seed) if a.noise != "none" else None,
                   seed=seed, freeze_fuel=True)
         inputs = moving_inputs(rec, ("eta",) if axes == "longitudinal" else ("xi", "zeta"))
-        kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=WINDOWS_S.get(a.mode, 0.5), seed=seed)
+        kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=a.window_s or WINDOWS_S.get(a.mode, 0.5), seed=seed)
         fits = {}
         for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer"}),
                             ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated",

@@ -388,8 +388,20 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 if m in methods:
                     fail(m, e)
         else:
-            window = _ee_window(mode, modal_est, rec_ee)
             form = translational_form(rec_ee, axes)
+            if modal_est is not None and not out.turbulent:
+                window = _ee_window(mode, modal_est.eigenvalue, rec_ee)
+            else:
+                # in turbulence the modal fit of the free response is unreliable (c172p, light: roll
+                # time constant +97 +- 380 %), and a window set from it varied from seed to seed:
+                # take the eigenvalue of a first least-squares pass with the band's window instead
+                window = _ee_window(mode, None, rec_ee)
+                try:
+                    pre = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs,
+                                         window_s=window, translational=form, n_samples=10, seed=seed)
+                    window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
+                except (FlightLabError, np.linalg.LinAlgError, ValueError):
+                    pass
             try:
                 ee = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=window,
                                     translational=form, seed=seed)
@@ -509,12 +521,12 @@ def _named(result, mode):
             + ", ".join(f"{m.name} {m.eigenvalue:.4g}" for m in result.modes)) from None
 
 
-def _ee_window(mode: str, modal_est, record) -> float:
-    """Savitzky-Golay window: about a quarter period of the mode (a fifth of its time constant for
-    the real modes), between 5 samples and 2 s."""
+def _ee_window(mode: str, lam, record) -> float:
+    """Savitzky-Golay window: about a quarter period of the mode (half its time constant for the
+    real modes; from the mode's band without an eigenvalue ``lam``), between 5 samples and 2 s."""
     dt = 1.0 / record.sample_rate_hz
-    if modal_est is not None:
-        lam = modal_est.eigenvalue
+    if lam is not None:
+        lam = complex(lam)
         scale = (2 * math.pi / lam.imag) / 4.0 if lam.imag > 0 else 1.0 / max(abs(lam.real), 1e-3) / 2.0
     else:
         lo, hi = MODE_BANDS[mode]
