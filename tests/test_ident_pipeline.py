@@ -127,6 +127,16 @@ def test_turbulent_records_report_the_air_data_equation_error(dutch_roll_flight)
     gusty = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error", "output_error"], turbulent=True)
     assert gusty.turbulent and gusty.primary is gusty.estimates["equation_error"]
     assert "air-data" in gusty.primary["method"] and any("turbulence" in n for n in gusty.notes)
+    # the equation-error window: from the modal fit in still air, from a first least-squares pass
+    # (not the modal fit, unreliable in gusts) in turbulence; both about a quarter Dutch-roll period
+    from lab.ident.pipeline import _ee_window, _named
+
+    w_calm = calm.results["equation_error"].settings["window_s"]
+    w_gusty = gusty.results["equation_error"].settings["window_s"]
+    assert w_calm == pytest.approx(_ee_window("dutch_roll", calm.results["modal"].eigenvalue, rec), abs=1.5 / 60)
+    pre_lam = _named(gusty.results["equation_error"], "dutch_roll").eigenvalue
+    assert w_gusty == pytest.approx(_ee_window("dutch_roll", pre_lam, rec), abs=1.5 / 60)
+    assert 0.3 < w_gusty <= 0.55
     full = identify_mode(rec, "dutch_roll", turbulent=True)
     assert full.primary is full.estimates["instrumental_variable"]
     assert "instrumental variables" in full.primary["method"]
