@@ -236,6 +236,39 @@ def test_jsbsim_dutch_roll_in_light_turbulence(c172p_trimmed):
     assert der.zeta - truth.zeta < -0.08
 
 
+def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
+    """Six alternating 10° aileron 3-2-1-1s, noise-free (the light-turbulence roll variant): the
+    banks speed the c172p up 7 %, and its roll damping with it. Measured: roll time constant
+    −6.7 % from the dimensional regressors, −1.1 % with them scaled by the speed. Bands: within
+    2 % with the scaling; worse than −4 % without (the test sees the drift, not noise)."""
+    from lab.flight.excite import manoeuvre
+    from lab.flight.fly import fly
+    from lab.flight.linearise import linearise
+    from lab.flight.trim import trim
+
+    from conftest import C172_COND
+
+    c172p.set_sim_rate(480)
+    trim(c172p, C172_COND)
+    truth = linearise(c172p.fdm).mode_truth()["roll"]
+    tr = trim(c172p, C172_COND)
+    man = manoeuvre("roll", "light", turbulent=True)
+    rec = fly(c172p, tr, man.inputs, man.duration_s, rate_hz=60, freeze_fuel=True)
+    V = np.asarray(rec["V_tas_m_s"])
+    assert V.max() / V[0] - 1 > 0.05                      # the drift is there
+    kw = dict(axes="lateral", states=["v", "p", "r", "phi"], inputs=["xi"], window_s=0.5, n_samples=100,
+              translational="accelerometer")
+    scaled = equation_error(rec, **kw)                   # on by default for the lateral air-data form
+    plain = equation_error(rec, **kw, speed_scaling=False)
+    assert scaled.settings["speed_scaling"] and not plain.settings["speed_scaling"]
+    assert any("scaled by V/V_e" in n for n in scaled.notes)
+    t_true = truth.time_constant_s
+    assert scaled.mode("roll").time_constant_s / t_true - 1 == pytest.approx(0.0, abs=0.02)
+    assert plain.mode("roll").time_constant_s / t_true - 1 < -0.04
+    with pytest.raises(RecordError, match="speed_scaling applies to the accelerometer form"):
+        equation_error(rec, **{**kw, "translational": "derivative"}, speed_scaling=True)
+
+
 def test_turbulence_levels_are_the_spec_s():
     from lab.errors import FlightConditionError
     from lab.flight.fly import TURBULENCE_LEVELS, Turbulence

@@ -702,6 +702,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
                    kinematics: str = "fixed", translational: str = "derivative",
                    instruments: str = "none", iv_iterations: int = 3, iv_horizon_s: float | None = None,
+                   speed_scaling: bool | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
                    n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
@@ -744,6 +745,13 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         module notes): consistent under process noise (turbulence), at the price of variance.
     iv_iterations : int
         Instrumental-variable passes (each re-simulates with the previous estimate); default 3.
+    speed_scaling : bool, optional
+        Regress the accelerometer form's aerodynamic terms with the air-relative velocities and the
+        rates scaled by V/V_e and the controls by (V/V_e)²: the aerodynamic coefficients, not the
+        dimensional derivatives, are constant when the speed drifts (a force ∝ q̄ C_β β ∝ V v,
+        q̄ C_p p b/2V ∝ V p, q̄ C_ξ ξ ∝ V² ξ). The estimates are the derivatives at the trim speed.
+        Default: on for the lateral accelerometer form when the record has ``V_tas_m_s``
+        (repeated rolls speed the c172p up 7 % and read its roll time constant 3 % short without it).
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -845,6 +853,28 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     est_rows = [i for i in range(n) if i not in fixed_rows]
     #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
     reg_cols = list(range(n)) if accel is None else accel["regressor_states"]
+    # regressors: the perturbations, or with speed scaling the aerodynamic ones scaled by V/V_e
+    dXr, dUr = dX, dU
+    if speed_scaling is None:
+        speed_scaling = (accel is not None and axes == "lateral" and "V_tas_m_s" in record
+                         and not any(s in ("u", "w") for s in states))
+    speed_note = None
+    if speed_scaling:
+        if accel is None:
+            raise RecordError("speed_scaling applies to the accelerometer form (translational='accelerometer'), whose "
+                              "regressors are aerodynamic only")
+        record.require("V_tas_m_s")
+        V = np.asarray(record["V_tas_m_s"], float)
+        if not np.all(np.isfinite(V)) or np.min(V) <= 0:
+            raise RecordError("V_tas_m_s holds non-positive or non-finite samples: speed scaling needs the true airspeed")
+        k0 = _input_start_index(U)
+        V_e = float(np.mean(V[:k0])) if k0 >= 2 else float(V[0])
+        sc = V / V_e
+        dXr = dX.copy()
+        dXr[:, reg_cols] = dX[:, reg_cols] * sc[:, None]
+        dUr = dU * (sc ** 2)[:, None]
+        speed_note = (f"aerodynamic regressors scaled by V/V_e (controls by (V/V_e)^2), V_e = {V_e:.4g} m/s; the "
+                      f"speed varied {100 * (sc.min() - 1):+.1f} .. {100 * (sc.max() - 1):+.1f} %")
     nr = len(reg_cols)
     k_par = nr + m + 1
     N = t.size
@@ -868,12 +898,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         g, s0, w, w_zoh = _sg_kernels(win, polyorder, dt)
         Xd = _conv_valid(dX, g)
         if regressor_filter == "consistent":
-            Xr, Ur = _conv_valid(dX, w), _conv_valid(dU, w_zoh if input_hold == "zoh" else w)
+            Xr, Ur = _conv_valid(dXr, w), _conv_valid(dUr, w_zoh if input_hold == "zoh" else w)
         elif regressor_filter == "smooth":
-            Xr, Ur = _conv_valid(dX, s0), _conv_valid(dU, s0)
+            Xr, Ur = _conv_valid(dXr, s0), _conv_valid(dUr, s0)
         else:
             half = win // 2
-            Xr, Ur = dX[half:N - half], dU[half:N - half]
+            Xr, Ur = dXr[half:N - half], dUr[half:N - half]
         if accel is not None:
             # the specific force is the translational equations' "derivative": filtered like the
             # states (k * f), so that k * f = A (k * x) + B (k * u) holds as the rotational rows' g * x does
@@ -893,11 +923,11 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         Xr = np.empty_like(dX)
         for j in range(n):
             spl = make_smoothing_spline(t, dX[:, j])
-            Xr[:, j] = spl(t)
+            Xr[:, j] = spl(t) if dXr is dX else make_smoothing_spline(t, dXr[:, j])(t)
             Xd[:, j] = spl.derivative()(t)
         if regressor_filter == "none":
-            Xr = dX.copy()
-        Ur = dU.copy()
+            Xr = dXr.copy()
+        Ur = dUr.copy()
         if accel is not None:
             dF = accel["dF"]
             Fr = dF.copy() if regressor_filter == "none" else np.column_stack(
@@ -1039,9 +1069,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             for i, row in fixed_rows.items()))
     if accel is not None:
         notes.append(accel["note"])
+    if speed_note:
+        notes.append(speed_note)
     if iv_note:
         notes.append(iv_note)
-    settings = dict(translational=translational, instruments=instruments if passes > 1 and Wn is not Zn else "none",
+    settings = dict(translational=translational, speed_scaling=bool(speed_scaling),
+                    instruments=instruments if passes > 1 and Wn is not Zn else "none",
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
                     sample_interval_s=dt, trim=trim_note, max_condition=max_condition,
