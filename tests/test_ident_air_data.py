@@ -237,8 +237,9 @@ def test_jsbsim_dutch_roll_in_light_turbulence(c172p_trimmed):
 
 
 def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
-    """Six alternating 10° aileron 3-2-1-1s, noise-free (the light-turbulence roll variant): the
-    banks speed the c172p up 7 %, and its roll damping with it. Measured: roll time constant
+    """Six alternating 10° aileron 3-2-1-1s, noise-free (the light-turbulence roll variant at 10°
+    instead of its 6°, to make the drift plain): the banks speed the c172p up 21 %, and its roll
+    damping with it. Measured: roll time constant
     −6.7 % from the dimensional regressors, −1.1 % with them scaled by the speed. Bands: within
     2 % with the scaling; worse than −4 % without (the test sees the drift, not noise)."""
     from lab.flight.excite import manoeuvre
@@ -252,7 +253,7 @@ def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
     trim(c172p, C172_COND)
     truth = linearise(c172p.fdm).mode_truth()["roll"]
     tr = trim(c172p, C172_COND)
-    man = manoeuvre("roll", "light", turbulent=True)
+    man = manoeuvre("roll", "light", turbulent=True, amplitude_deg=10.0)
     rec = fly(c172p, tr, man.inputs, man.duration_s, rate_hz=60, freeze_fuel=True)
     V = np.asarray(rec["V_tas_m_s"])
     assert V.max() / V[0] - 1 > 0.05                      # the drift is there

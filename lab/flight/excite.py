@@ -22,7 +22,7 @@ longer input is what lets the air-data methods separate the response from them (
 MIL-F-8785C light turbulence, 10 seeds, ``benchmarks/study_turbulence_inputs.py``: Dutch roll by
 instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 seeds, 120 Hz) to -0.3 +- 1.4 % /
 ζ worst 0.017; short period from +2.3 +- 8.0 % to +0.8 +- 0.7 %; roll from +5.7 +- 34 % to
-0.0 +- 2.3 %). The phugoid and spiral keep their pulses.
++1.5 +- 3.1 %). The phugoid and spiral keep their pulses.
 """
 from __future__ import annotations
 
@@ -67,15 +67,16 @@ _DEFAULTS = {
 #: 480 Hz, 10 seeds; instrumental variables unless said), the light class on the c172p and the
 #: commuter on the jetstream: short period 12 repeats (c172p +0.8 +- 0.7 %, worst 2.1 %, ζ worst
 #: 0.033, intervals 9/10; five repeats left 1.8 % spread, jetstream at 2.25 deg ζ worst 0.052);
-#: Dutch roll three (c172p -0.3 +- 1.4 %, ζ worst 0.017, 10/10; one left a 9 % seed); roll six
-#: (c172p 10 deg, three sets of 10 seeds: 0.0 +- 2.3 %, -0.2 +- 2.5 %, -1.6 +- 1.7 %, worst 4.1 %,
-#: intervals 8-10/10; jetstream 8 deg: -0.3 +- 1.9 %, worst 3.2 %, 10/10), with the lateral
-#: regressors scaled by the speed (the rolls speed the c172p up 7 %: lab.ident.equation_error,
-#: ``speed_scaling``); shorter units lose the roll rate to the gusts. The jet class is scaled from
-#: the commuter's and not studied.
+#: Dutch roll three (c172p -0.3 +- 1.4 %, ζ worst 0.017, 10/10; one left a 9 % seed); roll six,
+#: with the lateral regressors scaled by the speed (lab.ident.equation_error, ``speed_scaling``):
+#: c172p 6 deg (banks to 46 deg, +7 % speed), two sets of 10 seeds +1.5 +- 3.1 % and +0.4 +- 2.9 %,
+#: worst 6.7 %, intervals 9-10/10; jetstream 8 deg (banks to 37 deg): -0.3 +- 1.9 %, worst 3.2 %,
+#: 10/10. On the c172p 10 deg reads better (0.0 +- 2.3 %, worst 4.0 %) but banks to 84 deg and
+#: gains 21 % speed, which is not a roll-mode test; shorter units lose the roll rate to the gusts.
+#: The jet class is scaled from the commuter's and not studied.
 TURBULENT = {
     "light": {"short_period": ("elevator", 3.0, 0.25, 12, 4.0), "dutch_roll": ("rudder", 3.0, 0.6, 3, 12.0),
-              "roll": ("aileron", 10.0, 0.4, 6, 6.0)},
+              "roll": ("aileron", 6.0, 0.4, 6, 6.0)},
     "commuter": {"short_period": ("elevator", 3.0, 0.4, 12, 6.0), "dutch_roll": ("rudder", 3.0, 0.75, 3, 16.0),
                  "roll": ("aileron", 8.0, 0.6, 6, 8.0)},
     "jet": {"short_period": ("elevator", 2.0, 0.5, 12, 8.0), "dutch_roll": ("rudder", 3.0, 1.1, 3, 20.0),
