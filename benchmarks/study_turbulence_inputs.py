@@ -62,6 +62,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, help="3-2-1-1s in the record (default the variant's)")
     ap.add_argument("--tail-s", type=float, help="free response recorded after the input [s]")
     ap.add_argument("--noise", default="light", choices=("light", "calm", "none"))
+    ap.add_argument("--iv-iterations", type=int, default=1, help="instrumental-variable passes (default 1)")
     ap.add_argument("--iv-horizon-s", type=float, help="instrumental variables: truncate the instruments' impulse response [s]")
     ap.add_argument("--window-s", type=float, help="Savitzky-Golay window of the equation error [s] (default per mode)")
     ap.add_argument("--sim-rate-hz", type=float, default=MODE_SIM_RATE_HZ, help="JSBSim steps per second (default %(default)s)")
@@ -91,7 +92,7 @@ def main(argv=None) -> int:
         fits = {}
         for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer"}),
                             ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated",
-                                             "iv_horizon_s": a.iv_horizon_s})):
+                                             "iv_horizon_s": a.iv_horizon_s, "iv_iterations": a.iv_iterations})):
             try:
                 fits[name] = equation_error(rec, **kw, **extra)
             except Exception as e:   # noqa: BLE001 - a study reports every failure and goes on

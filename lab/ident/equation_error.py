@@ -701,7 +701,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    inputs: Sequence[str] | None = None, smoothing: str = "savgol", window_s: float = 1.0,
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
                    kinematics: str = "fixed", translational: str = "derivative",
-                   instruments: str = "none", iv_iterations: int = 3, iv_horizon_s: float | None = None,
+                   instruments: str = "none", iv_iterations: int = 1, iv_horizon_s: float | None = None,
                    speed_scaling: bool | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
@@ -744,7 +744,11 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         with the identified model's response to the measured inputs as instruments (see the
         module notes): consistent under process noise (turbulence), at the price of variance.
     iv_iterations : int
-        Instrumental-variable passes (each re-simulates with the previous estimate); default 3.
+        Instrumental-variable passes (each re-simulates with the previous estimate); default 1.
+        More passes do not settle in turbulence: on a c172p short period in light turbulence one
+        pass read +0.3 % / ζ +0.016, three -0.6 % / +0.028, five -3.7 % / +0.067, and over ten
+        campaign seeds three passes left one seed at -6.2 % / +0.093 (one pass: worst 3.7 % /
+        0.016).
     speed_scaling : bool, optional
         Regress the accelerometer form's aerodynamic terms with the air-relative velocities and the
         rates scaled by V/V_e and the controls by (V/V_e)²: the aerodynamic coefficients, not the
@@ -752,6 +756,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         q̄ C_p p b/2V ∝ V p, q̄ C_ξ ξ ∝ V² ξ). The estimates are the derivatives at the trim speed.
         Default: on for the lateral accelerometer form when the record has ``V_tas_m_s``
         (repeated rolls speed the c172p up 7 % and read its roll time constant 3 % short without it).
+        The speed is the 2 s running mean of ``V_tas_m_s``: the drift, not the gusts.
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -869,7 +874,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             raise RecordError("V_tas_m_s holds non-positive or non-finite samples: speed scaling needs the true airspeed")
         k0 = _input_start_index(U)
         V_e = float(np.mean(V[:k0])) if k0 >= 2 else float(V[0])
-        sc = V / V_e
+        # the drift, not the gusts and the sensor's noise: a centred 2 s running mean of V
+        half = max(1, int(round(1.0 / dt)))
+        Vp = np.pad(V, half, mode="edge")
+        sc = np.convolve(Vp, np.full(2 * half + 1, 1.0 / (2 * half + 1)), mode="valid") / V_e
         dXr = dX.copy()
         dXr[:, reg_cols] = dX[:, reg_cols] * sc[:, None]
         dUr = dU * (sc ** 2)[:, None]
