@@ -69,3 +69,16 @@ def test_simulation_rate_is_checked(c172p):
     with pytest.raises(FlightConditionError, match="sim_rate_hz"):
         ModesPlan("c172p", 1000.0, 50.0, sim_rate_hz=100.5)
     assert ModesPlan("c172p", 1000.0, 50.0).to_dict()["sim_rate_hz"] == 480.0
+
+
+def test_setting_the_rate_rebuilds_the_simulator(c172p):
+    """JSBSim's flight-control filters take the time step when the model loads, so a new rate
+    rebuilds the simulator (loading and settings kept); asking for the same rate again does not."""
+    old = c172p.fdm
+    mass = c172p.mass_properties().mass_kg
+    c172p.set_sim_rate(240)
+    assert c172p.fdm is not old and c172p.sim_rate_hz == pytest.approx(240.0)
+    assert c172p.mass_properties().mass_kg == pytest.approx(mass)
+    same = c172p.fdm
+    c172p.set_sim_rate(240)
+    assert c172p.fdm is same

@@ -298,9 +298,7 @@ class Aircraft:
 
     def _build(self) -> None:
         aircraft_path = self.info.xml_path.parent.parent
-        self.fdm = jsbsim_io.new_exec(self._root, self.name, aircraft_path=aircraft_path)
-        if self._sim_dt_s is not None:
-            self.fdm.set_dt(self._sim_dt_s)
+        self.fdm = jsbsim_io.new_exec(self._root, self.name, aircraft_path=aircraft_path, dt_s=self._sim_dt_s)
         self._pm = self.fdm.get_property_manager()
         for prop, value in self.fleet_entry.get("set", {}).items():
             self.fdm[prop] = value
@@ -324,7 +322,8 @@ class Aircraft:
     def set_sim_rate(self, hz: float) -> None:
         """Run JSBSim at ``hz`` steps per second from now on (kept across :meth:`reload`).
 
-        Trim again afterwards. JSBSim integrates the body rates and the attitude with rectangular
+        The simulator is rebuilt (:meth:`reload`: the flight-control filters take the step when
+        they are built), so trim again afterwards. JSBSim integrates the body rates and the attitude with rectangular
         Euler, an error of first order in λ·dt (:mod:`lab.flight.linearise`): at the default
         120 Hz the c172p's short period flies 2 % faster and 0.012 less damped than its continuous
         equations, at 480 Hz 0.5 % and 0.003.
@@ -337,8 +336,11 @@ class Aircraft:
         if not (isinstance(hz, (int, float)) and math.isfinite(hz) and 20 <= hz <= 4800 and float(hz).is_integer()):
             raise FlightConditionError(f"the simulation rate must be a whole number of steps per second "
                                        f"between 20 and 4800 Hz, got {hz!r}")
-        self._sim_dt_s = 1.0 / float(hz)
-        self.fdm.set_dt(self._sim_dt_s)
+        dt = 1.0 / float(hz)
+        if self._sim_dt_s == dt or (self._sim_dt_s is None and abs(self.fdm.get_delta_t() - dt) < 1e-12):
+            return
+        self._sim_dt_s = dt
+        self.reload()
 
     def reload(self) -> None:
         """Rebuild the simulator (fresh ``FGFDMExec``) and re-apply the settings and the loading."""

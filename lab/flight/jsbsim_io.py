@@ -133,8 +133,13 @@ def _quiet_stdout():
         os.close(fd)
 
 
-def new_exec(root: Path, model: str, *, aircraft_path: Path | None = None) -> "jsbsim.FGFDMExec":
+def new_exec(root: Path, model: str, *, aircraft_path: Path | None = None,
+             dt_s: float | None = None) -> "jsbsim.FGFDMExec":
     """Build an ``FGFDMExec`` on ``root``, silenced, with output redirected to a private temp dir.
+
+    ``dt_s`` sets the time step *before* the model loads: JSBSim's flight-control components
+    (filters, actuators, integrators) take the step when they are built, so a step changed after
+    loading would leave them timed for the old one.
 
     Raises
     ------
@@ -152,6 +157,8 @@ def new_exec(root: Path, model: str, *, aircraft_path: Path | None = None) -> "j
         fdm.set_output_path(_output_dir())
         if aircraft_path is not None:
             fdm.set_aircraft_path(str(aircraft_path))
+        if dt_s is not None:
+            fdm.set_dt(dt_s)
         try:
             ok = fdm.load_model(model)
         except Exception as exc:  # jsbsim raises BaseError subclasses

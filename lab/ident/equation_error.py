@@ -603,7 +603,7 @@ def _simulated_instruments(A, B, dU, dt, regressor_filter, smoothing, win, w, s0
         else:
             from scipy.signal import fftconvolve
 
-            H = max(1, int(round(horizon_s / dt)))
+            H = max(2, int(round(horizon_s / dt)) + 1)   # h[0] = 0: H taps hold (H - 1) dt of memory
             n, m = B.shape
             h = np.empty((H, n, m))               # h[j] = Φ^(j-1) Γ0 for j >= 1, h[0] = 0
             h[0] = 0.0
@@ -873,11 +873,15 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         if not np.all(np.isfinite(V)) or np.min(V) <= 0:
             raise RecordError("V_tas_m_s holds non-positive or non-finite samples: speed scaling needs the true airspeed")
         k0 = _input_start_index(U)
-        V_e = float(np.mean(V[:k0])) if k0 >= 2 else float(V[0])
         # the drift, not the gusts and the sensor's noise: a centred 2 s running mean of V
+        # (shrinking at the ends), and V_e the mean before the input (or its first value)
         half = max(1, int(round(1.0 / dt)))
-        Vp = np.pad(V, half, mode="edge")
-        sc = np.convolve(Vp, np.full(2 * half + 1, 1.0 / (2 * half + 1)), mode="valid") / V_e
+        csV = np.concatenate([[0.0], np.cumsum(V)])
+        idx = np.arange(V.size)
+        lo_i, hi_i = np.maximum(idx - half, 0), np.minimum(idx + half + 1, V.size)
+        Vs = (csV[hi_i] - csV[lo_i]) / (hi_i - lo_i)
+        V_e = float(np.mean(Vs[:k0])) if k0 >= 2 else float(Vs[0])
+        sc = Vs / V_e
         dXr = dX.copy()
         dXr[:, reg_cols] = dX[:, reg_cols] * sc[:, None]
         dUr = dU * (sc ** 2)[:, None]
@@ -931,7 +935,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         Xr = np.empty_like(dX)
         for j in range(n):
             spl = make_smoothing_spline(t, dX[:, j])
-            Xr[:, j] = spl(t) if dXr is dX else make_smoothing_spline(t, dXr[:, j])(t)
+            Xr[:, j] = spl(t) * (sc if speed_scaling and j in reg_cols else 1.0)
             Xd[:, j] = spl.derivative()(t)
         if regressor_filter == "none":
             Xr = dXr.copy()

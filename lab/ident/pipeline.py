@@ -395,12 +395,13 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 # in turbulence the modal fit of the free response is unreliable (c172p, light: roll
                 # time constant +97 +- 380 %), and a window set from it varied from seed to seed:
                 # take the eigenvalue of a first least-squares pass with the band's window instead
+                # (also when there is no modal fit: not asked for, or it failed)
                 window = _ee_window(mode, None, rec_ee)
                 try:
                     pre = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs,
                                          window_s=window, translational=form, n_samples=10, seed=seed)
                     window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
-                except (FlightLabError, np.linalg.LinAlgError, ValueError):
+                except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
                     pass
             try:
                 ee = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=window,
