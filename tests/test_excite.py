@@ -30,7 +30,7 @@ def test_manoeuvres_per_mode_and_class():
 
 
 def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
-    from lab.flight.excite import TURBULENT
+    from lab.flight.excite import TURBULENT, TURBULENT_SECOND
 
     for cls in ("light", "commuter", "jet"):
         for m in MODES:
@@ -39,11 +39,22 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
                 assert gusty == calm                     # phugoid and spiral keep their pulses
                 continue
             channel, amp, unit, reps, tail = TURBULENT[cls][m]
-            (inp,) = gusty.inputs
+            inp, *second = gusty.inputs
             assert inp.channel == channel and "3-2-1-1" in gusty.description
-            assert gusty.input_end_s == pytest.approx(1.0 + (reps - 1) * (7 * unit + 2.0) + 7 * unit)
+            end_first = 1.0 + (reps - 1) * (7 * unit + 2.0) + 7 * unit
+            if m in TURBULENT_SECOND[cls]:
+                # the second control's 3-2-1-1s follow, 2 s after the first's
+                ch2, amp2, unit2, reps2 = TURBULENT_SECOND[cls][m]
+                (inp2,) = second
+                assert inp2.channel == ch2 != channel
+                assert gusty.input_end_s == pytest.approx(end_first + 2.0 + (reps2 - 1) * (7 * unit2 + 2.0) + 7 * unit2)
+                assert np.all(inp2.signal(np.linspace(0.0, end_first + 1.99, 500)) == 0.0)
+                assert np.all(inp.signal(np.linspace(end_first + 1e-6, gusty.duration_s, 500)) == 0.0)
+            else:
+                assert not second
+                assert gusty.input_end_s == pytest.approx(end_first)
             assert gusty.duration_s == pytest.approx(gusty.input_end_s + tail)
-            t = np.linspace(1.0, gusty.input_end_s, 400001)
+            t = np.linspace(1.0, end_first, 400001)
             u = inp.signal(t)
             assert np.max(np.abs(u)) == pytest.approx(math.radians(amp))
             # a 3-2-1-1's integral is one unit of amplitude, and repeats alternate in sign, so
@@ -51,9 +62,9 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
             net = (reps % 2) * math.radians(amp) * unit
             assert np.trapezoid(u, t) == pytest.approx(net, abs=0.02 * math.radians(amp) * unit)
             after = np.linspace(gusty.input_end_s + 1e-6, gusty.duration_s, 200)
-            assert np.all(inp.signal(after) == 0.0)
-    two = manoeuvre("dutch_roll", "light", turbulent=True, repeats=2)
-    assert two.input_end_s == pytest.approx(1.0 + 2 * 7 * 0.6 + 2.0) and "x 2" in two.description
+            assert all(np.all(i.signal(after) == 0.0) for i in gusty.inputs)
+    two = manoeuvre("roll", "light", turbulent=True, repeats=2)
+    assert two.input_end_s == pytest.approx(1.0 + 2 * 7 * 0.4 + 2.0) and "x 2" in two.description
     first, second = two.inputs[0].signal.terms
     assert first.amplitude == -second.amplitude > 0                 # the second 3-2-1-1 mirrored
     with pytest.raises(FlightConditionError, match="repeats"):

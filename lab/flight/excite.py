@@ -33,7 +33,7 @@ from ..errors import FlightConditionError
 from ..signals import Doublet, Multistep3211, Pulse, Signal, SumSignal, Sweep
 from .fly import Input
 
-__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
+__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
@@ -81,6 +81,17 @@ TURBULENT = {
                  "roll": ("aileron", 8.0, 0.6, 6, 8.0)},
     "jet": {"short_period": ("elevator", 2.0, 0.5, 12, 8.0), "dutch_roll": ("rudder", 3.0, 1.1, 3, 20.0),
             "roll": ("aileron", 6.0, 0.6, 6, 8.0)},
+}
+
+
+#: class -> mode -> (channel, amplitude [deg], 3-2-1-1 unit [s], repeats) of a second control flown
+#: after the first's 3-2-1-1s in turbulence: the Dutch roll's aileron, without which the lateral
+#: model's roll row is left to the gusts (c172p, light turbulence: one seed in ten read the roll
+#: mode at -1.2 1/s and the Dutch roll 9 % / ζ 0.22 off by instrumental variables).
+TURBULENT_SECOND = {
+    "light": {"dutch_roll": ("aileron", 6.0, 0.4, 2)},
+    "commuter": {"dutch_roll": ("aileron", 8.0, 0.6, 2)},
+    "jet": {"dutch_roll": ("aileron", 6.0, 0.6, 2)},
 }
 
 
@@ -159,7 +170,20 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         end = start_s + (reps - 1) * gap + 7 * unit
         desc = (f"{channel} 3-2-1-1{f' x {reps} (alternating signs)' if reps > 1 else ''}, {amp:g} deg, unit {unit:g} s "
                 "(the turbulence variant)")
-        return Manoeuvre(mode, (Input(channel, sig_t),), end, end + tail, desc)
+        inputs = [Input(channel, sig_t)]
+        extra = TURBULENT_SECOND.get(aircraft_cls, {}).get(mode)
+        if extra is not None:
+            # a second control's 3-2-1-1s after the first's, so that the whole decoupled model is
+            # excited (the lateral model's roll row from the aileron, not from the gusts alone)
+            ch2, amp2, unit2, reps2 = extra
+            t2 = end + 2.0
+            gap2 = 7 * unit2 + 2.0
+            steps2 = [Multistep3211((-1) ** k * amp2 * _DEG, start_s=t2 + k * gap2, unit_width_s=unit2)
+                      for k in range(reps2)]
+            inputs.append(Input(ch2, steps2[0] if reps2 == 1 else SumSignal(tuple(steps2))))
+            end = t2 + (reps2 - 1) * gap2 + 7 * unit2
+            desc += f"; then {ch2} 3-2-1-1{f' x {reps2}' if reps2 > 1 else ''}, {amp2:g} deg, unit {unit2:g} s"
+        return Manoeuvre(mode, tuple(inputs), end, end + tail, desc)
     channel, kind, amp, width, dur = _DEFAULTS[aircraft_cls][mode]
     amp = amplitude_deg if amplitude_deg is not None else amp
     width = width_s if width_s is not None else width
