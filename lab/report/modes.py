@@ -24,6 +24,8 @@ atomically (:mod:`lab.io`).
 """
 from __future__ import annotations
 
+import textwrap
+
 import json
 import math
 import posixpath
@@ -391,8 +393,10 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             " (angles and rates shown in degrees)"
         if seg.get("start_s") is not None:
             sub += f"; shaded: modal segment {seg['start_s']:.3g}–{seg['end_s']:.3g} s"
+        head = textwrap.fill(head, 100)              # long manoeuvre descriptions wrap, not clip
         axes[0].set_title(f"{head}\n{sub}", fontsize=13.5)
-        fig.subplots_adjust(left=0.11, right=0.98, top=1.0 - 0.85 / fig_h, bottom=0.65 / fig_h)
+        fig.subplots_adjust(left=0.11, right=0.98, top=1.0 - (0.85 + 0.3 * head.count("\n")) / fig_h,
+                            bottom=0.65 / fig_h)
         return _save(fig, Path(path))
 
 
