@@ -160,14 +160,10 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
             if int(repeats) != repeats or repeats < 1:
                 raise FlightConditionError(f"repeats is a number of 3-2-1-1s (1 or more), got {repeats!r}")
             reps = int(repeats)
-        gap = 7 * unit + 2.0                      # each 3-2-1-1 lasts 7 units; 2 s of free response between
         # alternate the signs: a 3-2-1-1's mean is a seventh of its amplitude, and five of one sign
         # trim the aircraft away (c172p, noise-free, 3 deg: short period +2.3 % with one sign,
         # +0.2 % alternating; +0.7 %/deg, first order in the amplitude, as a drift is)
-        steps = [Multistep3211((-1) ** k * amp * _DEG, start_s=start_s + k * gap, unit_width_s=unit)
-                 for k in range(reps)]
-        sig_t: Signal = steps[0] if reps == 1 else SumSignal(tuple(steps))
-        end = start_s + (reps - 1) * gap + 7 * unit
+        sig_t, end = _alternating_3211s(amp, start_s, unit, reps)
         desc = (f"{channel} 3-2-1-1{f' x {reps} (alternating signs)' if reps > 1 else ''}, {amp:g} deg, unit {unit:g} s "
                 "(the turbulence variant)")
         inputs = [Input(channel, sig_t)]
@@ -176,12 +172,8 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
             # a second control's 3-2-1-1s after the first's, so that the whole decoupled model is
             # excited (the lateral model's roll row from the aileron, not from the gusts alone)
             ch2, amp2, unit2, reps2 = extra
-            t2 = end + 2.0
-            gap2 = 7 * unit2 + 2.0
-            steps2 = [Multistep3211((-1) ** k * amp2 * _DEG, start_s=t2 + k * gap2, unit_width_s=unit2)
-                      for k in range(reps2)]
-            inputs.append(Input(ch2, steps2[0] if reps2 == 1 else SumSignal(tuple(steps2))))
-            end = t2 + (reps2 - 1) * gap2 + 7 * unit2
+            sig2, end = _alternating_3211s(amp2, end + 2.0, unit2, reps2)
+            inputs.append(Input(ch2, sig2))
             desc += f"; then {ch2} 3-2-1-1{f' x {reps2}' if reps2 > 1 else ''}, {amp2:g} deg, unit {unit2:g} s"
         return Manoeuvre(mode, tuple(inputs), end, end + tail, desc)
     channel, kind, amp, width, dur = _DEFAULTS[aircraft_cls][mode]
@@ -197,6 +189,15 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         end = start_s + width
     desc = f"{channel} {kind}, {amp:g} deg, {width:g} s" + (" each way" if kind == "doublet" else "")
     return Manoeuvre(mode, (Input(channel, sig),), end, end + dur, desc)
+
+
+def _alternating_3211s(amp_deg: float, start_s: float, unit_s: float, reps: int) -> tuple[Signal, float]:
+    """``reps`` 3-2-1-1s of alternating sign, 2 s of free response between them; the signal and
+    the end of the last [s]."""
+    gap = 7 * unit_s + 2.0                      # each 3-2-1-1 lasts 7 units
+    steps = [Multistep3211((-1) ** k * amp_deg * _DEG, start_s=start_s + k * gap, unit_width_s=unit_s)
+             for k in range(reps)]
+    return (steps[0] if reps == 1 else SumSignal(tuple(steps))), start_s + (reps - 1) * gap + 7 * unit_s
 
 
 def sweep(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | None = None,
