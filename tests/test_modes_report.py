@@ -9,6 +9,7 @@ import dataclasses
 import json
 import struct
 
+import numpy as np
 import pytest
 
 from lab import units as U
@@ -164,3 +165,21 @@ def test_section_for_embedding(outcome):
     assert "#### Short period" in md and "#### Roll subsidence" in md
     assert "(modes/pole_map.png)" in md and "(modes/roll_time_history.png)" in md
     assert set(figure_files(outcome)) >= {"pole_map", "short_period_time_history", "roll_time_history"}
+
+
+def test_equation_error_model_simulated_from_the_inputs(outcome):
+    """What the time history draws in turbulence (the instrumental-variable model, inputs only):
+    here the noise-free short period's equation-error model, whose simulation must follow the
+    flown pitch rate (measured: rms residual 0.7 % of the response's rms; band 10 %, the model is
+    noise-free but not the flight)."""
+    from lab.report.modes import _ee_series
+
+    mt = next(m for m in outcome.tests if m.mode == "short_period")
+    ee = mt.identification.results["equation_error"]
+    t, y, r = _ee_series(ee, mt.record, "q_rad_s")
+    q = np.asarray(mt.record["q_rad_s"], float)
+    assert t.shape == y.shape == r.shape == q.shape
+    np.testing.assert_allclose(y + r, q)
+    dq = q - q[0]
+    assert np.sqrt(np.mean(r ** 2)) < 0.10 * np.sqrt(np.mean(dq ** 2))
+    assert _ee_series(ee, mt.record, "no_such_channel") is None

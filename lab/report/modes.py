@@ -297,21 +297,59 @@ def _oe_series(oe, channel: str):
     return None
 
 
+def _ee_series(res, rec, channel: str):
+    """(t, model, residual) of an equation-error / instrumental-variable model simulated from the
+    record's inputs alone (zero initial perturbation), for the state ``channel``; None when the
+    result lacks what that needs or the simulation diverges."""
+    from lab.ident.output_error import discretise, simulate_discrete
+
+    try:
+        states, inputs = list(res.states), list(res.inputs)
+        chans, trim = dict(res.channels), dict(res.trim)
+        A, B = np.asarray(res.model.A, float), np.asarray(res.model.B, float)
+        i = [chans.get(st, st) for st in states].index(channel)
+        t = np.asarray(rec.t_s, float)
+        U = np.column_stack([np.asarray(rec[chans[u]], float) - float(trim[chans[u]]) for u in inputs])
+        y_meas = np.asarray(rec[channel], float)
+        ref = float(trim[channel])
+    except (AttributeError, TypeError, ValueError, KeyError, IndexError):
+        return None
+    if t.size < 2:
+        return None
+    with np.errstate(all="ignore"):
+        Phi, G0, G1 = discretise(A, B, float(t[1] - t[0]), "zoh")
+        X = simulate_discrete(Phi, G0, G1, U, np.zeros(A.shape[0]))
+    y = ref + X[:, i]
+    span = float(np.ptp(y_meas)) or 1.0
+    if not np.all(np.isfinite(y)) or np.max(np.abs(y - ref)) > 20 * span:
+        return None                                   # an unstable estimate diverges: nothing to draw
+    return t, y, y_meas - y
+
+
 def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     """One mode's record: input, measured characteristic channels with the modal fit and the
-    output-error model response overlaid (modal segment shaded), and the residuals below."""
+    output-error model response overlaid (modal segment shaded), and the residuals below. In
+    turbulence the instrumental-variable model (the reported estimate there), simulated from the
+    inputs alone, is drawn instead of output error's."""
     rec = mt.record
     if rec is None:
         raise ValueError(f"the {mt.mode} has no record to draw")
     ident = mt.identification
     modal = _result(ident, "modal")
     oe = _result(ident, "output_error")
+    iv = _result(ident, "instrumental_variable") if getattr(ident, "turbulent", False) else None
+    if iv is not None:
+        series, model_label, model_resid = (lambda ch: _ee_series(iv, rec, ch)), \
+            "instrumental-variable model (inputs only)", "instrumental variables"
+    else:
+        series, model_label, model_resid = (lambda ch: _oe_series(oe, ch) if oe is not None else None), \
+            "output-error model" + ("" if getattr(oe, "converged", True) else " (NOT converged)"), "output error"
     mode_channels = list(getattr(modal, "channels", None) or _FALLBACK_MODAL_CHANNELS.get(mt.mode, []))
     chans = [c for c in mode_channels + _EXTRA_CHANNELS.get(mt.mode, []) if c in rec]
     chans = list(dict.fromkeys(chans))
     inputs = _input_channels(mt)
     char = getattr(modal, "characteristic_channel", None) or (mode_channels[0] if mode_channels else None)
-    has_resid = ident is not None and (modal is not None or oe is not None) and char is not None
+    has_resid = ident is not None and (modal is not None or oe is not None or iv is not None) and char is not None
     t = np.asarray(rec.t_s, float)
     n_rows = (1 if inputs else 0) + len(chans) + (1 if has_resid else 0)
     heights = ([1.4] if inputs else []) + [2.2] * len(chans) + ([1.6] if has_resid else [])
@@ -356,11 +394,9 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
                 if ch in getattr(modal, "y_mode", {}) and off is not None:
                     ax.plot(tm, (np.asarray(modal.y_mode[ch], float) + off) * sc, color="#ff7f0e", ls=":",
                             lw=2.0, label="modal: the mode alone (+ offset)")
-            if oe is not None:
-                s = _oe_series(oe, ch)
-                if s is not None:
-                    ax.plot(s[0], s[1] * sc, color="#1f77b4", lw=1.6, alpha=0.9,
-                            label="output-error model" + ("" if getattr(oe, "converged", True) else " (NOT converged)"))
+            s = series(ch)
+            if s is not None:
+                ax.plot(s[0], s[1] * sc, color="#1f77b4", lw=1.6, alpha=0.9, label=model_label)
             ax.set_ylabel(f"{label}\n[{unit}]")
             ax.legend(loc="best", framealpha=0.9, ncol=2 if len(ax.get_lines()) > 3 else 1)
         if has_resid:
@@ -371,12 +407,11 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
                 tm = np.asarray(modal.t_s, float)
                 r = (np.asarray(modal.y[char], float) - np.asarray(modal.y_fit[char], float)) * sc
                 ax.plot(tm, r, color="#d62728", lw=1.4, label=f"modal (rms {np.sqrt(np.mean(r * r)):.3g} {unit})")
-            if oe is not None:
-                s = _oe_series(oe, char)
-                if s is not None:
-                    r = s[2] * sc
-                    ax.plot(s[0], r, color="#1f77b4", lw=1.2, alpha=0.85,
-                            label=f"output error (rms {np.sqrt(np.mean(r * r)):.3g} {unit})")
+            s = series(char)
+            if s is not None:
+                r = s[2] * sc
+                ax.plot(s[0], r, color="#1f77b4", lw=1.2, alpha=0.85,
+                        label=f"{model_resid} (rms {np.sqrt(np.mean(r * r)):.3g} {unit})")
             ax.axhline(0.0, color="k", lw=0.8)
             ax.set_ylabel(f"residual {_SYMBOL.get(char, label)}\n[{unit}]")
             ax.legend(loc="best", framealpha=0.9, ncol=2)
@@ -890,7 +925,10 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
     notes = list(getattr(ident, "notes", []) or []) if ident is not None else []
     if notes:
         L += ["Notes:", ""] + [f"- {_cell(n)}" for n in notes] + [""]
-    th_cap = (f"{name}: input, measured response with the modal fit and the output-error model, and residuals "
+    fitted = ("the instrumental-variable model simulated from the inputs alone (the gusts' part of the response "
+              "is in its residual)" if getattr(ident, "turbulent", False)
+              and _result(ident, "instrumental_variable") is not None else "the output-error model")
+    th_cap = (f"{name}: input, measured response with the modal fit and {fitted}, and residuals "
               "(angles and rates in degrees; the modal segment shaded)." if ident is not None else
               f"{name}: input and measured response (angles and rates in degrees); no fit: the identification failed.")
     for key, cap in ((f"{mt.mode}_time_history", th_cap),
