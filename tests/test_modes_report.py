@@ -170,8 +170,8 @@ def test_section_for_embedding(outcome):
 def test_equation_error_model_simulated_from_the_inputs(outcome):
     """What the time history draws in turbulence (the instrumental-variable model, inputs only):
     here the noise-free short period's equation-error model, whose simulation must follow the
-    flown pitch rate (measured: rms residual 0.7 % of the response's rms; band 10 %, the model is
-    noise-free but not the flight)."""
+    flown pitch rate (measured: rms residual 0.7 % of the response's rms; band 10 %: a linear
+    model against the nonlinear flight)."""
     from lab.report.modes import _ee_series
 
     mt = next(m for m in outcome.tests if m.mode == "short_period")
