@@ -584,8 +584,9 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--weight-kg", type=float, help="total mass [kg]")
     mo.add_argument("--cg-h", type=float, help="cg position as a fraction of the mean chord")
     mo.add_argument("--sim-rate-hz", type=float, default=None,
-                    help="JSBSim steps per second for the flights and the truth (default 480: JSBSim's 120 Hz Euler "
-                         "integration shifts the short-period damping by 0.01)")
+                    help="JSBSim steps per second for the flights and the truth (default 480, "
+                         "lab.modes.campaign.MODE_SIM_RATE_HZ: JSBSim's 120 Hz Euler integration shifts the "
+                         "short-period damping by 0.01)")
     mo.add_argument("--out", help="report directory (default reports/modes-<aircraft>)")
     mo.add_argument("--json", action="store_true", help="print one JSON object")
     mo.set_defaults(func=cmd_modes)
@@ -598,8 +599,9 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("--start-s", type=float, help="start of the free response to use [s]")
     idn.add_argument("--end-s", type=float, help="end of the segment [s]")
     idn.add_argument("--turbulent", action=argparse.BooleanOptionalAction, default=None,
-                     help="the record was flown in turbulence: report the air-data equation error first "
-                          "(default: what the record's sidecar says)")
+                     help="the record was flown in turbulence: report instrumental variables first (the air-data "
+                          "equation error for the phugoid, the modal fit for the spiral; default: what the record's "
+                          "sidecar says)")
     idn.add_argument("--out", help="also write identify.json here")
     idn.add_argument("--json", action="store_true", help="print one JSON object")
     idn.set_defaults(func=cmd_identify)

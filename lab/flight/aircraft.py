@@ -256,6 +256,19 @@ def _engine_type(root: Path, aircraft_dir: Path, file: str) -> str:
     return "unknown"
 
 
+def check_sim_rate_hz(hz, what: str = "the simulation rate") -> None:
+    """Refuse a JSBSim rate that is not a whole number of steps per second in 20 .. 4800 Hz.
+
+    Raises
+    ------
+    FlightConditionError
+        Naming ``what`` was asked and what it must be.
+    """
+    if not (isinstance(hz, (int, float)) and math.isfinite(hz) and 20 <= hz <= 4800 and float(hz).is_integer()):
+        raise FlightConditionError(f"{what} must be a whole number of steps per second between 20 and 4800 Hz, "
+                                   f"got {hz!r}")
+
+
 class Aircraft:
     """A loaded JSBSim aircraft: the simulator instance plus what the lab knows about it.
 
@@ -323,24 +336,21 @@ class Aircraft:
         """Run JSBSim at ``hz`` steps per second from now on (kept across :meth:`reload`).
 
         The simulator is rebuilt (:meth:`reload`: the flight-control filters take the step when
-        they are built), so trim again afterwards. JSBSim integrates the body rates and the attitude with rectangular
-        Euler, an error of first order in λ·dt (:mod:`lab.flight.linearise`): at the default
-        120 Hz the c172p's short period flies 2 % faster and 0.012 less damped than its continuous
-        equations, at 480 Hz 0.5 % and 0.003.
+        they are built), so trim again afterwards. JSBSim integrates the body rates and the
+        attitude with rectangular Euler, an error of first order in λ·dt
+        (:mod:`lab.flight.linearise`): at the default 120 Hz the c172p's short period flies 2 %
+        faster and 0.012 less damped than its continuous equations, at 480 Hz 0.5 % and 0.003.
 
         Raises
         ------
         FlightConditionError
             For a rate that is not a whole number of steps per second between 20 and 4800 Hz.
         """
-        if not (isinstance(hz, (int, float)) and math.isfinite(hz) and 20 <= hz <= 4800 and float(hz).is_integer()):
-            raise FlightConditionError(f"the simulation rate must be a whole number of steps per second "
-                                       f"between 20 and 4800 Hz, got {hz!r}")
+        check_sim_rate_hz(hz, "the simulation rate")
         dt = 1.0 / float(hz)
-        if self._sim_dt_s == dt or (self._sim_dt_s is None and abs(self.fdm.get_delta_t() - dt) < 1e-12):
-            return
         self._sim_dt_s = dt
-        self.reload()
+        if abs(self.fdm.get_delta_t() - dt) > 1e-12:
+            self.reload()
 
     def reload(self) -> None:
         """Rebuild the simulator (fresh ``FGFDMExec``) and re-apply the settings and the loading."""

@@ -91,12 +91,11 @@ PREFERENCE = ("output_error", "modal", "frequency", "equation_error", "instrumen
 #: The same in turbulence. Output error and the modal method assume that only the controls drive
 #: the aircraft; gusts break that. The air-data equation error's force equations use the measured
 #: air-relative velocities, so the translational gusts do not bias it, but the rotary gusts do;
-#: instrumental variables on it are consistent under them, with intervals to match (c172p, light
-#: turbulence, 8 seeds, benchmarks/study_turbulence_inputs.py: Dutch roll +1.3 +- 1.7 %, intervals
-#: 8/8, against least squares +2.7 +- 1.4 %, 5/8; output error +0.5 +- 16 %). Two exceptions
-#: (bench_modes, c172p, light turbulence, 10 seeds): the phugoid, where the long gust-driven
-#: record leaves the instruments weak (instrumental variables +20 +- 41 %, least squares
-#: +0.5 +- 1.8 %), and the spiral, whose free response the modal method reads best.
+#: instrumental variables on it are consistent under them, with intervals to match (bench_modes,
+#: c172p, light turbulence, 10 seeds: Dutch roll +0.3 +- 1.3 %, worst 2.1 %, against least
+#: squares +1.6 +- 1.2 %, intervals 2/10, and output error +1.8 +- 7.1 %). Two exceptions: the
+#: phugoid, where the long gust-driven record leaves the instruments weak (instrumental variables
+#: worst 13 %, least squares 4.7 %), and the spiral, whose free response the modal method reads best.
 TURBULENT_PREFERENCE = ("instrumental_variable", "equation_error", "frequency", "output_error", "modal")
 TURBULENT_PREFERENCE_BY_MODE = {"spiral": ("modal", "instrumental_variable", "equation_error", "output_error"),
                                 "phugoid": ("equation_error", "instrumental_variable", "output_error", "modal")}

@@ -31,7 +31,7 @@ import numpy as np
 
 from .. import units as U
 from ..errors import FlightConditionError, FlightLabError
-from ..flight.aircraft import Aircraft
+from ..flight.aircraft import Aircraft, check_sim_rate_hz
 from ..flight.excite import MODES, SWEEP_MODES, aircraft_class, manoeuvre, sweep
 from ..flight.fly import Turbulence, fly
 from ..flight.linearise import linearise
@@ -124,9 +124,7 @@ class ModesPlan:
                 raise FlightConditionError(f"{name} must be a finite number, got {v!r}")
         if self.V_cas_m_s <= 0:
             raise FlightConditionError(f"V_cas_m_s must be positive, got {self.V_cas_m_s!r}")
-        if not (20 <= self.sim_rate_hz <= 4800 and float(self.sim_rate_hz).is_integer()):
-            raise FlightConditionError(f"sim_rate_hz must be a whole number of steps per second between 20 and "
-                                       f"4800, got {self.sim_rate_hz!r}")
+        check_sim_rate_hz(self.sim_rate_hz, "sim_rate_hz")
 
     def to_dict(self) -> dict:
         return {"aircraft": self.aircraft, "altitude_m": self.altitude_m,

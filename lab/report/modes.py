@@ -40,6 +40,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..ident.pipeline import PREFERENCE
 from ..io import atomic_path, atomic_write_text
 from ..io import jsonable as _jsonable
 
@@ -73,7 +74,7 @@ _SLOW = ("phugoid", "spiral")
 _MODE_COLORS = {"short_period": "#1f77b4", "phugoid": "#2ca02c", "dutch_roll": "#d62728", "roll": "#9467bd",
                 "spiral": "#ff7f0e"}
 
-_METHOD_ORDER = ("output_error", "modal", "frequency", "equation_error", "instrumental_variable")
+_METHOD_ORDER = PREFERENCE          # tables list the methods in the order the estimate is chosen
 _METHOD_NAMES = {"modal": "modal (free response)", "equation_error": "equation error",
                  "instrumental_variable": "instrumental variables",
                  "output_error": "output error", "frequency": "frequency domain (sweep)", "all": "all methods"}
