@@ -31,8 +31,10 @@ from lab.flight.fly import Turbulence, fly
 from lab.flight.linearise import linearise
 from lab.flight.trim import FlightCondition, trim
 from lab.ident.equation_error import equation_error
+from lab.ident.filter_error import filter_error_from_equation_error
 from lab.ident.output_error import output_error_from_equation_error
-from lab.ident.pipeline import AXES, EE_STATES, _named, compare_with_truth, moving_inputs, summary_of
+from lab.ident.pipeline import (AXES, EE_STATES, _named, compare_with_truth, moving_inputs, reference_speed,
+                                summary_of)
 from lab.io import atomic_write_text
 from lab.modes.campaign import MODE_SIM_RATE_HZ, RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
 from lab.sensors import MeasurementModel
@@ -40,6 +42,7 @@ from lab.sensors import MeasurementModel
 CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
 WINDOWS_S = {"short_period": 0.25, "phugoid": 2.0}
 ESTIMATORS = ("ee_derivative", "ee_air_data", "iv_air_data", "output_error")
+FILTER_ERROR = ("fe_diagonal", "fe_correlated")
 
 
 def _manoeuvre(mode, cls, a) -> Manoeuvre:
@@ -66,6 +69,8 @@ def main(argv=None) -> int:
     ap.add_argument("--iv-horizon-s", type=float, help="instrumental variables: truncate the instruments' impulse response [s]")
     ap.add_argument("--window-s", type=float, help="Savitzky-Golay window of the equation error [s] (default per mode)")
     ap.add_argument("--sim-rate-hz", type=float, default=MODE_SIM_RATE_HZ, help="JSBSim steps per second (default %(default)s)")
+    ap.add_argument("--filter-error", action="store_true",
+                    help="also filter error (diagonal and correlated process noise) started from the IV fit")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/turbulence-<mode>-<aircraft>.json)")
     a = ap.parse_args(argv)
 
@@ -78,8 +83,9 @@ def main(argv=None) -> int:
     man = _manoeuvre(a.mode, aircraft_class(ac.mass_properties().mass_kg), a)
     axes = AXES[a.mode]
     rate = _divisor_rate(ac, RECORD_RATE_HZ[a.mode])
-    errors = {k: [] for k in ESTIMATORS}
-    failures = {k: 0 for k in ESTIMATORS}
+    estimators = ESTIMATORS + (FILTER_ERROR if a.filter_error else ())
+    errors = {k: [] for k in estimators}
+    failures = {k: 0 for k in estimators}
     t0 = time.perf_counter()
     for seed in range(a.first_seed, a.first_seed + a.seeds):
         tr = trim(ac, cond)
@@ -89,9 +95,10 @@ def main(argv=None) -> int:
                   seed=seed, freeze_fuel=True)
         inputs = moving_inputs(rec, ("eta",) if axes == "longitudinal" else ("xi", "zeta"))
         kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=a.window_s or WINDOWS_S.get(a.mode, 0.5), seed=seed)
+        vref = {"speed_reference_m_s": reference_speed(rec)}
         fits = {}
-        for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer"}),
-                            ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated",
+        for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer", **vref}),
+                            ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated", **vref,
                                              "iv_horizon_s": a.iv_horizon_s, "iv_iterations": a.iv_iterations})):
             try:
                 fits[name] = equation_error(rec, **kw, **extra)
@@ -102,7 +109,13 @@ def main(argv=None) -> int:
                 fits["output_error"] = output_error_from_equation_error(rec, fits["ee_air_data"], seed=seed)
             except Exception as e:   # noqa: BLE001
                 print(f"seed {seed} output_error: {type(e).__name__}: {e}", file=sys.stderr)
-        for name in ESTIMATORS:
+        if a.filter_error and "iv_air_data" in fits:
+            for name, pn in (("fe_diagonal", "diagonal"), ("fe_correlated", "correlated")):
+                try:
+                    fits[name] = filter_error_from_equation_error(rec, fits["iv_air_data"], process_noise=pn, seed=seed)
+                except Exception as e:   # noqa: BLE001
+                    print(f"seed {seed} {name}: {type(e).__name__}: {e}", file=sys.stderr)
+        for name in estimators:
             try:
                 errors[name].append(compare_with_truth(a.mode, summary_of(a.mode, _named(fits[name], a.mode), name),
                                                        truth))

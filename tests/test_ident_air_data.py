@@ -259,7 +259,7 @@ def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
     assert V.max() / V[0] - 1 > 0.05                      # the drift is there
     kw = dict(axes="lateral", states=["v", "p", "r", "phi"], inputs=["xi"], window_s=0.5, n_samples=100,
               translational="accelerometer")
-    scaled = equation_error(rec, **kw)                   # on by default for the lateral air-data form
+    scaled = equation_error(rec, **kw)                   # on by default for the air-data form
     plain = equation_error(rec, **kw, speed_scaling=False)
     assert scaled.settings["speed_scaling"] and not plain.settings["speed_scaling"]
     assert any("scaled by V/V_e" in n for n in scaled.notes)
@@ -281,3 +281,37 @@ def test_turbulence_levels_are_the_spec_s():
     assert Turbulence().severity == 3
     with pytest.raises(FlightConditionError, match="levels: light, moderate, severe"):
         Turbulence.level("choppy")
+
+
+def test_speed_reference_is_the_speed_the_scaled_derivatives_refer_to(c172p_trimmed):
+    """Longitudinal air-data form, a noise-free elevator doublet: speed scaling is on by default;
+    ``w``, ``q`` are scaled by V/V_e and the elevator by (V/V_e)², ``u`` is not. Referred to
+    1.05 V_trim the w- and q-column derivatives therefore come out exactly 1.05 times and the
+    elevator's 1.05² times those at V_trim, the u column unchanged (1e-9: an algebraic identity
+    of the regression, which fails if a column is scaled that should not be or the reference is
+    ignored). The pipeline refers them to the record's trim speed (its note quotes V_e)."""
+    from lab.flight.excite import manoeuvre
+    from lab.flight.fly import fly
+    from lab.ident.pipeline import identify_mode, reference_speed
+
+    ac, tr = c172p_trimmed
+    man = manoeuvre("short_period", "light")
+    rec = fly(ac, tr, man.inputs, 8.0, rate_hz=60)
+    V_trim = reference_speed(rec)
+    assert V_trim == pytest.approx(tr.state["V_tas_m_s"], rel=1e-12)
+    kw = dict(axes="longitudinal", states=["u", "w", "q", "theta"], inputs=["eta"], window_s=0.25,
+              n_samples=10, translational="accelerometer")
+    at_trim = equation_error(rec, **kw, speed_reference_m_s=V_trim)
+    above = equation_error(rec, **kw, speed_reference_m_s=1.05 * V_trim)
+    assert at_trim.settings["speed_scaling"]
+    p0 = dict(zip(at_trim.parameter_names, at_trim.parameters))
+    p1 = dict(zip(above.parameter_names, above.parameters))
+    for row in ("w", "q"):
+        assert p1[f"A[{row},u]"] == pytest.approx(p0[f"A[{row},u]"], rel=1e-9)
+        for col in ("w", "q"):
+            assert p1[f"A[{row},{col}]"] == pytest.approx(1.05 * p0[f"A[{row},{col}]"], rel=1e-9)
+        assert p1[f"B[{row},eta]"] == pytest.approx(1.05 ** 2 * p0[f"B[{row},eta]"], rel=1e-9)
+    with pytest.raises(RecordError, match="speed_reference_m_s must be a positive"):
+        equation_error(rec, **kw, speed_reference_m_s=-1.0)
+    ident = identify_mode(rec, "short_period", methods=["equation_error"])
+    assert any(f"V_e = {V_trim:.4g} m/s" in n for n in ident.results["equation_error"].notes)

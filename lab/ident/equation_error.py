@@ -702,7 +702,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
                    kinematics: str = "fixed", translational: str = "derivative",
                    instruments: str = "none", iv_iterations: int = 1, iv_horizon_s: float | None = None,
-                   speed_scaling: bool | None = None,
+                   speed_scaling: bool | None = None, speed_reference_m_s: float | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
                    n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
@@ -753,10 +753,20 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         Regress the accelerometer form's aerodynamic terms with the air-relative velocities and the
         rates scaled by V/V_e and the controls by (V/V_e)²: the aerodynamic coefficients, not the
         dimensional derivatives, are constant when the speed drifts (a force ∝ q̄ C_β β ∝ V v,
-        q̄ C_p p b/2V ∝ V p, q̄ C_ξ ξ ∝ V² ξ). The estimates are the derivatives at the trim speed.
-        Default: on for the lateral accelerometer form when the record has ``V_tas_m_s``
-        (repeated rolls speed the c172p up 7 % and read its roll time constant 3 % short without it).
-        The speed is the 2 s running mean of ``V_tas_m_s``: the drift, not the gusts.
+        q̄ C_p p b/2V ∝ V p, q̄ C_ξ ξ ∝ V² ξ). The speed perturbation ``u`` itself is not scaled
+        (its linear term is the trim force's change with q̄). The estimates are the derivatives at
+        V_e. Default: on for the accelerometer form when the record has ``V_tas_m_s``. Repeated
+        rolls speed the c172p up 7 % and read its roll time constant 3 % short without it; in light
+        turbulence the airspeed wanders by 1.5-5 m/s rms over a 48 s short-period record, and over 20
+        seeds the instrumental-variable short period read +1.07 ± 0.84 % without it, +0.07 ± 1.04 %
+        with it (V_e the trim speed). The speed is the 2 s running mean of ``V_tas_m_s``: the drift,
+        not the gusts.
+    speed_reference_m_s : float, optional
+        V_e [m/s], the true airspeed the speed-scaled derivatives refer to: the test point's trim
+        speed when it is known (:func:`lab.ident.pipeline.identify_mode` passes a lab record's
+        trim). Default the mean of the running-mean speed before the input, which in turbulence
+        carries the gust of that second (over the 20 seeds above it read −0.02 ± 1.13 %; the
+        95 % intervals held the truth 17 times instead of 19).
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -861,9 +871,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     # regressors: the perturbations, or with speed scaling the aerodynamic ones scaled by V/V_e
     dXr, dUr = dX, dU
     if speed_scaling is None:
-        speed_scaling = (accel is not None and axes == "lateral" and "V_tas_m_s" in record
-                         and not any(s in ("u", "w") for s in states))
+        speed_scaling = accel is not None and "V_tas_m_s" in record
     speed_note = None
+    # the speed perturbation u itself is not scaled: its linear term is the trim force's change with q̄
+    scaled_cols = [j for j in reg_cols if states[j] != "u"]
     if speed_scaling:
         if accel is None:
             raise RecordError("speed_scaling applies to the accelerometer form (translational='accelerometer'), whose "
@@ -880,10 +891,15 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         idx = np.arange(V.size)
         lo_i, hi_i = np.maximum(idx - half, 0), np.minimum(idx + half + 1, V.size)
         Vs = (csV[hi_i] - csV[lo_i]) / (hi_i - lo_i)
-        V_e = float(np.mean(Vs[:k0])) if k0 >= 2 else float(Vs[0])
+        if speed_reference_m_s is not None:
+            V_e = float(speed_reference_m_s)
+            if not (math.isfinite(V_e) and V_e > 0):
+                raise RecordError(f"speed_reference_m_s must be a positive true airspeed [m/s], got {speed_reference_m_s!r}")
+        else:
+            V_e = float(np.mean(Vs[:k0])) if k0 >= 2 else float(Vs[0])
         sc = Vs / V_e
         dXr = dX.copy()
-        dXr[:, reg_cols] = dX[:, reg_cols] * sc[:, None]
+        dXr[:, scaled_cols] = dX[:, scaled_cols] * sc[:, None]
         dUr = dU * (sc ** 2)[:, None]
         speed_note = (f"aerodynamic regressors scaled by V/V_e (controls by (V/V_e)^2), V_e = {V_e:.4g} m/s; the "
                       f"speed varied {100 * (sc.min() - 1):+.1f} .. {100 * (sc.max() - 1):+.1f} %")
@@ -935,7 +951,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         Xr = np.empty_like(dX)
         for j in range(n):
             spl = make_smoothing_spline(t, dX[:, j])
-            Xr[:, j] = spl(t) * (sc if speed_scaling and j in reg_cols else 1.0)
+            Xr[:, j] = spl(t) * (sc if speed_scaling and j in scaled_cols else 1.0)
             Xd[:, j] = spl.derivative()(t)
         if regressor_filter == "none":
             Xr = dXr.copy()

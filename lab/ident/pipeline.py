@@ -41,7 +41,7 @@ from lab.ident.output_error import output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
-           "translational_form", "record_turbulent", "PREFERENCE", "TURBULENT_PREFERENCE"]
+           "translational_form", "record_turbulent", "reference_speed", "PREFERENCE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
 
@@ -210,6 +210,17 @@ def compare_with_truth(mode: str, estimate: dict, truth: dict) -> dict:
             "eigenvalue_covered": covers(estimate.get("eigenvalue_ci95"), truth["eigenvalue_1_s"])}
 
 
+def reference_speed(record) -> float | None:
+    """The trimmed true airspeed [m/s] the record's meta gives for its test point (a lab flight's
+    ``meta["trim"]["V_tas_m_s"]``), or None when it gives none."""
+    trim = record.meta.get("trim") if hasattr(record, "meta") else None
+    try:
+        v = float(trim["V_tas_m_s"]) if isinstance(trim, dict) else float("nan")
+    except (KeyError, TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) and v > 0 else None
+
+
 def moving_inputs(record, names=("eta", "xi", "zeta", "throttle")) -> list[str]:
     """The model inputs whose channel moves in the record: range above :data:`MOVING_INPUT_RATIO`
     times a noise estimate (sd of the first differences / √2) and above 1e-5 (rad or lever)."""
@@ -305,7 +316,8 @@ def _free_start(record) -> float:
 
 def identify_mode(record, mode: str, *, methods=None, start_s: float | None = None,
                   end_s: float | None = None, channels: list[str] | None = None,
-                  seed: int | None = 0, turbulent: bool | None = None) -> ModeIdentification:
+                  seed: int | None = 0, turbulent: bool | None = None,
+                  reference_speed_m_s: float | None = None) -> ModeIdentification:
     """Identify ``mode`` from ``record`` by the methods that apply (default all of :data:`METHODS`).
 
     Parameters
@@ -324,6 +336,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     turbulent : bool, optional
         The record was flown in turbulence: the reported estimate is then chosen by
         :data:`TURBULENT_PREFERENCE`. Default: what the record's meta says (:func:`record_turbulent`).
+    reference_speed_m_s : float, optional
+        The test point's trimmed true airspeed [m/s]: the speed the air-data equation error's
+        speed-scaled derivatives refer to (``speed_reference_m_s`` of
+        :func:`~lab.ident.equation_error.equation_error`). Default the record's trim
+        (:func:`reference_speed`), else the mean airspeed before the input.
 
     Returns
     -------
@@ -388,6 +405,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fail(m, e)
         else:
             form = translational_form(rec_ee, axes)
+            ee_kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, translational=form, seed=seed,
+                         speed_reference_m_s=(reference_speed_m_s if reference_speed_m_s is not None
+                                              else reference_speed(record)) if form == "accelerometer" else None)
             if modal_est is not None and not out.turbulent:
                 window = _ee_window(mode, modal_est.eigenvalue, rec_ee)
             else:
@@ -397,14 +417,12 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 # (also when there is no modal fit: not asked for, or it failed)
                 window = _ee_window(mode, None, rec_ee)
                 try:
-                    pre = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs,
-                                         window_s=window, translational=form, n_samples=10, seed=seed)
+                    pre = equation_error(rec_ee, **ee_kw, window_s=window, n_samples=10)
                     window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
                 except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
                     pass
             try:
-                ee = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=window,
-                                    translational=form, seed=seed)
+                ee = equation_error(rec_ee, **ee_kw, window_s=window)
                 out.results["equation_error"] = ee
                 if "equation_error" in methods:
                     out.estimates["equation_error"] = summary_of(
@@ -421,8 +439,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         "accelerometers (ax, az / ay) and the air-relative u, w, theta channels"))
                 else:
                     try:
-                        iv = equation_error(rec_ee, axes=axes, states=EE_STATES[axes], inputs=inputs,
-                                            window_s=window, translational=form, instruments="simulated", seed=seed)
+                        iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated")
                         out.results["instrumental_variable"] = iv
                         out.estimates["instrumental_variable"] = summary_of(
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
