@@ -35,9 +35,11 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
     for cls in ("light", "commuter", "jet"):
         for m in MODES:
             calm, gusty = manoeuvre(m, cls), manoeuvre(m, cls, turbulent=True)
-            if m not in TURBULENT[cls]:
-                assert gusty == calm                     # phugoid and spiral keep their pulses
+            if m == "spiral":
+                assert gusty == calm                     # the spiral keeps its pulse
                 continue
+            if m == "phugoid":
+                continue                                 # its own test below
             channel, amp, unit, reps, tail = TURBULENT[cls][m]
             inp, *second = gusty.inputs
             assert inp.channel == channel and "3-2-1-1" in gusty.description
@@ -69,6 +71,34 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
     assert first.amplitude == -second.amplitude > 0                 # the second 3-2-1-1 mirrored
     with pytest.raises(FlightConditionError, match="repeats"):
         manoeuvre("roll", "light", turbulent=True, repeats=0)
+
+
+def test_phugoid_turbulence_variant_is_short_period_3211s_then_the_pulse():
+    """The phugoid in turbulence: TURBULENT_PHUGOID's alternating elevator 3-2-1-1s, 2 s of free
+    response, then the calm manoeuvre's pulse and free record, shifted. The pulse's integral
+    (amplitude x width) and the record after it are the calm manoeuvre's."""
+    from lab.flight.excite import TURBULENT_PHUGOID
+
+    for cls in ("light", "commuter", "jet"):
+        calm, gusty = manoeuvre("phugoid", cls), manoeuvre("phugoid", cls, turbulent=True)
+        amp, unit, reps = TURBULENT_PHUGOID[cls]
+        (inp,) = gusty.inputs
+        assert inp.channel == "elevator" and f"3-2-1-1 x {reps}" in gusty.description
+        end_train = 1.0 + (reps - 1) * (7 * unit + 2.0) + 7 * unit
+        calm_width = calm.input_end_s - 1.0
+        assert gusty.input_end_s == pytest.approx(end_train + 2.0 + calm_width)
+        assert gusty.duration_s - gusty.input_end_s == pytest.approx(calm.duration_s - calm.input_end_s)
+        t = np.linspace(1.0, end_train, 200001)
+        assert np.max(np.abs(inp.signal(t))) == pytest.approx(math.radians(amp))
+        assert np.all(inp.signal(np.linspace(end_train + 1e-6, end_train + 1.99, 100)) == 0.0)
+        tp = np.linspace(end_train + 2.0, gusty.input_end_s, 100001)
+        calm_t = np.linspace(1.0, calm.input_end_s, 100001)
+        assert np.trapezoid(inp.signal(tp), tp) == pytest.approx(
+            np.trapezoid(calm.inputs[0].signal(calm_t), calm_t), rel=1e-3)
+        assert np.all(inp.signal(np.linspace(gusty.input_end_s + 1e-6, gusty.duration_s, 200)) == 0.0)
+    assert "x 3" in manoeuvre("phugoid", "light", turbulent=True, repeats=3).description
+    with pytest.raises(FlightConditionError, match="repeats"):
+        manoeuvre("phugoid", "light", turbulent=True, repeats=0)
 
 
 def test_short_period_doublet_stays_linear_and_truth_has_every_mode(c172p_trimmed):

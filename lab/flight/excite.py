@@ -22,7 +22,9 @@ longer input is what lets the air-data methods separate the response from them (
 MIL-F-8785C light turbulence, 10 seeds, ``benchmarks/study_turbulence_inputs.py``: Dutch roll by
 instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 seeds, 120 Hz) to
 -0.1 +- 1.1 % / ζ worst 0.021; short period from +2.3 +- 8.0 % to +0.8 +- 0.7 %; roll from
-+5.7 +- 34 % to +1.5 +- 3.3 %). The phugoid and spiral keep their pulses.
++5.7 +- 34 % to +1.5 +- 3.3 %). The phugoid's variant flies short-period 3-2-1-1s before its
+pulse (:data:`TURBULENT_PHUGOID`), so that the pitch row of its model is the aircraft's, not the
+gusts'. The spiral keeps its pulse.
 """
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ from ..errors import FlightConditionError
 from ..signals import Doublet, Multistep3211, Pulse, Signal, SumSignal, Sweep
 from .fly import Input
 
-__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
+__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
@@ -99,6 +101,15 @@ TURBULENT_SECOND = {
 #: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
 #: The band spans about a decade around the mode (light short period ~1.1 Hz, jet ~0.3 Hz);
 #: the length gives the low end several cycles and the Welch estimate several averages.
+#: The phugoid's turbulence variant: (amplitude [deg], unit [s], number) of alternating elevator
+#: 3-2-1-1s flown before the class's pulse. The decoupled longitudinal model holds the short
+#: period as well, and from the pulse alone its pitch row is the gusts': c172p, light turbulence,
+#: 20 seeds, M_w and M_q came out at a sixth and a ninth of the truth, the speed stability
+#: M_u/M_w off by 40 %, and the phugoid ζ 0.038 low (least squares; worst 0.072). With eight
+#: short-period 3-2-1-1s first: ω_n +0.9 ± 1.4 % (worst 3.5 %), ζ 0.000 ± 0.004 (worst 0.007).
+TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8), "commuter": (3.0, 0.4, 8), "jet": (2.0, 0.5, 8)}
+
+
 _SWEEPS = {
     "light": {"short_period": ("elevator", 1.0, 0.1, 3.0, 60.0),
               "dutch_roll": ("rudder", 2.0, 0.08, 2.0, 60.0),
@@ -141,7 +152,9 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
 
     ``turbulent=True``: the turbulence variant (:data:`TURBULENT`) where the mode has one; then
     ``width_s`` is the 3-2-1-1 unit, ``repeats`` the number of 3-2-1-1s and ``duration_s`` the free
-    response after the last one.
+    response after the last one. The phugoid's variant (:data:`TURBULENT_PHUGOID`) flies
+    ``repeats`` short-period 3-2-1-1s before its pulse (``amplitude_deg``, ``width_s`` and
+    ``duration_s`` are the pulse's and the free record's).
 
     Raises
     ------
@@ -152,14 +165,14 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         raise FlightConditionError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
     if aircraft_cls not in _DEFAULTS:
         raise FlightConditionError(f"unknown aircraft class {aircraft_cls!r}; classes: {', '.join(_DEFAULTS)}")
+    if repeats is not None and (int(repeats) != repeats or repeats < 1):
+        raise FlightConditionError(f"repeats is a number of 3-2-1-1s (1 or more), got {repeats!r}")
     if turbulent and mode in TURBULENT[aircraft_cls]:
         channel, amp, unit, reps, tail = TURBULENT[aircraft_cls][mode]
         amp = amplitude_deg if amplitude_deg is not None else amp
         unit = width_s if width_s is not None else unit
         tail = duration_s if duration_s is not None else tail
         if repeats is not None:
-            if int(repeats) != repeats or repeats < 1:
-                raise FlightConditionError(f"repeats is a number of 3-2-1-1s (1 or more), got {repeats!r}")
             reps = int(repeats)
         # alternate the signs: a 3-2-1-1's mean is a seventh of its amplitude, and five of one sign
         # trim the aircraft away (c172p, noise-free, 3 deg: short period +2.3 % with one sign,
@@ -182,6 +195,16 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
     width = width_s if width_s is not None else width
     dur = duration_s if duration_s is not None else dur
     sig: Signal
+    if turbulent and mode == "phugoid":
+        # the short-period 3-2-1-1s, then the pulse and the long record
+        amp1, unit1, reps1 = TURBULENT_PHUGOID[aircraft_cls]
+        reps1 = int(repeats) if repeats is not None else reps1
+        train, t_end = _alternating_3211s(amp1, start_s, unit1, reps1)
+        t_pulse = t_end + 2.0
+        sig = SumSignal((train, Pulse(amp * _DEG, start_s=t_pulse, width_s=width)))
+        desc = (f"elevator 3-2-1-1 x {reps1} (alternating signs), {amp1:g} deg, unit {unit1:g} s, then {channel} "
+                f"pulse, {amp:g} deg, {width:g} s (the turbulence variant)")
+        return Manoeuvre(mode, (Input(channel, sig),), t_pulse + width, t_pulse + width + dur, desc)
     if kind == "doublet":
         sig = Doublet(amp * _DEG, start_s=start_s, width_s=width)
         end = start_s + 2 * width
