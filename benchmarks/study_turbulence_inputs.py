@@ -33,7 +33,7 @@ from lab.flight.trim import FlightCondition, trim
 from lab.ident.equation_error import equation_error
 from lab.ident.filter_error import filter_error_from_equation_error
 from lab.ident.output_error import output_error_from_equation_error
-from lab.ident.pipeline import (AXES, EE_STATES, _named, compare_with_truth, moving_inputs, reference_speed,
+from lab.ident.pipeline import (AXES, EE_STATES, _named, compare_with_truth, moving_inputs, record_operating_point,
                                 summary_of)
 from lab.io import atomic_write_text
 from lab.modes.campaign import MODE_SIM_RATE_HZ, RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
@@ -95,7 +95,7 @@ def main(argv=None) -> int:
                   seed=seed, freeze_fuel=True)
         inputs = moving_inputs(rec, ("eta",) if axes == "longitudinal" else ("xi", "zeta"))
         kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=a.window_s or WINDOWS_S.get(a.mode, 0.5), seed=seed)
-        vref = {"speed_reference_m_s": reference_speed(rec)}
+        vref = {"operating_point": record_operating_point(rec)}
         fits = {}
         for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer", **vref}),
                             ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated", **vref,

@@ -74,13 +74,16 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
 
 
 def test_phugoid_turbulence_variant_is_short_period_3211s_then_the_pulse():
-    """The phugoid in turbulence: TURBULENT_PHUGOID's alternating elevator 3-2-1-1s, 2 s of free
-    response, then the calm manoeuvre's pulse and free record, shifted. The pulse's integral
+    """The phugoid in turbulence, light class: TURBULENT_PHUGOID's alternating elevator 3-2-1-1s,
+    2 s of free response, then the calm manoeuvre's pulse and free record, shifted. The pulse's integral
     (amplitude x width) and the record after it are the calm manoeuvre's."""
     from lab.flight.excite import TURBULENT_PHUGOID
 
     for cls in ("light", "commuter", "jet"):
         calm, gusty = manoeuvre("phugoid", cls), manoeuvre("phugoid", cls, turbulent=True)
+        if cls not in TURBULENT_PHUGOID:
+            assert gusty == calm                       # the commuter and jet keep their pulses
+            continue
         amp, unit, reps = TURBULENT_PHUGOID[cls]
         (inp,) = gusty.inputs
         assert inp.channel == "elevator" and f"3-2-1-1 x {reps}" in gusty.description

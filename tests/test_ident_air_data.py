@@ -283,26 +283,29 @@ def test_turbulence_levels_are_the_spec_s():
         Turbulence.level("choppy")
 
 
-def test_speed_reference_is_the_speed_the_scaled_derivatives_refer_to(c172p_trimmed):
+def test_operating_point_is_the_speed_reference_and_the_known_terms(c172p_trimmed):
     """Longitudinal air-data form, a noise-free elevator doublet: speed scaling is on by default;
-    ``w``, ``q`` are scaled by V/V_e and the elevator by (V/V_e)², ``u`` is not. Referred to
-    1.05 V_trim the w- and q-column derivatives therefore come out exactly 1.05 times and the
-    elevator's 1.05² times those at V_trim, the u column unchanged (1e-9: an algebraic identity
-    of the regression, which fails if a column is scaled that should not be or the reference is
-    ignored). The pipeline refers them to the record's trim speed (its note quotes V_e)."""
+    ``w``, ``q`` are scaled by V/V_e and the elevator by (V/V_e)², ``u`` is not. With the
+    operating point's speed at 1.05 V_trim the w- and q-column estimates therefore come out
+    exactly 1.05 times and the elevator's 1.05² times those at V_trim, the u column unchanged
+    (1e-9: an algebraic identity of the regression, which fails if a column is scaled that should
+    not be or the operating point is ignored), and the known kinematic term of the w row is
+    U_e = V cos α_e of the operating point. The pipeline takes the record's trim (its note
+    quotes V_e)."""
     from lab.flight.excite import manoeuvre
     from lab.flight.fly import fly
-    from lab.ident.pipeline import identify_mode, reference_speed
+    from lab.ident.pipeline import identify_mode, record_operating_point
 
     ac, tr = c172p_trimmed
     man = manoeuvre("short_period", "light")
     rec = fly(ac, tr, man.inputs, 8.0, rate_hz=60)
-    V_trim = reference_speed(rec)
-    assert V_trim == pytest.approx(tr.state["V_tas_m_s"], rel=1e-12)
+    op = record_operating_point(rec)
+    assert op == pytest.approx({k: tr.state[k] for k in ("V_tas_m_s", "alpha_rad", "theta_rad")}, rel=1e-12)
+    V, a = op["V_tas_m_s"], op["alpha_rad"]
     kw = dict(axes="longitudinal", states=["u", "w", "q", "theta"], inputs=["eta"], window_s=0.25,
               n_samples=10, translational="accelerometer")
-    at_trim = equation_error(rec, **kw, speed_reference_m_s=V_trim)
-    above = equation_error(rec, **kw, speed_reference_m_s=1.05 * V_trim)
+    at_trim = equation_error(rec, **kw, operating_point=op)
+    above = equation_error(rec, **kw, operating_point={**op, "V_tas_m_s": 1.05 * V})
     assert at_trim.settings["speed_scaling"]
     p0 = dict(zip(at_trim.parameter_names, at_trim.parameters))
     p1 = dict(zip(above.parameter_names, above.parameters))
@@ -311,7 +314,49 @@ def test_speed_reference_is_the_speed_the_scaled_derivatives_refer_to(c172p_trim
         for col in ("w", "q"):
             assert p1[f"A[{row},{col}]"] == pytest.approx(1.05 * p0[f"A[{row},{col}]"], rel=1e-9)
         assert p1[f"B[{row},eta]"] == pytest.approx(1.05 ** 2 * p0[f"B[{row},eta]"], rel=1e-9)
-    with pytest.raises(RecordError, match="speed_reference_m_s must be a positive"):
-        equation_error(rec, **kw, speed_reference_m_s=-1.0)
+    i_w, i_q = 1, 2
+    assert at_trim.A[i_w, i_q] - p0["A[w,q]"] == pytest.approx(V * math.cos(a), rel=1e-12)
+    assert above.A[i_w, i_q] - p1["A[w,q]"] == pytest.approx(1.05 * V * math.cos(a), rel=1e-12)
+    with pytest.raises(RecordError, match=r"operating_point\['V_tas_m_s'\] must be a positive"):
+        equation_error(rec, **kw, operating_point={"V_tas_m_s": -1.0})
+    with pytest.raises(RecordError, match="unknown key"):
+        equation_error(rec, **kw, operating_point={"V_cas_m_s": 50.0})
     ident = identify_mode(rec, "short_period", methods=["equation_error"])
-    assert any(f"V_e = {V_trim:.4g} m/s" in n for n in ident.results["equation_error"].notes)
+    assert any(f"V_e = {V:.4g} m/s" in n for n in ident.results["equation_error"].notes)
+
+
+def test_phugoid_model_holds_the_height():
+    """The jetstream's phugoid at 10 000 ft, 160 KCAS, noise-free pulse: its truth is the
+    longitudinal-with-height model (2.6 % faster than without h). In the air-data form the
+    pipeline fits [u, w, q, θ, h] (ḣ known); measured Z_u −0.1447 1/s against the truth's
+    −0.1445, and −0.153 without the height. Bands: within 1.5 % with it, more than 4 % off
+    without (the missing density gradient lands in Z_u)."""
+    from lab import units as U
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.excite import manoeuvre
+    from lab.flight.fly import fly
+    from lab.flight.linearise import linearise
+    from lab.flight.trim import FlightCondition, trim
+    from lab.ident.pipeline import PHUGOID_STATES, ee_states
+
+    ac = Aircraft.load("jetstream")
+    ac.set_sim_rate(480)
+    cond = FlightCondition(10000 * U.FT_TO_M, V_cas_m_s=160 * U.KT_TO_M_S)
+    trim(ac, cond)
+    Zu_true = linearise(ac.fdm).longitudinal_with_height.A[1, 0]
+    tr = trim(ac, cond)
+    man = manoeuvre("phugoid", "commuter")
+    rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=10, freeze_fuel=True)
+    assert ee_states("phugoid", "accelerometer", rec) == PHUGOID_STATES
+    assert ee_states("short_period", "accelerometer", rec) == ["u", "w", "q", "theta"]
+    kw = dict(axes="longitudinal", inputs=["eta"], window_s=2.0, n_samples=10, translational="accelerometer")
+    with_h = equation_error(rec, states=PHUGOID_STATES, **kw)
+    without = equation_error(rec, states=["u", "w", "q", "theta"], **kw)
+    # the known height-rate row: dh/dt = sin(theta_e) u - cos(theta_e) w + U_e theta
+    i_h = PHUGOID_STATES.index("h")
+    th_e = tr.state["theta_rad"]
+    assert with_h.A[i_h, 1] == pytest.approx(-math.cos(th_e), abs=1e-4) and not with_h.estimated_A[i_h].any()
+    assert with_h.A[i_h, 0] == pytest.approx(math.sin(th_e), abs=1e-4)
+    assert with_h.A[i_h, 3] == pytest.approx(tr.state["V_tas_m_s"], rel=0.01)
+    assert with_h.A[1, 0] == pytest.approx(Zu_true, rel=0.015)
+    assert abs(without.A[1, 0] / Zu_true - 1) > 0.04

@@ -22,9 +22,8 @@ longer input is what lets the air-data methods separate the response from them (
 MIL-F-8785C light turbulence, 10 seeds, ``benchmarks/study_turbulence_inputs.py``: Dutch roll by
 instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 seeds, 120 Hz) to
 -0.1 +- 1.1 % / ζ worst 0.021; short period from +2.3 +- 8.0 % to +0.8 +- 0.7 %; roll from
-+5.7 +- 34 % to +1.5 +- 3.3 %). The phugoid's variant flies short-period 3-2-1-1s before its
-pulse (:data:`TURBULENT_PHUGOID`), so that the pitch row of its model is the aircraft's, not the
-gusts'. The spiral keeps its pulse.
++5.7 +- 34 % to +1.5 +- 3.3 %). The light class's phugoid variant flies short-period 3-2-1-1s
+before its pulse (:data:`TURBULENT_PHUGOID`). The spiral keeps its pulse.
 """
 from __future__ import annotations
 
@@ -101,13 +100,14 @@ TURBULENT_SECOND = {
 #: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
 #: The band spans about a decade around the mode (light short period ~1.1 Hz, jet ~0.3 Hz);
 #: the length gives the low end several cycles and the Welch estimate several averages.
-#: The phugoid's turbulence variant: (amplitude [deg], unit [s], number) of alternating elevator
-#: 3-2-1-1s flown before the class's pulse. The decoupled longitudinal model holds the short
-#: period as well, and from the pulse alone its pitch row is the gusts': c172p, light turbulence,
-#: 20 seeds, M_w and M_q came out at a sixth and a ninth of the truth, the speed stability
-#: M_u/M_w off by 40 %, and the phugoid ζ 0.038 low (least squares; worst 0.072). With eight
-#: short-period 3-2-1-1s first: ω_n +0.9 ± 1.4 % (worst 3.5 %), ζ 0.000 ± 0.004 (worst 0.007).
-TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8), "commuter": (3.0, 0.4, 8), "jet": (2.0, 0.5, 8)}
+#: The phugoid's turbulence variant, light class only: (amplitude [deg], unit [s], number) of
+#: alternating elevator 3-2-1-1s flown before the pulse. The decoupled longitudinal model holds the
+#: short period as well; c172p, light turbulence, 20 seeds, least squares (0.5 s window): from
+#: the pulse alone ω_n +0.7 ± 1.3 % (worst 3.6 %), ζ −0.008 ± 0.005 (intervals holding it 12
+#: times), with eight short-period 3-2-1-1s first +0.9 ± 1.4 % (3.5 %), ζ −0.002 ± 0.004 (19).
+#: Not the commuter class: the jetstream read +3.6 ± 3.0 % (worst 8.1 %) with them (3° or 1.5°),
+#: +1.4 ± 2.2 % (4.2 %) from its pulse alone, which was not explained; the jet class unstudied.
+TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 
 
 _SWEEPS = {
@@ -152,8 +152,8 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
 
     ``turbulent=True``: the turbulence variant (:data:`TURBULENT`) where the mode has one; then
     ``width_s`` is the 3-2-1-1 unit, ``repeats`` the number of 3-2-1-1s and ``duration_s`` the free
-    response after the last one. The phugoid's variant (:data:`TURBULENT_PHUGOID`) flies
-    ``repeats`` short-period 3-2-1-1s before its pulse (``amplitude_deg``, ``width_s`` and
+    response after the last one. The phugoid's variant (:data:`TURBULENT_PHUGOID`, light class)
+    flies ``repeats`` short-period 3-2-1-1s before its pulse (``amplitude_deg``, ``width_s`` and
     ``duration_s`` are the pulse's and the free record's).
 
     Raises
@@ -195,7 +195,7 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
     width = width_s if width_s is not None else width
     dur = duration_s if duration_s is not None else dur
     sig: Signal
-    if turbulent and mode == "phugoid":
+    if turbulent and mode == "phugoid" and aircraft_cls in TURBULENT_PHUGOID:
         # the short-period 3-2-1-1s, then the pulse and the long record
         amp1, unit1, reps1 = TURBULENT_PHUGOID[aircraft_cls]
         reps1 = int(repeats) if repeats is not None else reps1

@@ -633,7 +633,36 @@ ACCELEROMETER_CHANNELS: dict[str, str] = {"u": "ax_m_s2", "w": "az_m_s2", "v": "
 _ATTITUDE_STATES = ("theta", "phi", "psi")
 
 
-def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows) -> dict:
+_OPERATING_POINT_KEYS = ("V_tas_m_s", "alpha_rad", "theta_rad")
+
+
+def _operating_point(op: Mapping[str, float] | None) -> dict:
+    """The checked ``operating_point`` of :func:`equation_error` (absent keys None)."""
+    op = dict(op or {})
+    unknown = [k for k in op if k not in _OPERATING_POINT_KEYS]
+    if unknown:
+        raise RecordError(f"operating_point has unknown key(s) {', '.join(map(repr, unknown))}; it takes "
+                          f"{', '.join(_OPERATING_POINT_KEYS)}")
+    out = {}
+    for k in _OPERATING_POINT_KEYS:
+        v = op.get(k)
+        if v is None:
+            out[k] = None
+            continue
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            v = float("nan")
+        ok = math.isfinite(v) and (v > 0 if k == "V_tas_m_s" else abs(v) < math.pi / 2)
+        if not ok:
+            raise RecordError(f"operating_point[{k!r}] must be "
+                              + ("a positive true airspeed [m/s]" if k == "V_tas_m_s" else "an angle within ±90° [rad]")
+                              + f", got {op.get(k)!r}")
+        out[k] = v
+    return out
+
+
+def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows, op=None) -> dict:
     """The air-data (accelerometer) form of the translational equations.
 
     Linearised about wings-level trim (V_e = 0, φ_e = 0; Cook 4.20 and the body-axis kinematics),
@@ -667,6 +696,14 @@ def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows) -> di
         return float(np.mean(np.asarray(record[channel], float)[quiet]))
 
     U_e, W_e, th_e = trim_of("u_m_s"), trim_of("w_m_s"), trim_of("theta_rad")
+    op = op or {}
+    if op.get("V_tas_m_s") is not None or op.get("alpha_rad") is not None:
+        # the test point's trim, known better than a second of gusty samples shows it
+        V = op["V_tas_m_s"] if op.get("V_tas_m_s") is not None else math.hypot(U_e, W_e)
+        a = op["alpha_rad"] if op.get("alpha_rad") is not None else math.atan2(W_e, U_e)
+        U_e, W_e = V * math.cos(a), V * math.sin(a)
+    if op.get("theta_rad") is not None:
+        th_e = op["theta_rad"]
     F = np.column_stack([np.asarray(record[c], float) for c in f_ch])
     if not np.all(np.isfinite(F)):
         raise RecordError(f"accelerometer channel(s) {', '.join(f_ch)} hold NaN or infinite samples; drop or fill "
@@ -682,7 +719,9 @@ def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows) -> di
         for col, c in terms[states[i]].items():
             if col in idx:
                 C[i, idx[col]] = c
-    exact = {"theta": {"q": 1.0}, "phi": {"p": 1.0, "r": math.tan(th_e)}, "psi": {"r": 1.0 / ct}}
+    exact = {"theta": {"q": 1.0}, "phi": {"p": 1.0, "r": math.tan(th_e)}, "psi": {"r": 1.0 / ct},
+             # the height rate, ḣ = u sin θ − w cos θ (wings level): the phugoid's density-gradient coupling
+             "h": {"u": st, "w": -ct, "theta": U_e * ct + W_e * st}}
     rows = {}
     for i, s in enumerate(states):
         if s in exact:
@@ -702,7 +741,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
                    kinematics: str = "fixed", translational: str = "derivative",
                    instruments: str = "none", iv_iterations: int = 1, iv_horizon_s: float | None = None,
-                   speed_scaling: bool | None = None, speed_reference_m_s: float | None = None,
+                   speed_scaling: bool | None = None, operating_point: Mapping[str, float] | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
                    n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
@@ -761,12 +800,16 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         seeds the instrumental-variable short period read +1.07 ± 0.84 % without it, +0.07 ± 1.04 %
         with it (V_e the trim speed). The speed is the 2 s running mean of ``V_tas_m_s``: the drift,
         not the gusts.
-    speed_reference_m_s : float, optional
-        V_e [m/s], the true airspeed the speed-scaled derivatives refer to: the test point's trim
-        speed when it is known (:func:`lab.ident.pipeline.identify_mode` passes a lab record's
-        trim). Default the mean of the running-mean speed before the input, which in turbulence
-        carries the gust of that second (over the 20 seeds above it read −0.02 ± 1.13 %; the
-        95 % intervals held the truth 17 times instead of 19).
+    operating_point : dict, optional
+        The trim the test point was flown at, when it is known better than the record's samples
+        before the input show it: ``V_tas_m_s`` [m/s], ``alpha_rad``, ``theta_rad`` (each
+        optional). The air-data form takes its known kinematic and gravity terms from it
+        (U_e = V cos α_e, W_e = V sin α_e, θ_e) and the speed scaling its V_e
+        (:func:`lab.ident.pipeline.identify_mode` passes a lab record's trim). Default: the means
+        before the input, which in turbulence carry the gust of that second: σ_w 2.2 m/s puts a
+        1 s mean of α 2° off. Over 20 c172p short periods in light turbulence the
+        instrumental-variable ω_n read −0.02 ± 1.13 % with V_e from the pre-input mean and
+        +0.07 ± 1.04 % with the trim's (intervals holding the truth 17 and 19 times).
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -862,8 +905,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             if s in KINEMATIC_ROWS and all(src in states for src in KINEMATIC_ROWS[s]):
                 fixed_rows[i] = {states.index(src): c for src, c in KINEMATIC_ROWS[s].items()}
     accel = None
+    op = _operating_point(operating_point)
     if translational == "accelerometer":
-        accel = _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows)
+        accel = _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows, op)
         fixed_rows = accel["fixed_rows"]
     est_rows = [i for i in range(n) if i not in fixed_rows]
     #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
@@ -874,7 +918,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         speed_scaling = accel is not None and "V_tas_m_s" in record
     speed_note = None
     # the speed perturbation u itself is not scaled: its linear term is the trim force's change with q̄
-    scaled_cols = [j for j in reg_cols if states[j] != "u"]
+    scaled_cols = [j for j in reg_cols if states[j] not in ("u", "h")]
     if speed_scaling:
         if accel is None:
             raise RecordError("speed_scaling applies to the accelerometer form (translational='accelerometer'), whose "
@@ -891,10 +935,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         idx = np.arange(V.size)
         lo_i, hi_i = np.maximum(idx - half, 0), np.minimum(idx + half + 1, V.size)
         Vs = (csV[hi_i] - csV[lo_i]) / (hi_i - lo_i)
-        if speed_reference_m_s is not None:
-            V_e = float(speed_reference_m_s)
-            if not (math.isfinite(V_e) and V_e > 0):
-                raise RecordError(f"speed_reference_m_s must be a positive true airspeed [m/s], got {speed_reference_m_s!r}")
+        if op.get("V_tas_m_s") is not None:
+            V_e = op["V_tas_m_s"]
         else:
             V_e = float(np.mean(Vs[:k0])) if k0 >= 2 else float(Vs[0])
         sc = Vs / V_e

@@ -41,7 +41,7 @@ from lab.ident.output_error import output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
-           "translational_form", "record_turbulent", "reference_speed", "PREFERENCE", "TURBULENT_PREFERENCE"]
+           "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
 
@@ -62,6 +62,22 @@ AXES = {"short_period": "longitudinal", "phugoid": "longitudinal", "dutch_roll":
 #: (heading leaves the lateral one: it is a pure integrator, and a free ψ row only blurs the
 #: naming of the spiral).
 EE_STATES = {"longitudinal": ["u", "w", "q", "theta"], "lateral": ["v", "p", "r", "phi"]}
+
+#: The phugoid's model in the air-data form adds the height (ḣ = u sin θ − w cos θ known, the
+#: density gradient's X_h, Z_h, M_h estimated), as its truth does (the longitudinal-with-height
+#: model): the jetstream's phugoid at 10 000 ft is 2.6 % faster with it. Its Z_u came out 6 %
+#: off without it (noise-free, −0.153 against −0.1445 1/s; with it −0.1447), and in light
+#: turbulence (20 seeds, least squares) the phugoid +1.5 ± 2.6 % (worst 6.0 %), ζ +0.005 ± 0.005
+#: without it, +1.4 ± 2.2 % (4.2 %), ζ −0.001 ± 0.008 with it.
+PHUGOID_STATES = ["u", "w", "q", "theta", "h"]
+
+
+def ee_states(mode: str, form: str, record) -> list[str]:
+    """The states equation and output error fit for ``mode`` (:data:`EE_STATES`; the phugoid's
+    :data:`PHUGOID_STATES` in the air-data form when the record has the height)."""
+    if mode == "phugoid" and form == "accelerometer" and "h_m" in record:
+        return list(PHUGOID_STATES)
+    return list(EE_STATES[AXES[mode]])
 
 #: Frequency-domain method: (input channel, output channel, transfer-function form) per mode.
 FREQUENCY_FORMS: dict[str, tuple[str, str, str]] = {
@@ -210,15 +226,21 @@ def compare_with_truth(mode: str, estimate: dict, truth: dict) -> dict:
             "eigenvalue_covered": covers(estimate.get("eigenvalue_ci95"), truth["eigenvalue_1_s"])}
 
 
-def reference_speed(record) -> float | None:
-    """The trimmed true airspeed [m/s] the record's meta gives for its test point (a lab flight's
-    ``meta["trim"]["V_tas_m_s"]``), or None when it gives none."""
+def record_operating_point(record) -> dict | None:
+    """The trim the record's meta gives for its test point (a lab flight's ``meta["trim"]``):
+    ``{"V_tas_m_s", "alpha_rad", "theta_rad"}`` with the finite ones, or None when it gives none."""
     trim = record.meta.get("trim") if hasattr(record, "meta") else None
-    try:
-        v = float(trim["V_tas_m_s"]) if isinstance(trim, dict) else float("nan")
-    except (KeyError, TypeError, ValueError):
+    if not isinstance(trim, dict):
         return None
-    return v if math.isfinite(v) and v > 0 else None
+    out = {}
+    for k in ("V_tas_m_s", "alpha_rad", "theta_rad"):
+        try:
+            v = float(trim[k])
+        except (KeyError, TypeError, ValueError):
+            continue
+        if math.isfinite(v) and (v > 0 if k == "V_tas_m_s" else abs(v) < math.pi / 2):
+            out[k] = v
+    return out or None
 
 
 def moving_inputs(record, names=("eta", "xi", "zeta", "throttle")) -> list[str]:
@@ -317,7 +339,7 @@ def _free_start(record) -> float:
 def identify_mode(record, mode: str, *, methods=None, start_s: float | None = None,
                   end_s: float | None = None, channels: list[str] | None = None,
                   seed: int | None = 0, turbulent: bool | None = None,
-                  reference_speed_m_s: float | None = None) -> ModeIdentification:
+                  operating_point: dict | None = None) -> ModeIdentification:
     """Identify ``mode`` from ``record`` by the methods that apply (default all of :data:`METHODS`).
 
     Parameters
@@ -336,11 +358,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     turbulent : bool, optional
         The record was flown in turbulence: the reported estimate is then chosen by
         :data:`TURBULENT_PREFERENCE`. Default: what the record's meta says (:func:`record_turbulent`).
-    reference_speed_m_s : float, optional
-        The test point's trimmed true airspeed [m/s]: the speed the air-data equation error's
-        speed-scaled derivatives refer to (``speed_reference_m_s`` of
+    operating_point : dict, optional
+        The test point's trim (``V_tas_m_s``, ``alpha_rad``, ``theta_rad``): the air-data equation
+        error's known terms and speed reference (``operating_point`` of
         :func:`~lab.ident.equation_error.equation_error`). Default the record's trim
-        (:func:`reference_speed`), else the mean airspeed before the input.
+        (:func:`record_operating_point`), else the means before the input.
 
     Returns
     -------
@@ -405,9 +427,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fail(m, e)
         else:
             form = translational_form(rec_ee, axes)
-            ee_kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, translational=form, seed=seed,
-                         speed_reference_m_s=(reference_speed_m_s if reference_speed_m_s is not None
-                                              else reference_speed(record)) if form == "accelerometer" else None)
+            ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee), inputs=inputs, translational=form, seed=seed,
+                         operating_point=(operating_point if operating_point is not None
+                                          else record_operating_point(record))
+                         if form == "accelerometer" else None)
             if modal_est is not None and not out.turbulent:
                 window = _ee_window(mode, modal_est.eigenvalue, rec_ee)
             else:
