@@ -253,7 +253,7 @@ def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
     trim(c172p, C172_COND)
     truth = linearise(c172p.fdm).mode_truth()["roll"]
     tr = trim(c172p, C172_COND)
-    man = manoeuvre("roll", "light", turbulent=True, amplitude_deg=10.0)
+    man = manoeuvre("roll", "light", turbulent=True, amplitude_deg=10.0, repeats=6)
     rec = fly(c172p, tr, man.inputs, man.duration_s, rate_hz=60, freeze_fuel=True)
     V = np.asarray(rec["V_tas_m_s"])
     assert V.max() / V[0] - 1 > 0.05                      # the drift is there

@@ -17,7 +17,7 @@ The input ends at :attr:`Manoeuvre.input_end_s`; identification uses the free re
 
 In turbulence (``manoeuvre(..., turbulent=True)``) the short period, Dutch roll and roll are
 flown as repeated 3-2-1-1 multisteps of alternating sign instead (:data:`TURBULENT`: twelve, three
-and six of them): the gusts drive the aircraft as hard as a small doublet does, and the richer,
+and ten of them): the gusts drive the aircraft as hard as a small doublet does, and the richer,
 longer input is what lets the air-data methods separate the response from them (c172p in
 MIL-F-8785C light turbulence, 10 seeds, ``benchmarks/study_turbulence_inputs.py``: Dutch roll by
 instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 seeds, 120 Hz) to
@@ -69,20 +69,22 @@ _DEFAULTS = {
 #: commuter on the jetstream: short period 12 repeats (c172p +0.8 +- 0.7 %, worst 2.1 %, ζ worst
 #: 0.033, intervals 9/10; five repeats left 1.8 % spread, jetstream at 2.25 deg ζ worst 0.052);
 #: Dutch roll three, then the aileron (TURBULENT_SECOND; c172p -0.1 +- 1.1 %, ζ worst 0.021,
-#: 9/10; one rudder 3-2-1-1 left a 9 % seed); roll six,
+#: 9/10; one rudder 3-2-1-1 left a 9 % seed); roll ten,
 #: with the lateral regressors scaled by the speed (lab.ident.equation_error, ``speed_scaling``):
-#: c172p 6 deg (banks to 46 deg, +7 % speed), two sets of 10 seeds +1.5 +- 3.3 % and +0.4 +- 2.9 %,
-#: worst 7.8 %, intervals 9-10/10; jetstream 8 deg (banks to 37 deg): -0.4 +- 1.8 %, worst 3.1 %,
-#: 10/10 (files: benchmarks/results/turbulence-<mode>-<aircraft>.json). On the c172p 10 deg reads better (0.0 +- 2.3 %, worst 4.0 %) but banks to 84 deg and
-#: gains 21 % speed, which is not a roll-mode test; shorter units lose the roll rate to the gusts.
+#: c172p 6 deg, 20 seeds, -0.7 +- 1.9 %, worst 3.5 %, intervals 20/20 (banks to 55 deg, +11 %
+#: speed; six repeats: +0.0 +- 2.7 %, worst 5.4 %, banks to 46 deg); jetstream 8 deg, 20 seeds,
+#: -1.5 +- 1.4 %, worst 3.9 %, 18/20 (banks to 37 deg; six: -1.4 +- 2.2 %, worst 5.7 %) (files:
+#: benchmarks/results/turbulence-<mode>-<aircraft>.json). On the c172p 10 deg reads better than
+#: 6 (six repeats: 0.0 +- 2.3 %, worst 4.0 %) but banks to 84 deg and gains 21 % speed, which is
+#: not a roll-mode test; shorter units lose the roll rate to the gusts.
 #: The jet class is scaled from the commuter's and not studied.
 TURBULENT = {
     "light": {"short_period": ("elevator", 3.0, 0.25, 12, 4.0), "dutch_roll": ("rudder", 3.0, 0.6, 3, 12.0),
-              "roll": ("aileron", 6.0, 0.4, 6, 6.0)},
+              "roll": ("aileron", 6.0, 0.4, 10, 6.0)},
     "commuter": {"short_period": ("elevator", 3.0, 0.4, 12, 6.0), "dutch_roll": ("rudder", 3.0, 0.75, 3, 16.0),
-                 "roll": ("aileron", 8.0, 0.6, 6, 8.0)},
+                 "roll": ("aileron", 8.0, 0.6, 10, 8.0)},
     "jet": {"short_period": ("elevator", 2.0, 0.5, 12, 8.0), "dutch_roll": ("rudder", 3.0, 1.1, 3, 20.0),
-            "roll": ("aileron", 6.0, 0.6, 6, 8.0)},
+            "roll": ("aileron", 6.0, 0.6, 10, 8.0)},
 }
 
 
