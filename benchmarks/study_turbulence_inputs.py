@@ -26,28 +26,28 @@ import numpy as np
 
 from lab import units as U
 from lab.flight.aircraft import Aircraft
-from lab.flight.excite import TURBULENT, Manoeuvre, aircraft_class, manoeuvre
+from lab.flight.excite import TURBULENT, TURBULENT_PHUGOID, Manoeuvre, aircraft_class, manoeuvre
 from lab.flight.fly import Turbulence, fly
 from lab.flight.linearise import linearise
 from lab.flight.trim import FlightCondition, trim
 from lab.ident.equation_error import equation_error
 from lab.ident.filter_error import filter_error_from_equation_error
 from lab.ident.output_error import output_error_from_equation_error
-from lab.ident.pipeline import (AXES, EE_STATES, _named, compare_with_truth, moving_inputs, record_operating_point,
-                                summary_of)
+from lab.ident.pipeline import (AXES, EE_STATES, _named, compare_with_truth, ee_states, moving_inputs,
+                                record_operating_point, summary_of)
 from lab.io import atomic_write_text
 from lab.modes.campaign import MODE_SIM_RATE_HZ, RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
 from lab.sensors import MeasurementModel
 
 CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
-WINDOWS_S = {"short_period": 0.25, "phugoid": 2.0}
+WINDOWS_S = {"short_period": 0.25, "phugoid": 0.5}   # the pipeline's in turbulence (lab.ident.pipeline._ee_window)
 ESTIMATORS = ("ee_derivative", "ee_air_data", "iv_air_data", "output_error")
 FILTER_ERROR = ("fe_diagonal", "fe_correlated")
 
 
 def _manoeuvre(mode, cls, a) -> Manoeuvre:
     """The lab's default manoeuvre, or (``--kind 3211``) its turbulence variant with the overrides."""
-    if a.kind == "3211" and mode not in TURBULENT[cls]:
+    if a.kind == "3211" and mode not in TURBULENT[cls] and not (mode == "phugoid" and cls in TURBULENT_PHUGOID):
         raise SystemExit(f"no 3-2-1-1 variant for the {mode}: --kind 3211 applies to {', '.join(TURBULENT[cls])}")
     return manoeuvre(mode, cls, amplitude_deg=a.amplitude_deg, width_s=a.unit_s, duration_s=a.tail_s,
                      turbulent=a.kind == "3211", repeats=a.repeats if a.kind == "3211" else None)
@@ -97,11 +97,12 @@ def main(argv=None) -> int:
         kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=a.window_s or WINDOWS_S.get(a.mode, 0.5), seed=seed)
         vref = {"operating_point": record_operating_point(rec)}
         fits = {}
-        for name, extra in (("ee_derivative", {}), ("ee_air_data", {"translational": "accelerometer", **vref}),
-                            ("iv_air_data", {"translational": "accelerometer", "instruments": "simulated", **vref,
+        air = {"translational": "accelerometer", "states": ee_states(a.mode, "accelerometer", rec), **vref}
+        for name, extra in (("ee_derivative", {}), ("ee_air_data", air),
+                            ("iv_air_data", {**air, "instruments": "simulated",
                                              "iv_horizon_s": a.iv_horizon_s, "iv_iterations": a.iv_iterations})):
             try:
-                fits[name] = equation_error(rec, **kw, **extra)
+                fits[name] = equation_error(rec, **{**kw, **extra})
             except Exception as e:   # noqa: BLE001 - a study reports every failure and goes on
                 print(f"seed {seed} {name}: {type(e).__name__}: {e}", file=sys.stderr)
         if "ee_air_data" in fits:

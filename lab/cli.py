@@ -462,11 +462,20 @@ def cmd_identify(args) -> int:
                               "column names or units") from e
     if args.start_s is not None and args.end_s is not None and not args.end_s > args.start_s:
         raise FlightLabError(f"--end-s ({args.end_s}) must be after --start-s ({args.start_s})")
+    op = {}
+    for key, val, scale, what in (("V_tas_m_s", args.trim_tas_kt, U.KT_TO_M_S, "--trim-tas-kt"),
+                                  ("alpha_rad", args.trim_alpha_deg, math.pi / 180, "--trim-alpha-deg"),
+                                  ("theta_rad", args.trim_theta_deg, math.pi / 180, "--trim-theta-deg")):
+        if val is not None:
+            if not math.isfinite(val) or (key == "V_tas_m_s" and val <= 0) or (key != "V_tas_m_s" and abs(val) >= 90):
+                raise FlightLabError(f"{what} {val!r} is not a test-point trim: give a positive true airspeed [kt] "
+                                     "or an angle within ±90° [deg]")
+            op[key] = val * scale
     results = []
     for mode in modes:
         try:
             mi = identify_mode(record, mode, methods=methods, start_s=args.start_s, end_s=args.end_s,
-                               turbulent=args.turbulent)
+                               turbulent=args.turbulent, operating_point=op or None)
             results.append(mi.to_dict())
         except FlightLabError as e:
             if len(modes) == 1:
@@ -602,6 +611,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the record was flown in turbulence: report instrumental variables first (the air-data "
                           "equation error for the phugoid, the modal fit for the spiral; default: what the record's "
                           "sidecar says)")
+    for flag, what in (("--trim-tas-kt", "true airspeed [kt]"), ("--trim-alpha-deg", "angle of attack [deg]"),
+                       ("--trim-theta-deg", "pitch attitude [deg]")):
+        idn.add_argument(flag, type=float, help=f"the test point's trimmed {what}, when known better than the "
+                         "samples before the input show it (a stabilised trim point; in turbulence a second of "
+                         "samples carries the gust): the air-data equation error's reference (default: the record's "
+                         "sidecar trim, else the pre-input means)")
     idn.add_argument("--out", help="also write identify.json here")
     idn.add_argument("--json", action="store_true", help="print one JSON object")
     idn.set_defaults(func=cmd_identify)

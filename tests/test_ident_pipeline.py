@@ -12,6 +12,7 @@ from lab.flight.fly import fly
 from lab.flight.trim import trim
 from lab.ident.pipeline import compare_with_truth, identify_mode, moving_inputs
 from lab.records import ColumnMap, FlightRecord, write_foreign
+from lab.units import KT_TO_M_S
 
 from conftest import C172_COND
 
@@ -103,6 +104,21 @@ def test_records_that_cannot_support_the_mode(dutch_roll_flight, tmp_path, capsy
     assert "cannot identify the phugoid" in err and "dr.csv" in err
     assert main(["identify", str(tmp_path / "absent.csv"), "--mode", "roll"]) == 2
     assert "does not exist" in capsys.readouterr().err
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--trim-tas-kt", "-5"]) == 2
+    assert "--trim-tas-kt -5.0 is not a test-point trim" in capsys.readouterr().err
+    # a stabilised trim point given on the command line reaches the air-data equation error: the
+    # record's own trim (its sidecar's, the default) gives the default estimate, another speed not
+    from lab.ident.pipeline import record_operating_point
+
+    op = record_operating_point(rec)
+    own = identify_mode(rec, "dutch_roll", methods=["equation_error"]).estimates["equation_error"]
+    for kt, same in ((op["V_tas_m_s"] / KT_TO_M_S, True), (1.1 * op["V_tas_m_s"] / KT_TO_M_S, False)):
+        out = tmp_path / f"op{kt:.0f}"
+        assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error", "--out", str(out),
+                     "--trim-tas-kt", repr(kt), "--trim-alpha-deg", repr(math.degrees(op["alpha_rad"])),
+                     "--trim-theta-deg", repr(math.degrees(op["theta_rad"]))]) == 0
+        given = json.loads((out / "identify.json").read_text())["modes"][0]["identified"]
+        assert (given["wn_rad_s"] == pytest.approx(own["wn_rad_s"], rel=1e-9)) is same
 
 
 def test_compare_with_truth_signs():
