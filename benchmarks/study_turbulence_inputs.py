@@ -97,7 +97,7 @@ def main(argv=None) -> int:
         kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=a.window_s or WINDOWS_S.get(a.mode, 0.5), seed=seed)
         vref = {"operating_point": record_operating_point(rec)}
         fits = {}
-        air = {"translational": "accelerometer", "states": ee_states(a.mode, "accelerometer", rec), **vref}
+        air = {"translational": "accelerometer", "states": ee_states(a.mode, "accelerometer", rec, a.noise == "light"), **vref}
         for name, extra in (("ee_derivative", {}), ("ee_air_data", air),
                             ("iv_air_data", {**air, "instruments": "simulated",
                                              "iv_horizon_s": a.iv_horizon_s, "iv_iterations": a.iv_iterations})):

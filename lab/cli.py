@@ -468,8 +468,9 @@ def cmd_identify(args) -> int:
                                   ("theta_rad", args.trim_theta_deg, math.pi / 180, "--trim-theta-deg")):
         if val is not None:
             if not math.isfinite(val) or (key == "V_tas_m_s" and val <= 0) or (key != "V_tas_m_s" and abs(val) >= 90):
-                raise FlightLabError(f"{what} {val!r} is not a test-point trim: give a positive true airspeed [kt] "
-                                     "or an angle within ±90° [deg]")
+                raise FlightLabError(f"{what} {val!r} is not a test-point trim: give "
+                                     + ("a positive true airspeed [kt]" if key == "V_tas_m_s" else
+                                        "an angle within ±90° [deg]"))
             op[key] = val * scale
     results = []
     for mode in modes:

@@ -290,8 +290,8 @@ def test_operating_point_is_the_speed_reference_and_the_known_terms(c172p_trimme
     exactly 1.05 times and the elevator's 1.05² times those at V_trim, the u column unchanged
     (1e-9: an algebraic identity of the regression, which fails if a column is scaled that should
     not be or the operating point is ignored), and the known kinematic term of the w row is
-    U_e = V cos α_e of the operating point. The pipeline takes the record's trim (its note
-    quotes V_e)."""
+    U_e = V cos α_e of the operating point. The pipeline takes the record's trim, and a given
+    operating point over it key by key; a bad one is one error before any fit."""
     from lab.flight.excite import manoeuvre
     from lab.flight.fly import fly
     from lab.ident.pipeline import identify_mode, record_operating_point
@@ -321,16 +321,28 @@ def test_operating_point_is_the_speed_reference_and_the_known_terms(c172p_trimme
         equation_error(rec, **kw, operating_point={"V_tas_m_s": -1.0})
     with pytest.raises(RecordError, match="unknown key"):
         equation_error(rec, **kw, operating_point={"V_cas_m_s": 50.0})
-    ident = identify_mode(rec, "short_period", methods=["equation_error"])
-    assert any(f"V_e = {V:.4g} m/s" in n for n in ident.results["equation_error"].notes)
+    # the pipeline takes the record's trim (its sidecar's), and a given value over it key by key
+    import copy
+
+    moved = copy.deepcopy(rec)
+    moved.meta["trim"]["V_tas_m_s"] = 1.05 * V
+    ident = identify_mode(moved, "short_period", methods=["equation_error"])
+    used = ident.results["equation_error"].settings["operating_point"]
+    assert used == {"V_tas_m_s": 1.05 * V, "alpha_rad": a, "theta_rad": op["theta_rad"]}
+    assert any(f"V_e = {1.05 * V:.4g} m/s" in n for n in ident.results["equation_error"].notes)
+    given = identify_mode(moved, "short_period", methods=["equation_error"], operating_point={"alpha_rad": 0.01})
+    assert given.results["equation_error"].settings["operating_point"] == {**used, "alpha_rad": 0.01}
+    with pytest.raises(RecordError, match="operating_point"):
+        identify_mode(rec, "short_period", methods=["modal", "equation_error"], operating_point={"theta_rad": 2.0})
 
 
 def test_phugoid_model_holds_the_height():
     """The jetstream's phugoid at 10 000 ft, 160 KCAS, noise-free pulse: its truth is the
-    longitudinal-with-height model (2.6 % faster than without h). In the air-data form the
-    pipeline fits [u, w, q, θ, h] (ḣ known); measured Z_u −0.1447 1/s against the truth's
-    −0.1445, and −0.153 without the height. Bands: within 1.5 % with it, more than 4 % off
-    without (the missing density gradient lands in Z_u)."""
+    longitudinal-with-height model (2.6 % faster than without h). In turbulence the pipeline fits
+    the air-data [u, w, q, θ, h] (ḣ = sin θ_e u − cos θ_e w + (U_e cos θ_e + W_e sin θ_e) θ
+    known); measured Z_u −0.1447 1/s against the truth's −0.1445, and −0.153 without the height.
+    Bands: within 1.5 % with it, more than 4 % off without (the missing density gradient lands
+    in Z_u); the known row to 1e-9 of the operating point's."""
     from lab import units as U
     from lab.flight.aircraft import Aircraft
     from lab.flight.excite import manoeuvre
@@ -347,16 +359,19 @@ def test_phugoid_model_holds_the_height():
     tr = trim(ac, cond)
     man = manoeuvre("phugoid", "commuter")
     rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=10, freeze_fuel=True)
-    assert ee_states("phugoid", "accelerometer", rec) == PHUGOID_STATES
-    assert ee_states("short_period", "accelerometer", rec) == ["u", "w", "q", "theta"]
+    assert ee_states("phugoid", "accelerometer", rec, turbulent=True) == PHUGOID_STATES
+    assert ee_states("phugoid", "accelerometer", rec) == ["u", "w", "q", "theta"]     # still air: 4 states
+    assert ee_states("short_period", "accelerometer", rec, turbulent=True) == ["u", "w", "q", "theta"]
     kw = dict(axes="longitudinal", inputs=["eta"], window_s=2.0, n_samples=10, translational="accelerometer")
     with_h = equation_error(rec, states=PHUGOID_STATES, **kw)
     without = equation_error(rec, states=["u", "w", "q", "theta"], **kw)
-    # the known height-rate row: dh/dt = sin(theta_e) u - cos(theta_e) w + U_e theta
     i_h = PHUGOID_STATES.index("h")
-    th_e = tr.state["theta_rad"]
-    assert with_h.A[i_h, 1] == pytest.approx(-math.cos(th_e), abs=1e-4) and not with_h.estimated_A[i_h].any()
-    assert with_h.A[i_h, 0] == pytest.approx(math.sin(th_e), abs=1e-4)
-    assert with_h.A[i_h, 3] == pytest.approx(tr.state["V_tas_m_s"], rel=0.01)
+    assert not with_h.estimated_A[i_h].any()
+    V, a, th = tr.state["V_tas_m_s"], tr.state["alpha_rad"], tr.state["theta_rad"]
+    known = equation_error(rec, states=PHUGOID_STATES, **kw, operating_point={"V_tas_m_s": V, "alpha_rad": a,
+                                                                               "theta_rad": th})
+    U_e, W_e = V * math.cos(a), V * math.sin(a)
+    assert known.A[i_h, :4] == pytest.approx([math.sin(th), -math.cos(th), 0.0, U_e * math.cos(th) + W_e * math.sin(th)],
+                                             rel=1e-9, abs=1e-12)
     assert with_h.A[1, 0] == pytest.approx(Zu_true, rel=0.015)
     assert abs(without.A[1, 0] / Zu_true - 1) > 0.04

@@ -99,9 +99,6 @@ TURBULENT_SECOND = {
 }
 
 
-#: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
-#: The band spans about a decade around the mode (light short period ~1.1 Hz, jet ~0.3 Hz);
-#: the length gives the low end several cycles and the Welch estimate several averages.
 #: The phugoid's turbulence variant, light class only: (amplitude [deg], unit [s], number) of
 #: alternating elevator 3-2-1-1s flown before the pulse. The decoupled longitudinal model holds the
 #: short period as well; c172p, light turbulence, 20 seeds, least squares (0.5 s window): from
@@ -112,6 +109,9 @@ TURBULENT_SECOND = {
 TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 
 
+#: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
+#: The band spans about a decade around the mode (light short period ~1.1 Hz, jet ~0.3 Hz);
+#: the length gives the low end several cycles and the Welch estimate several averages.
 _SWEEPS = {
     "light": {"short_period": ("elevator", 1.0, 0.1, 3.0, 60.0),
               "dutch_roll": ("rudder", 2.0, 0.08, 2.0, 60.0),

@@ -634,10 +634,17 @@ _ATTITUDE_STATES = ("theta", "phi", "psi")
 
 
 _OPERATING_POINT_KEYS = ("V_tas_m_s", "alpha_rad", "theta_rad")
+_SURFACE_INPUTS = ("eta", "xi", "zeta")
 
 
-def _operating_point(op: Mapping[str, float] | None) -> dict:
-    """The checked ``operating_point`` of :func:`equation_error` (absent keys None)."""
+def check_operating_point(op: Mapping[str, float] | None) -> dict:
+    """The checked ``operating_point`` of :func:`equation_error` (absent keys None).
+
+    Raises
+    ------
+    lab.errors.RecordError
+        For an unknown key, a non-positive speed or an angle outside ±90°.
+    """
     op = dict(op or {})
     unknown = [k for k in op if k not in _OPERATING_POINT_KEYS]
     if unknown:
@@ -790,7 +797,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         0.016).
     speed_scaling : bool, optional
         Regress the accelerometer form's aerodynamic terms with the air-relative velocities and the
-        rates scaled by V/V_e and the controls by (V/V_e)²: the aerodynamic coefficients, not the
+        rates scaled by V/V_e and the control surfaces by (V/V_e)² (not the throttle: thrust does not
+        grow with q̄): the aerodynamic coefficients, not the
         dimensional derivatives, are constant when the speed drifts (a force ∝ q̄ C_β β ∝ V v,
         q̄ C_p p b/2V ∝ V p, q̄ C_ξ ξ ∝ V² ξ). The speed perturbation ``u`` itself is not scaled
         (its linear term is the trim force's change with q̄). The estimates are the derivatives at
@@ -808,8 +816,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         (:func:`lab.ident.pipeline.identify_mode` passes a lab record's trim). Default: the means
         before the input, which in turbulence carry the gust of that second: σ_w 2.2 m/s puts a
         1 s mean of α 2° off. Over 20 c172p short periods in light turbulence the
-        instrumental-variable ω_n read −0.02 ± 1.13 % with V_e from the pre-input mean and
-        +0.07 ± 1.04 % with the trim's (intervals holding the truth 17 and 19 times).
+        instrumental-variable ω_n read −0.02 ± 1.13 % with V_e from the pre-input mean,
+        +0.07 ± 1.04 % with the trim's speed as V_e and +0.15 ± 1.00 % with the whole trim
+        (intervals holding the truth 17, 19 and 18 times).
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -905,7 +914,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             if s in KINEMATIC_ROWS and all(src in states for src in KINEMATIC_ROWS[s]):
                 fixed_rows[i] = {states.index(src): c for src, c in KINEMATIC_ROWS[s].items()}
     accel = None
-    op = _operating_point(operating_point)
+    op = check_operating_point(operating_point)
     if translational == "accelerometer":
         accel = _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows, op)
         fixed_rows = accel["fixed_rows"]
@@ -942,8 +951,11 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         sc = Vs / V_e
         dXr = dX.copy()
         dXr[:, scaled_cols] = dX[:, scaled_cols] * sc[:, None]
-        dUr = dU * (sc ** 2)[:, None]
-        speed_note = (f"aerodynamic regressors scaled by V/V_e (controls by (V/V_e)^2), V_e = {V_e:.4g} m/s; the "
+        # the control surfaces' forces grow with q̄; the throttle's (thrust) do not
+        surf = np.isin(inputs, _SURFACE_INPUTS)
+        dUr = dU.copy()
+        dUr[:, surf] = dU[:, surf] * (sc ** 2)[:, None]
+        speed_note = (f"aerodynamic regressors scaled by V/V_e (control surfaces by (V/V_e)^2), V_e = {V_e:.4g} m/s; the "
                       f"speed varied {100 * (sc.min() - 1):+.1f} .. {100 * (sc.max() - 1):+.1f} %")
     nr = len(reg_cols)
     k_par = nr + m + 1
@@ -1144,6 +1156,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     if iv_note:
         notes.append(iv_note)
     settings = dict(translational=translational, speed_scaling=bool(speed_scaling),
+                    operating_point={k: v for k, v in op.items() if v is not None} or None,
                     instruments=instruments if passes > 1 and Wn is not Zn else "none",
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),

@@ -328,7 +328,7 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     trim, trim_window_s
         Reference values, as :func:`lab.ident.equation_error.equation_error`.
     estimate_bias : bool or sequence of str
-        Output biases to estimate (True: all, except ψ when x₀ is estimated).
+        Output biases to estimate (True: all, except ψ and h when x₀ is estimated).
     estimate_initial_state : bool
         Estimate the filter's initial state x₀ (else the first samples' mean perturbation).
     process_noise_states : sequence of str, optional

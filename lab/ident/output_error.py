@@ -353,7 +353,10 @@ def _x0_and_bias(y, C, Dm, outputs, states, estimate_initial_state, estimate_bia
     head = y[: min(5, N)].mean(axis=0)
     x0_init = np.array([head[state_out[i]] if i in state_out else 0.0 for i in range(n)])
     if estimate_bias is True:
-        bias_out = [k for k, o in enumerate(outputs) if not (o == "psi" and estimate_initial_state)]
+        # no bias on the outputs that integrate (the heading, the height) when x0 is estimated: the
+        # initial value and a constant offset are then one parameter twice (the c172p phugoid with
+        # the height did not converge with both)
+        bias_out = [k for k, o in enumerate(outputs) if not (o in ("psi", "h") and estimate_initial_state)]
     elif estimate_bias is False or estimate_bias is None:
         bias_out = []
     else:
@@ -390,7 +393,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         Estimate ``x₀`` (else it is the mean perturbation of the first five samples of each state
         output, or 0 for a state not measured).
     estimate_bias : bool or sequence of str
-        Estimate a bias on every output (True; except ψ when ``x₀`` is estimated), on none, or on
+        Estimate a bias on every output (True; except ψ and h, which integrate, when ``x₀`` is estimated), on none, or on
         the outputs named.
     channels : dict, optional
         Extra name -> channel mapping for inputs and outputs.

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lab.errors import FlightLabError, InsufficientDataError
-from lab.ident.equation_error import INPUT_CHANNELS, equation_error
+from lab.ident.equation_error import INPUT_CHANNELS, check_operating_point, equation_error
 from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal
 from lab.ident.output_error import output_error_from_equation_error
 
@@ -63,19 +63,22 @@ AXES = {"short_period": "longitudinal", "phugoid": "longitudinal", "dutch_roll":
 #: naming of the spiral).
 EE_STATES = {"longitudinal": ["u", "w", "q", "theta"], "lateral": ["v", "p", "r", "phi"]}
 
-#: The phugoid's model in the air-data form adds the height (ḣ = u sin θ − w cos θ known, the
-#: density gradient's X_h, Z_h, M_h estimated), as its truth does (the longitudinal-with-height
-#: model): the jetstream's phugoid at 10 000 ft is 2.6 % faster with it. Its Z_u came out 6 %
-#: off without it (noise-free, −0.153 against −0.1445 1/s; with it −0.1447), and in light
-#: turbulence (20 seeds, least squares) the phugoid +1.5 ± 2.6 % (worst 6.0 %), ζ +0.005 ± 0.005
-#: without it, +1.4 ± 2.2 % (4.2 %), ζ −0.001 ± 0.008 with it.
+#: The phugoid's model in turbulence adds the height (air-data form; ḣ = u sin θ − w cos θ known,
+#: the density gradient's X_h, Z_h, M_h estimated), as its truth does (the longitudinal-with-height
+#: model): the jetstream's phugoid at 10 000 ft is 2.6 % faster with it. Noise-free its Z_u came
+#: out 6 % off without it (−0.153 against −0.1445 1/s; with it −0.1447), and in light turbulence
+#: (20 seeds, least squares) the jetstream phugoid read +1.5 ± 2.6 % (worst 6.0 %), ζ
+#: +0.005 ± 0.005 without it, +1.4 ± 2.2 % (4.2 %), ζ −0.001 ± 0.008 with it. Not in still air:
+#: there output error (the reported method) starts from this model, and with the height it was
+#: ill-conditioned (Fisher condition 5e17; c172p, light instrumentation: ω_n +5 %, ζ +0.08).
 PHUGOID_STATES = ["u", "w", "q", "theta", "h"]
 
 
-def ee_states(mode: str, form: str, record) -> list[str]:
-    """The states equation and output error fit for ``mode`` (:data:`EE_STATES`; the phugoid's
-    :data:`PHUGOID_STATES` in the air-data form when the record has the height)."""
-    if mode == "phugoid" and form == "accelerometer" and "h_m" in record:
+def ee_states(mode: str, form: str, record, turbulent: bool = False) -> list[str]:
+    """The states equation and output error fit for ``mode`` (:data:`EE_STATES`; in turbulence the
+    phugoid's :data:`PHUGOID_STATES` in the air-data form when the record has a finite height)."""
+    if (turbulent and mode == "phugoid" and form == "accelerometer" and "h_m" in record
+            and np.all(np.isfinite(np.asarray(record["h_m"], float)))):
         return list(PHUGOID_STATES)
     return list(EE_STATES[AXES[mode]])
 
@@ -361,8 +364,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     operating_point : dict, optional
         The test point's trim (``V_tas_m_s``, ``alpha_rad``, ``theta_rad``): the air-data equation
         error's known terms and speed reference (``operating_point`` of
-        :func:`~lab.ident.equation_error.equation_error`). Default the record's trim
-        (:func:`record_operating_point`), else the means before the input.
+        :func:`~lab.ident.equation_error.equation_error`), key by key over the record's trim
+        (:func:`record_operating_point`); a key neither gives comes from the means before the input.
 
     Returns
     -------
@@ -381,6 +384,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     bad = [m for m in methods if m not in METHODS]
     if bad:
         raise FlightLabError(f"unknown method(s) {', '.join(bad)}; methods: {', '.join(METHODS)}")
+    if operating_point is not None:
+        check_operating_point(operating_point)     # a bad one is one clear error, before any fit
+    # the given values over the record's own trim (its sidecar's), key by key
+    op = {**(record_operating_point(record) or {}), **(operating_point or {})} or None
     out = ModeIdentification(mode, turbulent=record_turbulent(record) if turbulent is None else bool(turbulent))
     if out.turbulent:
         out.notes.append("flown in turbulence: the reported estimate is the first of "
@@ -427,10 +434,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fail(m, e)
         else:
             form = translational_form(rec_ee, axes)
-            ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee), inputs=inputs, translational=form, seed=seed,
-                         operating_point=(operating_point if operating_point is not None
-                                          else record_operating_point(record))
-                         if form == "accelerometer" else None)
+            ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee, out.turbulent), inputs=inputs, translational=form, seed=seed,
+                         operating_point=op if form == "accelerometer" else None)
+            if operating_point and form != "accelerometer":
+                out.notes.append("the operating point given is used by the air-data form of equation error only, "
+                                 "and the record has no accelerometers: it was not used")
             if modal_est is not None and not out.turbulent:
                 window = _ee_window(mode, modal_est.eigenvalue, rec_ee)
             else:
@@ -569,7 +577,7 @@ def _ee_window(mode: str, lam, record, turbulent: bool = False) -> float:
     roll as well); so is the phugoid's in turbulence, where the gusts and the turbulence variant's
     3-2-1-1s excite the short period that the longitudinal model also holds (c172p, light
     turbulence, 20 seeds, least squares: the turbulence variant flown, the 2 s window read the
-    phugoid ζ 0.019 ± 0.006 low, 0.5 s 0.000 ± 0.004)."""
+    phugoid ζ 0.022 ± 0.008 low, 0.5 s 0.002 ± 0.004 low)."""
     dt = 1.0 / record.sample_rate_hz
     if lam is not None:
         lam = complex(lam)
