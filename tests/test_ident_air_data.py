@@ -262,7 +262,7 @@ def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
     scaled = equation_error(rec, **kw)                   # on by default for the air-data form
     plain = equation_error(rec, **kw, speed_scaling=False)
     assert scaled.settings["speed_scaling"] and not plain.settings["speed_scaling"]
-    assert any("scaled by V/V_e" in n for n in scaled.notes)
+    assert any("scaled by ρV/(ρ_e V_e)" in n for n in scaled.notes)
     t_true = truth.time_constant_s
     assert scaled.mode("roll").time_constant_s / t_true - 1 == pytest.approx(0.0, abs=0.02)
     assert plain.mode("roll").time_constant_s / t_true - 1 < -0.04

@@ -807,7 +807,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         turbulence the airspeed wanders by 1.5-5 m/s rms over a 48 s short-period record, and over 20
         seeds the instrumental-variable short period read +1.07 ± 0.84 % without it, +0.07 ± 1.04 %
         with it (V_e the trim speed). The speed is the 2 s running mean of ``V_tas_m_s``: the drift,
-        not the gusts.
+        not the gusts. With a ``rho_kg_m3`` channel the scaling holds the density too (ρV/(ρ_e V_e),
+        ρV²/(ρ_e V_e²)): ten c172p rolls in light turbulence lose 116 m, and over 20 seeds the
+        roll time constant read −0.8 ± 1.7 % with the speed alone, −0.3 ± 1.6 % with the density.
     operating_point : dict, optional
         The trim the test point was flown at, when it is known better than the record's samples
         before the input show it: ``V_tas_m_s`` [m/s], ``alpha_rad``, ``theta_rad`` (each
@@ -949,14 +951,24 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         else:
             V_e = float(np.mean(Vs[:k0])) if k0 >= 2 else float(Vs[0])
         sc = Vs / V_e
+        # and the density, when the record has it (a climb or descent of 100 m moves it 1 %)
+        dens = np.ones_like(sc)
+        rho = np.asarray(record["rho_kg_m3"], float) if "rho_kg_m3" in record else None
+        if rho is not None and np.all(np.isfinite(rho)) and np.min(rho) > 0:
+            csr = np.concatenate([[0.0], np.cumsum(rho)])
+            rs = (csr[hi_i] - csr[lo_i]) / (hi_i - lo_i)
+            dens = rs / (float(np.mean(rs[:k0])) if k0 >= 2 else float(rs[0]))
+        sc_x = sc * dens
         dXr = dX.copy()
-        dXr[:, scaled_cols] = dX[:, scaled_cols] * sc[:, None]
+        dXr[:, scaled_cols] = dX[:, scaled_cols] * sc_x[:, None]
         # the control surfaces' forces grow with q̄; the throttle's (thrust) do not
         surf = np.isin(inputs, _SURFACE_INPUTS)
         dUr = dU.copy()
-        dUr[:, surf] = dU[:, surf] * (sc ** 2)[:, None]
-        speed_note = (f"aerodynamic regressors scaled by V/V_e (control surfaces by (V/V_e)^2), V_e = {V_e:.4g} m/s; the "
-                      f"speed varied {100 * (sc.min() - 1):+.1f} .. {100 * (sc.max() - 1):+.1f} %")
+        dUr[:, surf] = dU[:, surf] * (sc ** 2 * dens)[:, None]
+        speed_note = (f"aerodynamic regressors scaled by ρV/(ρ_e V_e) (control surfaces by ρV²/(ρ_e V_e²)), "
+                      f"V_e = {V_e:.4g} m/s; the speed varied {100 * (sc.min() - 1):+.1f} .. {100 * (sc.max() - 1):+.1f} %"
+                      + (f", the density {100 * (dens.min() - 1):+.1f} .. {100 * (dens.max() - 1):+.1f} %"
+                         if rho is not None else " (no rho_kg_m3 channel: density held)"))
     nr = len(reg_cols)
     k_par = nr + m + 1
     N = t.size
@@ -1005,7 +1017,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         Xr = np.empty_like(dX)
         for j in range(n):
             spl = make_smoothing_spline(t, dX[:, j])
-            Xr[:, j] = spl(t) * (sc if speed_scaling and j in scaled_cols else 1.0)
+            Xr[:, j] = spl(t) * (sc_x if speed_scaling and j in scaled_cols else 1.0)
             Xd[:, j] = spl.derivative()(t)
         if regressor_filter == "none":
             Xr = dXr.copy()
