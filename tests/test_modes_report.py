@@ -183,3 +183,21 @@ def test_equation_error_model_simulated_from_the_inputs(outcome):
     dq = q - q[0]
     assert np.sqrt(np.mean(r ** 2)) < 0.10 * np.sqrt(np.mean(dq ** 2))
     assert _ee_series(ee, mt.record, "no_such_channel") is None
+
+
+def test_turbulent_time_history_draws_the_reported_model():
+    """In turbulence the time history draws the reported equation-error-type model: the
+    phugoid's least squares, the others' instrumental variables; instrumental variables when
+    the reported estimate is another method's (the spiral's modal fit); nothing in calm air."""
+    from types import SimpleNamespace as NS
+
+    from lab.report.modes import _turbulent_model
+
+    def mt(by, turbulent=True, results=("equation_error", "instrumental_variable", "modal")):
+        return NS(identified_by=by, identification=NS(turbulent=turbulent, results={k: object() for k in results}))
+
+    assert _turbulent_model(mt("equation_error")) == "equation_error"
+    assert _turbulent_model(mt("instrumental_variable")) == "instrumental_variable"
+    assert _turbulent_model(mt("modal")) == "instrumental_variable"
+    assert _turbulent_model(mt("modal", results=("modal",))) is None
+    assert _turbulent_model(mt("equation_error", turbulent=False)) is None

@@ -327,21 +327,38 @@ def _ee_series(res, rec, channel: str):
     return t, y, y_meas - y
 
 
+_EE_MODEL_NAMES = {"instrumental_variable": "instrumental-variable", "equation_error": "equation-error"}
+
+
+def _turbulent_model(mt) -> str | None:
+    """In turbulence, the equation-error-type result drawn over the record: the reported one
+    (the phugoid's least squares, the others' instrumental variables), or instrumental variables
+    when the reported estimate is another method's (the spiral's modal fit)."""
+    ident = mt.identification
+    if not getattr(ident, "turbulent", False):
+        return None
+    key = getattr(mt, "identified_by", None)
+    if key in _EE_MODEL_NAMES and _result(ident, key) is not None:
+        return key
+    return "instrumental_variable" if _result(ident, "instrumental_variable") is not None else None
+
+
 def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     """One mode's record: input, measured characteristic channels with the modal fit and the
     output-error model response overlaid (modal segment shaded), and the residuals below. In
-    turbulence the instrumental-variable model (the reported estimate there), simulated from the
-    inputs alone, is drawn instead of output error's."""
+    turbulence the reported equation-error-type model (:func:`_turbulent_model`), simulated from
+    the inputs alone, is drawn instead of output error's."""
     rec = mt.record
     if rec is None:
         raise ValueError(f"the {mt.mode} has no record to draw")
     ident = mt.identification
     modal = _result(ident, "modal")
     oe = _result(ident, "output_error")
-    iv = _result(ident, "instrumental_variable") if getattr(ident, "turbulent", False) else None
+    ee_key = _turbulent_model(mt)
+    iv = _result(ident, ee_key) if ee_key else None
     if iv is not None:
-        series, model_label, model_resid = (lambda ch: _ee_series(iv, rec, ch)), \
-            "instrumental-variable model (inputs only)", "instrumental variables"
+        what = _EE_MODEL_NAMES[ee_key]
+        series, model_label, model_resid = (lambda ch: _ee_series(iv, rec, ch)), f"{what} model (inputs only)", what
     else:
         series, model_label, model_resid = (lambda ch: _oe_series(oe, ch) if oe is not None else None), \
             "output-error model" + ("" if getattr(oe, "converged", True) else " (NOT converged)"), "output error"
@@ -926,9 +943,9 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
     notes = list(getattr(ident, "notes", []) or []) if ident is not None else []
     if notes:
         L += ["Notes:", ""] + [f"- {_cell(n)}" for n in notes] + [""]
-    fitted = ("the instrumental-variable model simulated from the inputs alone (the gusts' part of the response "
-              "is in its residual)" if getattr(ident, "turbulent", False)
-              and _result(ident, "instrumental_variable") is not None else "the output-error model")
+    ee_key = _turbulent_model(mt)
+    fitted = (f"the {_EE_MODEL_NAMES[ee_key]} model simulated from the inputs alone (the gusts' part of the "
+              "response is in its residual)" if ee_key else "the output-error model")
     th_cap = (f"{name}: input, measured response with the modal fit and {fitted}, and residuals "
               "(angles and rates in degrees; the modal segment shaded)." if ident is not None else
               f"{name}: input and measured response (angles and rates in degrees); no fit: the identification failed.")
