@@ -446,10 +446,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 # time constant +97 +- 380 %), and a window set from it varied from seed to seed:
                 # take the eigenvalue of a first least-squares pass with the band's window instead
                 # (also when there is no modal fit: not asked for, or it failed)
-                window = _ee_window(mode, None, rec_ee, out.turbulent)
+                window = _ee_window(mode, None, rec_ee)
                 try:
                     pre = equation_error(rec_ee, **ee_kw, window_s=window, n_samples=10)
-                    window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee, out.turbulent)
+                    window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
                 except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
                     pass
             try:
@@ -569,15 +569,17 @@ def _named(result, mode):
             + ", ".join(f"{m.name} {m.eigenvalue:.4g}" for m in result.modes)) from None
 
 
-def _ee_window(mode: str, lam, record, turbulent: bool = False) -> float:
+def _ee_window(mode: str, lam, record) -> float:
     """Savitzky-Golay window: about a quarter period of the mode (half its time constant for the
     real modes; from the mode's band without an eigenvalue ``lam``), between 5 samples and 2 s.
 
     The lateral modes' window is at most 0.5 s (the lateral model holds the faster roll and Dutch
-    roll as well); so is the phugoid's in turbulence, where the gusts and the turbulence variant's
-    3-2-1-1s excite the short period that the longitudinal model also holds (c172p, light
-    turbulence, 20 seeds, least squares: the turbulence variant flown, the 2 s window read the
-    phugoid ζ 0.022 ± 0.008 low, 0.5 s 0.002 ± 0.004 low)."""
+    roll as well), and so is the phugoid's: the longitudinal model holds the short period, and a
+    quarter phugoid period smooths it away. c172p phugoid with the light instrumentation in still
+    air: with the 2 s window the model's short period came out unstable (M_q +3.0 1/s) and output
+    error, started from it, read the phugoid 11 % fast (ζ +0.07); with 0.5 s, three seeds within
+    0.4 % / 0.002. In light turbulence (20 seeds, least squares, the turbulence variant flown) the
+    2 s window read the phugoid ζ 0.022 ± 0.008 low, 0.5 s 0.002 ± 0.004 low."""
     dt = 1.0 / record.sample_rate_hz
     if lam is not None:
         lam = complex(lam)
@@ -585,6 +587,6 @@ def _ee_window(mode: str, lam, record, turbulent: bool = False) -> float:
     else:
         lo, hi = MODE_BANDS[mode]
         scale = (2 * math.pi / max(math.sqrt(lo * hi), 1e-3)) / 4.0
-    if mode in ("roll", "dutch_roll", "spiral") or (turbulent and mode == "phugoid"):
+    if mode in ("roll", "dutch_roll", "spiral", "phugoid"):
         scale = min(scale, 0.5)
     return float(min(max(scale, 5 * dt), 2.0))
