@@ -672,12 +672,14 @@ def check_operating_point(op: Mapping[str, float] | None) -> dict:
 def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows, op=None) -> dict:
     """The air-data (accelerometer) form of the translational equations.
 
-    Linearised about wings-level trim (V_e = 0, φ_e = 0; Cook 4.20 and the body-axis kinematics),
+    Linearised about wings-level trim (no sideslip velocity, φ_e = 0; Cook 4.20 and the body-axis
+    kinematics; U_e, W_e, θ_e from ``op`` when given, else the means before the input),
     with f the specific force the accelerometers sense:
 
         Δu̇ = Δf_x − W_e Δq − g cos θ_e Δθ,   Δẇ = Δf_z + U_e Δq − g sin θ_e Δθ,
         Δv̇ = Δf_y + W_e Δp − U_e Δr + g cos θ_e Δφ,
-        Δθ̇ = Δq,   Δφ̇ = Δp + tan θ_e Δr,   Δψ̇ = Δr / cos θ_e.
+        Δθ̇ = Δq,   Δφ̇ = Δp + tan θ_e Δr,   Δψ̇ = Δr / cos θ_e,
+        Δḣ = sin θ_e Δu − cos θ_e Δw + (U_e cos θ_e + W_e sin θ_e) Δθ.
 
     The aerodynamic and thrust part ``Δf`` is regressed on the air-relative velocities, the body
     rates and the controls (no attitudes: gravity is known), the kinematic and gravity terms are
@@ -954,7 +956,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         # and the density, when the record has it (a climb or descent of 100 m moves it 1 %)
         dens = np.ones_like(sc)
         rho = np.asarray(record["rho_kg_m3"], float) if "rho_kg_m3" in record else None
-        if rho is not None and np.all(np.isfinite(rho)) and np.min(rho) > 0:
+        if rho is not None and not (np.all(np.isfinite(rho)) and np.min(rho) > 0):
+            rho = None                            # a broken density channel: hold the density
+        if rho is not None:
             csr = np.concatenate([[0.0], np.cumsum(rho)])
             rs = (csr[hi_i] - csr[lo_i]) / (hi_i - lo_i)
             dens = rs / (float(np.mean(rs[:k0])) if k0 >= 2 else float(rs[0]))
@@ -968,7 +972,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         speed_note = (f"aerodynamic regressors scaled by ρV/(ρ_e V_e) (control surfaces by ρV²/(ρ_e V_e²)), "
                       f"V_e = {V_e:.4g} m/s; the speed varied {100 * (sc.min() - 1):+.1f} .. {100 * (sc.max() - 1):+.1f} %"
                       + (f", the density {100 * (dens.min() - 1):+.1f} .. {100 * (dens.max() - 1):+.1f} %"
-                         if rho is not None else " (no rho_kg_m3 channel: density held)"))
+                         if rho is not None else " (no usable rho_kg_m3 channel: density held)"))
     nr = len(reg_cols)
     k_par = nr + m + 1
     N = t.size

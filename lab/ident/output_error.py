@@ -393,8 +393,8 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         Estimate ``x₀`` (else it is the mean perturbation of the first five samples of each state
         output, or 0 for a state not measured).
     estimate_bias : bool or sequence of str
-        Estimate a bias on every output (True; except ψ and h, which integrate, when ``x₀`` is estimated), on none, or on
-        the outputs named.
+        Estimate a bias on every output (True; except ψ and h, which integrate, when ``x₀`` is
+        estimated), on none, or on the outputs named.
     channels : dict, optional
         Extra name -> channel mapping for inputs and outputs.
     trim_window_s, trim
