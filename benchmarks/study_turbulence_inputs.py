@@ -61,7 +61,7 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--kind", default="default", choices=("default", "3211"))
     ap.add_argument("--amplitude-deg", type=float)
-    ap.add_argument("--unit-s", type=float, help="doublet half width / 3-2-1-1 unit [s]")
+    ap.add_argument("--unit-s", type=float, help="doublet half width / 3-2-1-1 unit [s] (the phugoid variant: its pulse's width)")
     ap.add_argument("--repeats", type=int, help="3-2-1-1s in the record (default the variant's)")
     ap.add_argument("--tail-s", type=float, help="free response recorded after the input [s]")
     ap.add_argument("--noise", default="light", choices=("light", "calm", "none"))

@@ -102,6 +102,10 @@ def test_phugoid_turbulence_variant_is_short_period_3211s_then_the_pulse():
     assert "x 3" in manoeuvre("phugoid", "light", turbulent=True, repeats=3).description
     with pytest.raises(FlightConditionError, match="repeats"):
         manoeuvre("phugoid", "light", turbulent=True, repeats=0)
+    with pytest.raises(FlightConditionError, match="has none"):
+        manoeuvre("spiral", "light", turbulent=True, repeats=3)
+    with pytest.raises(FlightConditionError, match="without turbulent=True"):
+        manoeuvre("roll", "light", repeats=3)
 
 
 def test_short_period_doublet_stays_linear_and_truth_has_every_mode(c172p_trimmed):

@@ -169,6 +169,12 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         raise FlightConditionError(f"unknown aircraft class {aircraft_cls!r}; classes: {', '.join(_DEFAULTS)}")
     if repeats is not None and (int(repeats) != repeats or repeats < 1):
         raise FlightConditionError(f"repeats is a number of 3-2-1-1s (1 or more), got {repeats!r}")
+    has_variant = mode in TURBULENT[aircraft_cls] or (mode == "phugoid" and aircraft_cls in TURBULENT_PHUGOID)
+    if repeats is not None and not (turbulent and has_variant):
+        raise FlightConditionError(
+            f"repeats ({repeats}) sets the 3-2-1-1s of a turbulence variant, and the {aircraft_cls} class's {mode} "
+            + ("is asked without turbulent=True" if has_variant else "has none (it keeps its pulse)")
+            + ": drop repeats, or ask for the variant")
     if turbulent and mode in TURBULENT[aircraft_cls]:
         channel, amp, unit, reps, tail = TURBULENT[aircraft_cls][mode]
         amp = amplitude_deg if amplitude_deg is not None else amp
