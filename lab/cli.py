@@ -444,6 +444,7 @@ def _write_modes(outcome, out: Path) -> dict:
 
 def cmd_identify(args) -> int:
     from .flight.excite import MODES
+    from .ident.equation_error import operating_point_value_ok
     from .ident.pipeline import METHODS, identify_mode
     from .records import FlightRecord, read_foreign
 
@@ -467,7 +468,7 @@ def cmd_identify(args) -> int:
                                   ("alpha_rad", args.trim_alpha_deg, math.pi / 180, "--trim-alpha-deg"),
                                   ("theta_rad", args.trim_theta_deg, math.pi / 180, "--trim-theta-deg")):
         if val is not None:
-            if not math.isfinite(val) or (key == "V_tas_m_s" and val <= 0) or (key != "V_tas_m_s" and abs(val) >= 90):
+            if not operating_point_value_ok(key, val * scale):
                 raise FlightLabError(f"{what} {val!r} is not a test-point trim: give "
                                      + ("a positive true airspeed [kt]" if key == "V_tas_m_s" else
                                         "an angle within ±90° [deg]"))

@@ -34,7 +34,8 @@ from ..errors import FlightConditionError
 from ..signals import Doublet, Multistep3211, Pulse, Signal, SumSignal, Sweep
 from .fly import Input
 
-__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
+__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "Manoeuvre",
+           "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 

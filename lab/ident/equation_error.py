@@ -633,8 +633,23 @@ ACCELEROMETER_CHANNELS: dict[str, str] = {"u": "ax_m_s2", "w": "az_m_s2", "v": "
 _ATTITUDE_STATES = ("theta", "phi", "psi")
 
 
-_OPERATING_POINT_KEYS = ("V_tas_m_s", "alpha_rad", "theta_rad")
+#: The keys of an operating point (:func:`equation_error`'s ``operating_point``).
+OPERATING_POINT_KEYS = ("V_tas_m_s", "alpha_rad", "theta_rad")
 _SURFACE_INPUTS = ("eta", "xi", "zeta")
+
+
+def operating_point_value_ok(key: str, value: float) -> bool:
+    """Whether ``value`` can be the operating point's ``key``: a finite positive true airspeed
+    [m/s], or a finite angle within ±90° [rad]."""
+    return math.isfinite(value) and (value > 0 if key == "V_tas_m_s" else abs(value) < math.pi / 2)
+
+
+def _running_mean(x: np.ndarray, half: int) -> np.ndarray:
+    """Centred running mean of ``x`` over ``2 half + 1`` samples, the window shrinking at the ends."""
+    cs = np.concatenate([[0.0], np.cumsum(x)])
+    idx = np.arange(x.size)
+    lo, hi = np.maximum(idx - half, 0), np.minimum(idx + half + 1, x.size)
+    return (cs[hi] - cs[lo]) / (hi - lo)
 
 
 def check_operating_point(op: Mapping[str, float] | None) -> dict:
@@ -646,12 +661,12 @@ def check_operating_point(op: Mapping[str, float] | None) -> dict:
         For an unknown key, a non-positive speed or an angle outside ±90°.
     """
     op = dict(op or {})
-    unknown = [k for k in op if k not in _OPERATING_POINT_KEYS]
+    unknown = [k for k in op if k not in OPERATING_POINT_KEYS]
     if unknown:
         raise RecordError(f"operating_point has unknown key(s) {', '.join(map(repr, unknown))}; it takes "
-                          f"{', '.join(_OPERATING_POINT_KEYS)}")
+                          f"{', '.join(OPERATING_POINT_KEYS)}")
     out = {}
-    for k in _OPERATING_POINT_KEYS:
+    for k in OPERATING_POINT_KEYS:
         v = op.get(k)
         if v is None:
             out[k] = None
@@ -660,8 +675,7 @@ def check_operating_point(op: Mapping[str, float] | None) -> dict:
             v = float(v)
         except (TypeError, ValueError):
             v = float("nan")
-        ok = math.isfinite(v) and (v > 0 if k == "V_tas_m_s" else abs(v) < math.pi / 2)
-        if not ok:
+        if not operating_point_value_ok(k, v):
             raise RecordError(f"operating_point[{k!r}] must be "
                               + ("a positive true airspeed [m/s]" if k == "V_tas_m_s" else "an angle within ±90° [rad]")
                               + f", got {op.get(k)!r}")
@@ -943,11 +957,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         k0 = _input_start_index(U)
         # the drift, not the gusts and the sensor's noise: a centred 2 s running mean of V
         # (shrinking at the ends), and V_e the mean before the input (or its first value)
-        half = max(1, int(round(1.0 / dt)))
-        csV = np.concatenate([[0.0], np.cumsum(V)])
-        idx = np.arange(V.size)
-        lo_i, hi_i = np.maximum(idx - half, 0), np.minimum(idx + half + 1, V.size)
-        Vs = (csV[hi_i] - csV[lo_i]) / (hi_i - lo_i)
+        Vs = _running_mean(V, max(1, int(round(1.0 / dt))))
         if op.get("V_tas_m_s") is not None:
             V_e = op["V_tas_m_s"]
         else:
@@ -959,8 +969,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         if rho is not None and not (np.all(np.isfinite(rho)) and np.min(rho) > 0):
             rho = None                            # a broken density channel: hold the density
         if rho is not None:
-            csr = np.concatenate([[0.0], np.cumsum(rho)])
-            rs = (csr[hi_i] - csr[lo_i]) / (hi_i - lo_i)
+            rs = _running_mean(rho, max(1, int(round(1.0 / dt))))
             dens = rs / (float(np.mean(rs[:k0])) if k0 >= 2 else float(rs[0]))
         sc_x = sc * dens
         dXr = dX.copy()

@@ -35,13 +35,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lab.errors import FlightLabError, InsufficientDataError
-from lab.ident.equation_error import INPUT_CHANNELS, check_operating_point, equation_error
+from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
+                                     operating_point_value_ok)
 from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal
 from lab.ident.output_error import output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
-           "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE", "TURBULENT_PREFERENCE"]
+           "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE",
+           "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
 
@@ -236,12 +238,12 @@ def record_operating_point(record) -> dict | None:
     if not isinstance(trim, dict):
         return None
     out = {}
-    for k in ("V_tas_m_s", "alpha_rad", "theta_rad"):
+    for k in OPERATING_POINT_KEYS:
         try:
             v = float(trim[k])
         except (KeyError, TypeError, ValueError):
             continue
-        if math.isfinite(v) and (v > 0 if k == "V_tas_m_s" else abs(v) < math.pi / 2):
+        if operating_point_value_ok(k, v):
             out[k] = v
     return out or None
 
@@ -434,8 +436,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fail(m, e)
         else:
             form = translational_form(rec_ee, axes)
-            ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee, out.turbulent), inputs=inputs, translational=form, seed=seed,
-                         operating_point=op if form == "accelerometer" else None)
+            ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee, out.turbulent), inputs=inputs,
+                         translational=form, seed=seed, operating_point=op if form == "accelerometer" else None)
             if operating_point and form != "accelerometer":
                 out.notes.append("the operating point given is used by the air-data form of equation error only, "
                                  "and the record has no accelerometers: it was not used")
@@ -446,12 +448,15 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 # time constant +97 +- 380 %), and a window set from it varied from seed to seed:
                 # take the eigenvalue of a first least-squares pass with the band's window instead
                 # (also when there is no modal fit: not asked for, or it failed)
+                # (not for a mode whose every root in the band gives the same window: the phugoid
+                # and the spiral, at the 0.5 s cap)
                 window = _ee_window(mode, None, rec_ee)
-                try:
-                    pre = equation_error(rec_ee, **ee_kw, window_s=window, n_samples=10)
-                    window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
-                except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
-                    pass
+                if not _band_window_fixed(mode, rec_ee):
+                    try:
+                        pre = equation_error(rec_ee, **ee_kw, window_s=window, n_samples=10)
+                        window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
+                    except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
+                        pass
             try:
                 ee = equation_error(rec_ee, **ee_kw, window_s=window)
                 out.results["equation_error"] = ee
@@ -590,3 +595,11 @@ def _ee_window(mode: str, lam, record) -> float:
     if mode in ("roll", "dutch_roll", "spiral", "phugoid"):
         scale = min(scale, 0.5)
     return float(min(max(scale, 5 * dt), 2.0))
+
+
+def _band_window_fixed(mode: str, record) -> bool:
+    """Whether every root in the mode's band (:data:`MODE_BANDS`) gives one window, so that no
+    estimate of the root can change it."""
+    lo, hi = MODE_BANDS[mode]
+    root = (lambda w: complex(0.0, w)) if mode in OSCILLATORY_MODES else (lambda w: complex(-w, 0.0))
+    return _ee_window(mode, root(lo), record) == _ee_window(mode, root(hi), record)

@@ -24,11 +24,10 @@ atomically (:mod:`lab.io`).
 """
 from __future__ import annotations
 
-import textwrap
-
 import json
 import math
 import posixpath
+import textwrap
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -355,10 +354,10 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     modal = _result(ident, "modal")
     oe = _result(ident, "output_error")
     ee_key = _turbulent_model(mt)
-    iv = _result(ident, ee_key) if ee_key else None
-    if iv is not None:
+    ee_res = _result(ident, ee_key) if ee_key else None
+    if ee_res is not None:
         what = _EE_MODEL_NAMES[ee_key]
-        series, model_label, model_resid = (lambda ch: _ee_series(iv, rec, ch)), f"{what} model (inputs only)", what
+        series, model_label, model_resid = (lambda ch: _ee_series(ee_res, rec, ch)), f"{what} model (inputs only)", what
     else:
         series, model_label, model_resid = (lambda ch: _oe_series(oe, ch) if oe is not None else None), \
             "output-error model" + ("" if getattr(oe, "converged", True) else " (NOT converged)"), "output error"
@@ -367,7 +366,7 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     chans = list(dict.fromkeys(chans))
     inputs = _input_channels(mt)
     char = getattr(modal, "characteristic_channel", None) or (mode_channels[0] if mode_channels else None)
-    has_resid = ident is not None and (modal is not None or oe is not None or iv is not None) and char is not None
+    has_resid = ident is not None and (modal is not None or oe is not None or ee_res is not None) and char is not None
     t = np.asarray(rec.t_s, float)
     n_rows = (1 if inputs else 0) + len(chans) + (1 if has_resid else 0)
     heights = ([1.4] if inputs else []) + [2.2] * len(chans) + ([1.6] if has_resid else [])
