@@ -10,7 +10,13 @@ decoupled). Reported per aircraft × mode × method × noise level:
 * ``bias`` and ``spread`` (mean and standard deviation over the seeds) of the error: relative error
   of ω_n, absolute error of ζ (oscillatory modes), relative error of the roll time constant,
   absolute error of the spiral eigenvalue [1/s];
-* ``coverage``: the fraction of seeds whose 95 % interval covers the truth;
+* ``coverage``: the fraction of seeds whose 95 % interval covers the truth, with
+  ``coverage_ci95``, its exact (Clopper-Pearson) 95 % interval: ten seeds cannot tell 95 % from
+  80 % coverage (exact 95 % intervals cover fewer than 9 of 10 seeds 8.6 % of the time);
+* ``z_mean`` and ``z_spread`` per quantity: mean and standard deviation over the seeds of
+  (estimate - truth) / (half the interval / 1.96), i.e. the error in units of the standard error
+  the interval claims. Calibrated intervals give ``z_spread`` near 1 (a bias shows in ``z_mean``);
+  1.3 means intervals 30 % narrower than the scatter they should hold;
 * ``failures``: seeds where the method gave no estimate.
 
 Targets (issue 6), checked and printed as ``pass``/``FAIL``:
@@ -28,7 +34,8 @@ Modes where the aircraft's control system has dynamics that the linearisation le
 737's yaw damper) are reported but not judged (``judged: false``, with the reason). The 737 is
 judged on its longitudinal modes only.
 
-    python benchmarks/bench_modes.py [--quick] [--repeats N] [--workers W] [--aircraft a,b] [--out FILE]
+    python benchmarks/bench_modes.py [--quick] [--repeats N] [--first-seed S] [--workers W] [--aircraft a,b]
+        [--noise none,calm,light] [--out FILE]
         [--merge-into SAVED.json]       # replace the run's noisy levels in a saved campaign
     python benchmarks/bench_modes.py --rejudge SAVED.json   # re-apply the targets
 
@@ -94,6 +101,39 @@ def _metrics(mode: str, err: dict) -> dict:
     return {"spiral": err["eigenvalue_error_1_s"], "covered": bool(err.get("eigenvalue_covered"))}
 
 
+#: quantity -> (estimate key, interval key, truth key); the spiral's error is absolute
+_Z_KEYS = {"wn": ("wn_rad_s", "wn_ci95", "wn_rad_s"), "zeta": ("zeta", "zeta_ci95", "zeta"),
+           "roll": ("time_constant_s", "time_constant_ci95", "time_constant_s"),
+           "spiral": ("eigenvalue_1_s", "eigenvalue_ci95", "eigenvalue_1_s")}
+
+
+def z_scores(mode: str, estimate: dict, truth: dict) -> dict:
+    """(estimate - truth) / (interval half-width / 1.96) per quantity of ``mode`` that has an
+    interval and a truth (a zero-width interval gives no score)."""
+    qs = ("wn", "zeta") if "wn_rad_s" in truth and mode not in ("roll", "spiral") else (
+        ("roll",) if mode == "roll" else ("spiral",))
+    out = {}
+    for q in qs:
+        ek, ck, tk = _Z_KEYS[q]
+        x, ci, tx = estimate.get(ek), estimate.get(ck), truth.get(tk)
+        if x is None or tx is None or not ci or ci[0] is None or ci[1] is None:
+            continue
+        half = 0.5 * (float(ci[1]) - float(ci[0]))
+        if half > 0 and np.isfinite(half):
+            out[q] = (float(x) - float(tx)) / (half / 1.96)
+    return out
+
+
+def coverage_interval(covered: int, n: int, confidence: float = 0.95) -> list[float]:
+    """Exact (Clopper-Pearson) interval of a coverage probability from ``covered`` of ``n`` seeds."""
+    from scipy.stats import beta
+
+    a = 1.0 - confidence
+    lo = 0.0 if covered == 0 else float(beta.ppf(a / 2, covered, n - covered + 1))
+    hi = 1.0 if covered == n else float(beta.ppf(1 - a / 2, covered + 1, n - covered))
+    return [lo, hi]
+
+
 def summarise(runs: list) -> list:
     rows = {}
     for run in runs:
@@ -104,7 +144,7 @@ def summarise(runs: list) -> list:
             for entry in m["methods"]:
                 key = (run["aircraft"], m["name"], entry["method"], run["noise"])
                 r = rows.setdefault(key, {"aircraft": key[0], "mode": key[1], "method": key[2], "noise": key[3],
-                                          "values": [], "covered": [], "failures": 0,
+                                          "values": [], "covered": [], "z": {}, "failures": 0,
                                           "judged": m["name"] in judged_modes and not m.get("truth_mismatch_expected"),
                                           "why_not_judged": m.get("truth_mismatch_expected")
                                           or (None if m["name"] in judged_modes else "not in the judged modes")})
@@ -114,6 +154,8 @@ def summarise(runs: list) -> list:
                 mt = _metrics(m["name"], entry["error"])
                 r["covered"].append(mt.pop("covered"))
                 r["values"].append(mt)
+                for q, z in z_scores(m["name"], entry.get("estimate") or {}, m.get("truth") or {}).items():
+                    r["z"].setdefault(q, []).append(z)
             for meth in m.get("failures") or {}:
                 key = (run["aircraft"], m["name"], meth, run["noise"])
                 if key in rows:
@@ -126,9 +168,14 @@ def summarise(runs: list) -> list:
             if v:
                 stats[q] = {"bias": float(np.mean(v)), "spread": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
                             "max_abs": float(np.max(np.abs(v))), "n": len(v)}
+                z = r["z"].get(q, [])
+                if len(z) > 1:
+                    stats[q].update(z_mean=float(np.mean(z)), z_spread=float(np.std(z, ddof=1)), z_n=len(z))
         cov = float(np.mean(r["covered"])) if r["covered"] else None
         res = {k: r[k] for k in ("aircraft", "mode", "method", "noise", "failures", "judged", "why_not_judged")}
         res.update(stats=stats, coverage=cov, n=len(r["values"]))
+        if r["covered"]:
+            res["coverage_ci95"] = coverage_interval(int(sum(r["covered"])), len(r["covered"]))
         _judge(res)
         out.append(res)
     return sorted(out, key=lambda x: (x["aircraft"], list(CASES[x["aircraft"]][2] + ("dutch_roll", "roll", "spiral")).index(x["mode"]),
@@ -199,7 +246,8 @@ def _fmt(res: dict) -> str:
     for q, s in res["stats"].items():
         unit = "%" if q in ("wn", "roll") else ""
         scale = 100 if unit else 1
-        parts.append(f"{q} {scale * s['bias']:+.3g}{unit}±{scale * s['spread']:.2g} (max {scale * s['max_abs']:.3g}{unit})")
+        parts.append(f"{q} {scale * s['bias']:+.3g}{unit}±{scale * s['spread']:.2g} (max {scale * s['max_abs']:.3g}{unit})"
+                     + (f" z {s['z_mean']:+.2f}±{s['z_spread']:.2f}" if "z_spread" in s else ""))
     cov = "" if res["coverage"] is None else f" cover {res['coverage']:.2f}"
     verdict = {True: " pass", False: " FAIL"}.get(res.get("pass"), "")
     nj = "" if res["judged"] else f" [not judged: {res['why_not_judged'][:60]}]"
@@ -211,6 +259,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--repeats", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=1000, help="seeds first-seed .. first-seed + repeats - 1 (default %(default)s)")
     ap.add_argument("--workers", type=int, default=os.cpu_count())
     ap.add_argument("--aircraft", default=None)
     ap.add_argument("--noise", default="none,calm,light,moderate")
@@ -238,7 +287,7 @@ def main(argv=None) -> int:
     jobs = [(a, "none", 0) for a in aircraft if not (a == "c172p" and "none" in levels)] if "none" in levels else []
     for lvl in levels:
         if lvl != "none":
-            jobs += [(a, lvl, 1000 + k) for a in aircraft for k in range(repeats)]
+            jobs += [(a, lvl, args.first_seed + k) for a in aircraft for k in range(repeats)]
     t1 = time.perf_counter()
     runs = [timing_run] if "c172p" in aircraft and "none" in levels else []
     partial = Path(args.out).with_suffix(".partial.json")
@@ -254,7 +303,8 @@ def main(argv=None) -> int:
     errors = [{k: r[k] for k in ("aircraft", "noise", "seed", "error")} for r in runs if "error" in r]
     judged = [r for r in rows if "pass" in r]
     verdicts = mode_verdicts(rows)
-    result = {"cases": {a: CASES[a][:2] for a in aircraft}, "repeats": repeats, "noise_levels": levels,
+    result = {"cases": {a: CASES[a][:2] for a in aircraft}, "repeats": repeats, "first_seed": args.first_seed,
+              "noise_levels": levels,
               "workers": args.workers, "cpu_count": os.cpu_count(),
               "timing": {"five_mode_run_s": five_mode_s, "target_s": TIME_TARGET_S, "pass": five_mode_s < TIME_TARGET_S,
                          "batch_wall_s": batch_s, "runs": len(runs),

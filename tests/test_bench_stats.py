@@ -1,0 +1,61 @@
+"""The mode benchmark's calibration statistics (benchmarks/bench_modes.py): z-scores of the
+errors in units of the claimed standard error, and the exact interval of a coverage."""
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+_spec = importlib.util.spec_from_file_location(
+    "bench_modes", Path(__file__).resolve().parents[1] / "benchmarks" / "bench_modes.py")
+bench = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(bench)
+
+
+def test_z_score_is_the_error_in_claimed_standard_errors():
+    # a 95 % interval of half-width 1.96 claims a standard error of 1: an error of 0.5 is z = 0.5
+    est = {"wn_rad_s": 2.5, "wn_ci95": [0.54, 4.46], "zeta": 0.30, "zeta_ci95": [0.10, 0.30]}
+    z = bench.z_scores("short_period", est, {"wn_rad_s": 2.0, "zeta": 0.25})
+    assert z["wn"] == pytest.approx(0.5, rel=1e-12)
+    assert z["zeta"] == pytest.approx(0.05 / (0.10 / 1.96), rel=1e-12)
+
+
+def test_z_score_roll_and_spiral_and_missing_intervals():
+    z = bench.z_scores("roll", {"time_constant_s": 0.5, "time_constant_ci95": [0.3, 0.5]}, {"time_constant_s": 0.4})
+    assert z["roll"] == pytest.approx(0.1 / (0.1 / 1.96))
+    z = bench.z_scores("spiral", {"eigenvalue_1_s": -0.01, "eigenvalue_ci95": [-0.03, 0.01]},
+                       {"eigenvalue_1_s": -0.02})
+    assert z["spiral"] == pytest.approx(0.01 / (0.02 / 1.96))
+    # no interval, or a zero-width one: no score (rather than an infinite one)
+    assert bench.z_scores("roll", {"time_constant_s": 0.5, "time_constant_ci95": None}, {"time_constant_s": 0.4}) == {}
+    assert bench.z_scores("spiral", {"eigenvalue_1_s": -0.01, "eigenvalue_ci95": [-0.01, -0.01]},
+                          {"eigenvalue_1_s": -0.02}) == {}
+
+
+def test_coverage_interval_is_clopper_pearson():
+    # textbook values: 9 of 10 -> [0.5550, 0.9975]; 10 of 10 -> [0.6915, 1]; 0 of 10 -> [0, 0.3085]
+    assert bench.coverage_interval(9, 10) == pytest.approx([0.5550, 0.9975], abs=1e-4)
+    assert bench.coverage_interval(10, 10) == pytest.approx([0.6915, 1.0], abs=1e-4)
+    assert bench.coverage_interval(0, 10) == pytest.approx([0.0, 0.3085], abs=1e-4)
+    # and it holds the truth as often as it says: p = 0.9, n = 30, over all outcomes (exact: >= 95 %)
+    from scipy.stats import binom
+
+    n, p = 30, 0.9
+    hold = sum(binom.pmf(k, n, p) for k in range(n + 1)
+               if bench.coverage_interval(k, n)[0] <= p <= bench.coverage_interval(k, n)[1])
+    assert hold >= 0.95
+
+
+def test_summarise_reports_calibration():
+    # two seeds of one method: errors +1 and -1 claimed standard error -> z_mean 0, z_spread sqrt(2)
+    def run(seed, wn):
+        est = {"wn_rad_s": wn, "wn_ci95": [wn - 1.96 * 0.1, wn + 1.96 * 0.1], "zeta": 0.3, "zeta_ci95": [0.2, 0.4]}
+        err = {"wn_rel_error": wn / 2.0 - 1, "zeta_error": 0.0, "wn_covered": True, "zeta_covered": True}
+        return {"aircraft": "c172p", "noise": "light", "seed": seed, "modes": [
+            {"name": "short_period", "truth": {"wn_rad_s": 2.0, "zeta": 0.3},
+             "methods": [{"method": "modal", "estimate": est, "error": err}]}]}
+    rows = bench.summarise([run(0, 2.1), run(1, 1.9)])
+    (row,) = rows
+    assert row["stats"]["wn"]["z_mean"] == pytest.approx(0.0, abs=1e-9)
+    assert row["stats"]["wn"]["z_spread"] == pytest.approx(np.sqrt(2.0))
+    assert row["coverage"] == 1.0 and row["coverage_ci95"] == pytest.approx([0.1581, 1.0], abs=1e-4)
