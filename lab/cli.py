@@ -445,6 +445,7 @@ def _write_modes(outcome, out: Path) -> dict:
 def cmd_identify(args) -> int:
     from .flight.excite import MODES
     from .ident.equation_error import operating_point_value_ok
+    from .ident.budget import MODE_QUANTITIES, budget_text
     from .ident.pipeline import METHODS, identify_mode
     from .records import FlightRecord, read_foreign
 
@@ -497,6 +498,10 @@ def cmd_identify(args) -> int:
               + (f" ({m['identified']['method']})" if m.get("identified") else ""))
         for meth, est in (m.get("methods") or {}).items():
             print(f"{'':>14}{meth}: {_estimate_text(m['name'], est)}")
+            bud = est.get("uncertainty_budget") if isinstance(est, dict) else None
+            for q in MODE_QUANTITIES.get(m["name"], ()):
+                if bud and (bud.get(q) or {}).get("terms"):
+                    print(f"{'':>16}{q} uncertainty from: {budget_text(bud, q)}")
         for meth, why in (m.get("failures") or {}).items():
             print(f"{'':>14}{meth} gave nothing: {why}")
     return 0

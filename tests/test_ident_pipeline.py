@@ -46,6 +46,16 @@ def test_methods_agree_on_a_flown_dutch_roll(dutch_roll_flight):
         assert lo < e["wn_rad_s"] < hi
     assert mi.primary is mi.estimates["output_error"]
     assert mi.segment["start_s"] == pytest.approx(man.input_end_s, abs=0.02)
+    # the uncertainty budget of the derivative methods: its linearised se is the Monte Carlo
+    # one (2000 draws: ~1.6 % sampling error; measured within 2.5 % here), and the Dutch roll,
+    # a yawing oscillation, owes its damping's uncertainty first to a yawing-moment derivative
+    # (measured: n_r, whose exact knowledge would remove 56 % of the equation-error ζ variance)
+    for meth in ("equation_error", "instrumental_variable", "output_error"):
+        b = mi.estimates[meth]["uncertainty_budget"]
+        assert b["wn_rad_s"]["linearised_se"] == pytest.approx(mi.estimates[meth]["wn_se"], rel=0.05), meth
+        assert b["zeta"]["linearised_se"] == pytest.approx(mi.estimates[meth]["zeta_se"], rel=0.05), meth
+    assert mi.estimates["equation_error"]["uncertainty_budget"]["zeta"]["terms"][0]["derivative"].startswith("n_")
+    assert "uncertainty_budget" not in mi.estimates["modal"]
 
 
 def test_identify_a_foreign_csv_that_starts_mid_manoeuvre(dutch_roll_flight, tmp_path):

@@ -108,6 +108,10 @@ def test_markdown_has_each_mode_with_its_truth(outcome, report):
     wn = outcome.test("short_period").to_dict()["identified"]["wn_rad_s"]
     assert f"{wn:.4g}" in md
     assert f"({100 * (wn / sp['wn_rad_s'] - 1):+.2f} %)" in md
+    # and where its uncertainty comes from: the reported estimate's budget, its largest term first
+    bud = outcome.test("short_period").to_dict()["identified"]["uncertainty_budget"]
+    top = bud["wn_rad_s"]["terms"][0]
+    assert "Uncertainty budget of the" in md and f"{top['derivative']} {100 * top['explained']:.0f} %" in md
 
 
 def test_rewrite_leaves_no_temporary_files(outcome, report):

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lab.errors import FlightLabError, InsufficientDataError
+from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
 from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal
@@ -461,10 +462,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 ee = equation_error(rec_ee, **ee_kw, window_s=window)
                 out.results["equation_error"] = ee
                 if "equation_error" in methods:
-                    out.estimates["equation_error"] = summary_of(
+                    out.estimates["equation_error"] = _with_budget(summary_of(
                         mode, _named(ee, mode), "equation error "
                         f"({'air-data form, forces from the accelerometers' if form == 'accelerometer' else 'differentiated velocities'}; "
-                        f"Savitzky-Golay {window:.2g} s; inputs {', '.join(inputs)})")
+                        f"Savitzky-Golay {window:.2g} s; inputs {', '.join(inputs)})"), ee, mode)
             except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                 if "equation_error" in methods:
                     fail("equation_error", e)
@@ -477,19 +478,19 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     try:
                         iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated")
                         out.results["instrumental_variable"] = iv
-                        out.estimates["instrumental_variable"] = summary_of(
+                        out.estimates["instrumental_variable"] = _with_budget(summary_of(
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
                             f"from the model's response to the inputs alone; Savitzky-Golay {window:.2g} s; "
-                            f"inputs {', '.join(inputs)})")
+                            f"inputs {', '.join(inputs)})"), iv, mode)
                     except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                         fail("instrumental_variable", e)
             if ee is not None and "output_error" in methods:
                 try:
                     oe = output_error_from_equation_error(rec_ee, ee, seed=seed)
                     out.results["output_error"] = oe
-                    out.estimates["output_error"] = summary_of(
+                    out.estimates["output_error"] = _with_budget(summary_of(
                         mode, _named(oe, mode), "output error (maximum likelihood, started from equation error; "
-                        f"inputs {', '.join(inputs)}{'' if oe.converged else '; NOT converged'})")
+                        f"inputs {', '.join(inputs)}{'' if oe.converged else '; NOT converged'})"), oe, mode)
                     if not oe.converged:
                         out.notes.append("output error did not converge; its estimate is shown but not preferred")
                         out.estimates["output_error"]["converged"] = False
@@ -563,6 +564,15 @@ def _frequency_band(mode: str, fr, record, input_channel: str):
         if pk is not None:
             return (2.0 * pk, None), f"above {2 * pk:.3g} rad/s, twice the Dutch-roll peak of |r/xi| at {pk:.3g} rad/s"
     return (None, None), ""
+
+
+def _with_budget(est: dict, result, mode: str) -> dict:
+    """``est`` with ``uncertainty_budget``: which derivatives the mode's uncertainty comes from
+    (:func:`lab.ident.budget.budget_of`, the four largest shares per quantity)."""
+    b = budget_of(result, _named(result, mode))
+    if b is not None:
+        est["uncertainty_budget"] = b.to_dict(top=4)
+    return est
 
 
 def _named(result, mode):

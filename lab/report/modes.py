@@ -39,6 +39,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..ident.budget import MODE_QUANTITIES, budget_text
 from ..ident.pipeline import PREFERENCE
 from ..io import atomic_path, atomic_write_text
 from ..io import jsonable as _jsonable
@@ -896,6 +897,9 @@ def _figure_ref(key: str, figures: Mapping, rel_dir: str) -> str | None:
     return posixpath.join(rel_dir, name) if rel_dir not in ("", ".") else name
 
 
+_BUDGET_NAMES = {"wn_rad_s": "ω_n [rad/s]", "zeta": "ζ", "time_constant_s": "T [s]", "eigenvalue_1_s": "λ [1/s]"}
+
+
 def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) -> list[str]:
     name = MODE_TITLES.get(mt.mode, mt.mode)
     L = [f"{h} {name}", ""]
@@ -936,6 +940,15 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
                 extra = f" (LOES cost J = {_f(s['cost'], '.3g')}; J ≤ 100 a good fit)"
             L.append(f"- {_METHOD_NAMES.get(meth, meth)}: {_cell(s.get('method', ''))}{extra}")
         L.append("")
+    bud = (est.get(prim) or {}).get("uncertainty_budget") if est and prim else None
+    if bud:
+        parts = [f"{_BUDGET_NAMES.get(q, q)} (linearised se {_f(v.get('linearised_se'), '.2g')}): "
+                 + budget_text(bud, q) for q, v in bud.items()
+                 if q in _BUDGET_NAMES and q in MODE_QUANTITIES.get(mt.mode, ()) and v.get("terms")]
+        if parts:
+            L += [f"Uncertainty budget of the {_METHOD_NAMES.get(prim, prim)} estimate (the share of each "
+                  "quantity's variance that knowing the concise derivative exactly would remove, largest first; "
+                  "lab.ident.budget): " + "; ".join(parts) + ".", ""]
     fails = _failures(mt)
     if fails:
         L += ["Failures:", ""] + [f"- **{_METHOD_NAMES.get(k, k)}** → {_cell(v)}" for k, v in fails.items()] + [""]
