@@ -17,7 +17,8 @@ decoupled). Reported per aircraft × mode × method × noise level:
   (estimate - truth) / (half the interval / 1.96), i.e. the error in units of the standard error
   the interval claims. Calibrated intervals give ``z_spread`` near 1 (a bias shows in ``z_mean``);
   1.3 means intervals 30 % narrower than the scatter they should hold;
-* ``failures``: seeds where the method gave no estimate.
+* ``failures``: seeds where the method gave no estimate;
+* ``per_seed``: every seed's errors and z-scores, to re-summarise any subset of the seeds.
 
 Targets (issue 6), checked and printed as ``pass``/``FAIL``:
 
@@ -134,6 +135,23 @@ def coverage_interval(covered: int, n: int, confidence: float = 0.95) -> list[fl
     return [lo, hi]
 
 
+def per_seed(runs: list) -> list:
+    """Each run's errors and z-scores, compact (aircraft, noise, seed, mode, method -> error, z),
+    so that a saved campaign can be re-summarised over any subset of its seeds."""
+    out = []
+    for run in runs:
+        if "error" in run:
+            continue
+        for m in run["modes"]:
+            for entry in m["methods"]:
+                if entry.get("error") is None:
+                    continue
+                out.append({"aircraft": run["aircraft"], "noise": run["noise"], "seed": run["seed"], "mode": m["name"],
+                            "method": entry["method"], "error": entry["error"],
+                            "z": z_scores(m["name"], entry.get("estimate") or {}, m.get("truth") or {})})
+    return out
+
+
 def summarise(runs: list) -> list:
     rows = {}
     for run in runs:
@@ -217,6 +235,7 @@ def merge_levels(into: Path, new: dict) -> dict:
     old["noise_levels"] = [lvl for lvl in ("none", "calm", "light", "moderate")
                            if lvl in old["noise_levels"] or lvl in levels]
     old["run_errors"] = [e for e in old.get("run_errors", []) if e["noise"] not in levels] + new.get("run_errors", [])
+    old["per_seed"] = [p for p in old.get("per_seed", []) if p["noise"] not in levels] + new.get("per_seed", [])
     old["timing"] = new["timing"]
     history = old.get("merged") or []
     old["merged"] = ([history] if isinstance(history, dict) else list(history)) + [
@@ -309,7 +328,7 @@ def main(argv=None) -> int:
               "timing": {"five_mode_run_s": five_mode_s, "target_s": TIME_TARGET_S, "pass": five_mode_s < TIME_TARGET_S,
                          "batch_wall_s": batch_s, "runs": len(runs),
                          "run_wall_s_median": float(np.median([r["wall_s"] for r in runs if "wall_s" in r]))},
-              "rows": rows, "mode_verdicts": verdicts, "run_errors": errors,
+              "rows": rows, "mode_verdicts": verdicts, "run_errors": errors, "per_seed": per_seed(runs),
               "all_judged_pass": all(r["pass"] for r in judged) and not errors}
     atomic_write_text(Path(args.out), json.dumps(result, indent=2))
     if args.merge_into:

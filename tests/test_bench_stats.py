@@ -54,7 +54,11 @@ def test_summarise_reports_calibration():
         return {"aircraft": "c172p", "noise": "light", "seed": seed, "modes": [
             {"name": "short_period", "truth": {"wn_rad_s": 2.0, "zeta": 0.3},
              "methods": [{"method": "modal", "estimate": est, "error": err}]}]}
-    rows = bench.summarise([run(0, 2.1), run(1, 1.9)])
+    runs = [run(0, 2.1), run(1, 1.9)]
+    rows = bench.summarise(runs)
+    seeds = bench.per_seed(runs)
+    assert [(p["seed"], p["method"]) for p in seeds] == [(0, "modal"), (1, "modal")]
+    assert seeds[0]["z"]["wn"] == pytest.approx(1.0) and seeds[1]["error"]["wn_rel_error"] == pytest.approx(-0.05)
     (row,) = rows
     assert row["stats"]["wn"]["z_mean"] == pytest.approx(0.0, abs=1e-9)
     assert row["stats"]["wn"]["z_spread"] == pytest.approx(np.sqrt(2.0))
