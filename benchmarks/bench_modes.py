@@ -15,10 +15,14 @@ decoupled). Reported per aircraft × mode × method × noise level:
   80 % coverage (exact 95 % intervals cover fewer than 9 of 10 seeds 8.6 % of the time);
 * ``z_mean`` and ``z_spread`` per quantity: mean and standard deviation over the seeds of
   (estimate - truth) / (half the interval / 1.96), i.e. the error in units of the standard error
-  the interval claims. Calibrated intervals give ``z_spread`` near 1 (a bias shows in ``z_mean``);
-  1.3 means intervals 30 % narrower than the scatter they should hold;
+  the interval claims, half the interval's width taken as 1.96 of them (the Monte Carlo
+  intervals are nearly symmetric; the roll's, in T = −1/λ, a little skewed). Calibrated intervals
+  give ``z_spread`` near 1 (a bias shows in ``z_mean``); at 1.3 the scatter is 30 % wider than the
+  intervals claim;
 * ``failures``: seeds where the method gave no estimate;
-* ``per_seed``: every seed's errors and z-scores, to re-summarise any subset of the seeds.
+* ``per_seed``: every seed's errors and z-scores (aircraft, noise, seed, mode, method), for
+  statistics over any subset of the seeds (``--first-seed`` flies a set of seeds elsewhere than
+  1000; ``--merge-into`` replaces a saved file's levels, it does not add seeds to them).
 
 Targets (issue 6), checked and printed as ``pass``/``FAIL``:
 
@@ -234,8 +238,10 @@ def merge_levels(into: Path, new: dict) -> dict:
     old["rows"] = [r for r in old["rows"] if r["noise"] not in levels] + [r for r in new["rows"] if r["noise"] in levels]
     old["noise_levels"] = [lvl for lvl in ("none", "calm", "light", "moderate")
                            if lvl in old["noise_levels"] or lvl in levels]
-    old["run_errors"] = [e for e in old.get("run_errors", []) if e["noise"] not in levels] + new.get("run_errors", [])
-    old["per_seed"] = [p for p in old.get("per_seed", []) if p["noise"] not in levels] + new.get("per_seed", [])
+    old["run_errors"] = [e for e in old.get("run_errors", []) if e["noise"] not in levels] + [
+        e for e in new.get("run_errors", []) if e["noise"] in levels]
+    old["per_seed"] = [p for p in old.get("per_seed", []) if p["noise"] not in levels] + [
+        p for p in new.get("per_seed", []) if p["noise"] in levels]
     old["timing"] = new["timing"]
     history = old.get("merged") or []
     old["merged"] = ([history] if isinstance(history, dict) else list(history)) + [

@@ -3,7 +3,7 @@ differences and Monte Carlo."""
 import numpy as np
 import pytest
 
-from lab.ident.budget import (budget_text, concise_name, eigenvalue_sensitivity, mode_budget,
+from lab.ident.budget import (budget_of, budget_text, concise_name, eigenvalue_sensitivity, mode_budget,
                               quantity_gradients)
 
 # Cook's Example 4.x-like longitudinal matrix [u, w, q, theta]: a short period and a phugoid pair
@@ -35,7 +35,7 @@ def test_sensitivity_is_the_finite_difference(A):
                 Ap = A.copy()
                 Ap[i, j] += h
                 fd = (_root(Ap, lam) - lam) / h
-                # central-free forward difference: O(h) = 1e-7 relative, plus rounding ~1e-8/1e-7
+                # forward difference: truncation O(h) ~ 1e-7, rounding ~ 1e-16 / h ~ 1e-9
                 assert abs(fd - S[i, j]) < 1e-5 * max(1.0, abs(S[i, j])), (lam, i, j)
 
 
@@ -69,17 +69,22 @@ def test_budget_matches_monte_carlo_and_its_shares_add_up():
     # Monte Carlo of the short period's wn over the same covariance: linearised se within 3 %
     # (20000 draws: 0.5 % sampling error; the rest is the eigenvalue's curvature at this size)
     draws = rng.multivariate_normal(theta, C, size=20000)
-    wn = []
+    roots = []
     for d in draws:
         Ad = A_LON.copy()
         for k, c in enumerate(cells):
             Ad[c] = d[k]
-        wn.append(abs(_root(Ad, b.eigenvalue)))
-    assert b.quantities["wn_rad_s"]["linearised_se"] == pytest.approx(np.std(wn), rel=0.03)
+        roots.append(_root(Ad, b.eigenvalue))
+    roots = np.array(roots)
+    assert b.quantities["wn_rad_s"]["linearised_se"] == pytest.approx(np.std(abs(roots)), rel=0.03)
+    assert b.quantities["zeta"]["linearised_se"] == pytest.approx(np.std(-roots.real / abs(roots)), rel=0.03)
     for q in ("wn_rad_s", "zeta"):
         terms = b.quantities[q]["terms"]
         assert sum(t["share"] for t in terms) == pytest.approx(1.0, abs=1e-9)
-        assert {t["parameter"] for t in terms} <= set(names[:9])       # B and the bias move no eigenvalue
+        # B and the bias move no eigenvalue (sensitivity 0) but, correlated with A here, are listed
+        # for the variance their exact knowledge would remove
+        for t in terms:
+            assert (t["sensitivity"] == 0.0) == (t["parameter"] in ("B[q,eta]", "bias[q]"))
         assert [t["explained"] for t in terms] == sorted((t["explained"] for t in terms), reverse=True)
         # the explained fraction is the variance lost by conditioning on the parameter: check the
         # first against the Gaussian conditional variance computed directly
@@ -101,8 +106,52 @@ def test_budget_matches_monte_carlo_and_its_shares_add_up():
 
 def test_concise_names():
     assert concise_name("A[q,u]") == "m_u"
+    assert concise_name("B[q,eta]") == "m_eta"
+    assert concise_name("A[alpha,q]") == "A[alpha,q]"       # an α-form row is not Cook's z row
     assert concise_name("A[w,q]") == "z_q"
     assert concise_name("A[p,v]") == "l_v"
     assert concise_name("A[r,r]") == "n_r"
     assert concise_name("A[theta,q]") == "A[theta,q]"      # a kinematic row keeps its matrix name
-    assert concise_name("B[q,eta]") == "B[q,eta]"
+    assert concise_name("bias[q]") == "bias[q]"
+
+
+def test_budget_of_a_real_root_matches_monte_carlo():
+    # the roll root of A_LAT, its time constant T = -1/λ, with l_p and n_r uncertain
+    names, states = ["A[p,p]", "A[r,r]", "B[p,xi]"], ["v", "p", "r", "phi"]
+    C = np.diag([0.2, 0.05, 0.1]) ** 2
+    b = mode_budget(A_LAT, states, -4.0, names, np.array([-4.0, -0.35, 1.0]), C)
+    assert set(b.quantities) == {"eigenvalue_1_s", "time_constant_s"}
+    rng = np.random.default_rng(5)
+    T = []
+    for lp, nr in rng.normal([-4.0, -0.35], [0.2, 0.05], size=(20000, 2)):
+        Ad = A_LAT.copy()
+        Ad[1, 1], Ad[2, 2] = lp, nr
+        T.append(-1.0 / _root(Ad, b.eigenvalue).real)
+    assert b.quantities["time_constant_s"]["linearised_se"] == pytest.approx(np.std(T), rel=0.03)
+    tc = b.quantities["time_constant_s"]["terms"]
+    assert tc[0]["derivative"] == "l_p" and tc[0]["explained"] > 0.9     # the roll is its damping's
+    assert "B[p,xi]" not in [t["parameter"] for t in tc]                # uncorrelated, moves nothing
+    assert b.condition >= 1.0
+
+
+def test_broken_covariance_and_repeated_roots_give_no_budget():
+    names, states = ["A[p,p]"], ["v", "p", "r", "phi"]
+    b = mode_budget(A_LAT, states, -4.0, names, np.array([-4.0]), np.array([[np.nan]]))
+    assert b.quantities["time_constant_s"]["linearised_se"] is None and b.quantities["time_constant_s"]["terms"] == []
+    jordan = np.array([[-1.0, 1.0], [0.0, -1.0 + 1e-14]])
+    with pytest.raises(ValueError, match="repeated"):
+        eigenvalue_sensitivity(jordan, -1.0)
+
+    class Result:                      # budget_of on a result whose mode root is repeated: None, no error
+        parameter_names = ("A[u,u]",)
+        parameters = np.array([-1.0])
+        covariance = np.array([[1e-4]])
+
+        class model:
+            A = -np.eye(2)
+            states = ("u", "w")
+
+    class Mode:
+        eigenvalue = -1.0
+
+    assert budget_of(Result, Mode) is None

@@ -27,19 +27,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["eigenvalue_sensitivity", "quantity_gradients", "ModeBudget", "mode_budget", "budget_of", "budget_text",
+__all__ = ["MAX_EIGENVALUE_CONDITION", "eigenvalue_sensitivity", "quantity_gradients", "ModeBudget", "mode_budget", "budget_of", "budget_text",
            "concise_name", "MODE_QUANTITIES"]
+
+#: eigenvalue condition number above which no budget is given (a 1e-14 perturbation of a
+#: Jordan block gives 5e6; measured on light-turbulence records in SI units: roll 1.1, spiral
+#: 1.6-2.8, Dutch roll 25, phugoid 100-125)
+MAX_EIGENVALUE_CONDITION = 1e4
 
 #: the quantities a mode's budget is reported for
 MODE_QUANTITIES = {"short_period": ("wn_rad_s", "zeta"), "phugoid": ("wn_rad_s", "zeta"),
                    "dutch_roll": ("wn_rad_s", "zeta"), "roll": ("time_constant_s",), "spiral": ("eigenvalue_1_s",)}
 
-_ROW_LETTER = {"u": "x", "w": "z", "q": "m", "alpha": "z", "v": "y", "beta": "y", "p": "l", "r": "n"}
+_ROW_LETTER = {"u": "x", "w": "z", "q": "m", "v": "y", "p": "l", "r": "n"}
 
 
 def concise_name(parameter: str) -> str:
-    """``"A[q,u]"`` -> ``"m_u"`` (Cook's concise derivative); other names are returned as they are."""
-    if parameter.startswith("A[") and parameter.endswith("]") and "," in parameter:
+    """``"A[q,u]"`` -> ``"m_u"``, ``"B[q,eta]"`` -> ``"m_eta"`` (Cook's concise derivatives, rows
+    u, w, q, v, p, r); other names (kinematic rows, α/β-form rows, biases) are returned as they are."""
+    if parameter[:2] in ("A[", "B[") and parameter.endswith("]") and "," in parameter:
         row, col = parameter[2:-1].split(",", 1)
         letter = _ROW_LETTER.get(row)
         if letter is not None:
@@ -53,7 +59,9 @@ def eigenvalue_sensitivity(A: np.ndarray, eigenvalue: complex) -> tuple[complex,
     Raises
     ------
     ValueError
-        For a defective (repeated, non-diagonalisable) eigenvalue, whose sensitivity is unbounded.
+        For a repeated or nearly repeated eigenvalue: its condition number ‖x‖‖y‖/|yᵀx| above
+        :data:`MAX_EIGENVALUE_CONDITION` (a defective root's is infinite, a repeated one's
+        sensitivity is not defined, and near either a first-order budget means nothing).
     """
     A = np.asarray(A, float)
     lam_all, X = np.linalg.eig(A)
@@ -63,15 +71,18 @@ def eigenvalue_sensitivity(A: np.ndarray, eigenvalue: complex) -> tuple[complex,
     lam_l, Y = np.linalg.eig(A.T)                 # yᵀ A = λ yᵀ
     y = Y[:, int(np.argmin(np.abs(lam_l - lam)))]
     denom = complex(y @ x)
-    if abs(denom) <= 1e-12 * np.linalg.norm(x) * np.linalg.norm(y):
-        raise ValueError(f"the eigenvalue {lam:.4g} is defective: its sensitivity to A is unbounded")
+    others = np.delete(lam_all, k)
+    kappa = np.linalg.norm(x) * np.linalg.norm(y) / abs(denom) if abs(denom) > 0 else np.inf
+    if not kappa <= MAX_EIGENVALUE_CONDITION or (others.size and np.min(np.abs(others - lam)) <= 1e-9 * max(1.0, abs(lam))):
+        raise ValueError(f"the eigenvalue {lam:.4g} is repeated or nearly so (condition number {kappa:.3g}): "
+                         "its first-order sensitivity to A is not defined")
     return lam, np.outer(y, x) / denom
 
 
 def quantity_gradients(lam: complex, dlam: np.ndarray) -> dict[str, np.ndarray]:
     """Gradients over A of the quantities of the root ``lam`` given ``dlam = ∂λ/∂A``: ``wn_rad_s``
-    and ``zeta`` for a complex root (Im λ > 0), ``eigenvalue_1_s`` and (stable) ``time_constant_s``
-    for a real one."""
+    and ``zeta`` for a complex root (Im λ ≠ 0; the pair's member given), ``eigenvalue_1_s`` and
+    (stable) ``time_constant_s`` for a real one."""
     if abs(lam.imag) > 0:
         wn = abs(lam)
         dwn = np.real(np.conj(lam) * dlam) / wn
@@ -92,6 +103,9 @@ class ModeBudget:
     ----------
     eigenvalue : complex
         The root the budget is for [1/s].
+    condition : float
+        Its condition number ‖x‖‖y‖/|yᵀx| (1 for a normal matrix; large: the root is sensitive
+        to A as a whole and the first-order budget is a rougher guide).
     quantities : dict
         Quantity (``wn_rad_s``, ``zeta``, ``time_constant_s``, ``eigenvalue_1_s``) -> dict with
         ``linearised_se`` (√(gᵀCg), in the quantity's unit), ``correlation_factor``
@@ -110,12 +124,14 @@ class ModeBudget:
 
     eigenvalue: complex
     quantities: dict
+    condition: float = float("nan")
 
     def top(self, quantity: str, n: int = 3) -> list[dict]:
         return list(self.quantities[quantity]["terms"][:n])
 
     def to_dict(self, top: int | None = 4) -> dict:
         return {"eigenvalue": [float(self.eigenvalue.real), float(self.eigenvalue.imag)],
+                "condition": float(self.condition),
                 **{q: {"linearised_se": v["linearised_se"], "correlation_factor": v["correlation_factor"],
                        "terms": v["terms"][:top] if top is not None else v["terms"]}
                    for q, v in self.quantities.items()}}
@@ -131,7 +147,8 @@ def mode_budget(A: np.ndarray, states: Sequence[str], eigenvalue: complex, param
         The identified model's A (the estimates plus any known terms), states ``states``.
     parameter_names, parameters, covariance
         As the equation- and output-error results hold them (``"A[q,u]"``, ``"B[q,eta]"``,
-        ``"bias[q]"`` ...); only the ``A[...]`` entries move the eigenvalue.
+        ``"bias[q]"`` ...); only the ``A[...]`` entries move the eigenvalue, but every parameter
+        correlated with them is listed by the variance its exact knowledge would remove.
     """
     states = list(states)
     A = np.asarray(A, float)
@@ -166,18 +183,21 @@ def mode_budget(A: np.ndarray, states: Sequence[str], eigenvalue: complex, param
         ok = (dC > 0) & (var > 0)
         explained[ok] = Cg[ok] ** 2 / (dC[ok] * var)
         for k in np.argsort(-explained):
-            if g[k] == 0.0:
-                continue
+            if g[k] == 0.0 and not explained[k] > 0:
+                continue                       # neither moves the root nor is correlated with what does
             terms.append({"parameter": names[k], "derivative": concise_name(names[k]),
-                          "value": float(A[cells[k]]), "se": float(se[k]), "sensitivity": float(g[k]),
+                          "value": float(A[cells[k]]) if cells[k] is not None else float(np.ravel(parameters)[k]),
+                          "se": float(se[k]), "sensitivity": float(g[k]),
                           "explained": float(explained[k]), "alone": float(alone[k]),
                           "share": float(share[k])})
-        lin = float(np.sqrt(var)) if var > 0 else 0.0
+        lin = (float(np.sqrt(var)) if var > 0 else 0.0) if np.isfinite(var) and var >= 0 else None
+        if lin is None:
+            terms = []                         # a broken covariance: no budget rather than a false one
         rss = float(np.sqrt(np.sum(alone ** 2)))
         out[q] = {"linearised_se": lin, "terms": terms,
                   # > 1: correlated derivatives whose errors cancel in the quantity (< 1: add up)
-                  "correlation_factor": rss / lin if lin > 0 else None}
-    return ModeBudget(lam, out)
+                  "correlation_factor": rss / lin if lin else None}
+    return ModeBudget(lam, out, float(np.linalg.norm(dlam)))     # ‖y xᵀ‖/|yᵀx| = ‖x‖‖y‖/|yᵀx|
 
 
 def budget_of(result, mode) -> ModeBudget | None:
@@ -196,7 +216,7 @@ def budget_of(result, mode) -> ModeBudget | None:
 
 
 def budget_text(budget: ModeBudget | Mapping, quantity: str, n: int = 3) -> str:
-    """``"m_u 98 %, x_u 40 %, z_u 12 %"``: the ``n`` derivatives whose exact knowledge would remove
-    most of ``quantity``'s variance, with that fraction."""
+    """``"m_u 98 %, x_u 40 %, z_u 12 %"``: the ``n`` parameters whose exact knowledge would remove
+    most of ``quantity``'s variance, with that fraction (the fractions overlap)."""
     q = (budget.quantities if isinstance(budget, ModeBudget) else budget)[quantity]
     return ", ".join(f"{t['derivative']} {100 * t['explained']:.0f} %" for t in q["terms"][:n])

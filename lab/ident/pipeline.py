@@ -568,7 +568,8 @@ def _frequency_band(mode: str, fr, record, input_channel: str):
 
 def _with_budget(est: dict, result, mode: str) -> dict:
     """``est`` with ``uncertainty_budget``: which derivatives the mode's uncertainty comes from
-    (:func:`lab.ident.budget.budget_of`, the four largest shares per quantity)."""
+    (:func:`lab.ident.budget.budget_of`; per quantity the four parameters whose exact knowledge
+    would remove most of its variance)."""
     b = budget_of(result, _named(result, mode))
     if b is not None:
         est["uncertainty_budget"] = b.to_dict(top=4)

@@ -940,15 +940,17 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
                 extra = f" (LOES cost J = {_f(s['cost'], '.3g')}; J ≤ 100 a good fit)"
             L.append(f"- {_METHOD_NAMES.get(meth, meth)}: {_cell(s.get('method', ''))}{extra}")
         L.append("")
-    bud = (est.get(prim) or {}).get("uncertainty_budget") if est and prim else None
+    pe = est.get(prim) if est and prim else None
+    bud = pe.get("uncertainty_budget") if isinstance(pe, Mapping) else None
     if bud:
         parts = [f"{_BUDGET_NAMES.get(q, q)} (linearised se {_f(v.get('linearised_se'), '.2g')}): "
                  + budget_text(bud, q) for q, v in bud.items()
                  if q in _BUDGET_NAMES and q in MODE_QUANTITIES.get(mt.mode, ()) and v.get("terms")]
         if parts:
-            L += [f"Uncertainty budget of the {_METHOD_NAMES.get(prim, prim)} estimate (the share of each "
-                  "quantity's variance that knowing the concise derivative exactly would remove, largest first; "
-                  "lab.ident.budget): " + "; ".join(parts) + ".", ""]
+            L += [f"Uncertainty budget of the {_METHOD_NAMES.get(prim, prim)} estimate (the fraction of each "
+                  "quantity's variance that knowing the parameter exactly would remove, largest first, concise "
+                  "derivatives by Cook's names; the fractions of correlated parameters overlap; lab.ident.budget): "
+                  + "; ".join(parts) + ".", ""]
     fails = _failures(mt)
     if fails:
         L += ["Failures:", ""] + [f"- **{_METHOD_NAMES.get(k, k)}** → {_cell(v)}" for k, v in fails.items()] + [""]
