@@ -142,3 +142,20 @@ def test_error_paths(f104):
     quiet = fly(f104, [Multistep3211(0.0, 2.0, 0.6)])
     with pytest.raises(InsufficientDataError, match="no input moves"):
         output_error(quiet, f104)
+
+
+def test_a_record_that_does_not_identify_the_parameters_gets_no_interval(f4c):
+    # aileron and rudder flown as one and the same doublet: only the sum of each row's two control
+    # derivatives reaches the outputs, so the Fisher matrix is singular (not merely ill-conditioned).
+    # The pseudo-inverse had given those directions zero variance, i.e. intervals of zero width
+    same = Doublet(np.deg2rad(2.0), 2.0, 1.0)
+    rec = fly(f4c, [same, same])
+    r = output_error(rec, f4c, n_samples=50)
+    assert r.fisher_condition > 1e10
+    assert np.all(np.isnan(r.covariance)) and np.all(np.isnan(r.A_se[r.free_A]))
+    dr = r.mode("dutch_roll")
+    assert dr.wn_ci_rad_s is None and dr.zeta_ci is None
+    assert any("singular" in n and "no interval" in n for n in r.notes)
+    # a record that separates the two controls is identified as before
+    r2 = output_error(fly(f4c, LAT_INPUT), f4c, n_samples=50)
+    assert r2.fisher_condition < 1e10 and r2.mode("dutch_roll").wn_ci_rad_s is not None

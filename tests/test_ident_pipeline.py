@@ -131,6 +131,15 @@ def test_records_that_cannot_support_the_mode(dutch_roll_flight, tmp_path, capsy
         assert (given["wn_rad_s"] == pytest.approx(own["wn_rad_s"], rel=1e-9)) is same
 
 
+def test_the_reported_estimate_passes_over_output_error_that_identified_nothing():
+    from lab.ident.pipeline import primary_method
+
+    est = {"modal": {"wn_rad_s": 2.4}, "output_error": {"wn_rad_s": 2.5}}
+    assert primary_method(est) == "output_error"
+    est["output_error"]["parameters_identified"] = False       # its Fisher matrix was singular
+    assert primary_method(est) == "modal"
+
+
 def test_compare_with_truth_signs():
     osc = compare_with_truth("short_period", {"wn_rad_s": 7.07, "zeta": 0.6, "wn_ci95": [7.0, 7.1],
                                               "zeta_ci95": [0.55, 0.58]}, {"wn_rad_s": 7.0, "zeta": 0.61})

@@ -81,7 +81,8 @@ from lab.ident.equation_error import (
     modes_with_intervals,
     whiteness,
 )
-from lab.ident.output_error import _free_entries, _prepare, _typical, _x0_and_bias, discretise, simulate_discrete
+from lab.ident.output_error import (FISHER_SINGULAR_CONDITION, _free_entries, _prepare, _typical, _x0_and_bias, discretise,
+                                    simulate_discrete)
 from lab.linear.model import LinearModel, from_matrices
 
 __all__ = ["filter_error", "filter_error_from_equation_error", "FilterErrorResult", "process_noise_covariance",
@@ -560,7 +561,10 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     d = 1.0 / np.sqrt(diag[ii])
     Mn = Mf[np.ix_(ii, ii)] * np.outer(d, d)
     fisher_cond = float(np.linalg.cond(Mn))
-    cov_cr[np.ix_(ii, ii)] = np.linalg.pinv(Mn, rcond=1e-13) * np.outer(d, d)
+    # singular to working precision: no covariance (the pseudo-inverse would give the unidentified
+    # directions zero variance), as in output error
+    singular = not fisher_cond <= FISHER_SINGULAR_CONDITION
+    cov_cr[np.ix_(ii, ii)] = np.nan if singular else np.linalg.pinv(Mn, rcond=1e-13) * np.outer(d, d)
     e = nu @ Linv.T
     max_lag = _lag_window(e)
     cov_corr = np.full((P_par, P_par), np.nan)
@@ -569,7 +573,7 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     se = np.sqrt(np.clip(np.diag(cov_cr), 0, None))
     se_corr = np.sqrt(np.clip(np.diag(cov_corr), 0, None))
     with np.errstate(divide="ignore", invalid="ignore"):
-        colour = float(np.nanmedian(se_corr / se)) if ii.size else float("nan")
+        colour = float(np.nanmedian(se_corr / se)) if ii.size and not singular else float("nan")
     cov_for_draws = np.where(np.isfinite(cov_cr), cov_cr, 0.0)
 
     A, B, Fm, x0, b = unpack(theta)
@@ -600,7 +604,7 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                           name=name or f"{model.name} (filter error)", axes=model.axes, frame=model.frame,
                           length_unit=model.length_unit, flight_condition=model.flight_condition,
                           source="filter_error", notes=(f"filter error from {model.name!r}", trim_note))
-    draws = _draws(theta, cov_for_draws, int(n_samples), seed)
+    draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov_for_draws, int(n_samples), seed)
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for k, (w, i, j) in enumerate(free):
         if w == "A":
@@ -614,7 +618,11 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     if dead_f:
         notes.append(f"process noise {', '.join(dead_f)} came out negligible (no information): left out of the "
                      "covariance; the record shows no process noise on those states")
-    if fisher_cond > 1e8:
+    if singular:
+        notes.append(f"the Fisher matrix is singular to working precision (condition {fisher_cond:.3g} > "
+                     f"{FISHER_SINGULAR_CONDITION:.0e}): the record does not identify some parameter combinations; no "
+                     "interval is given")
+    elif fisher_cond > 1e8:
         notes.append(f"the Fisher matrix is ill-conditioned (condition {fisher_cond:.3g}): some parameters trade "
                      "off against each other; their bounds are large")
     if np.isfinite(colour) and colour > 1.5:

@@ -70,7 +70,13 @@ from lab.ident.equation_error import (
 from lab.linear.model import LinearModel, from_matrices
 
 __all__ = ["output_error", "output_error_from_equation_error", "OutputErrorResult", "simulate_discrete",
-           "discretise"]
+           "discretise", "FISHER_SINGULAR_CONDITION"]
+
+#: Condition number of the normalised Fisher matrix above which output error gives no covariance:
+#: the record holds (next to) no information on some parameter combination. Measured: 1e3-1e6 on
+#: the lab's calm and noise-free mode records, 1e13-1e18 on spirals (and a few Dutch rolls) flown in
+#: turbulence, where the pseudo-inverse had given intervals 1e-10 wide.
+FISHER_SINGULAR_CONDITION = 1e10
 
 
 # ------------------------------------------------------------------------------------------------
@@ -163,7 +169,8 @@ class OutputErrorResult:
         Median of corrected / Cramér–Rao standard errors.
     fisher_condition : float
         Condition number of the correlation form of the Fisher matrix (large: parameters that
-        trade off against each other).
+        trade off against each other). Above :data:`FISHER_SINGULAR_CONDITION` the covariance
+        and the intervals are NaN / None: the record does not identify the parameters.
     modes : tuple of IdentifiedMode
         Modes with intervals.
     trim : dict
@@ -537,10 +544,17 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     max_lag = _lag_window(e)
     middle = coloured_middle(Sw, e, max_lag)
     cov = cov_cr @ middle @ cov_cr
+    singular = not fisher_cond <= FISHER_SINGULAR_CONDITION
+    if singular:
+        # the pseudo-inverse drops the directions the record holds no information on, and so gives
+        # them zero variance: intervals 1e-10 wide on a spiral in turbulence (condition 1e17-1e18).
+        # Those parameters are not identified; say so rather than claim a precision
+        cov = np.full_like(cov, np.nan)
+        cov_cr = np.full_like(cov_cr, np.nan)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     cr = np.sqrt(np.clip(np.diag(cov_cr), 0, None))
     with np.errstate(divide="ignore", invalid="ignore"):
-        colour = float(np.nanmedian(se / cr))
+        colour = float("nan") if singular else float(np.nanmedian(se / cr))
 
     A, B, x0, b = unpack(theta)
     A_se, B_se, A_cr, B_cr = (np.zeros((n, n)), np.zeros((n, m)), np.zeros((n, n)), np.zeros((n, m)))
@@ -570,7 +584,8 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                           name=name or f"{model.name} (output error)", axes=model.axes, frame=model.frame,
                           length_unit=model.length_unit, flight_condition=model.flight_condition,
                           source="output_error", notes=(f"output error from {model.name!r}", trim_note))
-    draws = _draws(theta, cov, int(n_samples), seed)
+    # (no covariance: no draws, and the modes come without intervals)
+    draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov, int(n_samples), seed)
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for k, (w, i, j) in enumerate(free):
         if w == "A":
@@ -582,7 +597,12 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         notes.append(f"the optimiser stopped without converging: {sol.message}")
     if not converged and opt_ok:
         notes.append(f"the noise covariance was still changing after {max_relaxations} relaxations")
-    if fisher_cond > 1e8:
+    if singular:
+        notes.append(f"the Fisher matrix is singular to working precision (condition {fisher_cond:.3g} > "
+                     f"{FISHER_SINGULAR_CONDITION:.0e}): some combinations of the parameters do not affect the outputs "
+                     "over this record, so they are not identified and no interval is given. Excite the mode more, "
+                     "or fix parameters (free_parameters=)")
+    elif fisher_cond > 1e8:
         notes.append(f"the Fisher matrix is ill-conditioned (condition {fisher_cond:.3g}): some parameters trade "
                      "off against each other; their bounds are large")
     settings = dict(input_hold=input_hold, sample_interval_s=dt, samples=int(N), trim=trim_note,

@@ -39,7 +39,7 @@ from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
 from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal
-from lab.ident.output_error import output_error_from_equation_error
+from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
@@ -168,11 +168,11 @@ class ModeIdentification:
 
 def primary_method(estimates: dict, *, mode: str | None = None, turbulent: bool = False) -> str | None:
     """The method whose estimate is reported as *the* identified value (:data:`PREFERENCE`, or in
-    turbulence :data:`TURBULENT_PREFERENCE`; an output-error fit that did not converge is passed
-    over)."""
+    turbulence :data:`TURBULENT_PREFERENCE`; an output-error fit that did not converge, or whose
+    record did not identify its parameters (no interval), is passed over)."""
     order = (TURBULENT_PREFERENCE_BY_MODE.get(mode, TURBULENT_PREFERENCE) if turbulent else PREFERENCE)
     for m in order:
-        if m in estimates and estimates[m].get("converged", True):
+        if m in estimates and estimates[m].get("converged", True) and estimates[m].get("parameters_identified", True):
             return m
     return next(iter(estimates), None)
 
@@ -494,6 +494,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     if not oe.converged:
                         out.notes.append("output error did not converge; its estimate is shown but not preferred")
                         out.estimates["output_error"]["converged"] = False
+                    if not oe.fisher_condition <= FISHER_SINGULAR_CONDITION:
+                        out.notes.append(f"output error: the Fisher matrix is singular (condition {oe.fisher_condition:.2g}): "
+                                         "the record does not identify its parameters; its estimate is shown without "
+                                         "an interval and not preferred")
+                        out.estimates["output_error"]["parameters_identified"] = False
                 except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                     fail("output_error", e)
             elif ee is None:
