@@ -299,6 +299,21 @@ def test_roll_p_recovers_the_roll_time_constant(method):
     json.dumps(fit.to_dict(full=True))
 
 
+def test_a_roll_pole_far_above_the_band_is_not_resolved():
+    # a response that is a pure gain over the whole band (no phase lag at all): the first-order
+    # fit can only send its pole off to infinity, with an interval as narrow (seen on c172p roll
+    # sweeps in light turbulence: T_R 2.7e-7 s). The fit says the band does not resolve the pole
+    t, u, p = roll()
+    fr = frequency_response((t, {"aileron_rad": u, "p_rad_s": -4.0 * u}), input="aileron_rad", output="p_rad_s",
+                            f_min_hz=0.1, f_max_hz=3.0, method="fourier")
+    with pytest.raises(InsufficientDataError, match="does not resolve the pole"):
+        fit_transfer_function(fr, form="roll_p")
+    # the roll itself, whose pole (2 rad/s) is inside the band, is fitted as before
+    fr = frequency_response((t, {"aileron_rad": u, "p_rad_s": p}), input="aileron_rad", output="p_rad_s",
+                            f_min_hz=0.1, f_max_hz=3.0, method="fourier")
+    assert fit_transfer_function(fr, form="roll_p").time_constant_s == pytest.approx(T_R, rel=1e-3)
+
+
 # ------------------------------------------------------------------------------------------------
 # results
 

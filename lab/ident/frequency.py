@@ -192,6 +192,9 @@ class _Form:
     description: str = ""
 
 
+#: A first-order form's pole more than this many times the top of the fitted band is not resolved.
+MAX_POLE_ABOVE_BAND = 10.0
+
 #: The transfer-function forms :func:`fit_transfer_function` knows.
 FORMS: dict[str, _Form] = {
     "short_period_q": _Form(1, 2, "short_period", ("one_over_T_theta2_1_s", "T_theta2_s"),
@@ -1134,6 +1137,17 @@ def fit_transfer_function(fr: FrequencyResponse, *, form: str, w_min_rad_s: floa
         raise InsufficientDataError(f"the {form} fit failed from every start; check the frequency response")
     J, sol, start_label, th0 = best
     th = sol.x
+    if spec.order == 1:
+        # a first-order pole far above the band is not resolved by it: the fit is a pure gain there
+        # and the pole runs off (c172p roll sweeps in light turbulence: 1/T_R at 4e6 1/s, T_R
+        # 2.7e-7 s with an interval as narrow, in 2 seeds of 30); a pole within a decade above the
+        # band still shows in its phase
+        a = float(th[names.index("a")])
+        if not abs(a) <= MAX_POLE_ABOVE_BAND * w[-1]:
+            raise InsufficientDataError(
+                f"the {form} fit put its pole at {a:.3g} 1/s, more than {MAX_POLE_ABOVE_BAND:g} x the top of the "
+                f"fitted band ({w[-1]:.3g} rad/s): the response does not resolve the pole. Sweep to higher "
+                "frequency, or use a time-domain method")
 
     # -- uncertainty: sandwich with the random-error estimates, scaled by the fit's residuals
     Hf, G = _model(spec, th, w, delay)
