@@ -87,12 +87,41 @@ def test_replay_writes_the_static_and_modes_reports(tmp_path):
     assert (tmp_path / "replay" / "modes" / "pole_map.png").exists()
 
 
-def test_example_data_set_regenerates_exactly(tmp_path):
-    """The shipped example is what the lab flies today (seeded noise, turbulence and friction)."""
+def test_example_data_set_regenerates(tmp_path):
+    """The shipped example is what the lab flies today (seeded noise, turbulence and friction).
+
+    Bit for bit on the platform that made it. Elsewhere a few stabilised points fly differently:
+    on an AMD EPYC with glibc 2.36 (numpy, scipy, pandas, JSBSim the same) 5 of the 28 points
+    read their airspeed, height, load factor and stick force differently (EAS up to 4 % off),
+    the trims and the rest bit-identical; the last-bit differences of the platform's maths
+    library grow through 60 s of turbulent flight with a stick that sticks and breaks out of its
+    friction band. So: the files that hold no flight, the loading and trim columns, and at least
+    three quarters of the points exactly; and the regenerated points reduce to neutral points
+    inside the shipped result's 95 % intervals (measured there: 0.3710 and 0.4366 against 0.3712
+    [0.3661, 0.3768] and 0.4383 [0.4263, 0.4520])."""
+    import pandas as pd
+
     from lab.static.example import make_example
     make_example(tmp_path)
-    for name in ("jetstream_static_points.csv", "jetstream_static_points.map.toml", "jetstream_geometry.toml"):
+    for name in ("jetstream_static_points.map.toml", "jetstream_geometry.toml"):
         assert (tmp_path / name).read_text() == (EX / name).read_text(), name
+    new_text = (tmp_path / "jetstream_static_points.csv").read_text().splitlines()
+    old_text = (EX / "jetstream_static_points.csv").read_text().splitlines()
+    assert [ln for ln in new_text if ln.startswith("#")] == [ln for ln in old_text if ln.startswith("#")]
+    new = pd.read_csv(tmp_path / "jetstream_static_points.csv", comment="#")
+    old = pd.read_csv(EX / "jetstream_static_points.csv", comment="#")
+    assert list(new.columns) == list(old.columns) and len(new) == len(old)
+    for col in ("Config", "CG_pctMAC", "GW_lb", "Elev_deg", "Tab_deg"):
+        assert new[col].tolist() == old[col].tolist(), col
+    same = (new == old).all(axis=1)
+    assert same.mean() >= 0.75, f"only {int(same.sum())} of {len(same)} points regenerate exactly"
+    shipped = reduce_data(EX / "jetstream_static_points.csv", EX / "jetstream_geometry.toml",
+                          column_map=EX / "jetstream_static_points.map.toml").to_dict()
+    again = reduce_data(tmp_path / "jetstream_static_points.csv", EX / "jetstream_geometry.toml",
+                        column_map=EX / "jetstream_static_points.map.toml").to_dict()
+    for key in ("neutral_point_fixed", "neutral_point_free"):
+        lo, hi = shipped[key]["ci95"]
+        assert lo <= again[key]["h"] <= hi, key
 
 
 def test_plan_errors_are_typed(tmp_path):
