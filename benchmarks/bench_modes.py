@@ -141,7 +141,8 @@ def coverage_interval(covered: int, n: int, confidence: float = 0.95) -> list[fl
 
 def per_seed(runs: list) -> list:
     """Each run's errors and z-scores, compact (aircraft, noise, seed, mode, method -> error, z),
-    so that a saved campaign can be re-summarised over any subset of its seeds."""
+    for statistics over any subset of a saved campaign's seeds (:func:`summarise` needs the full
+    runs; this keeps what the statistics use)."""
     out = []
     for run in runs:
         if "error" in run:

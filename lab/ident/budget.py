@@ -42,15 +42,20 @@ MODE_QUANTITIES = {"short_period": ("wn_rad_s", "zeta"), "phugoid": ("wn_rad_s",
 _ROW_LETTER = {"u": "x", "w": "z", "q": "m", "v": "y", "p": "l", "r": "n"}
 
 
+def _matrix_entry(parameter: str) -> tuple[str, str, str] | None:
+    """``"A[q,u]"`` -> ``("A", "q", "u")``; None for other names (``"bias[q]"``)."""
+    if parameter[:2] in ("A[", "B[") and parameter.endswith("]") and "," in parameter:
+        row, col = parameter[2:-1].split(",", 1)
+        return parameter[0], row, col
+    return None
+
+
 def concise_name(parameter: str) -> str:
     """``"A[q,u]"`` -> ``"m_u"``, ``"B[q,eta]"`` -> ``"m_eta"`` (Cook's concise derivatives, rows
     u, w, q, v, p, r); other names (kinematic rows, α/β-form rows, biases) are returned as they are."""
-    if parameter[:2] in ("A[", "B[") and parameter.endswith("]") and "," in parameter:
-        row, col = parameter[2:-1].split(",", 1)
-        letter = _ROW_LETTER.get(row)
-        if letter is not None:
-            return f"{letter}_{col}"
-    return parameter
+    entry = _matrix_entry(parameter)
+    letter = _ROW_LETTER.get(entry[1]) if entry else None
+    return f"{letter}_{entry[2]}" if letter else parameter
 
 
 def eigenvalue_sensitivity(A: np.ndarray, eigenvalue: complex) -> tuple[complex, np.ndarray]:
@@ -67,16 +72,18 @@ def eigenvalue_sensitivity(A: np.ndarray, eigenvalue: complex) -> tuple[complex,
     lam_all, X = np.linalg.eig(A)
     k = int(np.argmin(np.abs(lam_all - complex(eigenvalue))))
     lam = complex(lam_all[k])
-    x = X[:, k]
-    lam_l, Y = np.linalg.eig(A.T)                 # yᵀ A = λ yᵀ
-    y = Y[:, int(np.argmin(np.abs(lam_l - lam)))]
-    denom = complex(y @ x)
     others = np.delete(lam_all, k)
-    kappa = np.linalg.norm(x) * np.linalg.norm(y) / abs(denom) if abs(denom) > 0 else np.inf
-    if not kappa <= MAX_EIGENVALUE_CONDITION or (others.size and np.min(np.abs(others - lam)) <= 1e-9 * max(1.0, abs(lam))):
+    repeated = others.size and np.min(np.abs(others - lam)) <= 1e-9 * max(1.0, abs(lam))
+    try:
+        y = np.linalg.inv(X)[k]                   # the left eigenvector with yᵀ x = 1 (yᵀ A = λ yᵀ)
+    except np.linalg.LinAlgError:
+        y = None
+    dlam = None if y is None else np.outer(y, X[:, k])
+    kappa = np.inf if dlam is None else float(np.linalg.norm(dlam))     # ‖x‖‖y‖/|yᵀx|, ‖x‖ = 1
+    if repeated or not kappa <= MAX_EIGENVALUE_CONDITION:
         raise ValueError(f"the eigenvalue {lam:.4g} is repeated or nearly so (condition number {kappa:.3g}): "
                          "its first-order sensitivity to A is not defined")
-    return lam, np.outer(y, x) / denom
+    return lam, dlam
 
 
 def quantity_gradients(lam: complex, dlam: np.ndarray) -> dict[str, np.ndarray]:
@@ -110,7 +117,8 @@ class ModeBudget:
         Quantity (``wn_rad_s``, ``zeta``, ``time_constant_s``, ``eigenvalue_1_s``) -> dict with
         ``linearised_se`` (√(gᵀCg), in the quantity's unit), ``correlation_factor``
         (√(Σ alone²) / linearised_se: well above 1 when the derivatives' errors are correlated
-        and cancel in the quantity) and ``terms``: the parameters with a non-zero gradient, each
+        and cancel in the quantity) and ``terms``: the parameters that move the root or are
+        correlated with those that do, each
         ``{"parameter", "derivative", "value", "se", "sensitivity", "explained", "alone",
         "share"}``: value the model's A element (Cook's concise derivative, known terms such as
         U_e in z_q included); sensitivity ∂quantity/∂parameter (quantity unit per parameter
@@ -159,16 +167,14 @@ def mode_budget(A: np.ndarray, states: Sequence[str], eigenvalue: complex, param
     if C.shape != (len(names), len(names)) or np.size(parameters) != len(names):
         raise ValueError(f"{len(names)} parameter names need a {len(names)} x {len(names)} covariance and as many "
                          f"values; got {C.shape} and {np.size(parameters)}")
-    cells = []
-    for k, nm in enumerate(names):
-        cell = None
-        if nm.startswith("A[") and nm.endswith("]") and "," in nm:
-            r, c = nm[2:-1].split(",", 1)
-            if r in states and c in states:
-                cell = (states.index(r), states.index(c))
-        cells.append(cell)
+    cells = []                                      # the A cell each parameter is, or None
+    for nm in names:
+        entry = _matrix_entry(nm)
+        on_a = entry is not None and entry[0] == "A" and entry[1] in states and entry[2] in states
+        cells.append((states.index(entry[1]), states.index(entry[2])) if on_a else None)
     C = 0.5 * (C + C.T)
-    se = np.sqrt(np.clip(np.diag(C), 0.0, None))
+    dC = np.diag(C)
+    se = np.sqrt(np.clip(dC, 0.0, None))
     out = {}
     for q, G in grads.items():
         g = np.array([G[c] if c is not None else 0.0 for c in cells])
@@ -177,7 +183,6 @@ def mode_budget(A: np.ndarray, states: Sequence[str], eigenvalue: complex, param
         terms = []
         alone = np.abs(g) * se
         share = g * Cg / var if var > 0 else np.zeros_like(g)
-        dC = np.diag(C)
         # the variance the quantity would lose were θ_k known, (Cg)_k² / C_kk, as a fraction of it
         explained = np.zeros_like(g)
         ok = (dC > 0) & (var > 0)
@@ -197,7 +202,7 @@ def mode_budget(A: np.ndarray, states: Sequence[str], eigenvalue: complex, param
         out[q] = {"linearised_se": lin, "terms": terms,
                   # > 1: correlated derivatives whose errors cancel in the quantity (< 1: add up)
                   "correlation_factor": rss / lin if lin else None}
-    return ModeBudget(lam, out, float(np.linalg.norm(dlam)))     # ‖y xᵀ‖/|yᵀx| = ‖x‖‖y‖/|yᵀx|
+    return ModeBudget(lam, out, float(np.linalg.norm(dlam)))     # ‖y xᵀ‖ = ‖x‖‖y‖/|yᵀx| with yᵀx = 1
 
 
 def budget_of(result, mode) -> ModeBudget | None:

@@ -39,7 +39,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..ident.budget import MODE_QUANTITIES, budget_text
+from ..ident.budget import budget_text
 from ..ident.pipeline import PREFERENCE
 from ..io import atomic_path, atomic_write_text
 from ..io import jsonable as _jsonable
@@ -897,9 +897,6 @@ def _figure_ref(key: str, figures: Mapping, rel_dir: str) -> str | None:
     return posixpath.join(rel_dir, name) if rel_dir not in ("", ".") else name
 
 
-_BUDGET_NAMES = {"wn_rad_s": "ω_n [rad/s]", "zeta": "ζ", "time_constant_s": "T [s]", "eigenvalue_1_s": "λ [1/s]"}
-
-
 def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) -> list[str]:
     name = MODE_TITLES.get(mt.mode, mt.mode)
     L = [f"{h} {name}", ""]
@@ -943,9 +940,8 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
     pe = est.get(prim) if est and prim else None
     bud = pe.get("uncertainty_budget") if isinstance(pe, Mapping) else None
     if bud:
-        parts = [f"{_BUDGET_NAMES.get(q, q)} (linearised se {_f(v.get('linearised_se'), '.2g')}): "
-                 + budget_text(bud, q) for q, v in bud.items()
-                 if q in _BUDGET_NAMES and q in MODE_QUANTITIES.get(mt.mode, ()) and v.get("terms")]
+        parts = [f"{label} [{unit}] (linearised se {_f(bud[key].get('linearised_se'), '.2g')}): " + budget_text(bud, key)
+                 for key, label, unit, _ci, _rel in _quantities(mt.mode) if (bud.get(key) or {}).get("terms")]
         if parts:
             L += [f"Uncertainty budget of the {_METHOD_NAMES.get(prim, prim)} estimate (the fraction of each "
                   "quantity's variance that knowing the parameter exactly would remove, largest first, concise "
