@@ -92,7 +92,7 @@ def main(argv=None) -> int:
         rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate,
                   turbulence=Turbulence.level("light") if a.noise == "light" else None,
                   measurement=MeasurementModel.preset("light", seed=seed) if a.noise != "none" else None,
-                  seed=seed, freeze_fuel=True)
+                  seed=seed, freeze_fuel=True, holds=man.holds)
         inputs = moving_inputs(rec, ("eta",) if axes == "longitudinal" else ("xi", "zeta"))
         kw = dict(axes=axes, states=EE_STATES[axes], inputs=inputs, window_s=a.window_s or WINDOWS_S.get(a.mode, 0.5), seed=seed)
         vref = {"operating_point": record_operating_point(rec)}

@@ -23,7 +23,8 @@ MIL-F-8785C light turbulence, 10 seeds, ``benchmarks/study_turbulence_inputs.py`
 instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 seeds, 120 Hz) to
 -0.1 +- 1.1 % / ζ worst 0.021; short period from +2.3 +- 8.0 % to +0.8 +- 0.7 %; roll from
 +5.7 +- 34 % to +1.5 +- 3.3 %). The light class's phugoid variant flies short-period 3-2-1-1s
-before its pulse (:data:`TURBULENT_PHUGOID`). The spiral keeps its pulse.
+before its pulse (:data:`TURBULENT_PHUGOID`) and is flown with the wings held level
+(:data:`TURBULENT_PHUGOID_HOLDS`). The spiral keeps its pulse.
 """
 from __future__ import annotations
 
@@ -32,10 +33,10 @@ from dataclasses import dataclass
 
 from ..errors import FlightConditionError
 from ..signals import Doublet, Multistep3211, Pulse, Signal, SumSignal, Sweep
-from .fly import Input
+from .fly import Input, WingsLevelHold
 
-__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "Manoeuvre",
-           "aircraft_class", "manoeuvre", "sweep"]
+__all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "TURBULENT_PHUGOID_HOLDS",
+           "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
@@ -109,6 +110,17 @@ TURBULENT_SECOND = {
 #: +1.4 ± 2.2 % (4.2 %) from its pulse alone, which was not explained; the jet class unstudied.
 TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 
+#: The pilot's holds flown with the phugoid's turbulence variant, per class: the wings held level by
+#: the aileron (:class:`lab.flight.fly.WingsLevelHold`), as a test pilot flies a phugoid. Left free,
+#: the gusts bank the aircraft into a wandering turn over the long record; c172p, light turbulence
+#: and instrumentation, 30 campaign seeds (1000-1029), least squares: free, bank 6.7 deg rms and
+#: the heading through 183 deg on average, ω_n +1.49 ± 1.72 % (worst 5.2 %), the error
+#: correlating 0.65 with the heading change; held, bank 1.1 deg rms, heading 15 deg,
+#: +0.53 ± 1.03 % (worst 2.6 %), ζ +0.001 ± 0.004. Not the commuter class: the jetstream held read
+#: ω_n −1.1 ± 0.8 % (10 seeds) but ζ +0.013 ± 0.003 in every seed (free: ζ unbiased), which was not
+#: explained (not the rotary gust: a model copy without it read the same, nor the pulse's size).
+TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),)}
+
 
 #: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
 #: The band spans about a decade around the mode (light short period ~1.1 Hz, jet ~0.3 Hz);
@@ -129,18 +141,22 @@ SWEEP_MODES = ("short_period", "dutch_roll", "roll")
 
 @dataclass(frozen=True)
 class Manoeuvre:
-    """A mode-excitation manoeuvre: inputs, when they end, how long to record."""
+    """A mode-excitation manoeuvre: inputs, when they end, how long to record, and the pilot's
+    holds flown with it (:class:`lab.flight.fly.WingsLevelHold`; :func:`lab.flight.fly.fly`'s
+    ``holds``)."""
 
     mode: str
     inputs: tuple
     input_end_s: float
     duration_s: float
     description: str
+    holds: tuple = ()
 
     def to_dict(self) -> dict:
         return {"mode": self.mode, "input_end_s": self.input_end_s, "duration_s": self.duration_s,
                 "description": self.description,
-                "inputs": [dict(channel=i.channel, **i.signal.describe()) for i in self.inputs]}
+                "inputs": [dict(channel=i.channel, **i.signal.describe()) for i in self.inputs],
+                "holds": [type(h).__name__ for h in self.holds]}
 
 
 def aircraft_class(mass_kg: float) -> str:
@@ -211,9 +227,11 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         train, t_end = _alternating_3211s(amp1, start_s, unit1, reps1)
         t_pulse = t_end + 2.0
         sig = SumSignal((train, Pulse(amp * _DEG, start_s=t_pulse, width_s=width)))
+        holds = TURBULENT_PHUGOID_HOLDS.get(aircraft_cls, ())
         desc = (f"elevator 3-2-1-1 x {reps1} (alternating signs), {amp1:g} deg, unit {unit1:g} s, then {channel} "
-                f"pulse, {amp:g} deg, {width:g} s (the turbulence variant)")
-        return Manoeuvre(mode, (Input(channel, sig),), t_pulse + width, t_pulse + width + dur, desc)
+                f"pulse, {amp:g} deg, {width:g} s" + ("; wings held level by the aileron" if holds else "")
+                + " (the turbulence variant)")
+        return Manoeuvre(mode, (Input(channel, sig),), t_pulse + width, t_pulse + width + dur, desc, holds)
     if kind == "doublet":
         sig = Doublet(amp * _DEG, start_s=start_s, width_s=width)
         end = start_s + 2 * width

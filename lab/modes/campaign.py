@@ -431,7 +431,7 @@ def _fly(ac, cond, man, rate_hz, preset, turbulence, seed_seq):
     turb = Turbulence.level(turbulence) if turbulence else None
     meas = MeasurementModel.preset(preset, seed=seed) if preset else None
     return fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate, turbulence=turb, measurement=meas, seed=seed,
-               freeze_fuel=True)
+               freeze_fuel=True, holds=man.holds)
 
 
 def _divisor_rate(ac, rate: float) -> float:
