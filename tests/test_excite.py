@@ -108,6 +108,32 @@ def test_phugoid_turbulence_variant_is_short_period_3211s_then_the_pulse():
         manoeuvre("roll", "light", repeats=3)
 
 
+def test_light_phugoid_in_turbulence_is_flown_wings_level(c172p):
+    """The light class's phugoid turbulence variant carries the wings-level hold (and the campaign
+    flies it): over 60 s of MIL-F-8785C light turbulence, three seeds, the c172p held its bank to
+    0.98-1.14 deg rms and its heading within 12 deg; free, 4.3-5.3 deg rms and 47-104 deg. Bounds
+    between the two (2 deg, 25 deg held; 3 deg free): the test tells a hold that acts from none."""
+    from lab.flight.excite import TURBULENT_PHUGOID_HOLDS
+    from lab.flight.fly import Turbulence, WingsLevelHold
+
+    man = manoeuvre("phugoid", "light", turbulent=True)
+    assert man.holds == (WingsLevelHold(),) and "wings held level" in man.description
+    assert man.to_dict()["holds"] == ["WingsLevelHold"]
+    assert manoeuvre("phugoid", "light").holds == ()
+    for cls in ("commuter", "jet"):
+        assert cls not in TURBULENT_PHUGOID_HOLDS and manoeuvre("phugoid", cls, turbulent=True).holds == ()
+    for holds in (man.holds, ()):
+        rec = fly(c172p, trim(c172p, C172_COND), man.inputs, 60.0, rate_hz=10, turbulence=Turbulence.level("light"),
+                  seed=2, holds=holds, freeze_fuel=True)
+        bank_deg = math.degrees(float(np.std(rec["phi_rad"])))
+        turn_deg = math.degrees(float(np.ptp(np.unwrap(rec["psi_rad"]))))
+        if holds:
+            assert rec.meta["holds"] == ["WingsLevelHold"]
+            assert bank_deg < 2.0 and turn_deg < 25.0, (bank_deg, turn_deg)
+        else:
+            assert bank_deg > 3.0, bank_deg
+
+
 def test_short_period_doublet_stays_linear_and_truth_has_every_mode(c172p_trimmed):
     ac, tr = c172p_trimmed
     lin = linearise(ac.fdm)
