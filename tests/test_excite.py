@@ -118,7 +118,7 @@ def test_light_phugoid_in_turbulence_is_flown_wings_level(c172p):
 
     man = manoeuvre("phugoid", "light", turbulent=True)
     assert man.holds == (WingsLevelHold(),) and "wings held level" in man.description
-    assert man.to_dict()["holds"] == ["WingsLevelHold"]
+    assert man.to_dict()["holds"] == [{"name": "WingsLevelHold", "channel": "aileron"}]
     assert manoeuvre("phugoid", "light").holds == ()
     for cls in ("commuter", "jet"):
         assert cls not in TURBULENT_PHUGOID_HOLDS and manoeuvre("phugoid", cls, turbulent=True).holds == ()

@@ -94,6 +94,30 @@ def test_control_activity_ignores_the_input_and_sensor_noise_but_not_a_damper():
     assert not any(a["active"] for a in control_activity(quiet, info).values())
 
 
+def test_control_activity_leaves_a_pilot_hold_to_the_pilot():
+    """The phugoid flown wings level: the hold's aileron moves after the input (as a damper's
+    rudder would) but is the pilot's, so it is reported held and not active, and the rudder of the
+    same record still shows a damper (measured: before this, every held c172p phugoid was flagged
+    truth_mismatch_expected and left unjudged by the benchmark)."""
+    import numpy as np
+
+    from lab.modes import control_activity
+    from lab.records import FlightRecord
+    from lab.signals import Pulse
+
+    t = np.arange(0, 60, 1 / 10)
+    pulse = Pulse(np.radians(-3.0), start_s=1.0, width_s=2.0)
+    wander = np.where(t > 3.5, np.radians(1.0) * np.sin(0.7 * t), 0.0)
+    rec = FlightRecord.from_arrays(t, elevator_rad=-0.02 + pulse(t), aileron_rad=wander, rudder_rad=wander)
+    info = {"input_end_s": 3.0, "inputs": [dict(channel="elevator", **pulse.describe())]}
+    free = control_activity(rec, info)
+    assert free["aileron"]["active"] and "held_by" not in free["aileron"]
+    held = control_activity(rec, {**info, "holds": [{"name": "WingsLevelHold", "channel": "aileron"}]})
+    assert not held["aileron"]["active"] and held["aileron"]["held_by"] == "WingsLevelHold"
+    assert held["aileron"]["rms_deg"] == free["aileron"]["rms_deg"]
+    assert held["rudder"]["active"] and not held["elevator"]["active"]
+
+
 def test_control_activity_reads_the_terms_of_repeated_inputs():
     # the turbulence variant of the short period is a sum of five 3-2-1-1s: their amplitude and
     # start are in the terms (measured: a c172p flown with it was flagged as having a control

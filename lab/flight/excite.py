@@ -158,7 +158,7 @@ class Manoeuvre:
         return {"mode": self.mode, "input_end_s": self.input_end_s, "duration_s": self.duration_s,
                 "description": self.description,
                 "inputs": [dict(channel=i.channel, **i.signal.describe()) for i in self.inputs],
-                "holds": [type(h).__name__ for h in self.holds]}
+                "holds": [{"name": type(h).__name__, "channel": h.channel} for h in self.holds]}
 
 
 def aircraft_class(mass_kg: float) -> str:

@@ -230,7 +230,11 @@ def mode_truth_dict(m) -> dict:
 
 def control_activity(record, manoeuvre_info: dict) -> dict:
     """How much each surface moves after the pilot's input ends: ``{surface: {rms_deg, ratio,
-    active}}`` with ``ratio`` the rms departure from the pre-input value over the input amplitude."""
+    active}}`` with ``ratio`` the rms departure from the pre-input value over the input amplitude.
+
+    A surface that one of the manoeuvre's pilot holds moves (``manoeuvre_info["holds"]``: the
+    wings-level hold's aileron) is the pilot's, not a control system's: it is reported with
+    ``held_by`` (the hold's name) and never ``active``."""
     def flat(entries):
         # a sum of signals (repeated 3-2-1-1s) describes its terms; their amplitudes and starts count
         for e in entries or []:
@@ -243,6 +247,8 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
     amp = max((abs(float(i.get("amplitude", 0.0))) for i in inputs), default=0.0)
     t_end = float(manoeuvre_info.get("input_end_s", record.t_s[0]))
     t0 = min((float(i.get("start_s", t_end)) for i in inputs), default=t_end)
+    held = {h["channel"]: h.get("name", "a pilot hold") for h in manoeuvre_info.get("holds", [])
+            if isinstance(h, dict) and h.get("channel")}
     t = record.t_s
     out = {}
     for ch in ("elevator_rad", "aileron_rad", "rudder_rad"):
@@ -260,8 +266,11 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
             continue
         rms = float(np.sqrt(np.mean((x[post] - ref) ** 2)))
         ratio = rms / amp if amp > 0 else math.inf
-        out[ch.replace("_rad", "")] = {"rms_deg": math.degrees(rms), "ratio": ratio,
-                                      "active": bool(ratio > CONTROL_ACTIVITY_RATIO and math.degrees(rms) > 0.01)}
+        surface = ch.replace("_rad", "")
+        out[surface] = {"rms_deg": math.degrees(rms), "ratio": ratio,
+                        "active": surface not in held and bool(ratio > CONTROL_ACTIVITY_RATIO and math.degrees(rms) > 0.01)}
+        if surface in held:
+            out[surface]["held_by"] = held[surface]
     return out
 
 
