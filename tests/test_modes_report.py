@@ -163,6 +163,21 @@ def test_missing_or_malformed_frequency_result_skips_the_bode(outcome, tmp_path)
         assert "not drawn" in md and "lacks" in md
 
 
+def test_a_pilot_hold_is_reported_as_the_pilots(outcome):
+    """A surface moved by a pilot hold (the held phugoid's aileron) is listed as the hold's, not
+    among the surfaces moving without a pilot input."""
+    tests = []
+    for t in outcome.tests:
+        t = copy.copy(t)
+        if t.mode == "roll":
+            t.control_activity = {**t.control_activity, "elevator": {"rms_deg": 1.08, "ratio": 0.36, "active": False,
+                                                                     "held_by": "WingsLevelHold"}}
+        tests.append(t)
+    md = modes_markdown_section(dataclasses.replace(outcome, tests=tests), "modes", level=3)
+    assert "Surfaces the pilot's hold moved:** elevator by WingsLevelHold (rms 1.08 deg)" in md
+    assert "Surfaces moving without a pilot input:** elevator" not in md
+
+
 def test_section_for_embedding(outcome):
     md = modes_markdown_section(outcome, "modes", level=3)
     assert md.startswith("### Summary of the modes")

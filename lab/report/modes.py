@@ -922,6 +922,11 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
     if active:
         L.append("- **Surfaces moving without a pilot input:** " + ", ".join(
             f"{s} (rms {_f(mt.control_activity[s].get('rms_deg'), '.3g')} deg)" for s in active))
+    held = [s for s, a in (mt.control_activity or {}).items() if isinstance(a, Mapping) and a.get("held_by")]
+    if held:
+        L.append("- **Surfaces the pilot's hold moved:** " + ", ".join(
+            f"{s} by {mt.control_activity[s]['held_by']} (rms {_f(mt.control_activity[s].get('rms_deg'), '.3g')} deg)"
+            for s in held))
     L += ["", _truth_line(mt), ""]
     L += _mode_table(mt) + [""]
     if mt.mode == "spiral":
