@@ -55,6 +55,42 @@ def test_modes_command_json_shape(tmp_path, capsys):
                  "--out", str(tmp_path / "y")]) == 2
 
 
+def test_truth_neighbourhood_finds_the_jetstreams_faceted_phugoid(c172p):
+    """The jetstream's propeller governor is tabulated, so its thrust is piecewise linear in
+    speed and the linearisation's phugoid a facet's: at 160 KCAS ±3 % the phugoid read (measured)
+    ω_n 0.1092, 0.1119, 0.1045 rad/s and ζ 0.116, 0.0755, 0.109, curvatures +4.5 % and −0.037
+    against the limits 1 % and 0.01; its other modes and every c172p mode below a tenth of them
+    (c172p phugoid ω_n −0.06 %, ζ −0.00002)."""
+    from lab.flight.aircraft import Aircraft
+    from lab.modes.campaign import (TRUTH_CURVATURE_LIMITS, mode_truth_dict, neighbourhood_note,
+                                    truth_neighbourhood)
+    from lab.flight.linearise import linearise
+    from lab.flight.trim import FlightCondition, trim
+
+    from conftest import C172_COND
+
+    jet = Aircraft.load("jetstream")
+    jet.set_sim_rate(480)
+    for ac, cond in ((jet, FlightCondition(10000 * U.FT_TO_M, V_cas_m_s=160 * U.KT_TO_M_S)), (c172p, C172_COND)):
+        trim(ac, cond)
+        at = {k: mode_truth_dict(m) for k, m in linearise(ac.fdm).mode_truth().items()}
+        nb = truth_neighbourhood(ac, cond, at)
+        assert set(nb) == set(at)
+        for mode, row in nb.items():
+            assert row["V_cas_m_s"] == pytest.approx([0.97 * cond.V_cas_m_s, cond.V_cas_m_s, 1.03 * cond.V_cas_m_s])
+            if ac is jet and mode == "phugoid":
+                assert not row["smooth"]
+                assert row["curvature"]["wn_rad_s"] > 2 * TRUTH_CURVATURE_LIMITS["wn_rad_s"][1]
+                assert row["curvature"]["zeta"] < -2 * TRUTH_CURVATURE_LIMITS["zeta"][1]
+                assert "not smooth" in neighbourhood_note(row) and "155.2" in neighbourhood_note(row)
+            else:
+                assert row["smooth"], (ac.name, mode, row)
+                assert all(abs(c) < 0.1 * TRUTH_CURVATURE_LIMITS[q][1] for q, c in row["curvature"].items()), (
+                    ac.name, mode, row["curvature"])
+                assert neighbourhood_note(row) is None
+    assert "note" in truth_neighbourhood(c172p, FlightCondition(4000 * U.FT_TO_M, mach=0.15), {})
+
+
 def test_noise_free_c172p_modes_match_the_linearisation():
     """Issue 6's noise-free accuracy, on the fast modes of one aircraft (the benchmark covers the
     rest): short period and Dutch roll ω_n within 2 % and ζ within 0.02, roll time constant within
@@ -64,6 +100,7 @@ def test_noise_free_c172p_modes_match_the_linearisation():
                               methods=("modal", "equation_error", "output_error")))
     for mt in out.tests:
         assert mt.truth_mismatch_expected is None
+        assert mt.truth["neighbourhood"]["smooth"] and mt.truth["neighbourhood"]["note"] is None
         for method in ("modal", "output_error"):
             err = mt.errors[method]
             if mt.mode == "roll":

@@ -40,6 +40,7 @@ from ..ident.pipeline import METHODS, compare_with_truth, identify_mode, primary
 from ..sensors import MeasurementModel
 
 __all__ = ["NOISE_LEVELS", "ModesPlan", "ModeTest", "ModesOutcome", "run_modes", "control_activity",
+           "truth_neighbourhood", "neighbourhood_note", "TRUTH_NEIGHBOURHOOD_SPEED", "TRUTH_CURVATURE_LIMITS",
            "mode_truth_dict", "RECORD_RATE_HZ", "MODE_SIM_RATE_HZ"]
 
 #: noise level -> (measurement preset, turbulence level or None). ``calm`` is light
@@ -72,6 +73,19 @@ YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
 #: input's amplitude (and 0.01 deg). Measured: 0.089 for the 737's yaw-damped rudder after a
 #: 2 deg doublet; below 0.002 for a stock c172p with light instrumentation noise.
 CONTROL_ACTIVITY_RATIO = 0.03
+
+#: The truth's neighbourhood (:func:`truth_neighbourhood`): the modes re-linearised as the truth
+#: is (:func:`lab.flight.linearise.linearise`) at trims this fraction of the calibrated airspeed
+#: below and above the test point (the excursion of a phugoid, ±5 KCAS at 160) ...
+TRUTH_NEIGHBOURHOOD_SPEED = 0.03
+#: ... and the truth called not smooth there when its value at the test point departs from the
+#: mean of its two neighbours by more than this (half the noise-free targets): a smooth model's
+#: curvature over ±3 % is second order and small (c172p phugoid ζ: 0.0005); a tabulated one's
+#: facets are not (the jetstream's phugoid ζ: 0.037, from its propeller governor's tables).
+TRUTH_CURVATURE_LIMITS = {"wn_rad_s": ("relative", 0.01), "zeta": ("absolute", 0.01),
+                          "time_constant_s": ("relative", 0.025), "eigenvalue_1_s": ("absolute", 0.005)}
+#: The quantities judged per mode (the spiral's time constant is not: it is infinite at λ_s = 0).
+_NEIGHBOURHOOD_QUANTITIES = {"roll": ("time_constant_s",), "spiral": ("eigenvalue_1_s",)}
 
 
 @dataclass(frozen=True)
@@ -228,6 +242,72 @@ def mode_truth_dict(m) -> dict:
     return d
 
 
+def truth_neighbourhood(ac, cond: FlightCondition, at_point: dict, fraction: float = TRUTH_NEIGHBOURHOOD_SPEED) -> dict:
+    """Is the truth a smooth function of the operating point, or one facet of a tabulated model?
+
+    Trims ``ac`` at ``cond``'s calibrated airspeed × (1 ∓ ``fraction``), linearises each as the
+    truth is (:func:`lab.flight.linearise.linearise`) and compares each mode's quantities with
+    ``at_point`` (mode -> :func:`mode_truth_dict` of the truth at the test point): the curvature
+    ``value − (below + above) / 2``
+    (relative for ω_n and T) against :data:`TRUTH_CURVATURE_LIMITS`. Identification from a record
+    averages the derivatives over the excursion it flies; where the truth is not smooth the
+    comparison is with a local slope. Leaves ``ac`` trimmed at the upper speed.
+
+    Returns ``{mode: {"V_cas_m_s": [below, at, above], quantity: [...], "curvature": {q: c},
+    "smooth": bool}}``, or ``{"note": why}`` when it cannot be made (no calibrated airspeed in
+    ``cond``, a neighbour that does not trim).
+    """
+    import dataclasses
+
+    if cond.V_cas_m_s is None:
+        return {"note": "the test point is not given by its calibrated airspeed"}
+    speeds = [cond.V_cas_m_s * (1.0 - fraction), cond.V_cas_m_s * (1.0 + fraction)]
+    sides = []
+    for V in speeds:
+        try:
+            trim(ac, dataclasses.replace(cond, V_cas_m_s=V))
+            sides.append({k: mode_truth_dict(m) for k, m in linearise(ac.fdm).mode_truth().items()})
+        except FlightLabError as e:
+            return {"note": f"no neighbourhood: at {V / U.KT_TO_M_S:.4g} KCAS {e}"}
+    out = {}
+    for mode, mid in at_point.items():
+        lo, hi = sides[0].get(mode), sides[1].get(mode)
+        if lo is None or hi is None:
+            continue
+        row = {"V_cas_m_s": [speeds[0], cond.V_cas_m_s, speeds[1]], "curvature": {}, "smooth": True}
+        for q in _NEIGHBOURHOOD_QUANTITIES.get(mode, ("wn_rad_s", "zeta")):
+            kind, limit = TRUTH_CURVATURE_LIMITS[q]
+            vals = [lo.get(q), mid.get(q), hi.get(q)]
+            if any(v is None or not math.isfinite(v) for v in vals):
+                continue
+            c = vals[1] - 0.5 * (vals[0] + vals[2])
+            if kind == "relative":
+                c /= abs(vals[1])
+            row[q] = vals
+            row["curvature"][q] = c
+            row["smooth"] = row["smooth"] and abs(c) <= limit
+        if row["curvature"]:
+            out[mode] = row
+    return out
+
+
+def neighbourhood_note(row: dict) -> str | None:
+    """One sentence on a mode's :func:`truth_neighbourhood` row that is not smooth, else None."""
+    if not row or row.get("smooth", True):
+        return None
+    lo, _, hi = (v / U.KT_TO_M_S for v in row["V_cas_m_s"])
+    parts = []
+    for q, c in row["curvature"].items():
+        kind, limit = TRUTH_CURVATURE_LIMITS[q]
+        if abs(c) > limit:
+            vals = ", ".join(f"{v:.4g}" for v in row[q])
+            parts.append(f"{q} {vals}" + (f" ({100 * c:+.1f} % off the neighbours' mean)" if kind == "relative"
+                                          else f" ({c:+.3g} off the neighbours' mean)"))
+    return (f"the truth is not smooth here: linearised at {lo:.4g}, the test point and {hi:.4g} KCAS it reads "
+            + "; ".join(parts) + ". An identification averages the derivatives over the excursion it flies, the "
+            "truth is one local slope (of a tabulated model's facets, for one): part of an error here is the truth's")
+
+
 def control_activity(record, manoeuvre_info: dict) -> dict:
     """How much each surface moves after the pilot's input ends: ``{surface: {rms_deg, ratio,
     active}}`` with ``ratio`` the rms departure from the pre-input value over the input amplitude.
@@ -322,6 +402,10 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
         continuous_modes = lin.mode_truth(source="continuous") if flown else {}
     except FlightLabError:
         continuous_modes = {}
+    t_nb = time.perf_counter()
+    neighbourhood = truth_neighbourhood(ac, cond, {k: mode_truth_dict(m) for k, m in truth_modes.items()})
+    neighbourhood_s = time.perf_counter() - t_nb
+    trim(ac, cond)                      # back at the test point
     mp = ac.mass_properties()
     cls = aircraft_class(mp.mass_kg)
     condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag,
@@ -335,7 +419,9 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
                                "phugoid": "longitudinal with height [u, w, q, theta, h]",
                                "dutch_roll": "lateral [v, p, r, phi, psi]", "roll": "lateral [v, p, r, phi, psi]",
                                "spiral": "lateral [v, p, r, phi, psi]"},
-                    "notes": list(lin.notes), "time_s": lin_s}
+                    "notes": list(lin.notes), "time_s": lin_s,
+                    "neighbourhood": {"speed_fraction": TRUTH_NEIGHBOURHOOD_SPEED, "time_s": neighbourhood_s,
+                                      **({"note": neighbourhood["note"]} if "note" in neighbourhood else {})}}
     declared_damper = bool(getattr(ac, "yaw_damper", False))
     preset, turbulence = NOISE_LEVELS[plan.noise]
     seeds = np.random.SeedSequence(plan.seed).spawn(2 * len(plan.modes))
@@ -356,6 +442,8 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             mt.truth["design"] = {**mode_truth_dict(design_modes[mode]), "source": design_note}
         if mode == "phugoid":
             mt.truth["lanchester"] = _lanchester(tr.state["V_tas_m_s"], lift_to_drag)
+        if mt.truth and isinstance(neighbourhood.get(mode), dict):
+            mt.truth["neighbourhood"] = {**neighbourhood[mode], "note": neighbourhood_note(neighbourhood[mode])}
         try:
             rec = _fly(ac, cond, man, RECORD_RATE_HZ[mode], preset, turbulence, seeds[2 * k])
         except FlightLabError as e:
