@@ -178,6 +178,22 @@ def test_a_pilot_hold_is_reported_as_the_pilots(outcome):
     assert "Surfaces moving without a pilot input:** elevator" not in md
 
 
+def test_a_truth_that_is_not_smooth_is_flagged(outcome):
+    """A mode whose truth.neighbourhood has a note (the jetstream's faceted phugoid) carries the
+    warning in its section; the fixture's c172p modes are smooth and carry none."""
+    assert all(t.truth["neighbourhood"]["note"] is None for t in outcome.tests)
+    assert "Truth sensitive to the operating point" not in modes_markdown_section(outcome, "modes", level=3)
+    tests = []
+    for t in outcome.tests:
+        t = copy.copy(t)
+        if t.mode == "roll":
+            t.truth = {**t.truth, "neighbourhood": {**t.truth["neighbourhood"], "smooth": False,
+                                                    "note": "the truth is not smooth here: it reads 1, 2, 1"}}
+        tests.append(t)
+    md = modes_markdown_section(dataclasses.replace(outcome, tests=tests), "modes", level=3)
+    assert "**⚠ Truth sensitive to the operating point.** The truth is not smooth here: it reads 1, 2, 1" in md
+
+
 def test_section_for_embedding(outcome):
     md = modes_markdown_section(outcome, "modes", level=3)
     assert md.startswith("### Summary of the modes")
