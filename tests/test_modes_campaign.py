@@ -89,6 +89,9 @@ def test_truth_neighbourhood_finds_the_jetstreams_faceted_phugoid(c172p):
                     ac.name, mode, row["curvature"])
                 assert neighbourhood_note(row) is None
     assert "note" in truth_neighbourhood(c172p, FlightCondition(4000 * U.FT_TO_M, mach=0.15), {})
+    # a neighbour below the stall (the c172p trims at 47 KCAS at 4000 ft, not at 45): a note, no rows
+    slow = truth_neighbourhood(c172p, FlightCondition(4000 * U.FT_TO_M, V_cas_m_s=47 * U.KT_TO_M_S), {"phugoid": {}})
+    assert set(slow) == {"note"} and "45.59 KCAS" in slow["note"]
 
 
 def test_noise_free_c172p_modes_match_the_linearisation():

@@ -164,18 +164,19 @@ def test_missing_or_malformed_frequency_result_skips_the_bode(outcome, tmp_path)
 
 
 def test_a_pilot_hold_is_reported_as_the_pilots(outcome):
-    """A surface moved by a pilot hold (the held phugoid's aileron) is listed as the hold's, not
-    among the surfaces moving without a pilot input."""
+    """A surface moved by a pilot hold (the held phugoid's aileron) is listed as the hold's; one that
+    moves without a pilot input (a damper's rudder) is listed as such, alone."""
     tests = []
     for t in outcome.tests:
         t = copy.copy(t)
         if t.mode == "roll":
             t.control_activity = {**t.control_activity, "elevator": {"rms_deg": 1.08, "ratio": 0.36, "active": False,
-                                                                     "held_by": "WingsLevelHold"}}
+                                                                     "held_by": "WingsLevelHold"},
+                                  "rudder": {"rms_deg": 0.5, "ratio": 0.2, "active": True}}
         tests.append(t)
     md = modes_markdown_section(dataclasses.replace(outcome, tests=tests), "modes", level=3)
     assert "Surfaces the pilot's hold moved:** elevator by WingsLevelHold (rms 1.08 deg)" in md
-    assert "Surfaces moving without a pilot input:** elevator" not in md
+    assert "Surfaces moving without a pilot input:** rudder (rms 0.5 deg)" in md     # the held one is not there
 
 
 def test_a_truth_that_is_not_smooth_is_flagged(outcome):

@@ -19,7 +19,13 @@ system (yaw dampers, washouts, actuators). :func:`control_activity` measures, in
 far the surfaces move that the pilot did not command after the input ends; where they do (or
 the fleet data declare a yaw damper) the result says so, and a mismatch with the truth for the
 modes that system acts on is flagged ``truth_mismatch_expected`` rather than called an
-identification error.
+identification error. A surface moved by the manoeuvre's own pilot hold (the light class's
+phugoid in turbulence is flown wings level, :data:`lab.flight.excite.TURBULENT_PHUGOID_HOLDS`) is
+the pilot's, not a control system's.
+
+The truth's neighbourhood (:func:`truth_neighbourhood`): the linearisation is repeated 3 % below
+and above the test point's airspeed, and a mode whose truth is not smooth there (a tabulated
+model's facet) carries a note in ``truth["neighbourhood"]``; it is still judged.
 """
 from __future__ import annotations
 
@@ -80,7 +86,7 @@ CONTROL_ACTIVITY_RATIO = 0.03
 TRUTH_NEIGHBOURHOOD_SPEED = 0.03
 #: ... and the truth called not smooth there when its value at the test point departs from the
 #: mean of its two neighbours by more than this (half the noise-free targets): a smooth model's
-#: curvature over ±3 % is second order and small (c172p phugoid ζ: 0.0005); a tabulated one's
+#: curvature over ±3 % is second order and small (c172p phugoid: ω_n −0.06 %, ζ −0.00002); a tabulated one's
 #: facets are not (the jetstream's phugoid ζ: 0.037, from its propeller governor's tables).
 TRUTH_CURVATURE_LIMITS = {"wn_rad_s": ("relative", 0.01), "zeta": ("absolute", 0.01),
                           "time_constant_s": ("relative", 0.025), "eigenvalue_1_s": ("absolute", 0.005)}
@@ -251,7 +257,8 @@ def truth_neighbourhood(ac, cond: FlightCondition, at_point: dict, fraction: flo
     ``value − (below + above) / 2``
     (relative for ω_n and T) against :data:`TRUTH_CURVATURE_LIMITS`. Identification from a record
     averages the derivatives over the excursion it flies; where the truth is not smooth the
-    comparison is with a local slope. Leaves ``ac`` trimmed at the upper speed.
+    comparison is with a local slope. Leaves ``ac`` trimmed at the upper speed, or wherever a
+    neighbour's failed trim left it: trim it again before flying (:func:`run_modes` does).
 
     Returns ``{mode: {"V_cas_m_s": [below, at, above], quantity: [...], "curvature": {q: c},
     "smooth": bool}}``, or ``{"note": why}`` when it cannot be made (no calibrated airspeed in
@@ -267,7 +274,7 @@ def truth_neighbourhood(ac, cond: FlightCondition, at_point: dict, fraction: flo
         try:
             trim(ac, dataclasses.replace(cond, V_cas_m_s=V))
             sides.append({k: mode_truth_dict(m) for k, m in linearise(ac.fdm).mode_truth().items()})
-        except FlightLabError as e:
+        except (FlightLabError, np.linalg.LinAlgError) as e:
             return {"note": f"no neighbourhood: at {V / U.KT_TO_M_S:.4g} KCAS {e}"}
     out = {}
     for mode, mid in at_point.items():
@@ -327,7 +334,7 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
     amp = max((abs(float(i.get("amplitude", 0.0))) for i in inputs), default=0.0)
     t_end = float(manoeuvre_info.get("input_end_s", record.t_s[0]))
     t0 = min((float(i.get("start_s", t_end)) for i in inputs), default=t_end)
-    held = {h["channel"]: h.get("name", "a pilot hold") for h in manoeuvre_info.get("holds", [])
+    held = {h["channel"]: h.get("name", "a pilot hold") for h in manoeuvre_info.get("holds") or []
             if isinstance(h, dict) and h.get("channel")}
     t = record.t_s
     out = {}
