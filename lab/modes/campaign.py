@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -254,8 +254,8 @@ def truth_neighbourhood(ac, cond: FlightCondition, at_point: dict, fraction: flo
     Trims ``ac`` at ``cond``'s calibrated airspeed × (1 ∓ ``fraction``), linearises each as the
     truth is (:func:`lab.flight.linearise.linearise`) and compares each mode's quantities with
     ``at_point`` (mode -> :func:`mode_truth_dict` of the truth at the test point): the curvature
-    ``value − (below + above) / 2``
-    (relative for ω_n and T) against :data:`TRUTH_CURVATURE_LIMITS`. Identification from a record
+    ``value − (below + above) / 2`` (relative for ω_n and T) against
+    :data:`TRUTH_CURVATURE_LIMITS`. Identification from a record
     averages the derivatives over the excursion it flies; where the truth is not smooth the
     comparison is with a local slope. Leaves ``ac`` trimmed at the upper speed, or wherever a
     neighbour's failed trim left it: trim it again before flying (:func:`run_modes` does).
@@ -264,15 +264,13 @@ def truth_neighbourhood(ac, cond: FlightCondition, at_point: dict, fraction: flo
     "smooth": bool}}``, or ``{"note": why}`` when it cannot be made (no calibrated airspeed in
     ``cond``, a neighbour that does not trim).
     """
-    import dataclasses
-
     if cond.V_cas_m_s is None:
         return {"note": "the test point is not given by its calibrated airspeed"}
     speeds = [cond.V_cas_m_s * (1.0 - fraction), cond.V_cas_m_s * (1.0 + fraction)]
     sides = []
     for V in speeds:
         try:
-            trim(ac, dataclasses.replace(cond, V_cas_m_s=V))
+            trim(ac, replace(cond, V_cas_m_s=V))
             sides.append({k: mode_truth_dict(m) for k, m in linearise(ac.fdm).mode_truth().items()})
         except (FlightLabError, np.linalg.LinAlgError) as e:
             return {"note": f"no neighbourhood: at {V / U.KT_TO_M_S:.4g} KCAS {e}"}
