@@ -64,8 +64,8 @@ def test_flight_test_neutral_points_power_on(power_on, geometry):
     h_n, s_fixed, _ = _slopes(power_on.points, geometry.S_m2, power_on.points.elevator_rad)
     h_n_free, s_free, _ = _slopes(power_on.points, geometry.S_m2, _ch(power_on.points))
     assert np.all(s_fixed < 0) and np.all(s_free > 0)  # stable at every tested cg (Cook 3.20, 3.31)
-    assert h_n == pytest.approx(0.37, abs=0.03)       # measured 0.3715
-    assert h_n_free == pytest.approx(0.44, abs=0.03)  # measured 0.4420
+    assert h_n == pytest.approx(0.37, abs=0.03)       # measured 0.3712 (0.3715 with 5x coarser propeller tables)
+    assert h_n_free == pytest.approx(0.44, abs=0.03)  # measured 0.4417 (0.4420)
 
 
 def test_power_off_is_linear_in_CL_and_gives_the_design_points(power_off, power_on, geometry):

@@ -15,7 +15,10 @@ Two sets of reference numbers:
   2.43-2.44, 0.175, phugoid 0.2428, 0.1116 (free response to a 0.15-1 m/s u perturbation;
   0.2422, 0.110 after the elevator-pulse manoeuvre); 737 at FL300, M0.76 short period 1.737,
   0.386, Dutch roll 2.082, 0.330, phugoid 0.0629, 0.0358; jetstream at 10000 ft, 140 KCAS short
-  period 1.835, 0.475, Dutch roll 1.7365, 0.144, phugoid 0.1277, 0.0838. FGLinearization's
+  period 1.835, 0.475, Dutch roll 1.7365, 0.144, phugoid 0.1289, 0.0685 (a 0.25 deg elevator
+  pulse; 0.1284, 0.0717 after 1.5 deg, whose 10 m/s excursion averages the derivatives over
+  the speed; 0.1277, 0.0838 with the propeller tables that were five times coarser, whose
+  facets gave the phugoid a slope's, not the aircraft's). FGLinearization's
   continuous Jacobian misses these by up to 3 % (5 % on the Dutch-roll damping) on the c172p: the
   flight is discretised (JSBSim's rectangular-Euler rates at 1/120 s), see the module docstring.
 """
@@ -203,7 +206,7 @@ def test_jetstream_truth_and_what_fglinearization_misses(jetstream):
     t = lin.mode_truth()
     assert _pair(t["short_period"]) == pytest.approx((1.835, 0.475), rel=0.005)
     assert _pair(t["dutch_roll"]) == pytest.approx((1.7365, 0.144), rel=0.005)
-    assert _pair(t["phugoid"]) == pytest.approx((0.1277, 0.0838), rel=0.01)
+    assert _pair(t["phugoid"]) == pytest.approx((0.1289, 0.0685), rel=0.01)
     # two propellers, each its own (slow, 1.4 s) speed state
     assert len(lin.flown_fit.engine_eigenvalues) == 2
     assert all(-0.8 < lam.real < -0.6 for lam in lin.flown_fit.engine_eigenvalues)

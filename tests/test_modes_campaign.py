@@ -55,12 +55,34 @@ def test_modes_command_json_shape(tmp_path, capsys):
                  "--out", str(tmp_path / "y")]) == 2
 
 
-def test_truth_neighbourhood_finds_the_jetstreams_faceted_phugoid(c172p):
-    """The jetstream's propeller governor is tabulated, so its thrust is piecewise linear in
-    speed and the linearisation's phugoid a facet's: at 160 KCAS ±3 % the phugoid read (measured)
-    ω_n 0.1092, 0.1119, 0.1045 rad/s and ζ 0.116, 0.0755, 0.109, curvatures +4.5 % and −0.037
-    against the limits 1 % and 0.01; its other modes and every c172p mode below a tenth of them
-    (c172p phugoid ω_n −0.06 %, ζ −0.00002)."""
+def _coarse_jetstream_root(tmp_path, monkeypatch):
+    """A copy of the lab's JSBSim root whose jetstream has the propeller tables it had before
+    this lab made them fine (governor J 0.1 x C_P 0.025, C_T and C_P J 0.1 x 5 deg)."""
+    import shutil
+
+    import lab.aircraft_design.jetstream as js
+    from lab.paths import lab_models_root
+
+    root = tmp_path / "models"
+    shutil.copytree(lab_models_root(), root)
+    with monkeypatch.context() as m:
+        m.setattr(js, "_GOV_J", tuple(round(0.1 * i, 1) for i in range(26)))
+        m.setattr(js, "_GOV_CP", tuple(round(0.025 * i, 3) for i in range(25)))
+        m.setattr(js, "PROP_TABLE_J", tuple(round(0.1 * i, 1) for i in range(41)))
+        m.setattr(js, "PROP_TABLE_BETA_STEP_DEG", 5.0)
+        js.write_files(root=root)
+    return root
+
+
+def test_truth_neighbourhood_finds_a_faceted_phugoid(c172p, tmp_path, monkeypatch):
+    """A tabulated propeller governor makes thrust piecewise linear in speed and the
+    linearisation's phugoid a facet's. With the jetstream's old coarse tables, at 160 KCAS ±3 %
+    the phugoid read (measured) ω_n 0.1092, 0.1119, 0.1045 rad/s and ζ 0.116, 0.0755, 0.109:
+    curvatures +4.5 % and −0.037 against the limits 1 % and 0.01. With the shipped fine tables
+    (measured) ω_n 0.1136, 0.1100, 0.1061 rad/s and ζ 0.0864, 0.0905, 0.0946: curvatures +0.12 %
+    and −0.00002; every other jetstream and c172p mode below a tenth of the limits (c172p
+    phugoid ω_n −0.06 %, ζ −0.00002). The fine phugoid is held to a quarter of the limits: its
+    tables still have facets, five times smaller."""
     from lab.flight.aircraft import Aircraft
     from lab.modes.campaign import (TRUTH_CURVATURE_LIMITS, mode_truth_dict, neighbourhood_note,
                                     truth_neighbourhood)
@@ -69,24 +91,32 @@ def test_truth_neighbourhood_finds_the_jetstreams_faceted_phugoid(c172p):
 
     from conftest import C172_COND
 
+    jet_cond = FlightCondition(10000 * U.FT_TO_M, V_cas_m_s=160 * U.KT_TO_M_S)
+    coarse_root = _coarse_jetstream_root(tmp_path, monkeypatch)
+    monkeypatch.setenv("FLIGHTLAB_MODELS_ROOT", str(coarse_root))
+    coarse = Aircraft.load("jetstream")
+    monkeypatch.delenv("FLIGHTLAB_MODELS_ROOT")
+    assert coarse.info.xml_path.is_relative_to(coarse_root)
     jet = Aircraft.load("jetstream")
-    jet.set_sim_rate(480)
-    for ac, cond in ((jet, FlightCondition(10000 * U.FT_TO_M, V_cas_m_s=160 * U.KT_TO_M_S)), (c172p, C172_COND)):
+    assert not jet.info.xml_path.is_relative_to(coarse_root)
+    for ac, cond in ((coarse, jet_cond), (jet, jet_cond), (c172p, C172_COND)):
+        ac.set_sim_rate(480)
         trim(ac, cond)
         at = {k: mode_truth_dict(m) for k, m in linearise(ac.fdm).mode_truth().items()}
         nb = truth_neighbourhood(ac, cond, at)
         assert set(nb) == set(at)
         for mode, row in nb.items():
             assert row["V_cas_m_s"] == pytest.approx([0.97 * cond.V_cas_m_s, cond.V_cas_m_s, 1.03 * cond.V_cas_m_s])
-            if ac is jet and mode == "phugoid":
+            share = 0.25 if (ac is jet and mode == "phugoid") else 0.1
+            if ac is coarse and mode == "phugoid":
                 assert not row["smooth"]
                 assert row["curvature"]["wn_rad_s"] > 2 * TRUTH_CURVATURE_LIMITS["wn_rad_s"][1]
                 assert row["curvature"]["zeta"] < -2 * TRUTH_CURVATURE_LIMITS["zeta"][1]
                 assert "not smooth" in neighbourhood_note(row) and "155.2" in neighbourhood_note(row)
             else:
-                assert row["smooth"], (ac.name, mode, row)
-                assert all(abs(c) < 0.1 * TRUTH_CURVATURE_LIMITS[q][1] for q, c in row["curvature"].items()), (
-                    ac.name, mode, row["curvature"])
+                assert row["smooth"], (ac.info.xml_path, mode, row)
+                assert all(abs(c) < share * TRUTH_CURVATURE_LIMITS[q][1] for q, c in row["curvature"].items()), (
+                    ac.info.xml_path, mode, row["curvature"])
                 assert neighbourhood_note(row) is None
     assert "note" in truth_neighbourhood(c172p, FlightCondition(4000 * U.FT_TO_M, mach=0.15), {})
     # a neighbour below the stall (the c172p trims at 47 KCAS at 4000 ft, not at 45): a note, no rows

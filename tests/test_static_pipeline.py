@@ -32,7 +32,8 @@ def test_cli_static_on_real_data(tmp_path):
                           "--out", str(tmp_path / "r"), "--json"], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
-    assert d["neutral_point_fixed"]["h"] == pytest.approx(0.3715, abs=0.005)
+    # the shipped points reduce to 0.3696 (se 0.0030); noise-free the plan reads 0.3710
+    assert d["neutral_point_fixed"]["h"] == pytest.approx(0.3710, abs=0.005)
     assert len(d["cg"]) == 3 and all(c["points"] == 9 for c in d["cg"])
     for f in ("README.md", "results.json", "points.csv"):
         assert (tmp_path / "r" / f).is_file()
@@ -97,8 +98,9 @@ def test_example_data_set_regenerates(tmp_path):
     library grow through 60 s of turbulent flight with a stick that sticks and breaks out of its
     friction band. So: the files that hold no flight, the loading and trim columns, and at least
     three quarters of the points exactly; and the regenerated points reduce to neutral points
-    inside the shipped result's 95 % intervals (measured there: 0.3710 and 0.4366 against 0.3712
-    [0.3661, 0.3768] and 0.4383 [0.4263, 0.4520])."""
+    inside the shipped result's 95 % intervals (shipped: 0.3696 [0.3636, 0.3762] and 0.4385
+    [0.4246, 0.4549]; the data set made before the propeller's tables were refined, regenerated
+    there, read 0.3710 and 0.4366 against its 0.3712 [0.3661, 0.3768] and 0.4383 [0.4263, 0.4520])."""
     import pandas as pd
 
     from lab.static.example import make_example

@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from lab.errors import ModelFileError
 from lab.io import atomic_write_text
 from lab.paths import lab_models_root
@@ -313,40 +315,69 @@ def generate_engine_xml(d: Design) -> str:
 """
 
 
-def _prop_coefficients(d: Design, J: float, beta_deg: float) -> tuple[float, float]:
-    """C_T, C_P of a one-station (0.75 R) blade-element propeller [-]."""
+def _prop_coefficients(d: Design, J, beta_deg):
+    """C_T, C_P of a one-station (0.75 R) blade-element propeller [-] (J, blade angle [deg]:
+    scalars or broadcasting arrays)."""
     X = 0.75 * math.pi
-    phi = math.atan2(J, X)
-    ab = math.radians(beta_deg) - phi
+    J = np.asarray(J, float)
+    phi = np.arctan2(J, X)
+    ab = np.radians(beta_deg) - phi
     cla, clmax = d["propulsion.prop_cl_alpha_per_rad"], d["propulsion.prop_cl_max"]
-    cl = clmax * math.tanh(cla * ab / clmax)
+    cl = clmax * np.tanh(cla * ab / clmax)
     a_stall = clmax / cla
-    cd = d["propulsion.prop_cd0"] + 0.012 * cl * cl + 1.8 * max(0.0, abs(ab) - a_stall) ** 2
+    cd = d["propulsion.prop_cd0"] + 0.012 * cl * cl + 1.8 * np.maximum(0.0, np.abs(ab) - a_stall) ** 2
     sigma = 0.2 * d["propulsion.prop_blades"] * d["propulsion.prop_chord_ratio"]
     w2 = J * J + X * X
-    ct = sigma * w2 * (cl * math.cos(phi) - cd * math.sin(phi)) * d["propulsion.prop_induced_eff"]
-    cp = sigma * w2 * (cl * math.sin(phi) + cd * math.cos(phi)) * X
+    ct = sigma * w2 * (cl * np.cos(phi) - cd * np.sin(phi)) * d["propulsion.prop_induced_eff"]
+    cp = sigma * w2 * (cl * np.sin(phi) + cd * np.cos(phi)) * X
     return ct, cp
 
 
-def _blade_angle_for_power(d: Design, J: float, cp: float) -> float:
-    """Blade angle [deg] at which the propeller absorbs power coefficient ``cp`` at advance ratio J."""
-    lo, hi = d["propulsion.prop_pitch_min_deg"], d["propulsion.prop_pitch_max_deg"]
-    if _prop_coefficients(d, J, lo)[1] >= cp:
-        return lo
-    if _prop_coefficients(d, J, hi)[1] <= cp:
-        return hi
+def _blade_angle_for_power(d: Design, J, cp):
+    """Blade angle [deg] at which the propeller absorbs power coefficient ``cp`` at advance ratio J
+    (scalars or broadcasting arrays; bisection between the pitch stops, which it returns when the
+    power is outside their range)."""
+    J, cp = np.broadcast_arrays(np.asarray(J, float), np.asarray(cp, float))
+    lo = np.full(J.shape, float(d["propulsion.prop_pitch_min_deg"]))
+    hi = np.full(J.shape, float(d["propulsion.prop_pitch_max_deg"]))
+    at_lo = _prop_coefficients(d, J, lo)[1] >= cp
+    at_hi = _prop_coefficients(d, J, hi)[1] <= cp
+    lo0, hi0 = lo.copy(), hi.copy()
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if _prop_coefficients(d, J, mid)[1] < cp:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+        low = _prop_coefficients(d, J, mid)[1] < cp
+        lo = np.where(low, mid, lo)
+        hi = np.where(low, hi, mid)
+    return np.where(at_lo, lo0, np.where(at_hi, hi0, 0.5 * (lo + hi)))
 
 
-_GOV_J = [round(0.1 * i, 1) for i in range(0, 26)]
-_GOV_CP = [round(0.025 * i, 3) for i in range(0, 25)]
+#: The propeller's tables (C_THRUST, C_POWER): advance ratio rows, blade-angle columns [deg].
+#: The governor's table: advance ratio rows, power-coefficient columns. JSBSim interpolates
+#: them bilinearly, so thrust is piecewise linear in speed and the linearisation's derivatives
+#: are one facet's slopes: at J steps of 0.1, C_P steps of 0.025 and 5° of blade angle the
+#: jetstream's phugoid ζ read 0.064-0.115 over 150-170 KCAS, non-monotonic; at these steps it
+#: rises smoothly, 0.080-0.102 (docs/modes.md).
+PROP_TABLE_J = tuple(round(0.02 * i, 2) for i in range(0, 201))
+PROP_TABLE_BETA_STEP_DEG = 1.0
+_GOV_J = tuple(round(0.02 * i, 2) for i in range(0, 126))
+_GOV_CP = tuple(round(0.005 * i, 3) for i in range(0, 121))
+
+
+def prop_table_betas(d: Design) -> list[float]:
+    """Blade-angle columns of the propeller's tables [deg], pitch stop to pitch stop."""
+    pmin, pmax = d["propulsion.prop_pitch_min_deg"], d["propulsion.prop_pitch_max_deg"]
+    n = int(round((pmax - pmin) / PROP_TABLE_BETA_STEP_DEG))
+    return [pmin + (pmax - pmin) * k / n for k in range(n + 1)]
+
+
+def governor_table(d: Design) -> np.ndarray:
+    """The governor's blade angles [deg] over (:data:`_GOV_J`, :data:`_GOV_CP`), unrounded."""
+    return _blade_angle_for_power(d, np.asarray(_GOV_J)[:, None], np.asarray(_GOV_CP)[None, :])
+
+
+def prop_tables(d: Design) -> tuple[np.ndarray, np.ndarray]:
+    """C_T and C_P over (:data:`PROP_TABLE_J`, :func:`prop_table_betas`), unrounded."""
+    return _prop_coefficients(d, np.asarray(PROP_TABLE_J)[:, None], np.asarray(prop_table_betas(d))[None, :])
 
 
 def _governor_channel(d: Design) -> str:
@@ -355,8 +386,8 @@ def _governor_channel(d: Design) -> str:
     D_ft = d["propulsion.prop_diameter_m"] * M_TO_FT
     P_ftlbs = d["propulsion.power_W"] / (LBF_TO_N * FT_TO_M)     # W -> ft lbf/s
     head = "                " + "".join(f"{c:9.3f}" for c in _GOV_CP)
-    rows = "\n".join(f"          {J:5.2f} " + "".join(f"{_blade_angle_for_power(d, J, c):9.3f}" for c in _GOV_CP)
-                     for J in _GOV_J)
+    gov = governor_table(d)
+    rows = "\n".join(f"          {J:5.2f} " + "".join(f"{b:9.3f}" for b in gov[i]) for i, J in enumerate(_GOV_J))
     out = [f"""    <channel name="Propeller Governor">
       <!-- An ideal constant-speed unit: JSBSim's propeller runs in manual-pitch mode and this
            channel sets the blade angle that absorbs the engine's power at {_f(d["propulsion.prop_rpm"])} rpm for the
@@ -389,17 +420,16 @@ def _governor_channel(d: Design) -> str:
 
 def generate_propeller_xml(d: Design) -> str:
     """Constant-speed propeller (JSBSim governor between minrpm and maxrpm)."""
-    Js = [round(0.1 * i, 1) for i in range(0, 41)]
     pmin, pmax = d["propulsion.prop_pitch_min_deg"], d["propulsion.prop_pitch_max_deg"]
-    n = int(round((pmax - pmin) / 5.0))
-    betas = [pmin + (pmax - pmin) * k / n for k in range(n + 1)]
+    betas = prop_table_betas(d)
+    tables = prop_tables(d)
     rpm = d["propulsion.prop_rpm"]
     ixx_slugft2 = d["propulsion.prop_ixx_kg_m2"] / SLUG_FT2_TO_KG_M2
 
     def table(idx: int) -> str:
         head = "              " + "".join(f"{b:10.1f}" for b in betas)
-        rows = [f"       {J:5.2f}  " + "".join(f"{_prop_coefficients(d, J, b)[idx]:10.5f}" for b in betas)
-                for J in Js]
+        rows = [f"       {J:5.2f}  " + "".join(f"{c:10.5f}" for c in tables[idx][i])
+                for i, J in enumerate(PROP_TABLE_J)]
         return "\n".join([head] + rows)
 
     return f"""<?xml version="1.0"?>

@@ -229,17 +229,15 @@ class _Propeller:
 def _propeller_cached(key: tuple) -> _Propeller:
     from lab.aircraft_design import jetstream as js
     d = js.Design({k: {"value": v, "unit": "", "source": ""} for k, v in key})
-    Js = tuple(round(0.1 * i, 1) for i in range(41))
-    pmin, pmax = d["propulsion.prop_pitch_min_deg"], d["propulsion.prop_pitch_max_deg"]
-    nb = int(round((pmax - pmin) / 5.0))
-    exact = [pmin + (pmax - pmin) * k / nb for k in range(nb + 1)]
+    Js = tuple(js.PROP_TABLE_J)
+    exact = js.prop_table_betas(d)
     betas = tuple(float(f"{b:.1f}") for b in exact)
     # the XML writes the blade-angle keys with 1 decimal, C_T, C_P with 5 and the governor's blade
     # angles with 3 (generate_propeller_xml, _governor_channel)
-    ct = tuple(tuple(round(js._prop_coefficients(d, J, b)[0], 5) for b in exact) for J in Js)
-    cp = tuple(tuple(round(js._prop_coefficients(d, J, b)[1], 5) for b in exact) for J in Js)
-    gov = tuple(tuple(round(js._blade_angle_for_power(d, J, c), 3) for c in js._GOV_CP)
-                for J in js._GOV_J)
+    ct_a, cp_a = js.prop_tables(d)
+    ct = tuple(tuple(round(float(v), 5) for v in row) for row in ct_a)
+    cp = tuple(tuple(round(float(v), 5) for v in row) for row in cp_a)
+    gov = tuple(tuple(round(float(v), 3) for v in row) for row in js.governor_table(d))
     return _Propeller(Js, betas, ct, cp, tuple(js._GOV_J), tuple(js._GOV_CP), gov,
                       d["propulsion.power_W"], d["propulsion.prop_rpm"] / 60.0,
                       d["propulsion.prop_diameter_m"])
