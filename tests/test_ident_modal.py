@@ -289,3 +289,32 @@ def test_unknown_mode():
     t = np.arange(0, 8, 0.02)
     with pytest.raises(ValueError, match="unknown mode"):
         identify_modal((t, {"q_rad_s": np.zeros_like(t)}), mode="shortperiod")
+
+
+def test_noise_free_flight_whose_residual_is_its_own_non_linearity():
+    """A real noise-free flight: the jetstream's phugoid after a +1 deg elevator pulse at 10 000 ft,
+    160 KCAS. No sum of exponentials fits its 180 s of free response to round-off (the aircraft
+    is non-linear over a 7 m/s excursion), and the AR model of that smooth residual predicts it
+    almost exactly (innovation variance 0.001 of the residual's): whitened by it, every order
+    fitted alike and the information criterion took order 1, whose fit left the response in its
+    residual, and the record was refused as "too noisy". Measured with the fix: ω_n 0.1104 rad/s,
+    ζ 0.0858 against the linearisation's 0.1100, 0.0900 (this pulse's excursion averages the
+    derivatives over the speed; 0.25 deg reads 0.1101, 0.0879). Tolerance: the issue's
+    noise-free 2 % and 0.02 on the truth."""
+    from lab import units as U
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.excite import aircraft_class, manoeuvre
+    from lab.flight.fly import fly
+    from lab.flight.linearise import linearise
+    from lab.flight.trim import FlightCondition, trim
+
+    ac = Aircraft.load("jetstream")
+    cond = FlightCondition(10000 * U.FT_TO_M, V_cas_m_s=160 * U.KT_TO_M_S)
+    trim(ac, cond)
+    truth = linearise(ac.fdm).mode_truth()["phugoid"]
+    tr = trim(ac, cond)
+    man = manoeuvre("phugoid", aircraft_class(ac.mass_properties().mass_kg), amplitude_deg=1.0)
+    rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=60)
+    est = identify_modal(rec, mode="phugoid")
+    assert est.wn_rad_s == pytest.approx(truth.wn_rad_s, rel=0.02)
+    assert est.zeta == pytest.approx(truth.zeta, abs=0.02)

@@ -888,8 +888,17 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
 
     # stage 1: white-noise weights, quasi-BIC; stage 2: each channel whitened by an AR model of its
     # stage-1 residual (and weighted by its innovation sd), ordinary BIC on the whitened residual
+    def explains(fit):
+        """Does the fit's modal response stand ``min_snr`` times out of its own residual?"""
+        if not fit.kinds:
+            return False
+        modal_c = sum((c[1][:, ic] for c in _components(fit, tau)), np.zeros(len(tau)))
+        res = max(float(np.sqrt(np.mean(fit.resid[:, ic] ** 2))), _RSS_FLOOR * rms0[ic])
+        return float(np.max(np.abs(modal_c))) / res >= min_snr
+
     pb = _Problem(tau, Y, n_poly, w, [None] * C, dt, duration)
     fits, good, best = select(pb, quasi=True)
+    stage1 = (pb, fits, good, best, w)
     p_max = int(min(20, n // 10))
     filters, w_noise, ar_orders = [], np.empty(C), []
     for c in range(C):
@@ -902,6 +911,19 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         pb = _Problem(tau, Y, n_poly, w_noise, filters, dt, duration)
         fits, good, best = select(pb, quasi=False, joint=True)
         w = w_noise
+        if explains(stage1[2][stage1[3]]) and not explains(good[best]):
+            # A residual that is the record's own smooth non-linearity, not noise (a noise-free
+            # record that no sum of exponentials fits to round-off), has an AR model that predicts
+            # it almost exactly: whitened by it, every order fits equally well and the information
+            # criterion takes the fewest parameters, a fit that leaves the response in its
+            # residual (jetstream, noise-free 1 deg phugoid pulse: order 1, residual 0.019 rad,
+            # against order 4's 0.0003 rad). Among the whitened fits only those that still explain
+            # the record compete; when none does, the white-noise stage stands.
+            explaining = {m: f for m, f in good.items() if explains(f)}
+            if explaining:
+                good, best = explaining, min(explaining, key=lambda m: explaining[m].bic)
+            else:
+                pb, fits, good, best, w = stage1
 
     def candidates(fit):
         out = []
