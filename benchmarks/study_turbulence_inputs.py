@@ -26,7 +26,7 @@ import numpy as np
 
 from lab import units as U
 from lab.flight.aircraft import Aircraft
-from lab.flight.excite import TURBULENT, TURBULENT_PHUGOID, Manoeuvre, aircraft_class, manoeuvre
+from lab.flight.excite import TURBULENT, TURBULENT_PHUGOID, TURBULENT_PHUGOID_HOLDS, Manoeuvre, aircraft_class, manoeuvre
 from lab.flight.fly import Turbulence, fly
 from lab.flight.linearise import linearise
 from lab.flight.trim import FlightCondition, trim
@@ -47,7 +47,8 @@ FILTER_ERROR = ("fe_diagonal", "fe_correlated")
 
 def _manoeuvre(mode, cls, a) -> Manoeuvre:
     """The lab's default manoeuvre, or (``--kind 3211``) its turbulence variant with the overrides."""
-    if a.kind == "3211" and mode not in TURBULENT[cls] and not (mode == "phugoid" and cls in TURBULENT_PHUGOID):
+    if a.kind == "3211" and mode not in TURBULENT[cls] and not (
+            mode == "phugoid" and (cls in TURBULENT_PHUGOID or cls in TURBULENT_PHUGOID_HOLDS)):
         raise SystemExit(f"no 3-2-1-1 variant for the {mode}: --kind 3211 applies to {', '.join(TURBULENT[cls])}")
     return manoeuvre(mode, cls, amplitude_deg=a.amplitude_deg, width_s=a.unit_s, duration_s=a.tail_s,
                      turbulent=a.kind == "3211", repeats=a.repeats if a.kind == "3211" else None)

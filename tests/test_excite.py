@@ -77,12 +77,14 @@ def test_phugoid_turbulence_variant_is_short_period_3211s_then_the_pulse():
     """The phugoid in turbulence, light class: TURBULENT_PHUGOID's alternating elevator 3-2-1-1s,
     2 s of free response, then the calm manoeuvre's pulse and free record, shifted. The pulse's integral
     (amplitude x width) and the record after it are the calm manoeuvre's."""
-    from lab.flight.excite import TURBULENT_PHUGOID
+    from lab.flight.excite import TURBULENT_PHUGOID, TURBULENT_PHUGOID_HOLDS
 
     for cls in ("light", "commuter", "jet"):
         calm, gusty = manoeuvre("phugoid", cls), manoeuvre("phugoid", cls, turbulent=True)
         if cls not in TURBULENT_PHUGOID:
-            assert gusty == calm                       # the commuter and jet keep their pulses
+            # the commuter and jet keep their pulses (the commuter flies it wings level)
+            assert (gusty.inputs, gusty.input_end_s, gusty.duration_s) == (calm.inputs, calm.input_end_s, calm.duration_s)
+            assert gusty.holds == TURBULENT_PHUGOID_HOLDS.get(cls, ()) and calm.holds == ()
             continue
         amp, unit, reps = TURBULENT_PHUGOID[cls]
         (inp,) = gusty.inputs
@@ -109,8 +111,8 @@ def test_phugoid_turbulence_variant_is_short_period_3211s_then_the_pulse():
 
 
 def test_light_phugoid_in_turbulence_is_flown_wings_level(c172p):
-    """The light class's phugoid turbulence variant carries the wings-level hold (and the campaign
-    flies it): over 60 s of MIL-F-8785C light turbulence, three seeds, the c172p held its bank to
+    """The light and commuter classes' phugoid turbulence variants carry the wings-level hold (and
+    the campaign flies it), the jet's does not: over 60 s of MIL-F-8785C light turbulence, three seeds, the c172p held its bank to
     0.98-1.14 deg rms and its heading within 12 deg; free, 4.3-5.3 deg rms and 47-104 deg. Bounds
     between the two (2 deg, 25 deg held; 3 deg free): the test tells a hold that acts from none."""
     from lab.flight.excite import TURBULENT_PHUGOID_HOLDS
@@ -120,8 +122,9 @@ def test_light_phugoid_in_turbulence_is_flown_wings_level(c172p):
     assert man.holds == (WingsLevelHold(),) and "wings held level" in man.description
     assert man.to_dict()["holds"] == [{"name": "WingsLevelHold", "channel": "aileron"}]
     assert manoeuvre("phugoid", "light").holds == ()
-    for cls in ("commuter", "jet"):
-        assert cls not in TURBULENT_PHUGOID_HOLDS and manoeuvre("phugoid", cls, turbulent=True).holds == ()
+    com = manoeuvre("phugoid", "commuter", turbulent=True)
+    assert com.holds == (WingsLevelHold(),) and "wings held level" in com.description
+    assert "jet" not in TURBULENT_PHUGOID_HOLDS and manoeuvre("phugoid", "jet", turbulent=True).holds == ()
     for holds in (man.holds, ()):
         rec = fly(c172p, trim(c172p, C172_COND), man.inputs, 60.0, rate_hz=10, turbulence=Turbulence.level("light"),
                   seed=2, holds=holds, freeze_fuel=True)

@@ -180,8 +180,9 @@ def test_a_pilot_hold_is_reported_as_the_pilots(outcome):
 
 
 def test_a_truth_that_is_not_smooth_is_flagged(outcome):
-    """A mode whose truth.neighbourhood has a note (the jetstream's faceted phugoid) carries the
-    warning in its section; the fixture's c172p modes are smooth and carry none."""
+    """A mode whose truth.neighbourhood has a note (as the jetstream's phugoid had with coarse
+    propeller tables) carries the warning in its section; the fixture's c172p modes are smooth
+    and carry none."""
     assert all(t.truth["neighbourhood"]["note"] is None for t in outcome.tests)
     assert "Truth sensitive to the operating point" not in modes_markdown_section(outcome, "modes", level=3)
     tests = []

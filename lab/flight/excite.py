@@ -121,7 +121,7 @@ TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 #: were then coarse, the thrust piecewise linear in speed, the linearisation's truth one facet's
 #: slope (ζ 0.064-0.115 trimmed within ±5 KCAS of the test point), and the held records' excursions
 #: averaged the facets (docs/modes.md, "The turn the gusts fly it into"; the tables are now fine).
-TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),)}
+TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),), "commuter": (WingsLevelHold(),)}
 
 
 #: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
@@ -241,7 +241,10 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         sig = Pulse(amp * _DEG, start_s=start_s, width_s=width)
         end = start_s + width
     desc = f"{channel} {kind}, {amp:g} deg, {width:g} s" + (" each way" if kind == "doublet" else "")
-    return Manoeuvre(mode, (Input(channel, sig),), end, end + dur, desc)
+    holds = TURBULENT_PHUGOID_HOLDS.get(aircraft_cls, ()) if (turbulent and mode == "phugoid") else ()
+    if holds:
+        desc += "; wings held level by the aileron (in turbulence)"
+    return Manoeuvre(mode, (Input(channel, sig),), end, end + dur, desc, holds)
 
 
 def _alternating_3211s(amp_deg: float, start_s: float, unit_s: float, reps: int) -> tuple[Signal, float]:
