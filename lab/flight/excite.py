@@ -116,11 +116,10 @@ TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 #: and instrumentation, 30 campaign seeds (1000-1029), least squares: free, bank 6.7 deg rms and
 #: the heading through 183 deg on average, ω_n +1.49 ± 1.72 % (worst 5.2 %), the error
 #: correlating 0.65 with the heading change; held, bank 1.1 deg rms, heading 15 deg,
-#: +0.53 ± 1.03 % (worst 2.6 %), ζ +0.001 ± 0.004. Not the commuter class: the jetstream held read
-#: ω_n −1.1 ± 0.8 % (10 seeds) but ζ +0.013 ± 0.003, positive in every seed: its propeller tables
-#: were then coarse, the thrust piecewise linear in speed, the linearisation's truth one facet's
-#: slope (ζ 0.064-0.115 trimmed within ±5 KCAS of the test point), and the held records' excursions
-#: averaged the facets (docs/modes.md, "The turn the gusts fly it into"; the tables are now fine).
+#: +0.53 ± 1.03 % (worst 2.6 %), ζ +0.001 ± 0.004. The commuter class keeps its pulse and is held
+#: too: with the jetstream's fine propeller tables (its truth no longer one facet's slope), study
+#: seeds 0-9 read free +2.47 ± 1.76 % (worst 4.5 %), ζ −0.017 ± 0.009, and held (seeds 5-9)
+#: +0.89 ± 0.81 % (1.7 %), ζ −0.006 ± 0.004 (docs/modes.md, "The turn the gusts fly it into").
 TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),), "commuter": (WingsLevelHold(),)}
 
 
