@@ -118,8 +118,8 @@ TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 #: correlating 0.65 with the heading change; held, bank 1.1 deg rms, heading 15 deg,
 #: +0.53 ± 1.03 % (worst 2.6 %), ζ +0.001 ± 0.004. The commuter class keeps its pulse and is held
 #: too: with the jetstream's fine propeller tables (its truth no longer one facet's slope), study
-#: seeds 0-9 read free +2.47 ± 1.76 % (worst 4.5 %), ζ −0.017 ± 0.009, and held (seeds 5-9)
-#: +0.89 ± 0.81 % (1.7 %), ζ −0.006 ± 0.004 (docs/modes.md, "The turn the gusts fly it into").
+#: seeds 0-9 read free +2.47 ± 1.76 % (worst 4.5 %), ζ −0.017 ± 0.009, and held
+#: +0.74 ± 0.78 % (1.7 %), ζ −0.005 ± 0.003 (docs/modes.md, "The turn the gusts fly it into").
 TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),), "commuter": (WingsLevelHold(),)}
 
 
