@@ -888,13 +888,21 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
 
     # stage 1: white-noise weights, quasi-BIC; stage 2: each channel whitened by an AR model of its
     # stage-1 residual (and weighted by its innovation sd), ordinary BIC on the whitened residual
-    def explains(fit):
-        """Does the fit's modal response stand ``min_snr`` times out of its own residual?"""
+    def residual_rms(fit):
+        return float(np.sqrt(np.mean(fit.resid[:, ic] ** 2)))
+
+    def snr_of(fit, comp):
+        res = max(residual_rms(fit), _RSS_FLOOR * rms0[ic])
+        return float(np.max(np.abs(comp[:, ic])) / res)
+
+    def record_snr_of(fit):
+        """The fit's whole modal response against its own residual, in the characteristic channel."""
         if not fit.kinds:
-            return False
-        modal_c = sum((c[1][:, ic] for c in _components(fit, tau)), np.zeros(len(tau)))
-        res = max(float(np.sqrt(np.mean(fit.resid[:, ic] ** 2))), _RSS_FLOOR * rms0[ic])
-        return float(np.max(np.abs(modal_c))) / res >= min_snr
+            return 0.0
+        return snr_of(fit, sum((c[1] for c in _components(fit, tau)), np.zeros_like(Y)))
+
+    def explains(fit):
+        return record_snr_of(fit) >= min_snr
 
     pb = _Problem(tau, Y, n_poly, w, [None] * C, dt, duration)
     fits, good, best = select(pb, quasi=True)
@@ -940,17 +948,9 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
             out.append((float(np.sum(comp[:, ic] ** 2)), lam, comp, i, col))
         return sorted(out, key=lambda x: -x[0])
 
-    def residual_rms(fit):
-        return float(np.sqrt(np.mean(fit.resid[:, ic] ** 2)))
-
-    def snr_of(fit, comp):
-        res = max(residual_rms(fit), _RSS_FLOOR * rms0[ic])
-        return float(np.max(np.abs(comp[:, ic])) / res)
-
     # the record as a whole must stand out of its residual
     fb = good[best]
-    modal = sum((c[1] for c in _components(fb, tau)), np.zeros_like(Y))
-    record_snr = snr_of(fb, modal) if fb.kinds else 0.0
+    record_snr = record_snr_of(fb)
     if record_snr < min_snr:
         raise InsufficientDataError(
             f"the record is too noisy to identify {what}: the fitted response in {char} peaks at only "
