@@ -356,7 +356,7 @@ def _blade_angle_for_power(d: Design, J, cp):
 #: them bilinearly, so thrust is piecewise linear in speed and the linearisation's derivatives
 #: are one facet's slopes: at J steps of 0.1, C_P steps of 0.025 and 5° of blade angle the
 #: jetstream's phugoid ζ read 0.064-0.115 over 150-170 KCAS, non-monotonic; at these steps it
-#: rises smoothly, 0.080-0.102 (docs/modes.md).
+#: rises, 0.080-0.102, but for a 0.001 dip over 158-162 KCAS (docs/modes.md).
 PROP_TABLE_J = tuple(round(0.02 * i, 2) for i in range(0, 201))
 PROP_TABLE_BETA_STEP_DEG = 1.0
 _GOV_J = tuple(round(0.02 * i, 2) for i in range(0, 126))
