@@ -178,6 +178,44 @@ class Zero(Signal):
         return _construct(cls, args)
 
 
+@dataclass(frozen=True)
+class HoldWindow(Signal):
+    """The time a pilot's feedback hold flies a channel (:class:`lab.flight.fly.BankHold`): zero
+    itself (the hold's command is added by :func:`lab.flight.fly.fly`), it records in the flight's
+    ``meta["inputs"]`` when the pilot's input starts and ends, so that the free response after it
+    is found as after any other input.
+
+    Parameters
+    ----------
+    start_s, end_s : float
+        When the hold takes and releases the channel [s].
+    description : str
+        What the hold does (e.g. ``"bank held at 15 deg"``).
+    """
+
+    start_s: float
+    end_s: float
+    description: str = ""
+    signal_kind: ClassVar[str] = "hold"
+
+    def __post_init__(self):
+        object.__setattr__(self, "start_s", _finite("start_s", self.start_s))
+        object.__setattr__(self, "end_s", _finite("end_s", self.end_s))
+        if not self.end_s >= self.start_s:
+            raise SignalError(f"a hold window ends after it starts, got [{self.start_s}, {self.end_s}] s")
+
+    def _eval(self, t):
+        return np.zeros_like(t)
+
+    def delayed(self, dt_s):
+        dt = _finite("dt_s", dt_s)
+        return dataclasses.replace(self, start_s=self.start_s + dt, end_s=self.end_s + dt)
+
+    @classmethod
+    def _from_args(cls, args):
+        return _construct(cls, args)
+
+
 def _construct(cls, args: dict):
     try:
         return cls(**args)

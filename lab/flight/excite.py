@@ -24,7 +24,9 @@ instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 s
 -0.1 +- 1.1 % / ζ worst 0.021; short period from +2.3 +- 8.0 % to +0.8 +- 0.7 %; roll from
 +5.7 +- 34 % to +1.5 +- 3.3 %). The light class's phugoid variant flies short-period 3-2-1-1s
 before its pulse (:data:`TURBULENT_PHUGOID`) and is flown with the wings held level
-(:data:`TURBULENT_PHUGOID_HOLDS`). The spiral keeps its pulse.
+(:data:`TURBULENT_PHUGOID_HOLDS`). The spiral's variant (:data:`TURBULENT_SPIRAL`) rolls in
+with its pulse, holds the bank (:class:`lab.flight.fly.BankHold`) and releases it: the gusts
+otherwise set the bank the release starts from.
 """
 from __future__ import annotations
 
@@ -32,8 +34,8 @@ import math
 from dataclasses import dataclass
 
 from ..errors import FlightConditionError
-from ..signals import Doublet, Multistep3211, Pulse, Signal, SumSignal, Sweep
-from .fly import Input, WingsLevelHold
+from ..signals import Doublet, HoldWindow, Multistep3211, Pulse, Signal, SumSignal, Sweep
+from .fly import BankHold, Input, WingsLevelHold
 
 __all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "TURBULENT_PHUGOID_HOLDS",
            "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
@@ -121,6 +123,16 @@ TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 #: seeds 0-9 read free +2.47 ± 1.76 % (worst 4.5 %), ζ −0.017 ± 0.009, and held
 #: +0.74 ± 0.78 % (1.7 %), ζ −0.005 ± 0.003 (docs/modes.md, "The turn the gusts fly it into").
 TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),), "commuter": (WingsLevelHold(),)}
+
+
+#: The spiral's turbulence variant, per class: (bank [deg], held for [s] after the pulse). The
+#: pulse rolls the aircraft in, :class:`lab.flight.fly.BankHold` holds the bank (the pulse's side)
+#: and releases it with the controls at trim; the free record is the class's. From the pulse
+#: alone the gusts set the bank at the release: on the jetstream's campaign records (light
+#: turbulence, seeds 1000-1029) it was 4.8-16° five seconds after the pulse, and the two seeds
+#: with the least bank (4.8°, 9.2°) read the spiral 0.11 and 0.07 1/s off, outside their
+#: intervals (:func:`lab.ident.modal.identify_spiral_in_gusts`).
+TURBULENT_SPIRAL = {"light": (15.0, 8.0), "commuter": (15.0, 8.0), "jet": (15.0, 10.0)}
 
 
 #: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
@@ -233,6 +245,18 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
                 f"pulse, {amp:g} deg, {width:g} s" + ("; wings held level by the aileron" if holds else "")
                 + " (the turbulence variant)")
         return Manoeuvre(mode, (Input(channel, sig),), t_pulse + width, t_pulse + width + dur, desc, holds)
+    if turbulent and mode == "spiral" and aircraft_cls in TURBULENT_SPIRAL:
+        bank_deg, hold_s = TURBULENT_SPIRAL[aircraft_cls]
+        end_pulse = start_s + width
+        release = end_pulse + hold_s
+        # Cook's signs: a positive aileron rolls left, to a negative bank
+        target = -math.copysign(bank_deg, amp) * _DEG
+        window = HoldWindow(end_pulse, release, f"bank held at {math.degrees(target):g} deg")
+        holds = (BankHold(target, end_pulse, release),)
+        desc = (f"{channel} pulse, {amp:g} deg, {width:g} s, then the bank held at {math.degrees(target):g} deg "
+                f"for {hold_s:g} s and released, controls fixed (the turbulence variant)")
+        return Manoeuvre(mode, (Input(channel, Pulse(amp * _DEG, start_s=start_s, width_s=width)),
+                                Input(channel, window)), release, release + dur, desc, holds)
     if kind == "doublet":
         sig = Doublet(amp * _DEG, start_s=start_s, width_s=width)
         end = start_s + 2 * width

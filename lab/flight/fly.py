@@ -31,7 +31,7 @@ from .aircraft import Aircraft
 from .controls import angle_to_command, surface_map
 from .trim import TrimResult
 
-__all__ = ["Input", "WingsLevelHold", "SpeedHold", "Turbulence", "fly", "RECORDED_PROPERTIES"]
+__all__ = ["Input", "WingsLevelHold", "BankHold", "SpeedHold", "Turbulence", "fly", "RECORDED_PROPERTIES"]
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,37 @@ class WingsLevelHold:
 
     def command(self, phi_rad: float, p_rad_s: float, V_m_s: float, dt_s: float, state: dict) -> float:
         return self.k_phi * phi_rad + self.k_p * p_rad_s
+
+
+@dataclass(frozen=True)
+class BankHold:
+    """Aileron hold of a bank φ_target over [start_s, release_s], then the controls fixed at trim:
+    Δξ = k_phi·(φ − φ_target) + k_p·p [rad] inside the window, 0 after it (Cook signs: +ξ rolls
+    left). The spiral test's "established bank and release"; pair it with a
+    :class:`lab.signals.HoldWindow` on the aileron so the record says when the release was."""
+
+    target_rad: float
+    start_s: float
+    release_s: float
+    k_phi: float = 0.5
+    k_p: float = 0.15
+    channel = "aileron"
+
+    def __post_init__(self):
+        for name in ("target_rad", "start_s", "release_s", "k_phi", "k_p"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise FlightConditionError(f"BankHold.{name} must be a finite number, got {v!r}")
+        if not self.release_s > self.start_s:
+            raise FlightConditionError(
+                f"BankHold releases after it starts: start_s {self.start_s} s, release_s {self.release_s} s")
+
+    def command(self, phi_rad: float, p_rad_s: float, V_m_s: float, dt_s: float, state: dict) -> float:
+        t = state.get("t_s", 0.0)
+        state["t_s"] = t + dt_s
+        if not (self.start_s <= t < self.release_s):
+            return 0.0
+        return self.k_phi * (phi_rad - self.target_rad) + self.k_p * p_rad_s
 
 
 @dataclass(frozen=True)
@@ -210,7 +241,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
         Record length [s].
     rate_hz : float, optional
         Recording rate [Hz]; a divisor of the simulation rate (default: every step, 1/dt).
-    holds : sequence of WingsLevelHold / SpeedHold
+    holds : sequence of WingsLevelHold / BankHold / SpeedHold
         Simple feedback holds for long records (their commands add to the inputs).
     channels : {"all", "basic"}
         ``"basic"`` records ~20 channels (the benchmark's set).

@@ -106,6 +106,8 @@ __all__ = [
     "REAL_MODES",
     "ModalEstimate",
     "identify_modal",
+    "identify_spiral_in_gusts",
+    "SPIRAL_GUST_INTERVAL_S",
 ]
 
 #: Plausible band of each mode: ω_n [rad/s] for the oscillatory modes, |λ| [1/s] for the real
@@ -1107,3 +1109,191 @@ def _fmt_root(lam: complex) -> str:
         wn = abs(lam)
         return f"{lam.real:.3g} ± {lam.imag:.3g}j (ω_n {wn:.3g} rad/s, ζ {-lam.real / wn:.2g})"
     return f"{lam.real:.3g} (real)"
+
+
+# ------------------------------------------------------------------------------------------------
+# the spiral in turbulence: the bank as a first-order process driven by the gusts
+
+#: Interval of the bank's means in :func:`identify_spiral_in_gusts` [s]: long beside the roll
+#: subsidence and the Dutch roll's decay (their part of the bank averages out and leaves the
+#: means' errors nearly independent), short beside the spiral. Measured on the campaign's c172p
+#: spiral records in light turbulence (seeds 1000-1029): 2, 3 and 4 s read −0.0016 ± 0.016,
+#: −0.0006 ± 0.014 and −0.0018 ± 0.017 1/s, intervals holding the truth in 29, 29 and 30 of 30.
+SPIRAL_GUST_INTERVAL_S = 3.0
+#: Fewest (mean, next mean) pairs the regression takes.
+MIN_SPIRAL_PAIRS = 10
+
+
+def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, end_s: float | None = None,
+                             interval_s: float = SPIRAL_GUST_INTERVAL_S, channel: str = "phi_rad") -> ModalEstimate:
+    """The spiral's root from a bank record flown in turbulence (controls fixed after the input).
+
+    Over times long beside the roll subsidence and the Dutch roll the bank follows the spiral
+    alone, and the gusts drive it as a random input (process noise):
+
+        φ(t) − φ_e = x(t),   dx = λ x dt + σ dW,
+
+    so the bank's means over successive intervals Δ (:data:`SPIRAL_GUST_INTERVAL_S`) follow a
+    first-order autoregression ``x_{k+1} = a x_k + e_k`` with ``a = e^{λΔ}`` and e_k independent
+    of x_k. Least squares on the pairs gives a, and λ = ln(a)/Δ. Unlike a fit of the free
+    response (:func:`identify_modal`), which must treat the gusts' wander of the bank as
+    measurement noise, this uses the wander itself: it decays at the spiral's rate too. Its
+    Cramér-Rao bound over 90 s of light turbulence is about ± 0.015 1/s on the c172p (a 15°
+    release and the gusts' wander carrying comparable information).
+
+    The equilibrium φ_e is the mean bank before the input (the trim) when the record has a
+    pre-input window, else it is estimated (an intercept in the regression: much less precise
+    for a near-neutral spiral). The first interval after the input is left out (the roll
+    subsidence and the Dutch roll's start). The standard error is the regression's, with the
+    lag-1 autocorrelation correction (Newey-West) for the interval means' overlap of the
+    fast modes, floored at the ordinary one; the 95 % interval uses Student's t.
+
+    Parameters
+    ----------
+    record_or_arrays : FlightRecord or (array, dict)
+        As :func:`identify_modal`; ``channel`` must be in it.
+    start_s, end_s : float, optional
+        Free response [s]; default from one interval after the end of the recorded input to the
+        last sample.
+    interval_s : float
+        Δ [s].
+
+    Returns
+    -------
+    ModalEstimate
+        ``t_s`` the intervals' mid-times; ``y`` the interval means, ``y_fit`` their one-step
+        predictions, ``y_mode`` the free decay from the first mean (trim removed).
+
+    Raises
+    ------
+    lab.errors.InsufficientDataError
+        Fewer than :data:`MIN_SPIRAL_PAIRS` pairs of means, a bank that does not move, or means
+        that do not follow a first-order decay (a ≤ 0).
+    """
+    if not (isinstance(interval_s, (int, float)) and math.isfinite(interval_s) and interval_s > 0):
+        raise ValueError(f"interval_s must be a positive time [s], got {interval_s!r}")
+    t_all, arrays, meta = _gather(record_or_arrays, [channel])
+    y_all = arrays[channel]
+    finite = np.isfinite(y_all)
+    try:
+        window = _input_times(meta.get("inputs"))
+    except (TypeError, ValueError, KeyError, AttributeError):
+        window = None
+    if window is not None and not math.isfinite(window[1]) and start_s is None:
+        raise InsufficientDataError(
+            "the record's input never ends, so it has no free response to identify the spiral from; "
+            "give start_s (and end_s) for the segment to use")
+    if start_s is not None:
+        t0 = float(start_s)
+    elif window is not None:
+        t0 = window[1] + interval_s
+    else:
+        t0 = float(t_all[0])
+    t1 = float(end_s) if end_s is not None else float(t_all[-1])
+    trim, trim_window = None, None
+    if window is not None:
+        pre = (t_all < window[0]) & finite
+        if np.sum(pre) >= MIN_TRIM_SAMPLES:
+            trim = float(np.mean(y_all[pre]))
+            trim_window = [float(t_all[pre][0]), float(t_all[pre][-1])]
+    dt = float(np.median(np.diff(t_all))) if t_all.size > 1 else math.inf
+    if not interval_s >= 2 * dt:
+        raise InsufficientDataError(
+            f"the record is sampled every {dt:.3g} s: too coarse for the spiral's {interval_s:g} s interval means "
+            "(two samples each at least). Sample faster, or give a longer interval_s")
+    n_blocks = int(math.floor((t1 - t0 + 0.5 * dt) / interval_s))
+    edges = t0 + interval_s * np.arange(n_blocks + 1)
+    means = np.full(n_blocks, np.nan)
+    for k in range(n_blocks):
+        sel = (t_all >= edges[k] - 0.5 * dt) & (t_all < edges[k + 1] - 0.5 * dt) & finite
+        if np.sum(sel) >= 2:
+            means[k] = np.mean(y_all[sel])
+    ref = trim if trim is not None else 0.0
+    x = means - ref
+    ok = np.isfinite(x[:-1]) & np.isfinite(x[1:])
+    x0, x1 = x[:-1][ok], x[1:][ok]
+    n_pairs = int(x0.size)
+    intercept = trim is None
+    n_par = 2 if intercept else 1
+    if n_pairs < MIN_SPIRAL_PAIRS + n_par - 1:
+        raise InsufficientDataError(
+            f"identifying the spiral in turbulence needs at least {MIN_SPIRAL_PAIRS + n_par - 1} pairs of "
+            f"{interval_s:g} s bank means in the free response; [{t0:g}, {t1:g}] s gives {n_pairs}. "
+            f"Record longer after the input (at least {(MIN_SPIRAL_PAIRS + n_par + 1) * interval_s:.0f} s)")
+    X = np.column_stack([x0, np.ones_like(x0)]) if intercept else x0[:, None]
+    if not np.any(np.abs(x0) > 0):
+        raise InsufficientDataError(
+            f"the bank does not move over [{t0:g}, {t1:g}] s: no spiral response to identify. Establish a bank "
+            "before the release (a larger aileron input)")
+    XtX = X.T @ X
+    try:
+        XtX_inv = np.linalg.inv(XtX)
+    except np.linalg.LinAlgError:
+        raise InsufficientDataError(
+            "the bank means are constant over the free response: no spiral response to identify") from None
+    coef = XtX_inv @ (X.T @ x1)
+    a = float(coef[0])
+    e = x1 - X @ coef
+    dof = n_pairs - n_par
+    s2 = float(e @ e) / dof
+    if not a > 0:
+        raise InsufficientDataError(
+            f"the bank's {interval_s:g} s means do not follow a first-order decay (autoregression coefficient "
+            f"{a:.3g} <= 0): the record is too noisy for the spiral, or the interval is too long for this aircraft")
+    cov_ls = s2 * XtX_inv
+    g = X * e[:, None]
+    middle = g.T @ g + 0.5 * (g[1:].T @ g[:-1] + g[:-1].T @ g[1:])
+    cov_hac = XtX_inv @ middle @ XtX_inv * (n_pairs / dof)
+    var_a = max(float(cov_ls[0, 0]), float(cov_hac[0, 0]))
+    lam = math.log(a) / interval_s
+    se_l = math.sqrt(var_a) / (a * interval_s)
+    z95 = float(student_t.ppf(0.975, dof))
+    lam_ci = (lam - z95 * se_l, lam + z95 * se_l)
+    if lam_ci[0] < 0 < lam_ci[1] or lam_ci[0] == 0 or lam_ci[1] == 0:
+        T_ci = (-math.inf, math.inf)
+    else:
+        T_ci = tuple(sorted((-1.0 / lam_ci[0], -1.0 / lam_ci[1])))
+    phi_e = float(coef[1] / (1.0 - a)) if intercept and a != 1.0 else ref
+
+    # curves: interval mid-times, means, one-step predictions, the free decay from the first mean
+    mid = 0.5 * (edges[:-1] + edges[1:])
+    keep = np.isfinite(x)
+    tk, xk = mid[keep], x[keep]
+    pred = np.empty_like(xk)
+    pred[0] = xk[0]
+    pred[1:] = a * xk[:-1] + (coef[1] if intercept else 0.0)
+    free = (xk[0] - (phi_e - ref)) * np.exp(lam * (tk - tk[0]))
+    duration = float(edges[-1] - edges[0])
+    res_rms = float(np.sqrt(np.mean(e ** 2)))
+    r2 = 1.0 - float(e @ e) / max(float(np.sum((x1 - x1.mean()) ** 2)), 1e-300)
+    r1 = float(np.corrcoef(e[:-1], e[1:])[0, 1]) if e.size > 2 and np.std(e) > 0 else 0.0
+    diagnostics = {
+        "model": "first-order autoregression of the bank's interval means (gusts as process noise)",
+        "interval_s": float(interval_s), "n_pairs": n_pairs, "autoregression_coefficient": a,
+        "innovation_sd": math.sqrt(s2), "process_noise_sd_per_sqrt_s": math.sqrt(
+            s2 * 2 * abs(lam) / max(abs(1 - a * a), 1e-300)) if lam != 0 else math.sqrt(s2 / interval_s),
+        "equilibrium": phi_e, "equilibrium_estimated": intercept,
+        "r2": r2, "r2_per_channel": {channel: r2}, "residual_rms": {channel: res_rms},
+        "residual_lag1_correlation": r1,
+        "se_hac_ratio": math.sqrt(max(float(cov_hac[0, 0]), 0.0) / max(float(cov_ls[0, 0]), 1e-300)),
+        "start_s": float(edges[0]), "end_s": float(edges[-1]), "duration_s": duration,
+        "n_samples": int(np.sum((t_all >= edges[0]) & (t_all <= edges[-1]))), "sample_interval_s": dt,
+        "input_window_s": list(window) if window is not None else None, "trim_window_s": trim_window,
+        "trim_offset": {channel: ref}, "dof": float(dof), "t_quantile": z95,
+        "time_constants_in_record": float(duration * abs(lam)),
+    }
+    if lam > 0:
+        diagnostics["time_to_double_s"] = math.log(2) / lam
+    elif lam < 0:
+        diagnostics["time_to_half_s"] = math.log(2) / -lam
+    method = (f"bank {interval_s:g} s means as a first-order autoregression (the spiral with the gusts as process "
+              f"noise); {n_pairs} pairs; equilibrium {'estimated' if intercept else 'the pre-input trim'}; "
+              "Newey-West (lag 1) standard error")
+    return ModalEstimate(
+        mode="spiral", eigenvalue=complex(lam, 0.0), wn_rad_s=None, zeta=None, wd_rad_s=None,
+        time_constant_s=-1.0 / lam if lam != 0 else math.inf, eigenvalue_1_s=lam, wn_se=None, zeta_se=None,
+        wd_se=None, time_constant_se=se_l / lam ** 2 if lam != 0 else math.inf, eigenvalue_se=se_l,
+        wn_ci95=None, zeta_ci95=None, wd_ci95=None,
+        time_constant_ci95=(float(T_ci[0]), float(T_ci[1])), eigenvalue_ci95=(float(lam_ci[0]), float(lam_ci[1])),
+        method=method, channels=(channel,), characteristic_channel=channel, diagnostics=diagnostics,
+        t_s=tk, y={channel: xk + ref}, y_fit={channel: pred + ref}, y_mode={channel: free})

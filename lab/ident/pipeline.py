@@ -8,7 +8,9 @@ that suit the mode and the record, and puts their estimates in one shape:
   first the whole free response; then, for the short period and Dutch roll, a segment of
   :data:`SEGMENT_TIME_CONSTANTS` time constants of the mode found (at least
   :data:`SEGMENT_MIN_PERIODS` periods), so that slower modes that a short record cannot resolve do
-  not bias it. A record too noisy for the whole segment is retried on shorter ones.
+  not bias it. A record too noisy for the whole segment is retried on shorter ones. The spiral
+  flown in turbulence is read instead from the bank's interval means as a first-order process the
+  gusts drive (:func:`lab.ident.modal.identify_spiral_in_gusts`).
 - **equation error** (:func:`lab.ident.equation_error.equation_error`) on the decoupled model of
   the mode's axis, with the inputs that actually move in the record (a rudder doublet does not
   identify aileron derivatives), the differentiation window scaled to the mode's period, in the
@@ -38,7 +40,7 @@ from lab.errors import FlightLabError, InsufficientDataError
 from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
-from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal
+from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal, identify_spiral_in_gusts
 from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
@@ -293,7 +295,13 @@ def _is_frequency_input(record, input_channel: str) -> bool:
 
 
 # ------------------------------------------------------------------------------------------------
-def _modal(record, mode, start_s, end_s, channels):
+def _modal(record, mode, start_s, end_s, channels, turbulent=False):
+    if mode == "spiral" and turbulent:
+        # the gusts' wander of the bank decays at the spiral's rate too: read it as process noise
+        # (lab.ident.modal.identify_spiral_in_gusts) instead of as measurement noise about a free
+        # decay (campaign c172p records, light turbulence, seeds 1000-1029: -0.0006 +- 0.014 1/s,
+        # worst 0.028, intervals 30/30, against the free-response fit's +0.004 +- 0.053, worst 0.151)
+        return identify_spiral_in_gusts(record, start_s=start_s, end_s=end_s)
     chans = [c for c in (channels or MODAL_CHANNELS[mode]) if c in record] or [MODAL_CHANNELS[mode][0]]
     est = None
     try:
@@ -407,7 +415,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     modal_est = None
     if "modal" in methods:
         try:
-            modal_est = _modal(record, mode, start_s, end_s, channels)
+            modal_est = _modal(record, mode, start_s, end_s, channels, out.turbulent)
             out.results["modal"] = modal_est
             est = modal_est.to_dict()["identified"]
             if mode in ("roll", "spiral"):
