@@ -30,13 +30,31 @@ def test_manoeuvres_per_mode_and_class():
 
 
 def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
-    from lab.flight.excite import TURBULENT, TURBULENT_SECOND
+    from lab.flight.excite import TURBULENT, TURBULENT_SECOND, TURBULENT_SPIRAL
 
     for cls in ("light", "commuter", "jet"):
         for m in MODES:
             calm, gusty = manoeuvre(m, cls), manoeuvre(m, cls, turbulent=True)
             if m == "spiral":
-                assert gusty == calm                     # the spiral keeps its pulse
+                # pulses of alternating sign, each followed by the bank held on its side and released
+                bank_deg, hold_s, releases, free_s = TURBULENT_SPIRAL[cls]
+                (hold,) = gusty.holds
+                assert len(gusty.inputs) == 2 * releases and len(hold.schedule) == releases
+                width = calm.input_end_s - 1.0
+                for k in range(releases):
+                    pulse, window = gusty.inputs[2 * k], gusty.inputs[2 * k + 1]
+                    t_k = 1.0 + k * (width + hold_s + free_s)
+                    assert pulse.channel == window.channel == "aileron"
+                    ref = calm.inputs[0].signal
+                    assert (pulse.signal.amplitude, pulse.signal.start_s, pulse.signal.width_s) == pytest.approx(
+                        (ref.amplitude * (-1) ** k, t_k, ref.width_s))
+                    assert (window.signal.start_s, window.signal.end_s) == pytest.approx((t_k + width, t_k + width + hold_s))
+                    assert np.all(window.signal(np.linspace(0.0, gusty.duration_s, 500)) == 0.0)
+                    start, release, target = hold.schedule[k]
+                    assert (start, release) == (window.signal.start_s, window.signal.end_s)
+                    assert target == pytest.approx(-math.radians(bank_deg) * (-1) ** k)   # +ξ rolls left
+                assert gusty.input_end_s == hold.schedule[-1][1]
+                assert gusty.duration_s == pytest.approx(gusty.input_end_s + free_s)
                 continue
             if m == "phugoid":
                 continue                                 # its own test below
@@ -104,7 +122,7 @@ def test_phugoid_turbulence_variant_is_short_period_3211s_then_the_pulse():
     assert "x 3" in manoeuvre("phugoid", "light", turbulent=True, repeats=3).description
     with pytest.raises(FlightConditionError, match="repeats"):
         manoeuvre("phugoid", "light", turbulent=True, repeats=0)
-    with pytest.raises(FlightConditionError, match="has none"):
+    with pytest.raises(FlightConditionError, match="has no 3-2-1-1 variant"):
         manoeuvre("spiral", "light", turbulent=True, repeats=3)
     with pytest.raises(FlightConditionError, match="without turbulent=True"):
         manoeuvre("roll", "light", repeats=3)

@@ -12,8 +12,9 @@ so the truth is exact. Tolerances:
 * the standard errors' calibration: the errors' spread in units of the claimed standard error
   between 0.8 and 1.25 (measured 1.05).
 
-The JSBSim test flies the campaign's turbulence variant of the spiral (pulse, bank held at 15°,
-release) on the c172p in light turbulence and compares with the linearisation as flown.
+The JSBSim test flies the campaign's turbulence variant of the spiral (three times: a pulse, the
+bank held at 15°, the release; alternating sides) on the c172p in light turbulence and compares
+with the linearisation as flown.
 """
 import math
 
@@ -119,17 +120,56 @@ def test_hold_window_signal_round_trips_and_is_zero():
         HoldWindow(5.0, 1.0)
 
 
-def test_bank_hold_checks_its_window():
+def test_bank_hold_checks_its_schedule():
     from lab.flight.fly import BankHold
 
-    with pytest.raises(FlightConditionError, match="releases after"):
-        BankHold(-0.26, 5.0, 5.0)
-    h = BankHold(-0.26, 1.0, 3.0)
+    with pytest.raises(FlightConditionError, match="released after it starts"):
+        BankHold(((5.0, 5.0, -0.26),))
+    with pytest.raises(FlightConditionError, match="in time"):
+        BankHold(((5.0, 8.0, -0.26), (7.0, 9.0, 0.26)))
+    with pytest.raises(FlightConditionError, match="schedule is a sequence"):
+        BankHold((5.0, 8.0))
+    h = BankHold(((1.0, 3.0, -0.26), (4.0, 5.0, 0.26)))
     st = {}
-    cmds = [h.command(0.0, 0.0, 50.0, 0.5, st) for _ in range(8)]     # t = 0, 0.5, ... 3.5 s
-    assert cmds[0] == 0.0 and cmds[1] == 0.0                           # before the hold
+    cmds = [h.command(0.0, 0.0, 50.0, 0.5, st) for _ in range(12)]    # t = 0, 0.5, ... 5.5 s
+    assert cmds[0] == cmds[1] == 0.0                                   # before the first hold
     assert cmds[2] == pytest.approx(0.5 * 0.26) and cmds[5] == pytest.approx(0.5 * 0.26)
-    assert cmds[6] == 0.0 and cmds[7] == 0.0                           # released
+    assert cmds[6] == cmds[7] == 0.0                                   # released
+    assert cmds[8] == pytest.approx(-0.5 * 0.26) and cmds[9] == pytest.approx(-0.5 * 0.26)
+    assert cmds[10] == cmds[11] == 0.0
+
+
+def test_several_releases_are_read_together():
+    """Three 60 s OU records after three inputs (alternating sides, 8 s holds between), each
+    released from 15°: the pairs come from the three stretches without input (not across the
+    holds), and the estimate's standard error is about 1/sqrt(3) of one release's (the check:
+    below 0.75 of it)."""
+    lam, T1 = -0.025, 60.0
+    parts, meta_inputs, t_off = [], [], 0.0
+    for k in range(3):
+        t, y = ou_record(20 + k, lam, T=T1 + 2.0, phi0_deg=15.0 * (-1) ** k, meta=False)
+        keep = t >= (0.0 if k == 0 else 1.0)        # the first keeps its trim second
+        parts.append((t[keep] + t_off, y[keep]))
+        meta_inputs.append({**INPUT, "start_s": 1.0 + t_off})
+        meta_inputs.append({"channel": "aileron", "kind": "hold", "start_s": 2.0 + t_off, "end_s": 2.0 + t_off,
+                            "description": "none"})
+        t_off += T1 + 2.0
+    t = np.concatenate([p[0] for p in parts])
+    y = np.concatenate([p[1] for p in parts])
+    t = np.round(t / DT) * DT
+    t, first = np.unique(t, return_index=True)
+    rec = FlightRecord.from_arrays(t, meta={"inputs": meta_inputs}, phi_rad=y[first])
+    est = identify_spiral_in_gusts(rec)
+    windows = est.diagnostics["free_windows_s"]
+    assert len(windows) == 3 and "3 free responses" in est.method
+    for k, (a, b) in enumerate(windows):
+        assert a == pytest.approx(2.0 + k * (T1 + 2.0) + SPIRAL_GUST_INTERVAL_S)
+        assert b <= 1.0 + (k + 1) * (T1 + 2.0) + 1e-9          # before the next input
+    assert np.sum(np.isnan(est.y["phi_rad"])) == 2             # a gap between stretches in the curves
+    one = identify_spiral_in_gusts(FlightRecord.from_arrays(*[parts[0][0]], meta={"inputs": [INPUT]},
+                                                            phi_rad=parts[0][1]))
+    assert est.eigenvalue_se < 0.75 * one.eigenvalue_se
+    assert abs(est.eigenvalue_1_s - lam) < 3 * est.eigenvalue_se
 
 
 @pytest.fixture(scope="module")
@@ -153,33 +193,42 @@ def c172p_turbulent_spiral():
 
 
 def test_the_turbulence_variant_holds_the_bank_and_releases_it(c172p_turbulent_spiral):
-    """The pulse rolls in, the hold keeps the bank at -15° (within 5°: the gusts move it by
-    several degrees in light turbulence) and releases at 10 s with the aileron back at trim (its
-    mean after the release within 0.2° of the trim's; the sensor noise is 0.05°)."""
+    """Each pulse rolls in, the hold keeps the bank at 15° on the pulse's side (within 5° over its
+    last 4 s: the gusts move it by several degrees in light turbulence) and releases it with the
+    aileron back at trim (its mean after the release within 0.2° of the trim's; the sensor noise
+    is 0.05°)."""
     rec, truth, man = c172p_turbulent_spiral
     t = rec.t_s
     phi = np.degrees(np.asarray(rec["phi_rad"]))
     ail = np.degrees(np.asarray(rec["aileron_rad"]))
-    assert man.input_end_s == 10.0 and man.holds[0].target_rad == pytest.approx(math.radians(-15.0))
-    assert abs(np.mean(phi[(t > 6.0) & (t < 10.0)]) + 15.0) < 5.0
-    assert abs(np.mean(ail[t > 11.0]) - np.mean(ail[t < 0.9])) < 0.2
-    assert rec.meta["inputs"][1]["kind"] == "hold" and rec.meta["inputs"][1]["end_s"] == 10.0
+    (hold,) = man.holds
+    trim_ail = np.mean(ail[t < 0.9])
+    for k, (start, release, target) in enumerate(hold.schedule):
+        assert target == pytest.approx(math.radians(-15.0) * (-1) ** k)
+        assert abs(np.mean(phi[(t > release - 4.0) & (t < release)]) - math.degrees(target)) < 5.0
+        nxt = hold.schedule[k + 1][0] - 1.0 if k + 1 < len(hold.schedule) else t[-1]
+        assert abs(np.mean(ail[(t > release + 1.0) & (t < nxt - 0.5)]) - trim_ail) < 0.2
+        assert rec.meta["inputs"][2 * k + 1]["kind"] == "hold" and rec.meta["inputs"][2 * k + 1]["end_s"] == release
+    assert man.input_end_s == hold.schedule[-1][1]
 
 
 def test_the_pipeline_reads_a_turbulent_spiral_as_process_noise(c172p_turbulent_spiral):
-    """identify_mode on the turbulent record takes this estimator for the modal method. Over 30
-    campaign seeds its error is -0.0006 +- 0.014 1/s (docs/modes.md): this seed's must be within
-    three of its standard errors, and the standard error below 0.03 1/s (the free-response fit's
-    was 0.12 on the same record with the pulse alone)."""
+    """identify_mode on the turbulent record takes this estimator for the modal method, over the
+    three releases: this seed's error must be within three of its standard errors, and the
+    standard error below 0.02 1/s (it is 0.011 here; one release's is about 0.02, the
+    free-response fit's was 0.12 on the pulse alone, same seed)."""
     from lab.ident.pipeline import identify_mode
 
-    rec, truth, _ = c172p_turbulent_spiral
+    rec, truth, man = c172p_turbulent_spiral
     m = identify_mode(rec, "spiral", methods=["modal"])
     assert m.turbulent
     est = m.results["modal"]
     assert "autoregression" in est.method
-    assert est.diagnostics["start_s"] == pytest.approx(10.0 + SPIRAL_GUST_INTERVAL_S, abs=0.11)
-    assert est.eigenvalue_se < 0.03
+    releases = [r for _, r, _ in man.holds[0].schedule]
+    assert [a for a, _ in est.diagnostics["free_windows_s"]] == pytest.approx(
+        [r + SPIRAL_GUST_INTERVAL_S for r in releases], abs=0.11)
+    assert m.segment["windows_s"] == est.diagnostics["free_windows_s"]
+    assert est.eigenvalue_se < 0.02
     assert abs(est.eigenvalue_1_s - truth) < 3 * est.eigenvalue_se
     # not in still air: the free-response fit stays
     m_calm = identify_mode(rec, "spiral", methods=["modal"], turbulent=False)

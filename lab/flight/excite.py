@@ -125,14 +125,18 @@ TURBULENT_PHUGOID = {"light": (3.0, 0.25, 8)}
 TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),), "commuter": (WingsLevelHold(),)}
 
 
-#: The spiral's turbulence variant, per class: (bank [deg], held for [s] after the pulse). The
-#: pulse rolls the aircraft in, :class:`lab.flight.fly.BankHold` holds the bank (the pulse's side)
-#: and releases it with the controls at trim; the free record is the class's. From the pulse
-#: alone the gusts set the bank at the release: on the jetstream's campaign records (light
-#: turbulence, seeds 1000-1029) it was 4.8-16° five seconds after the pulse, and the two seeds
-#: with the least bank (4.8°, 9.2°) read the spiral 0.11 and 0.07 1/s off, outside their
-#: intervals (:func:`lab.ident.modal.identify_spiral_in_gusts`).
-TURBULENT_SPIRAL = {"light": (15.0, 8.0), "commuter": (15.0, 8.0), "jet": (15.0, 10.0)}
+#: The spiral's turbulence variant, per class: (bank [deg], held for [s] after each pulse,
+#: releases, free record after each [s]). Each pulse rolls the aircraft in, alternating sides;
+#: :class:`lab.flight.fly.BankHold` holds the bank and releases it with the controls at trim.
+#: Two reasons. The gusts otherwise set the bank the release starts from: from the pulse alone, on
+#: the jetstream's campaign records (light turbulence, seeds 1000-1029), it was 4.8-16° five
+#: seconds after the pulse, and the two seeds with the least bank (4.8°, 9.2°) read the spiral
+#: 0.11 and 0.07 1/s off, outside their intervals. And one release carries too little: the
+#: spiral's information is the released bank's decay plus the gusts' wander (both decay at its
+#: rate), and a 90 s record leaves a standard error of about 0.02 1/s on the c172p
+#: (:func:`lab.ident.modal.identify_spiral_in_gusts`); the first time constant of each release
+#: holds most of its part, so three shorter releases beat one long one.
+TURBULENT_SPIRAL = {"light": (15.0, 8.0, 3, 45.0), "commuter": (15.0, 8.0, 3, 60.0), "jet": (15.0, 10.0, 3, 60.0)}
 
 
 #: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
@@ -203,7 +207,7 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
     if repeats is not None and not (turbulent and has_variant):
         raise FlightConditionError(
             f"repeats ({repeats}) sets the 3-2-1-1s of a turbulence variant, and the {aircraft_cls} class's {mode} "
-            + ("is asked without turbulent=True" if has_variant else "has none (it keeps its pulse)")
+            + ("is asked without turbulent=True" if has_variant else "has no 3-2-1-1 variant")
             + ": drop repeats, or ask for the variant")
     if turbulent and mode in TURBULENT[aircraft_cls]:
         channel, amp, unit, reps, tail = TURBULENT[aircraft_cls][mode]
@@ -246,17 +250,25 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
                 + " (the turbulence variant)")
         return Manoeuvre(mode, (Input(channel, sig),), t_pulse + width, t_pulse + width + dur, desc, holds)
     if turbulent and mode == "spiral" and aircraft_cls in TURBULENT_SPIRAL:
-        bank_deg, hold_s = TURBULENT_SPIRAL[aircraft_cls]
-        end_pulse = start_s + width
-        release = end_pulse + hold_s
-        # Cook's signs: a positive aileron rolls left, to a negative bank
-        target = -math.copysign(bank_deg, amp) * _DEG
-        window = HoldWindow(end_pulse, release, f"bank held at {math.degrees(target):g} deg")
-        holds = (BankHold(target, end_pulse, release),)
-        desc = (f"{channel} pulse, {amp:g} deg, {width:g} s, then the bank held at {math.degrees(target):g} deg "
-                f"for {hold_s:g} s and released, controls fixed (the turbulence variant)")
-        return Manoeuvre(mode, (Input(channel, Pulse(amp * _DEG, start_s=start_s, width_s=width)),
-                                Input(channel, window)), release, release + dur, desc, holds)
+        bank_deg, hold_s, releases, free_s = TURBULENT_SPIRAL[aircraft_cls]
+        if duration_s is not None:
+            free_s = duration_s
+        ins, sched, t = [], [], start_s
+        for k in range(releases):
+            sign = 1.0 if k % 2 == 0 else -1.0
+            end_pulse = t + width
+            release = end_pulse + hold_s
+            # Cook's signs: a positive aileron rolls left, to a negative bank
+            target = -math.copysign(bank_deg, sign * amp) * _DEG
+            ins += [Input(channel, Pulse(sign * amp * _DEG, start_s=t, width_s=width)),
+                    Input(channel, HoldWindow(end_pulse, release, f"bank held at {math.degrees(target):g} deg"))]
+            sched.append((end_pulse, release, target))
+            t = release + free_s
+        desc = (f"{channel} pulse, {amp:g} deg, {width:g} s, then the bank held at {bank_deg:g} deg for {hold_s:g} s "
+                f"and released, controls fixed for {free_s:g} s; {releases} times, alternating sides "
+                "(the turbulence variant)")
+        # the input ends at the last release; the identification uses every stretch between them
+        return Manoeuvre(mode, tuple(ins), sched[-1][1], t, desc, (BankHold(tuple(sched)),))
     if kind == "doublet":
         sig = Doublet(amp * _DEG, start_s=start_s, width_s=width)
         end = start_s + 2 * width

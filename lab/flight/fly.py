@@ -60,33 +60,43 @@ class WingsLevelHold:
 
 @dataclass(frozen=True)
 class BankHold:
-    """Aileron hold of a bank φ_target over [start_s, release_s], then the controls fixed at trim:
-    Δξ = k_phi·(φ − φ_target) + k_p·p [rad] inside the window, 0 after it (Cook signs: +ξ rolls
-    left). The spiral test's "established bank and release"; pair it with a
-    :class:`lab.signals.HoldWindow` on the aileron so the record says when the release was."""
+    """Aileron holds of a bank, each released with the controls fixed at trim: over each
+    ``(start_s, release_s, target_rad)`` of ``schedule``, Δξ = k_phi·(φ − φ_target) + k_p·p
+    [rad]; 0 outside them (Cook signs: +ξ rolls left). The spiral test's "established bank and
+    release"; pair each window with a :class:`lab.signals.HoldWindow` on the aileron so the record
+    says when the releases were."""
 
-    target_rad: float
-    start_s: float
-    release_s: float
+    schedule: tuple
     k_phi: float = 0.5
     k_p: float = 0.15
     channel = "aileron"
 
     def __post_init__(self):
-        for name in ("target_rad", "start_s", "release_s", "k_phi", "k_p"):
+        try:
+            sched = tuple((float(a), float(b), float(c)) for a, b, c in self.schedule)
+        except (TypeError, ValueError):
+            raise FlightConditionError(
+                f"BankHold.schedule is a sequence of (start_s, release_s, target_rad), got {self.schedule!r}") from None
+        last = -math.inf
+        for a, b, c in sched:
+            if not all(math.isfinite(v) for v in (a, b, c)) or not b > a or a < last:
+                raise FlightConditionError(
+                    f"BankHold.schedule's windows must be finite, each released after it starts and in time "
+                    f"order without overlap; got {self.schedule!r}")
+            last = b
+        object.__setattr__(self, "schedule", sched)
+        for name in ("k_phi", "k_p"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise FlightConditionError(f"BankHold.{name} must be a finite number, got {v!r}")
-        if not self.release_s > self.start_s:
-            raise FlightConditionError(
-                f"BankHold releases after it starts: start_s {self.start_s} s, release_s {self.release_s} s")
 
     def command(self, phi_rad: float, p_rad_s: float, V_m_s: float, dt_s: float, state: dict) -> float:
         t = state.get("t_s", 0.0)
         state["t_s"] = t + dt_s
-        if not (self.start_s <= t < self.release_s):
-            return 0.0
-        return self.k_phi * (phi_rad - self.target_rad) + self.k_p * p_rad_s
+        for a, b, target in self.schedule:
+            if a <= t < b:
+                return self.k_phi * (phi_rad - target) + self.k_p * p_rad_s
+        return 0.0
 
 
 @dataclass(frozen=True)

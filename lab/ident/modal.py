@@ -287,6 +287,14 @@ def _plain(obj):
 
 def _input_times(inputs) -> tuple[float, float] | None:
     """(first start, last end) [s] of a record's ``meta["inputs"]``, or None if none."""
+    spans = _input_intervals(inputs)
+    if not spans:
+        return None
+    return min(s for s, _ in spans), max(e for _, e in spans)
+
+
+def _input_intervals(inputs) -> list[tuple[float, float]]:
+    """(start, end) [s] of each input in a record's ``meta["inputs"]`` (zero inputs left out)."""
     from lab.signals import signal_from_dict
 
     starts, ends = [], []
@@ -314,9 +322,7 @@ def _input_times(inputs) -> tuple[float, float] | None:
                 e = s
         starts.append(s)
         ends.append(e)
-    if not starts:
-        return None
-    return min(starts), max(ends)
+    return list(zip(starts, ends))
 
 
 def _gather(data, channels: list[str]):
@@ -1124,9 +1130,26 @@ SPIRAL_GUST_INTERVAL_S = 3.0
 MIN_SPIRAL_PAIRS = 10
 
 
+def _free_windows(spans, t_first: float, t_last: float) -> list[tuple[float, float]]:
+    """The record's stretches with no input: after each (merged) input to the next one's start,
+    and after the last to the end of the record [s]."""
+    merged: list[list[float]] = []
+    for a, b in sorted(spans):
+        if merged and a <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    out = []
+    for k, (_, b) in enumerate(merged):
+        nxt = merged[k + 1][0] if k + 1 < len(merged) else t_last
+        if nxt > b:
+            out.append((b, nxt))
+    return out or [(t_first, t_last)]
+
+
 def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, end_s: float | None = None,
                              interval_s: float = SPIRAL_GUST_INTERVAL_S, channel: str = "phi_rad") -> ModalEstimate:
-    """The spiral's root from a bank record flown in turbulence (controls fixed after the input).
+    """The spiral's root from a bank record flown in turbulence (controls fixed after each release).
 
     Over times long beside the roll subsidence and the Dutch roll the bank follows the spiral
     alone, and the gusts drive it as a random input (process noise):
@@ -1137,24 +1160,23 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     first-order autoregression ``x_{k+1} = a x_k + e_k`` with ``a = e^{λΔ}`` and e_k independent
     of x_k. Least squares on the pairs gives a, and λ = ln(a)/Δ. Unlike a fit of the free
     response (:func:`identify_modal`), which must treat the gusts' wander of the bank as
-    measurement noise, this uses the wander itself: it decays at the spiral's rate too. Its
-    Cramér-Rao bound over 90 s of light turbulence is about ± 0.015 1/s on the c172p (a 15°
-    release and the gusts' wander carrying comparable information).
+    measurement noise, this uses the wander itself: it decays at the spiral's rate too.
 
-    The equilibrium φ_e is the mean bank before the input (the trim) when the record has a
-    pre-input window, else it is estimated (an intercept in the regression: much less precise
-    for a near-neutral spiral). The first interval after the input is left out (the roll
-    subsidence and the Dutch roll's start). The standard error is the regression's, with the
-    lag-1 autocorrelation correction (Newey-West) for the interval means' overlap of the
-    fast modes, floored at the ordinary one; the 95 % interval uses Student's t.
+    Every stretch of the record without an input is used (a test that releases the bank several
+    times, :data:`lab.flight.excite.TURBULENT_SPIRAL`): the pairs are taken within each stretch,
+    from one interval after its input ends (the roll subsidence and the Dutch roll's start) to
+    the next input. The equilibrium φ_e is the mean bank before the first input (the trim) when
+    the record has a pre-input window, else it is estimated (an intercept in the regression:
+    much less precise for a near-neutral spiral). The standard error is the regression's, with
+    the lag-1 autocorrelation correction (Newey-West) for the interval means' overlap of the fast
+    modes, floored at the ordinary one; the 95 % interval uses Student's t.
 
     Parameters
     ----------
     record_or_arrays : FlightRecord or (array, dict)
         As :func:`identify_modal`; ``channel`` must be in it.
     start_s, end_s : float, optional
-        Free response [s]; default from one interval after the end of the recorded input to the
-        last sample.
+        One free response [s] to use instead of the record's stretches without input.
     interval_s : float
         Δ [s].
 
@@ -1162,7 +1184,8 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     -------
     ModalEstimate
         ``t_s`` the intervals' mid-times; ``y`` the interval means, ``y_fit`` their one-step
-        predictions, ``y_mode`` the free decay from the first mean (trim removed).
+        predictions, ``y_mode`` the free decay from each stretch's first mean (trim removed);
+        NaN between stretches.
 
     Raises
     ------
@@ -1176,23 +1199,25 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     y_all = arrays[channel]
     finite = np.isfinite(y_all)
     try:
-        window = _input_times(meta.get("inputs"))
+        spans = _input_intervals(meta.get("inputs"))
     except (TypeError, ValueError, KeyError, AttributeError):
-        window = None
-    if window is not None and not math.isfinite(window[1]) and start_s is None:
+        spans = []
+    if any(not math.isfinite(b) for _, b in spans) and start_s is None:
         raise InsufficientDataError(
             "the record's input never ends, so it has no free response to identify the spiral from; "
             "give start_s (and end_s) for the segment to use")
-    if start_s is not None:
-        t0 = float(start_s)
-    elif window is not None:
-        t0 = window[1] + interval_s
+    t_first, t_last = float(t_all[0]), float(t_all[-1])
+    if start_s is not None or end_s is not None:
+        windows = [(float(start_s) if start_s is not None else t_first, float(end_s) if end_s is not None else t_last)]
+        settle = 0.0 if start_s is not None else (interval_s if spans else 0.0)
+        if start_s is None and spans:
+            windows = [(max(b for _, b in spans), windows[0][1])]
     else:
-        t0 = float(t_all[0])
-    t1 = float(end_s) if end_s is not None else float(t_all[-1])
+        windows = _free_windows(spans, t_first, t_last) if spans else [(t_first, t_last)]
+        settle = interval_s if spans else 0.0
     trim, trim_window = None, None
-    if window is not None:
-        pre = (t_all < window[0]) & finite
+    if spans:
+        pre = (t_all < min(a for a, _ in spans)) & finite
         if np.sum(pre) >= MIN_TRIM_SAMPLES:
             trim = float(np.mean(y_all[pre]))
             trim_window = [float(t_all[pre][0]), float(t_all[pre][-1])]
@@ -1201,33 +1226,38 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         raise InsufficientDataError(
             f"the record is sampled every {dt:.3g} s: too coarse for the spiral's {interval_s:g} s interval means "
             "(two samples each at least). Sample faster, or give a longer interval_s")
-    n_blocks = int(math.floor((t1 - t0 + 0.5 * dt) / interval_s))
-    edges = t0 + interval_s * np.arange(n_blocks + 1)
-    means = np.full(n_blocks, np.nan)
-    for k in range(n_blocks):
-        sel = (t_all >= edges[k] - 0.5 * dt) & (t_all < edges[k + 1] - 0.5 * dt) & finite
-        if np.sum(sel) >= 2:
-            means[k] = np.mean(y_all[sel])
     ref = trim if trim is not None else 0.0
-    x = means - ref
-    ok = np.isfinite(x[:-1]) & np.isfinite(x[1:])
-    x0, x1 = x[:-1][ok], x[1:][ok]
+    segs = []     # per stretch: (interval edges, means - ref)
+    for w0, w1 in windows:
+        t0 = w0 + settle
+        n_blocks = int(math.floor((w1 - t0 + 0.5 * dt) / interval_s))
+        if n_blocks < 2:
+            continue
+        edges = t0 + interval_s * np.arange(n_blocks + 1)
+        means = np.full(n_blocks, np.nan)
+        for k in range(n_blocks):
+            sel = (t_all >= edges[k] - 0.5 * dt) & (t_all < edges[k + 1] - 0.5 * dt) & finite
+            if np.sum(sel) >= 2:
+                means[k] = np.mean(y_all[sel])
+        segs.append((edges, means - ref))
+    x0 = np.concatenate([x[:-1][np.isfinite(x[:-1]) & np.isfinite(x[1:])] for _, x in segs]) if segs else np.empty(0)
+    x1 = np.concatenate([x[1:][np.isfinite(x[:-1]) & np.isfinite(x[1:])] for _, x in segs]) if segs else np.empty(0)
     n_pairs = int(x0.size)
     intercept = trim is None
     n_par = 2 if intercept else 1
+    where = ", ".join(f"[{a + settle:g}, {b:g}] s" for a, b in windows)
     if n_pairs < MIN_SPIRAL_PAIRS + n_par - 1:
         raise InsufficientDataError(
             f"identifying the spiral in turbulence needs at least {MIN_SPIRAL_PAIRS + n_par - 1} pairs of "
-            f"{interval_s:g} s bank means in the free response; [{t0:g}, {t1:g}] s gives {n_pairs}. "
-            f"Record longer after the input (at least {(MIN_SPIRAL_PAIRS + n_par + 1) * interval_s:.0f} s)")
-    X = np.column_stack([x0, np.ones_like(x0)]) if intercept else x0[:, None]
+            f"{interval_s:g} s bank means in the free response; {where} give{'s' if len(windows) == 1 else ''} "
+            f"{n_pairs}. Record longer after the input (at least {(MIN_SPIRAL_PAIRS + n_par + 1) * interval_s:.0f} s)")
     if not np.any(np.abs(x0) > 0):
         raise InsufficientDataError(
-            f"the bank does not move over [{t0:g}, {t1:g}] s: no spiral response to identify. Establish a bank "
+            f"the bank does not move over {where}: no spiral response to identify. Establish a bank "
             "before the release (a larger aileron input)")
-    XtX = X.T @ X
+    X = np.column_stack([x0, np.ones_like(x0)]) if intercept else x0[:, None]
     try:
-        XtX_inv = np.linalg.inv(XtX)
+        XtX_inv = np.linalg.inv(X.T @ X)
     except np.linalg.LinAlgError:
         raise InsufficientDataError(
             "the bank means are constant over the free response: no spiral response to identify") from None
@@ -1253,33 +1283,47 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         T_ci = (-math.inf, math.inf)
     else:
         T_ci = tuple(sorted((-1.0 / lam_ci[0], -1.0 / lam_ci[1])))
-    phi_e = float(coef[1] / (1.0 - a)) if intercept and a != 1.0 else ref
+    c = float(coef[1]) if intercept else 0.0
+    phi_e = ref + (c / (1.0 - a) if intercept and a != 1.0 else 0.0)
 
-    # curves: interval mid-times, means, one-step predictions, the free decay from the first mean
-    mid = 0.5 * (edges[:-1] + edges[1:])
-    keep = np.isfinite(x)
-    tk, xk = mid[keep], x[keep]
-    pred = np.empty_like(xk)
-    pred[0] = xk[0]
-    pred[1:] = a * xk[:-1] + (coef[1] if intercept else 0.0)
-    free = (xk[0] - (phi_e - ref)) * np.exp(lam * (tk - tk[0]))
-    duration = float(edges[-1] - edges[0])
+    # curves per stretch: interval mid-times, means, one-step predictions, the free decay from the
+    # stretch's first mean; a NaN between stretches
+    T_, Y_, P_, F_ = [], [], [], []
+    for j, (edges, x) in enumerate(segs):
+        mid = 0.5 * (edges[:-1] + edges[1:])
+        keep = np.isfinite(x)
+        if not np.any(keep):
+            continue
+        tk, xk = mid[keep], x[keep]
+        pred = np.concatenate([[xk[0]], a * xk[:-1] + c])
+        free = (xk[0] - (phi_e - ref)) * np.exp(lam * (tk - tk[0])) + (phi_e - ref)
+        if T_:
+            gap = 0.5 * (T_[-1][-1] + tk[0])
+            T_.append(np.array([gap]))
+            for L in (Y_, P_, F_):
+                L.append(np.array([np.nan]))
+        T_.append(tk), Y_.append(xk), P_.append(pred), F_.append(free)
+    tk, xk, pred, free = (np.concatenate(L) for L in (T_, Y_, P_, F_))
+    duration = float(sum(edges[-1] - edges[0] for edges, _ in segs))
     res_rms = float(np.sqrt(np.mean(e ** 2)))
     r2 = 1.0 - float(e @ e) / max(float(np.sum((x1 - x1.mean()) ** 2)), 1e-300)
     r1 = float(np.corrcoef(e[:-1], e[1:])[0, 1]) if e.size > 2 and np.std(e) > 0 else 0.0
     diagnostics = {
         "model": "first-order autoregression of the bank's interval means (gusts as process noise)",
         "interval_s": float(interval_s), "n_pairs": n_pairs, "autoregression_coefficient": a,
-        "innovation_sd": math.sqrt(s2), "process_noise_sd_per_sqrt_s": math.sqrt(
-            s2 * 2 * abs(lam) / max(abs(1 - a * a), 1e-300)) if lam != 0 else math.sqrt(s2 / interval_s),
+        "innovation_sd": math.sqrt(s2),
+        "process_noise_sd_per_sqrt_s": (math.sqrt(s2 * 2 * abs(lam) / max(abs(1 - a * a), 1e-300)) if lam != 0
+                                        else math.sqrt(s2 / interval_s)),
         "equilibrium": phi_e, "equilibrium_estimated": intercept,
+        "free_windows_s": [[float(edges[0]), float(edges[-1])] for edges, _ in segs],
         "r2": r2, "r2_per_channel": {channel: r2}, "residual_rms": {channel: res_rms},
         "residual_lag1_correlation": r1,
         "se_hac_ratio": math.sqrt(max(float(cov_hac[0, 0]), 0.0) / max(float(cov_ls[0, 0]), 1e-300)),
-        "start_s": float(edges[0]), "end_s": float(edges[-1]), "duration_s": duration,
-        "n_samples": int(np.sum((t_all >= edges[0]) & (t_all <= edges[-1]))), "sample_interval_s": dt,
-        "input_window_s": list(window) if window is not None else None, "trim_window_s": trim_window,
-        "trim_offset": {channel: ref}, "dof": float(dof), "t_quantile": z95,
+        "start_s": float(segs[0][0][0]), "end_s": float(segs[-1][0][-1]), "duration_s": duration,
+        "n_samples": int(sum(np.sum((t_all >= ed[0]) & (t_all <= ed[-1])) for ed, _ in segs)),
+        "sample_interval_s": dt,
+        "input_window_s": [min(a_ for a_, _ in spans), max(b for _, b in spans)] if spans else None,
+        "trim_window_s": trim_window, "trim_offset": {channel: ref}, "dof": float(dof), "t_quantile": z95,
         "time_constants_in_record": float(duration * abs(lam)),
     }
     if lam > 0:
@@ -1287,8 +1331,8 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     elif lam < 0:
         diagnostics["time_to_half_s"] = math.log(2) / -lam
     method = (f"bank {interval_s:g} s means as a first-order autoregression (the spiral with the gusts as process "
-              f"noise); {n_pairs} pairs; equilibrium {'estimated' if intercept else 'the pre-input trim'}; "
-              "Newey-West (lag 1) standard error")
+              f"noise); {n_pairs} pairs from {len(segs)} free response{'s' if len(segs) != 1 else ''}; equilibrium "
+              f"{'estimated' if intercept else 'the pre-input trim'}; Newey-West (lag 1) standard error")
     return ModalEstimate(
         mode="spiral", eigenvalue=complex(lam, 0.0), wn_rad_s=None, zeta=None, wd_rad_s=None,
         time_constant_s=-1.0 / lam if lam != 0 else math.inf, eigenvalue_1_s=lam, wn_se=None, zeta_se=None,

@@ -423,6 +423,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 est.setdefault("time_constant_s", modal_est.time_constant_s)
             out.estimates["modal"] = est
             out.segment = {"start_s": modal_est.diagnostics["start_s"], "end_s": modal_est.diagnostics["end_s"]}
+            if "free_windows_s" in modal_est.diagnostics:      # a spiral read over several releases
+                out.segment["windows_s"] = modal_est.diagnostics["free_windows_s"]
         except FlightLabError as e:
             fail("modal", e)
 

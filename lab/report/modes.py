@@ -387,8 +387,9 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             return ax
 
         def shade(ax):
-            if seg.get("start_s") is not None and seg.get("end_s") is not None:
-                ax.axvspan(seg["start_s"], seg["end_s"], color="#ffd54f", alpha=0.18, lw=0)
+            for a, b in seg.get("windows_s") or ([(seg["start_s"], seg["end_s"])] if seg.get("start_s") is not None
+                                                  and seg.get("end_s") is not None else []):
+                ax.axvspan(a, b, color="#ffd54f", alpha=0.18, lw=0)
 
         if inputs:
             ax = new_ax()
@@ -406,8 +407,10 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             ax.plot(t, np.asarray(rec[ch], float) * sc, color="0.15", lw=1.6, label="measured")
             if modal is not None and ch in getattr(modal, "y_fit", {}):
                 tm = np.asarray(modal.t_s, float)
+                ar = "autoregression" in str((getattr(modal, "diagnostics", None) or {}).get("model", ""))
                 ax.plot(tm, np.asarray(modal.y_fit[ch], float) * sc, color="#d62728", ls="--", lw=2.2,
-                        label="modal fit (all terms)")
+                        marker="o" if ar else None, ms=4,
+                        label="modal: one-step predictions of the interval means" if ar else "modal fit (all terms)")
                 off = (modal.diagnostics or {}).get("trim_offset", {}).get(ch) if hasattr(modal, "diagnostics") else None
                 if ch in getattr(modal, "y_mode", {}) and off is not None:
                     ax.plot(tm, (np.asarray(modal.y_mode[ch], float) + off) * sc, color="#ff7f0e", ls=":",

@@ -1,0 +1,133 @@
+"""The spiral in MIL-F-8785C light turbulence: which manoeuvre and which estimator.
+
+A study, not a pass/fail benchmark. For each seed it flies the spiral as the five-mode campaign
+flies it (``lab.modes.campaign``: same condition, rates, light instrumentation, the campaign's seed
+stream for the spiral, so seed S here is the campaign's seed S), either the turbulence variant
+(``--manoeuvre held``: the pulse, the bank held at 15 deg and released;
+``lab.flight.excite.TURBULENT_SPIRAL``) or the pulse alone (``--manoeuvre pulse``, the still-air
+default), and reads the spiral's root by
+
+* ``free_response``: the modal method's fit of the free response (``identify_modal``), the gusts'
+  wander of the bank taken as measurement noise;
+* ``process_noise``: the bank's 3 s means as a first-order process the gusts drive
+  (``identify_spiral_in_gusts``), what the pipeline reports in turbulence;
+
+against the linearisation as flown. Prints bias, spread, worst error, the count within 0.01 1/s,
+the errors' spread in units of their standard errors and the intervals' coverage; writes JSON.
+
+    python benchmarks/study_spiral_gusts.py [--aircraft c172p] [--seeds 30] [--first-seed 1000]
+        [--manoeuvre held|pulse] [--workers 2] [--out FILE]
+
+Findings in docs/modes.md ("The spiral in turbulence").
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
+ESTIMATORS = ("free_response", "process_noise")
+_STATE: dict = {}
+
+
+def _setup(aircraft: str, held: bool):
+    from lab import units as U
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.excite import aircraft_class, manoeuvre
+    from lab.flight.linearise import linearise
+    from lab.flight.trim import FlightCondition, trim
+    from lab.modes.campaign import MODE_SIM_RATE_HZ
+
+    alt_ft, kcas = CONDITIONS[aircraft]
+    ac = Aircraft.load(aircraft)
+    ac.set_sim_rate(MODE_SIM_RATE_HZ)
+    cond = FlightCondition(alt_ft * U.FT_TO_M, V_cas_m_s=kcas * U.KT_TO_M_S)
+    trim(ac, cond)
+    truth = float(linearise(ac.fdm).mode_truth()["spiral"].eigenvalue.real)
+    man = manoeuvre("spiral", aircraft_class(ac.mass_properties().mass_kg), turbulent=held)
+    _STATE.update(ac=ac, cond=cond, truth=truth, man=man)
+
+
+def _one(job):
+    aircraft, held, seed = job
+    from lab.errors import FlightLabError
+    from lab.ident.modal import identify_modal, identify_spiral_in_gusts
+    from lab.modes.campaign import NOISE_LEVELS, RECORD_RATE_HZ, _fly
+
+    if not _STATE:
+        _setup(aircraft, held)
+    preset, turb = NOISE_LEVELS["light"]
+    # the campaign's seed stream: SeedSequence(seed).spawn(2 * five modes), the spiral's is the 9th
+    ss = np.random.SeedSequence(seed).spawn(10)[8]
+    rec = _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ["spiral"], preset, turb, ss)
+    out = {"seed": seed, "truth": _STATE["truth"]}
+    t = rec.t_s
+    phi = np.degrees(np.asarray(rec["phi_rad"], float))
+    out["bank_at_release_deg"] = float(phi[np.searchsorted(t, _STATE["man"].input_end_s)])
+    for name, fn in (("free_response", lambda r: identify_modal(r, mode="spiral", channels=["phi_rad"])),
+                     ("process_noise", identify_spiral_in_gusts)):
+        try:
+            est = fn(rec)
+        except FlightLabError as e:
+            out[name] = {"failure": str(e)}
+            continue
+        lo, hi = est.eigenvalue_ci95
+        out[name] = {"eigenvalue_1_s": est.eigenvalue_1_s, "se": est.eigenvalue_se, "ci95": [lo, hi],
+                     "error": est.eigenvalue_1_s - _STATE["truth"], "covered": bool(lo <= _STATE["truth"] <= hi)}
+    return out
+
+
+def summarise(runs: list[dict]) -> dict:
+    out = {}
+    for name in ESTIMATORS:
+        ok = [r[name] for r in runs if "error" in r.get(name, {})]
+        if not ok:
+            out[name] = {"n": 0}
+            continue
+        e = np.array([r["error"] for r in ok])
+        z = np.array([r["error"] / r["se"] for r in ok if r["se"] and np.isfinite(r["se"]) and r["se"] > 0])
+        out[name] = {"n": len(ok), "failures": len(runs) - len(ok), "bias_1_s": float(e.mean()),
+                     "sd_1_s": float(e.std(ddof=1)) if e.size > 1 else 0.0, "worst_1_s": float(np.abs(e).max()),
+                     "within_0.01": int(np.sum(np.abs(e) <= 0.01)), "covered": int(sum(r["covered"] for r in ok)),
+                     "z_mean": float(z.mean()) if z.size else None, "z_spread": float(z.std()) if z.size else None}
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--aircraft", default="c172p", choices=sorted(CONDITIONS))
+    ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--first-seed", type=int, default=1000)
+    ap.add_argument("--manoeuvre", choices=("held", "pulse"), default="held")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args(argv)
+    held = a.manoeuvre == "held"
+    jobs = [(a.aircraft, held, a.first_seed + k) for k in range(a.seeds)]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=max(1, a.workers)) as ex:
+        runs = sorted(ex.map(_one, jobs), key=lambda r: r["seed"])
+    result = {"aircraft": a.aircraft, "condition_ft_kcas": CONDITIONS[a.aircraft], "manoeuvre": a.manoeuvre,
+              "seeds": [a.first_seed, a.first_seed + a.seeds - 1], "truth_1_s": runs[0]["truth"],
+              "summary": summarise(runs), "runs": runs, "wall_s": time.perf_counter() - t0}
+    for name, s in result["summary"].items():
+        if s["n"]:
+            print(f"{a.aircraft} {a.manoeuvre} {name}: {s['bias_1_s']:+.4f} +- {s['sd_1_s']:.4f} 1/s "
+                  f"(worst {s['worst_1_s']:.4f}), within 0.01: {s['within_0.01']}/{s['n']}, "
+                  f"z {s['z_mean']:+.2f} / {s['z_spread']:.2f}, covered {s['covered']}/{s['n']}"
+                  + (f", failed {s['failures']}" if s["failures"] else ""))
+    if a.out:
+        from lab.io import atomic_write_text
+
+        atomic_write_text(Path(a.out), json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
