@@ -3,9 +3,9 @@
 A study, not a pass/fail benchmark. For each seed it flies the spiral as the five-mode campaign
 flies it (``lab.modes.campaign``: same condition, rates, light instrumentation, the campaign's seed
 stream for the spiral, so seed S here is the campaign's seed S), either the turbulence variant
-(``--manoeuvre held``: the pulse, the bank held at 15 deg and released;
-``lab.flight.excite.TURBULENT_SPIRAL``) or the pulse alone (``--manoeuvre pulse``, the still-air
-default), and reads the spiral's root by
+(``--manoeuvre held``: three times the pulse, the bank held at 15 deg and released, alternating
+sides; ``lab.flight.excite.TURBULENT_SPIRAL``) or the pulse alone (``--manoeuvre pulse``, the
+still-air default), and reads the spiral's root by
 
 * ``free_response``: the modal method's fit of the free response (``identify_modal``), the gusts'
   wander of the bank taken as measurement noise;
@@ -16,7 +16,7 @@ against the linearisation as flown. Prints bias, spread, worst error, the count 
 the errors' spread in units of their standard errors and the intervals' coverage; writes JSON.
 
     python benchmarks/study_spiral_gusts.py [--aircraft c172p] [--seeds 30] [--first-seed 1000]
-        [--manoeuvre held|pulse] [--workers 2] [--out FILE]
+        [--manoeuvre held|pulse] [--workers 2] [--records DIR] [--out FILE]
 
 Findings in docs/modes.md ("The spiral in turbulence").
 """
@@ -55,21 +55,31 @@ def _setup(aircraft: str, held: bool):
 
 
 def _one(job):
-    aircraft, held, seed = job
+    aircraft, held, seed, records = job
     from lab.errors import FlightLabError
     from lab.ident.modal import identify_modal, identify_spiral_in_gusts
     from lab.modes.campaign import NOISE_LEVELS, RECORD_RATE_HZ, _fly
+    from lab.records import FlightRecord
 
     if not _STATE:
         _setup(aircraft, held)
-    preset, turb = NOISE_LEVELS["light"]
-    # the campaign's seed stream: SeedSequence(seed).spawn(2 * five modes), the spiral's is the 9th
-    ss = np.random.SeedSequence(seed).spawn(10)[8]
-    rec = _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ["spiral"], preset, turb, ss)
+    path = Path(records) / f"{aircraft}-{seed}.csv" if records else None
+    if path is not None and path.exists():
+        rec = FlightRecord.load(path)
+    else:
+        preset, turb = NOISE_LEVELS["light"]
+        # the campaign's seed stream: SeedSequence(seed).spawn(2 * five modes), the spiral's is the 9th
+        ss = np.random.SeedSequence(seed).spawn(10)[8]
+        rec = _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ["spiral"], preset, turb, ss)
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            rec.save(path)
     out = {"seed": seed, "truth": _STATE["truth"]}
     t = rec.t_s
     phi = np.degrees(np.asarray(rec["phi_rad"], float))
-    out["bank_at_release_deg"] = float(phi[np.searchsorted(t, _STATE["man"].input_end_s)])
+    out["bank_at_releases_deg"] = [float(phi[min(np.searchsorted(t, r), t.size - 1)])
+                                   for r in (h[1] for h in _STATE["man"].holds[0].schedule)] if _STATE["man"].holds else [
+                                       float(phi[np.searchsorted(t, _STATE["man"].input_end_s + 3.0)])]
     for name, fn in (("free_response", lambda r: identify_modal(r, mode="spiral", channels=["phi_rad"])),
                      ("process_noise", identify_spiral_in_gusts)):
         try:
@@ -106,10 +116,13 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--manoeuvre", choices=("held", "pulse"), default="held")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--records", default=None, metavar="DIR",
+                    help="keep the flown records in DIR as <aircraft>-<seed>.csv, and read them from there when present "
+                         "(the same records re-read: change the estimator, not the flights)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     held = a.manoeuvre == "held"
-    jobs = [(a.aircraft, held, a.first_seed + k) for k in range(a.seeds)]
+    jobs = [(a.aircraft, held, a.first_seed + k, a.records) for k in range(a.seeds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as ex:
         runs = sorted(ex.map(_one, jobs), key=lambda r: r["seed"])

@@ -77,6 +77,7 @@ def test_the_segment_the_trim_and_the_curves():
     assert est.t_s.size == est.y[ch].size == est.y_fit[ch].size == est.y_mode[ch].size == d["n_pairs"] + 1
     assert np.all(np.diff(est.t_s) == pytest.approx(SPIRAL_GUST_INTERVAL_S))
     a, ref = d["autoregression_coefficient"], d["trim_offset"][ch]
+    assert np.isnan(est.y_fit[ch][0])
     assert est.y_fit[ch][1:] - ref == pytest.approx(a * (est.y[ch][:-1] - ref))
     assert est.y_mode[ch][0] == pytest.approx(est.y[ch][0] - ref)
     out = est.to_dict()["identified"]

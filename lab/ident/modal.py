@@ -1184,8 +1184,8 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     -------
     ModalEstimate
         ``t_s`` the intervals' mid-times; ``y`` the interval means, ``y_fit`` their one-step
-        predictions, ``y_mode`` the free decay from each stretch's first mean (trim removed);
-        NaN between stretches.
+        predictions (NaN for each stretch's first), ``y_mode`` the free decay from each
+        stretch's first mean (trim removed); NaN between stretches.
 
     Raises
     ------
@@ -1295,7 +1295,7 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         if not np.any(keep):
             continue
         tk, xk = mid[keep], x[keep]
-        pred = np.concatenate([[xk[0]], a * xk[:-1] + c])
+        pred = np.concatenate([[np.nan], a * xk[:-1] + c])     # the first mean has no prediction
         free = (xk[0] - (phi_e - ref)) * np.exp(lam * (tk - tk[0])) + (phi_e - ref)
         if T_:
             gap = 0.5 * (T_[-1][-1] + tk[0])

@@ -299,8 +299,11 @@ def _modal(record, mode, start_s, end_s, channels, turbulent=False):
     if mode == "spiral" and turbulent:
         # the gusts' wander of the bank decays at the spiral's rate too: read it as process noise
         # (lab.ident.modal.identify_spiral_in_gusts) instead of as measurement noise about a free
-        # decay (campaign c172p records, light turbulence, seeds 1000-1029: -0.0006 +- 0.014 1/s,
-        # worst 0.028, intervals 30/30, against the free-response fit's +0.004 +- 0.053, worst 0.151)
+        # decay. The campaign's records (light turbulence and instrumentation, seeds 1000-1029,
+        # three releases; benchmarks/study_spiral_gusts.py): c172p -0.0054 +- 0.017 1/s (worst
+        # 0.052), intervals 30/30; jetstream -0.0037 +- 0.0053 (0.019), 27/30. The free-response
+        # fit on the same records: -0.044 +- 0.081 (8 of 30 refused) and -0.002 +- 0.019, its
+        # intervals 13/22 and 14/30.
         return identify_spiral_in_gusts(record, start_s=start_s, end_s=end_s)
     chans = [c for c in (channels or MODAL_CHANNELS[mode]) if c in record] or [MODAL_CHANNELS[mode][0]]
     est = None

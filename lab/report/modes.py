@@ -427,7 +427,7 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             if modal is not None and char in getattr(modal, "y_fit", {}) and char in getattr(modal, "y", {}):
                 tm = np.asarray(modal.t_s, float)
                 r = (np.asarray(modal.y[char], float) - np.asarray(modal.y_fit[char], float)) * sc
-                ax.plot(tm, r, color="#d62728", lw=1.4, label=f"modal (rms {np.sqrt(np.mean(r * r)):.3g} {unit})")
+                ax.plot(tm, r, color="#d62728", lw=1.4, label=f"modal (rms {np.sqrt(np.nanmean(r * r)):.3g} {unit})")
             s = series(char)
             if s is not None:
                 r = s[2] * sc
@@ -448,7 +448,10 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
         sub = ("measured and fitted" if ident is not None else "measured, no fit") + \
             " (angles and rates shown in degrees)"
         if seg.get("start_s") is not None:
-            sub += f"; shaded: modal segment {seg['start_s']:.3g}–{seg['end_s']:.3g} s"
+            if seg.get("windows_s"):
+                sub += "; shaded: modal segments " + ", ".join(f"{a:.3g}–{b:.3g} s" for a, b in seg["windows_s"])
+            else:
+                sub += f"; shaded: modal segment {seg['start_s']:.3g}–{seg['end_s']:.3g} s"
         head = textwrap.fill(head, 100)              # long manoeuvre descriptions wrap, not clip
         axes[0].set_title(f"{head}\n{sub}", fontsize=13.5)
         fig.subplots_adjust(left=0.11, right=0.98, top=1.0 - (0.85 + 0.3 * head.count("\n")) / fig_h,
