@@ -449,7 +449,8 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             " (angles and rates shown in degrees)"
         if seg.get("start_s") is not None:
             if seg.get("windows_s"):
-                sub += "; shaded: modal segments " + ", ".join(f"{a:.3g}–{b:.3g} s" for a, b in seg["windows_s"])
+                w = seg["windows_s"]
+                sub += f"; shaded: the {len(w)} modal segments ({w[0][0]:.3g}–{w[-1][1]:.3g} s)"
             else:
                 sub += f"; shaded: modal segment {seg['start_s']:.3g}–{seg['end_s']:.3g} s"
         head = textwrap.fill(head, 100)              # long manoeuvre descriptions wrap, not clip
