@@ -36,7 +36,7 @@ from lab.units import DEG_TO_RAD
 
 __all__ = [
     "Signal", "Zero", "Step", "Pulse", "Doublet", "Multistep3211", "Sweep", "Multisine",
-    "SumSignal", "ScaledSignal", "signal_from_dict",
+    "SumSignal", "ScaledSignal", "HoldWindow", "signal_from_dict",
     "INPUT_CHANNELS", "INPUT_CHANNEL_UNITS", "SIGNAL_KINDS", "parse_input_spec",
 ]
 

@@ -234,3 +234,14 @@ def test_the_pipeline_reads_a_turbulent_spiral_as_process_noise(c172p_turbulent_
     # not in still air: the free-response fit stays
     m_calm = identify_mode(rec, "spiral", methods=["modal"], turbulent=False)
     assert "pencil" in m_calm.results["modal"].method
+
+
+def test_start_and_end_choose_the_free_response():
+    """start_s gives one free response from there (no settling interval); end_s alone cuts the
+    record's stretches without input."""
+    rec = ou_record(4)
+    est = identify_spiral_in_gusts(rec, start_s=30.0)
+    assert est.diagnostics["free_windows_s"][0][0] == pytest.approx(30.0)
+    est = identify_spiral_in_gusts(rec, end_s=60.0)
+    (a, b), = est.diagnostics["free_windows_s"]
+    assert a == pytest.approx(2.0 + SPIRAL_GUST_INTERVAL_S) and b <= 60.0

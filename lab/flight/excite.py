@@ -25,8 +25,9 @@ instrumental variables from +1.3 +- 1.7 % / ζ worst 0.061 with the doublet (8 s
 +5.7 +- 34 % to +1.5 +- 3.3 %). The light class's phugoid variant flies short-period 3-2-1-1s
 before its pulse (:data:`TURBULENT_PHUGOID`) and is flown with the wings held level
 (:data:`TURBULENT_PHUGOID_HOLDS`). The spiral's variant (:data:`TURBULENT_SPIRAL`) rolls in
-with its pulse, holds the bank (:class:`lab.flight.fly.BankHold`) and releases it: the gusts
-otherwise set the bank the release starts from.
+with its pulse, holds the bank (:class:`lab.flight.fly.BankHold`) and releases it, three times,
+alternating sides: the gusts otherwise set the bank the release starts from, and one release
+carries too little of the spiral.
 """
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ from ..signals import Doublet, HoldWindow, Multistep3211, Pulse, Signal, SumSign
 from .fly import BankHold, Input, WingsLevelHold
 
 __all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "TURBULENT_PHUGOID_HOLDS",
-           "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
+           "TURBULENT_SPIRAL", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
@@ -135,7 +136,10 @@ TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),), "commuter": (WingsLevel
 #: spiral's information is the released bank's decay plus the gusts' wander (both decay at its
 #: rate), and a 90 s record leaves a standard error of about 0.02 1/s on the c172p
 #: (:func:`lab.ident.modal.identify_spiral_in_gusts`); the first time constant of each release
-#: holds most of its part, so three shorter releases beat one long one.
+#: holds most of the decay's part, so several shorter releases carry more than one long one.
+#: Measured, median standard error of one record (30 campaign seeds): c172p 0.0215 1/s from the
+#: pulse alone, 0.0194 from one held release, 0.0155 from three; jetstream 0.0084, 0.0068, 0.0055
+#: (docs/modes.md, "The spiral in turbulence").
 TURBULENT_SPIRAL = {"light": (15.0, 8.0, 3, 45.0), "commuter": (15.0, 8.0, 3, 60.0), "jet": (15.0, 10.0, 3, 60.0)}
 
 

@@ -1176,7 +1176,8 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     record_or_arrays : FlightRecord or (array, dict)
         As :func:`identify_modal`; ``channel`` must be in it.
     start_s, end_s : float, optional
-        One free response [s] to use instead of the record's stretches without input.
+        ``start_s``: one free response [s] from there (to ``end_s``, or the record's end) instead
+        of the record's stretches without input; ``end_s`` alone: those stretches up to it.
     interval_s : float
         Δ [s].
 
@@ -1207,14 +1208,14 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
             "the record's input never ends, so it has no free response to identify the spiral from; "
             "give start_s (and end_s) for the segment to use")
     t_first, t_last = float(t_all[0]), float(t_all[-1])
-    if start_s is not None or end_s is not None:
-        windows = [(float(start_s) if start_s is not None else t_first, float(end_s) if end_s is not None else t_last)]
-        settle = 0.0 if start_s is not None else (interval_s if spans else 0.0)
-        if start_s is None and spans:
-            windows = [(max(b for _, b in spans), windows[0][1])]
+    if start_s is not None:
+        windows = [(float(start_s), float(end_s) if end_s is not None else t_last)]
+        settle = 0.0
     else:
         windows = _free_windows(spans, t_first, t_last) if spans else [(t_first, t_last)]
         settle = interval_s if spans else 0.0
+        if end_s is not None:       # the stretches without input, up to end_s
+            windows = [(a, min(b, float(end_s))) for a, b in windows if a < float(end_s)]
     trim, trim_window = None, None
     if spans:
         pre = (t_all < min(a for a, _ in spans)) & finite
