@@ -1040,10 +1040,7 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         se_l = float(math.sqrt(Sig[0, 0]))
         lam_ci = ci(sig, se_l)
         T = -1.0 / sig
-        if lam_ci[0] < 0 < lam_ci[1] or lam_ci[0] == 0 or lam_ci[1] == 0:
-            T_ci = (-math.inf, math.inf) if mode == "spiral" else (-1.0 / lam_ci[0], math.inf)
-        else:
-            T_ci = tuple(sorted((-1.0 / lam_ci[0], -1.0 / lam_ci[1])))
+        T_ci = _time_constant_ci(lam_ci, mode)
         est.update(eigenvalue_1_s=sig, eigenvalue_se=se_l, eigenvalue_ci95=lam_ci, time_constant_s=T,
                    time_constant_se=se_l / sig**2, time_constant_ci95=(float(T_ci[0]), float(T_ci[1])))
         inflation = math.sqrt(max(Sig_h[0, 0], 0.0)) / max(se_l, 1e-300)
@@ -1092,11 +1089,7 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
     if oscillatory:
         diagnostics["cycles"] = float(duration * wd / (2 * math.pi))
     else:
-        diagnostics["time_constants_in_record"] = float(duration * abs(sig))
-        if sig > 0:
-            diagnostics["time_to_double_s"] = math.log(2) / sig
-        elif sig < 0:
-            diagnostics["time_to_half_s"] = math.log(2) / -sig
+        _real_root_diagnostics(diagnostics, sig, duration)
     method = (f"matrix pencil (Hua & Sarkar) + variable-projection least squares on {', '.join(channels)}; "
               f"order {fit.order} ({diagnostics['order_selection']}); "
               f"{'offset + trend' if n_poly == 2 else 'offset' if n_poly == 1 else 'no polynomial'}; "
@@ -1108,6 +1101,24 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         y_fit={c: Yfit[:, j] + trim[j] for j, c in enumerate(channels)},
         y_mode={c: comp[:, j] for j, c in enumerate(channels)},
         **est)
+
+
+def _time_constant_ci(lam_ci, mode: str) -> tuple[float, float]:
+    """The interval of T = −1/λ from λ's: unbounded when λ's straddles (or touches) zero
+    (both ends for the spiral, whose root may be either sign; above for the roll)."""
+    if lam_ci[0] < 0 < lam_ci[1] or lam_ci[0] == 0 or lam_ci[1] == 0:
+        return (-math.inf, math.inf) if mode == "spiral" else (-1.0 / lam_ci[0], math.inf)
+    lo, hi = sorted((-1.0 / lam_ci[0], -1.0 / lam_ci[1]))
+    return float(lo), float(hi)
+
+
+def _real_root_diagnostics(diagnostics: dict, lam: float, duration_s: float) -> None:
+    """Time constants in the record, and the time to double or to half, of a real root λ [1/s]."""
+    diagnostics["time_constants_in_record"] = float(duration_s * abs(lam))
+    if lam > 0:
+        diagnostics["time_to_double_s"] = math.log(2) / lam
+    elif lam < 0:
+        diagnostics["time_to_half_s"] = math.log(2) / -lam
 
 
 def _fmt_root(lam: complex) -> str:
@@ -1280,10 +1291,7 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     se_l = math.sqrt(var_a) / (a * interval_s)
     z95 = float(student_t.ppf(0.975, dof))
     lam_ci = (lam - z95 * se_l, lam + z95 * se_l)
-    if lam_ci[0] < 0 < lam_ci[1] or lam_ci[0] == 0 or lam_ci[1] == 0:
-        T_ci = (-math.inf, math.inf)
-    else:
-        T_ci = tuple(sorted((-1.0 / lam_ci[0], -1.0 / lam_ci[1])))
+    T_ci = _time_constant_ci(lam_ci, "spiral")
     c = float(coef[1]) if intercept else 0.0
     phi_e = ref + (c / (1.0 - a) if intercept and a != 1.0 else 0.0)
 
@@ -1325,12 +1333,8 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         "sample_interval_s": dt,
         "input_window_s": [min(a_ for a_, _ in spans), max(b for _, b in spans)] if spans else None,
         "trim_window_s": trim_window, "trim_offset": {channel: ref}, "dof": float(dof), "t_quantile": z95,
-        "time_constants_in_record": float(duration * abs(lam)),
     }
-    if lam > 0:
-        diagnostics["time_to_double_s"] = math.log(2) / lam
-    elif lam < 0:
-        diagnostics["time_to_half_s"] = math.log(2) / -lam
+    _real_root_diagnostics(diagnostics, lam, duration)
     method = (f"bank {interval_s:g} s means as a first-order autoregression (the spiral with the gusts as process "
               f"noise); {n_pairs} pairs from {len(segs)} free response{'s' if len(segs) != 1 else ''}; equilibrium "
               f"{'estimated' if intercept else 'the pre-input trim'}; Newey-West (lag 1) standard error")
