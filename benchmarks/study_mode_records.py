@@ -13,8 +13,12 @@ the errors' mean and spread in units of the standard error the interval claims (
 intervals give a spread near 1) and the intervals' coverage.
 
     python benchmarks/study_mode_records.py --aircraft jetstream --mode roll [--seeds 30]
-        [--first-seed 1000] [--methods instrumental_variable,equation_error] [--workers 2]
-        [--records DIR] [--out FILE]
+        [--first-seed 1000] [--methods instrumental_variable,equation_error] [--noise light]
+        [--workers 2] [--records DIR] [--out FILE]
+
+To fly a changed model, point ``FLIGHTLAB_MODELS_ROOT`` at an edited copy of ``jsbsim_models``
+(and keep its records in their own ``--records`` directory). Findings and the files in
+``benchmarks/results/mode-records/``: docs/modes.md, "Where the excess scatter comes from".
 """
 from __future__ import annotations
 

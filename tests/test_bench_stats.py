@@ -63,3 +63,25 @@ def test_summarise_reports_calibration():
     assert row["stats"]["wn"]["z_mean"] == pytest.approx(0.0, abs=1e-9)
     assert row["stats"]["wn"]["z_spread"] == pytest.approx(np.sqrt(2.0))
     assert row["coverage"] == 1.0 and row["coverage_ci95"] == pytest.approx([0.1581, 1.0], abs=1e-4)
+
+
+def test_mode_records_study_summary():
+    # benchmarks/study_mode_records.py: bias, spread and worst of each error, z mean/spread, and a
+    # run counted covered only when every interval of it covers the truth
+    spec = importlib.util.spec_from_file_location(
+        "study_mode_records", Path(__file__).resolve().parents[1] / "benchmarks" / "study_mode_records.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    runs = [{"seed": 1, "iv": {"error": {"wn_rel_error": 0.01, "zeta_error": -0.02, "wn_covered": True,
+                                         "zeta_covered": True}, "z": {"wn": 1.0, "zeta": -1.0}}},
+            {"seed": 2, "iv": {"error": {"wn_rel_error": -0.03, "zeta_error": 0.00, "wn_covered": True,
+                                         "zeta_covered": False}, "z": {"wn": -3.0, "zeta": 0.0}}},
+            {"seed": 3, "failure": "no estimate"}]
+    s = study.summarise(runs, ["iv", "output_error"])
+    assert set(s) == {"iv"}                      # a method that never gave an estimate is left out
+    iv = s["iv"]
+    assert iv["n"] == 2 and iv["covered"] == 1
+    assert iv["wn_rel_error"]["bias"] == pytest.approx(-0.01)
+    assert iv["wn_rel_error"]["sd"] == pytest.approx(np.std([0.01, -0.03], ddof=1))
+    assert iv["wn_rel_error"]["worst"] == pytest.approx(0.03)
+    assert iv["z_wn"]["mean"] == pytest.approx(-1.0) and iv["z_wn"]["spread"] == pytest.approx(np.std([1.0, -3.0], ddof=1))
