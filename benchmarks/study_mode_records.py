@@ -52,7 +52,7 @@ def _setup(aircraft: str, mode: str):
     trim(ac, cond)
     truth = mode_truth_dict(linearise(ac.fdm).mode_truth()[mode])
     man = manoeuvre(mode, aircraft_class(ac.mass_properties().mass_kg), turbulent=True)
-    _STATE.update(ac=ac, cond=cond, truth=truth, man=man)
+    _STATE.update(key=(aircraft, mode), ac=ac, cond=cond, truth=truth, man=man)
 
 
 #: --noise: (instrumentation preset, turbulence level); "light" is the campaign's
@@ -66,7 +66,7 @@ def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str 
     from lab.modes.campaign import RECORD_RATE_HZ, _fly
     from lab.records import FlightRecord
 
-    if not _STATE:
+    if _STATE.get("key") != (aircraft, mode):      # one process may be asked for another case
         _setup(aircraft, mode)
     tag = "" if noise == "light" else f"-{noise}"
     path = Path(records) / f"{aircraft}-{mode}{tag}-{seed}.csv" if records else None
