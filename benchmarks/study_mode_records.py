@@ -59,26 +59,40 @@ def _setup(aircraft: str, mode: str):
 NOISE = {"light": ("light", "light"), "turbulence": (None, "light"), "calm": ("light", None)}
 
 
-def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str = "light"):
-    """The campaign's record of ``mode`` for ``seed`` at ``noise`` (:data:`NOISE`; flown, or read
-    from ``records``)."""
+def campaign_seed_sequence(seed: int, mode: str):
+    """The seed stream ``run_modes`` flies ``mode`` with in a five-mode campaign of ``seed``
+    (``SeedSequence(seed).spawn(2 * 5)[2 k]``, k the mode's index in :data:`lab.flight.excite.MODES`)."""
     from lab.flight.excite import MODES
-    from lab.modes.campaign import RECORD_RATE_HZ, _fly
+
+    return np.random.SeedSequence(seed).spawn(2 * len(MODES))[2 * MODES.index(mode)]
+
+
+def kept_record(path: Path | None, fly):
+    """The record kept at ``path`` when there is one; else ``fly()``'s, kept there (``path`` None:
+    flown, not kept)."""
     from lab.records import FlightRecord
 
-    if _STATE.get("key") != (aircraft, mode):      # one process may be asked for another case
-        _setup(aircraft, mode)
-    tag = "" if noise == "light" else f"-{noise}"
-    path = Path(records) / f"{aircraft}-{mode}{tag}-{seed}.csv" if records else None
     if path is not None and path.exists():
         return FlightRecord.load(path)
-    preset, turb = NOISE[noise]
-    ss = np.random.SeedSequence(seed).spawn(2 * len(MODES))[2 * MODES.index(mode)]
-    rec = _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ[mode], preset, turb, ss)
+    rec = fly()
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         rec.save(path)
     return rec
+
+
+def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str = "light"):
+    """The campaign's record of ``mode`` for ``seed`` at ``noise`` (:data:`NOISE`; flown, or read
+    from ``records``)."""
+    from lab.modes.campaign import RECORD_RATE_HZ, _fly
+
+    if _STATE.get("key") != (aircraft, mode):      # one process may be asked for another case
+        _setup(aircraft, mode)
+    tag = "" if noise == "light" else f"-{noise}"
+    preset, turb = NOISE[noise]
+    return kept_record(Path(records) / f"{aircraft}-{mode}{tag}-{seed}.csv" if records else None,
+                       lambda: _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ[mode], preset, turb,
+                                    campaign_seed_sequence(seed, mode)))
 
 
 def _one(job):

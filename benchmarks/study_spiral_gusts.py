@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
 ESTIMATORS = ("free_response", "process_noise")
 _STATE: dict = {}
@@ -59,27 +61,21 @@ def _one(job):
     from lab.errors import FlightLabError
     from lab.ident.modal import identify_modal, identify_spiral_in_gusts
     from lab.modes.campaign import NOISE_LEVELS, RECORD_RATE_HZ, _fly
-    from lab.records import FlightRecord
+    from study_mode_records import campaign_seed_sequence, kept_record
 
     if not _STATE:
         _setup(aircraft, held)
-    path = Path(records) / f"{aircraft}-{seed}.csv" if records else None
-    if path is not None and path.exists():
-        rec = FlightRecord.load(path)
-    else:
-        preset, turb = NOISE_LEVELS["light"]
-        # the campaign's seed stream: SeedSequence(seed).spawn(2 * five modes), the spiral's is the 9th
-        ss = np.random.SeedSequence(seed).spawn(10)[8]
-        rec = _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ["spiral"], preset, turb, ss)
-        if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            rec.save(path)
+    preset, turb = NOISE_LEVELS["light"]
+    man = _STATE["man"]
+    rec = kept_record(Path(records) / f"{aircraft}-{seed}.csv" if records else None,
+                      lambda: _fly(_STATE["ac"], _STATE["cond"], man, RECORD_RATE_HZ["spiral"], preset, turb,
+                                   campaign_seed_sequence(seed, "spiral")))
     out = {"seed": seed, "truth": _STATE["truth"]}
     t = rec.t_s
     phi = np.degrees(np.asarray(rec["phi_rad"], float))
-    out["bank_at_releases_deg"] = [float(phi[min(np.searchsorted(t, r), t.size - 1)])
-                                   for r in (h[1] for h in _STATE["man"].holds[0].schedule)] if _STATE["man"].holds else [
-                                       float(phi[np.searchsorted(t, _STATE["man"].input_end_s + 3.0)])]
+    # the bank at each release (held variant), or 3 s after the pulse (the pulse alone)
+    releases = [h[1] for h in man.holds[0].schedule] if man.holds else [man.input_end_s + 3.0]
+    out["bank_at_releases_deg"] = [float(phi[min(np.searchsorted(t, r), t.size - 1)]) for r in releases]
     for name, fn in (("free_response", lambda r: identify_modal(r, mode="spiral", channels=["phi_rad"])),
                      ("process_noise", identify_spiral_in_gusts)):
         try:

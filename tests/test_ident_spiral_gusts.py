@@ -245,3 +245,9 @@ def test_start_and_end_choose_the_free_response():
     est = identify_spiral_in_gusts(rec, end_s=60.0)
     (a, b), = est.diagnostics["free_windows_s"]
     assert a == pytest.approx(2.0 + SPIRAL_GUST_INTERVAL_S) and b <= 60.0
+
+
+def test_an_end_before_any_free_response_is_one_clear_error():
+    rec = ou_record(4)
+    with pytest.raises(InsufficientDataError, match="end_s = 1 s comes before the record's first stretch"):
+        identify_spiral_in_gusts(rec, end_s=1.0)

@@ -1227,6 +1227,13 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         settle = interval_s if spans else 0.0
         if end_s is not None:       # the stretches without input, up to end_s
             windows = [(a, min(b, float(end_s))) for a, b in windows if a < float(end_s)]
+            if not windows:
+                span = (f"the inputs span {min(a for a, _ in spans):g}-{max(b for _, b in spans):g} s" if spans
+                        else f"the record starts at {t_first:g} s")
+                raise InsufficientDataError(
+                    f"end_s = {float(end_s):g} s comes before the record's first stretch without input ({span}): "
+                    "there is no free response to identify the spiral from. Give a later end_s, or start_s for "
+                    "the segment")
     trim, trim_window = None, None
     if spans:
         pre = (t_all < min(a for a, _ in spans)) & finite
