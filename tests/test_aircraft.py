@@ -87,3 +87,41 @@ def test_inertia_in_si(c172p):
     mp = c172p.mass_properties()
     # c172p.xml: iyy = 1346 slug ft^2 empty; point masses add to it; it must be >= the empty value
     assert mp.Iyy_kg_m2 >= 1346 * U.SLUG_FT2_TO_KG_M2
+
+
+def test_jsbsim_output_dir_is_removed_when_processes_end(tmp_path):
+    """Each process that loads JSBSim makes a private output directory; it must not outlive the
+    process, neither the main one (atexit) nor a multiprocessing worker (which skips atexit).
+    Before the fix every run left one empty ``flightlab-jsbsim-*`` directory per process."""
+    import os
+    import subprocess
+    import sys
+
+    code = """
+import multiprocessing as mp, sys
+from concurrent.futures import ProcessPoolExecutor
+from lab.flight import jsbsim_io as io
+from lab.flight.aircraft import Aircraft
+
+def child(_):
+    Aircraft.load("c172p")
+    return io._output_dir()
+
+if __name__ == "__main__":
+    # as lab.flight.batch and the benchmarks run them; forked before the parent loads, so the
+    # worker makes its own directory
+    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("fork")) as ex:
+        worker_dir = ex.submit(child, 0).result()
+    Aircraft.load("c172p")
+    print(io._output_dir())
+    print(worker_dir)
+"""
+    script = tmp_path / "two.py"
+    script.write_text(code)
+    env = dict(os.environ, TMPDIR=str(tmp_path))
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    dirs = out.stdout.split()
+    assert len(dirs) == 2 and dirs[0] != dirs[1]
+    assert all(d.startswith(str(tmp_path)) for d in dirs)
+    assert not any(os.path.exists(d) for d in dirs), f"left behind: {[d for d in dirs if os.path.exists(d)]}"

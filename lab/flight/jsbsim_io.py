@@ -5,8 +5,10 @@ Everything the lab reads from or writes to JSBSim goes through this module or th
 """
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
+import shutil
 import tempfile
 import threading
 from pathlib import Path
@@ -106,6 +108,12 @@ def _output_dir() -> str:
     if d is None:
         d = tempfile.mkdtemp(prefix="flightlab-jsbsim-")
         _state.outdir = d
+        # JSBSim writes nothing there unless a model asks for output; remove it when the process ends
+        # (one per thread that flew: without this every process left an empty directory in the temp dir)
+        atexit.register(shutil.rmtree, d, ignore_errors=True)
+        # multiprocessing's workers leave through os._exit, which skips atexit; its own finalizers run
+        from multiprocessing import util as _mp_util
+        _mp_util.Finalize(None, shutil.rmtree, args=(d,), kwargs={"ignore_errors": True}, exitpriority=0)
     return d
 
 
