@@ -157,6 +157,8 @@ def main(argv=None) -> int:
     ap.add_argument("--records", default=None, metavar="DIR")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
+    if a.seeds < 1:
+        ap.error(f"--seeds must be at least 1 (got {a.seeds})")
     methods = [m for m in a.methods.split(",") if m]
     jobs = [(a.aircraft, a.mode, a.first_seed + k, a.records, methods, a.noise) for k in range(a.seeds)]
     t0 = time.perf_counter()

@@ -117,6 +117,8 @@ def main(argv=None) -> int:
                          "(the same records re-read: change the estimator, not the flights)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
+    if a.seeds < 1:
+        ap.error(f"--seeds must be at least 1 (got {a.seeds})")
     held = a.manoeuvre == "held"
     jobs = [(a.aircraft, held, a.first_seed + k, a.records) for k in range(a.seeds)]
     t0 = time.perf_counter()
