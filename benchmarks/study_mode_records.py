@@ -56,7 +56,7 @@ def _setup(aircraft: str, mode: str):
 
 
 #: --noise: (instrumentation preset, turbulence level); "light" is the campaign's
-NOISE = {"light": ("light", "light"), "turbulence": (None, "light"), "calm": ("light", None)}
+NOISE = {"light": ("light", "light"), "turbulence": (None, "light"), "calm": ("light", None), "none": (None, None)}
 
 
 def campaign_seed_sequence(seed: int, mode: str):
@@ -152,7 +152,7 @@ def main(argv=None) -> int:
                     help=f"comma-separated, of {', '.join(METHODS)}")
     ap.add_argument("--noise", default="light", choices=sorted(NOISE),
                     help="light: the campaign's (instrumentation and turbulence); turbulence: the gusts alone, "
-                         "recorded without instrumentation; calm: the instrumentation alone")
+                         "recorded without instrumentation; calm: the instrumentation alone; none: neither (one seed is enough)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--records", default=None, metavar="DIR")
     ap.add_argument("--out", default=None)

@@ -104,8 +104,18 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "rudder_cmd_rad": ("rad", "commanded rudder angle, sign as rudder_rad"),
     "stick_force_N": ("N", "elevator stick force F_eta (3.32), positive pull (direction of positive stick displacement)"),
     "hinge_moment_coeff": ("1", "elevator hinge-moment coefficient C_H (3.21), positive tending trailing edge down"),
+    # simulator truth: the turbulence the aircraft flew through (recorded by lab.flight.fly when it flies
+    # turbulence; real records do not have them, and no identification reads them)
+    "p_gust_rad_s": ("rad/s", "rotary gust about body x: JSBSim's atmosphere/p-turb-rad_sec (the aerodynamics see p - p_gust)"),
+    "q_gust_rad_s": ("rad/s", "rotary gust about body y: atmosphere/q-turb-rad_sec"),
+    "r_gust_rad_s": ("rad/s", "rotary gust about body z: atmosphere/r-turb-rad_sec"),
+    "gust_north_m_s": ("m/s", "turbulence air velocity, north component (atmosphere/turb-north-fps)"),
+    "gust_east_m_s": ("m/s", "turbulence air velocity, east component (atmosphere/turb-east-fps)"),
+    "gust_down_m_s": ("m/s", "turbulence air velocity, down component (atmosphere/turb-down-fps)"),
     # propulsion, mass and balance
     "thrust_N": ("N", "total engine thrust"),
+    **{f"prop_speed_{i}_rad_s": ("rad/s", f"propeller (or engine shaft) speed of engine {i} (JSBSim's engine[{i}], "
+                                           "counted from 0)") for i in range(4)},
     "mass_kg": ("kg", "aircraft mass"),
     "weight_N": ("N", "aircraft weight m g0"),
     "cg_h": ("1", "cg position h as a fraction of the mean aerodynamic chord from its leading edge"),

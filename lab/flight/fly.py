@@ -173,6 +173,12 @@ _OPTIONAL_PROPERTIES = (
     ("ail_l", "fcs/left-aileron-pos-rad"), ("ail_r", "fcs/right-aileron-pos-rad"), ("ail", "fcs/aileron-pos-rad"),
     ("tab", "fcs/tab-pos-rad"), ("stick", "fcs/stick-force-N"), ("ch", "fcs/hinge-moment-coeff"),
 )
+#: the turbulence itself, recorded (full channel set) when a flight flies turbulence: simulator truth
+#: for studies of what the gusts do to an identification (``p_gust_rad_s`` ... ``gust_down_m_s``)
+_GUST_PROPERTIES = (
+    ("pg", "atmosphere/p-turb-rad_sec"), ("qg", "atmosphere/q-turb-rad_sec"), ("rg", "atmosphere/r-turb-rad_sec"),
+    ("ug_n", "atmosphere/turb-north-fps"), ("ug_e", "atmosphere/turb-east-fps"), ("ug_d", "atmosphere/turb-down-fps"),
+)
 #: the properties read each step when ``channels="basic"`` (the benchmark's set): 17 reads give 26
 #: channels, V, alpha and beta following exactly from the air-relative u, v, w
 _BASIC = {"u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "fbx", "fby", "fbz", "elev", "rud",
@@ -208,7 +214,9 @@ def _convert(ac: Aircraft, raw: dict, sm) -> dict:
               "pdot": ("pdot_rad_s2", 1.0), "qdot": ("qdot_rad_s2", 1.0), "rdot": ("rdot_rad_s2", 1.0),
               "rho": ("rho_kg_m3", U.SLUG_FT3_TO_KG_M3), "qbar": ("qbar_Pa", U.PSF_TO_PA),
               "flap": ("flap_rad", 1.0), "tab": ("tab_rad", 1.0), "stick": ("stick_force_N", 1.0),
-              "ch": ("hinge_moment_coeff", 1.0)}
+              "ch": ("hinge_moment_coeff", 1.0), "pg": ("p_gust_rad_s", 1.0), "qg": ("q_gust_rad_s", 1.0),
+              "rg": ("r_gust_rad_s", 1.0), "ug_n": ("gust_north_m_s", ft), "ug_e": ("gust_east_m_s", ft),
+              "ug_d": ("gust_down_m_s", ft)}
     for k, (name, fac) in simple.items():
         if k in raw:
             ch[name] = raw[k] * fac
@@ -229,6 +237,9 @@ def _convert(ac: Aircraft, raw: dict, sm) -> dict:
             ch["nx"] = ch["ax_m_s2"] / U.G0_M_S2
             ch["ny"] = ch["ay_m_s2"] / U.G0_M_S2
             ch["nz"] = -ch["az_m_s2"] / U.G0_M_S2
+    for e in range(4):
+        if f"prop{e}" in raw:
+            ch[f"prop_speed_{e}_rad_s"] = raw[f"prop{e}"] * (2.0 * np.pi / 60.0)
     ch.update(_surface_channels(ac, raw, sm))
     return ch
 
@@ -256,7 +267,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     channels : {"all", "basic"}
         ``"basic"`` records ~20 channels (the benchmark's set).
     turbulence : Turbulence, optional
-        JSBSim turbulence, seeded with ``seed``.
+        JSBSim turbulence, seeded with ``seed``. With ``channels="all"`` the record then also holds
+        the gusts flown through (simulator truth: ``p_gust_rad_s``, ``q_gust_rad_s``, ``r_gust_rad_s``,
+        ``gust_north_m_s``, ``gust_east_m_s``, ``gust_down_m_s``).
     measurement : lab.sensors.MeasurementModel, optional
         Applied to the truth record after the flight.
     seed : int
@@ -341,7 +354,12 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
 
     # ---- recording set
     keys, props = [], []
-    for k, p in RECORDED_PROPERTIES + _OPTIONAL_PROPERTIES:
+    gusts = _GUST_PROPERTIES if turbulence is not None and channels != "basic" else ()
+    # the propellers' speeds: engine states that a twin's yaw couples with (a yaw rate changes the
+    # two propellers' inflow in opposite senses); recorded with the full channel set
+    props_rpm = tuple((f"prop{e}", f"propulsion/engine[{e}]/propeller-rpm") for e in range(min(ac.engine_count, 4))
+                      ) if channels != "basic" else ()
+    for k, p in RECORDED_PROPERTIES + _OPTIONAL_PROPERTIES + gusts + props_rpm:
         if channels == "basic" and k not in _BASIC:
             continue
         if ac.has(p):

@@ -64,6 +64,7 @@ from lab.ident.equation_error import (
     _uniform_dt,
     coloured_middle,
     find_mode,
+    lag_window_dof,
     modes_with_intervals,
     whiteness,
 )
@@ -585,7 +586,9 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                           length_unit=model.length_unit, flight_condition=model.flight_condition,
                           source="output_error", notes=(f"output error from {model.name!r}", trim_note))
     # (no covariance: no draws, and the modes come without intervals)
-    draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov, int(n_samples), seed)
+    # Student-t draws: the coloured middle is a lag-window estimate from this record (lag_window_dof)
+    cov_dof = lag_window_dof(e.shape[0], max_lag)
+    draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov, int(n_samples), seed, cov_dof)
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for k, (w, i, j) in enumerate(free):
         if w == "A":
@@ -606,7 +609,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         notes.append(f"the Fisher matrix is ill-conditioned (condition {fisher_cond:.3g}): some parameters trade "
                      "off against each other; their bounds are large")
     settings = dict(input_hold=input_hold, sample_interval_s=dt, samples=int(N), trim=trim_note,
-                    covariance_lags=max_lag, max_relaxations=max_relaxations, tol=tol, max_iterations=max_iterations, n_samples=int(n_samples), confidence=confidence,
+                    covariance_lags=max_lag, covariance_dof=cov_dof, max_relaxations=max_relaxations, tol=tol, max_iterations=max_iterations, n_samples=int(n_samples), confidence=confidence,
                     seed=seed, estimate_initial_state=bool(estimate_initial_state),
                     biased_outputs=[outputs[k] for k in bias_out])
     return OutputErrorResult(
