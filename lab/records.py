@@ -116,6 +116,8 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "thrust_N": ("N", "total engine thrust"),
     **{f"prop_speed_{i}_rad_s": ("rad/s", f"propeller (or engine shaft) speed of engine {i} (JSBSim's engine[{i}], "
                                            "counted from 0)") for i in range(4)},
+    "prop_speed_diff_rad_s": ("rad/s", "a twin's differential propeller speed, engine 0 minus engine 1 (its yaw couples "
+                                       "with it; made from prop_speed_0/1_rad_s when a record has both)"),
     "mass_kg": ("kg", "aircraft mass"),
     "weight_N": ("N", "aircraft weight m g0"),
     "cg_h": ("1", "cg position h as a fraction of the mean aerodynamic chord from its leading edge"),

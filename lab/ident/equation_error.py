@@ -79,11 +79,11 @@ Modes
     with intervals from Monte Carlo sampling of the parameter covariance (``n_samples`` draws,
     seeded): each draw's eigenvalues are matched to the nominal ones (optimal assignment), a pair
     gives ``ω_n² = λ₁λ₂`` and ``2ζω_n = −(λ₁ + λ₂)`` (so a pair that splits into two real roots in a
-    draw still has a value), and the interval is the central ``confidence`` percentile range. The
-    draws are multivariate Student-t with the lag-window covariance's equivalent degrees of freedom
-    (:func:`lag_window_dof`, ``settings["covariance_dof"]``): the covariance is estimated from the
+    draw still has a value), and the interval is the central ``confidence`` percentile range, widened
+    about the draws' median by t_ν/z with the lag-window covariance's equivalent degrees of freedom
+    ν (:func:`lag_window_dof`, ``settings["covariance_dof"]``): the covariance is estimated from the
     one record, and an interval built on it is a t interval (ν = 12-18 on the jetstream's lateral
-    records, 7-11 % wider than a normal one).
+    records in light turbulence, 7-11 % wider than a normal one). Standard errors are not widened.
 
 The module takes records and arrays only; it never touches the simulator.
 """
@@ -124,6 +124,8 @@ STATE_CHANNELS: dict[str, str] = {
     "p": "p_rad_s", "q": "q_rad_s", "r": "r_rad_s",
     "theta": "theta_rad", "phi": "phi_rad", "psi": "psi_rad",
     "alpha": "alpha_rad", "beta": "beta_rad", "h": "h_m",
+    # a twin's differential propeller speed (engine state; lab.ident.pipeline adds it to the lateral model)
+    "dn": "prop_speed_diff_rad_s",
 }
 #: Model input name -> canonical record channel (Cook's η, ξ, ζ; the throttle lever 0..1).
 INPUT_CHANNELS: dict[str, str] = {
@@ -209,16 +211,29 @@ def find_mode(modes: Sequence[IdentifiedMode], name: str) -> IdentifiedMode:
     raise KeyError(f"no {name} mode; identified: {[m.name for m in modes]}")
 
 
-def _interval(x: np.ndarray, confidence: float):
+def _interval(x: np.ndarray, confidence: float, widen: float = 1.0):
     x = x[np.isfinite(x)]
     if x.size < 2:
         return None, None
     lo, hi = np.percentile(x, [50 * (1 - confidence), 50 * (1 + confidence)])
+    if widen != 1.0:
+        mid = float(np.median(x))
+        lo, hi = mid - widen * (mid - lo), mid + widen * (hi - mid)
     return (float(lo), float(hi)), float(np.std(x, ddof=1))
 
 
-def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidence: float = 0.95
-                         ) -> tuple[IdentifiedMode, ...]:
+def _t_widening(confidence: float, dof: float | None) -> float:
+    """t_ν / z at ``confidence`` (1 without a finite ``dof``)."""
+    if dof is None or not np.isfinite(dof) or dof <= 0:
+        return 1.0
+    from scipy.stats import norm, t as student_t
+
+    q = 0.5 * (1.0 + confidence)
+    return float(student_t.ppf(q, dof) / norm.ppf(q))
+
+
+def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidence: float = 0.95,
+                         dof: float | None = None) -> tuple[IdentifiedMode, ...]:
     """Modes of ``model`` with intervals from Monte Carlo draws of its A matrix.
 
     Parameters
@@ -229,6 +244,12 @@ def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidenc
         Draws of A from the parameter distribution [model units].
     confidence : float
         Interval probability [-].
+    dof : float, optional
+        Equivalent degrees of freedom of the covariance the draws come from
+        (:func:`lag_window_dof`): each interval is widened about the draws' median by
+        t_ν / z (the Student-t quantile over the normal one) — the covariance is estimated from
+        the record, and an interval on it is a t interval. The standard deviations stay those of
+        the draws. Default: normal intervals.
 
     Returns
     -------
@@ -236,6 +257,7 @@ def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidenc
         In the order of ``analyse(model).modes``.
     """
     analysis = analyse(model)
+    widen = _t_widening(confidence, dof)
     lam_nom = np.asarray(analysis.eigenvalues, dtype=complex)
     A_samples = np.asarray(A_samples, dtype=float)
     S = A_samples.shape[0]
@@ -266,16 +288,16 @@ def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidenc
             with np.errstate(invalid="ignore", divide="ignore"):
                 wn = np.sqrt(np.where(prod > 0, prod, np.nan))
                 zeta = -ssum / (2 * wn)
-            wn_ci, wn_sd = _interval(wn, confidence)
-            zeta_ci, zeta_sd = _interval(zeta, confidence)
+            wn_ci, wn_sd = _interval(wn, confidence, widen)
+            zeta_ci, zeta_sd = _interval(zeta, confidence, widen)
             real = 0.5 * ssum
         else:
             real = np.real(matched[:, i])
             if mode.time_constant_s is not None:
                 with np.errstate(divide="ignore"):
                     tc = 1.0 / np.abs(real)
-                tc_ci, tc_sd = _interval(tc, confidence)
-        real_ci, _ = _interval(real, confidence)
+                tc_ci, tc_sd = _interval(tc, confidence, widen)
+        real_ci, _ = _interval(real, confidence, widen)
         out.append(IdentifiedMode(
             name=mode.name, eigenvalue=lam, oscillatory=bool(mode.oscillatory), wn_rad_s=mode.wn_rad_s,
             zeta=mode.zeta, time_constant_s=mode.time_constant_s, wn_ci_rad_s=wn_ci, zeta_ci=zeta_ci,
@@ -285,18 +307,13 @@ def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidenc
     return tuple(out)
 
 
-def _draws(mean: np.ndarray, cov: np.ndarray, n: int, seed, dof: float | None = None) -> np.ndarray:
-    """Draws from a (possibly semi-definite) covariance, via its eigen-decomposition: Gaussian, or
-    with ``dof`` multivariate Student-t (each draw's deviation scaled by √(ν/χ²_ν)), for a covariance
-    that is itself estimated with ν equivalent degrees of freedom (:func:`lag_window_dof`)."""
+def _draws(mean: np.ndarray, cov: np.ndarray, n: int, seed) -> np.ndarray:
+    """Gaussian draws from a (possibly semi-definite) covariance, via its eigen-decomposition."""
     rng = np.random.default_rng(seed)
     cov = 0.5 * (cov + cov.T)
     w, V = np.linalg.eigh(cov)
     L = V * np.sqrt(np.clip(w, 0.0, None))
-    dev = rng.standard_normal((n, mean.size)) @ L.T
-    if dof is not None and np.isfinite(dof) and dof > 0:
-        dev *= np.sqrt(dof / rng.chisquare(dof, size=n))[:, None]
-    return mean[None, :] + dev
+    return mean[None, :] + rng.standard_normal((n, mean.size)) @ L.T
 
 
 def lag_window_dof(n_samples: int, max_lag: int, taper: str = "bartlett") -> float:
@@ -1190,12 +1207,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                           frame="body", flight_condition=fc, source="equation_error",
                           notes=(f"equation error, {smoothing} differentiation", trim_note))
     cov_dof = lag_window_dof(Nu, max_lag, COVARIANCE_TAPER) if resid else None
-    draws = _draws(params, cov, int(n_samples), seed, cov_dof) if params.size else np.zeros((0, 0))
+    draws = _draws(params, cov, int(n_samples), seed) if params.size else np.zeros((0, 0))
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for b, i in enumerate(est_rows):
         A_samples[:, i, reg_cols] = draws[:, b * k_par: b * k_par + nr] + (
             0.0 if accel is None else accel["coupling"][i, reg_cols])
-    modes = modes_with_intervals(model, A_samples, confidence=confidence)
+    modes = modes_with_intervals(model, A_samples, confidence=confidence, dof=cov_dof)
 
     notes = []
     if fixed_rows:

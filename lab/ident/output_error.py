@@ -586,14 +586,14 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                           length_unit=model.length_unit, flight_condition=model.flight_condition,
                           source="output_error", notes=(f"output error from {model.name!r}", trim_note))
     # (no covariance: no draws, and the modes come without intervals)
-    # Student-t draws: the coloured middle is a lag-window estimate from this record (lag_window_dof)
+    # t intervals: the coloured middle is a lag-window estimate from this record (lag_window_dof)
     cov_dof = lag_window_dof(e.shape[0], max_lag)
-    draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov, int(n_samples), seed, cov_dof)
+    draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov, int(n_samples), seed)
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for k, (w, i, j) in enumerate(free):
         if w == "A":
             A_samples[:, i, j] = draws[:, k]
-    modes = modes_with_intervals(ident, A_samples, confidence=confidence)
+    modes = modes_with_intervals(ident, A_samples, confidence=confidence, dof=cov_dof)
 
     notes = []
     if not opt_ok:

@@ -81,11 +81,64 @@ PHUGOID_STATES = ["u", "w", "q", "theta", "h"]
 
 def ee_states(mode: str, form: str, record, turbulent: bool = False) -> list[str]:
     """The states equation and output error fit for ``mode`` (:data:`EE_STATES`; in turbulence the
-    phugoid's :data:`PHUGOID_STATES` in the air-data form when the record has a finite height)."""
+    phugoid's :data:`PHUGOID_STATES` in the air-data form when the record has a finite height; a
+    twin's lateral model with its differential propeller speed ``dn`` when the record holds it,
+    :func:`with_propeller_differential`)."""
     if (turbulent and mode == "phugoid" and form == "accelerometer" and "h_m" in record
             and np.all(np.isfinite(np.asarray(record["h_m"], float)))):
         return list(PHUGOID_STATES)
-    return list(EE_STATES[AXES[mode]])
+    states = list(EE_STATES[AXES[mode]])
+    if mode in PROPELLER_DIFFERENTIAL_MODES and _propeller_differential_moves(record):
+        states.append("dn")
+    return states
+
+
+#: Lateral modes whose model holds a twin's differential propeller speed (:func:`with_propeller_differential`).
+#: Not the roll: its root moves 0.02 % with the propellers (jetstream: −2.7304 with their speeds
+#: frozen, −2.7309 free), and the state's five more parameters cost precision. Over seeds 1000-1199
+#: in light turbulence (instrumental variables) the roll time constant read −0.25 ± 1.81 % (worst
+#: 4.4 %) without it, −0.41 ± 2.88 % (worst 9.0 %) with it. The Dutch roll's ζ moves 0.0017
+#: (frozen 0.1424, free 0.1407) and the spiral root changes sign (−0.0017 frozen, +0.0017 free).
+PROPELLER_DIFFERENTIAL_MODES = ("dutch_roll", "spiral")
+
+#: A differential propeller speed that moves less than this (rms about its mean) is not a state of
+#: the model: a governor that holds both propellers exactly leaves nothing to regress on [rad/s].
+PROPELLER_DIFFERENTIAL_MIN_RMS_RAD_S = 1e-4
+
+
+def with_propeller_differential(record):
+    """``record`` with ``prop_speed_diff_rad_s`` (engine 0 minus engine 1) added when it is a twin's:
+    it has ``prop_speed_0_rad_s`` and ``prop_speed_1_rad_s``, finite, and no third engine's.
+
+    A twin's yaw rate changes its two propellers' inflow in opposite senses (Δu = ∓ r y_e), their
+    speeds part, and the thrust difference yaws it back a second later (the propellers' own lag):
+    an engine state in the lateral dynamics. The lateral truth holds it (the linearisation's
+    rigid-body roots are those of the airframe with its engines), a four-state lateral model cannot:
+    on the jetstream (r → Δn 30 rpm per rad/s, Δn time constant 1.04 s) noise-free the Dutch roll's ζ
+    read −0.0010 at the 3° rudder 3-2-1-1 and −0.0030 at 0.375° (the estimate moved with the
+    amplitude), with ``dn`` in the model +0.0009 at every amplitude from 0.375° to 3°; in light
+    turbulence (seeds 1000-1099, instrumental variables) ζ −0.0018 ± 0.0046 without it,
+    +0.0002 ± 0.0052 with it. Real records: map the propeller (N_p) channels to
+    ``prop_speed_0_rad_s`` and ``prop_speed_1_rad_s`` (unit ``rpm`` is known), or give the
+    difference as ``prop_speed_diff_rad_s``."""
+    if "prop_speed_diff_rad_s" in record or not ("prop_speed_0_rad_s" in record and "prop_speed_1_rad_s" in record):
+        return record
+    if "prop_speed_2_rad_s" in record:
+        return record
+    n0 = np.asarray(record["prop_speed_0_rad_s"], float)
+    n1 = np.asarray(record["prop_speed_1_rad_s"], float)
+    if not (np.all(np.isfinite(n0)) and np.all(np.isfinite(n1))):
+        return record
+    frame = record.to_frame()
+    frame["prop_speed_diff_rad_s"] = n0 - n1
+    return type(record)(frame, record.meta)
+
+
+def _propeller_differential_moves(record) -> bool:
+    if "prop_speed_diff_rad_s" not in record:
+        return False
+    d = np.asarray(record["prop_speed_diff_rad_s"], float)
+    return bool(np.all(np.isfinite(d)) and np.std(d) > PROPELLER_DIFFERENTIAL_MIN_RMS_RAD_S)
 
 #: Frequency-domain method: (input channel, output channel, transfer-function form) per mode.
 FREQUENCY_FORMS: dict[str, tuple[str, str, str]] = {
@@ -441,6 +494,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     ee = None
     if {"equation_error", "output_error", "instrumental_variable"} & set(methods):
         axes = AXES[mode]
+        if axes == "lateral":
+            rec_ee = with_propeller_differential(rec_ee)
         inputs = moving_inputs(rec_ee, ("eta", "throttle") if axes == "longitudinal" else ("xi", "zeta"))
         if not inputs:
             e = InsufficientDataError(f"no {axes} control moves in the record: equation and output error need an "
@@ -452,6 +507,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             form = translational_form(rec_ee, axes)
             ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee, out.turbulent), inputs=inputs,
                          translational=form, seed=seed, operating_point=op if form == "accelerometer" else None)
+            if "dn" in ee_kw["states"]:
+                out.notes.append("the lateral model holds the twin's differential propeller speed dn (engine 0 minus "
+                                 "engine 1, rad/s) as a state: its yaw couples with the propellers' speeds")
             if operating_point and form != "accelerometer":
                 out.notes.append("the operating point given is used by the air-data form of equation error only, "
                                  "and the record has no accelerometers: it was not used")

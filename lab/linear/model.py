@@ -77,6 +77,7 @@ def default_units(names: Sequence[str], length_unit: str = "m") -> tuple[str, ..
         "theta": "rad", "phi": "rad", "psi": "rad", "alpha": "rad", "beta": "rad",
         "gamma": "rad", "eta": "rad", "xi": "rad", "zeta": "rad", "epsilon": "rad",
         "h": L, "hdot": f"{L}/s", "tau": "N" if L == "m" else "lbf", "throttle": "1",
+        "dn": "rad/s",       # a twin's differential propeller speed (identified lateral models)
     }
     out = []
     for n in names:

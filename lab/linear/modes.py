@@ -247,6 +247,29 @@ def _decoupled_extra_roots(A, states, core, idx_pool, lam):
     return found
 
 
+def _participation_share(A, states, core, lam, candidates) -> dict:
+    """For each candidate root index, the share of its participation factors |v_k w_k| held by the
+    states outside ``core`` (0 when ``A`` is not given or its roots cannot be matched)."""
+    if A is None:
+        return {}
+    A = np.asarray(A, float)
+    if A.shape[0] != len(states):
+        return {}
+    mu, V = np.linalg.eig(A)
+    try:
+        W = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return {}
+    P = np.abs(V * W.T)                      # P[k, j]: state k in mode j
+    extra = [k for k, s in enumerate(states) if s.lower() not in core]
+    out = {}
+    for i in candidates:
+        j = int(np.argmin(np.abs(mu - lam[i])))
+        tot = float(P[:, j].sum())
+        out[i] = float(P[extra, j].sum()) / tot if tot > 0 else 0.0
+    return out
+
+
 def _classify(lam, units, axes, states, A, group_states):
     """Name each mode unit in one axis group. Returns {unit index: (name, description)}."""
     names: dict[int, tuple[str, str]] = {}
@@ -278,9 +301,18 @@ def _classify(lam, units, axes, states, A, group_states):
         reals = [i for i in pool if lam[i].imag == 0]
         if not reals:
             break
-        i = min(reals, key=lambda i: abs(lam[i]))
-        names[i] = ("other", "height / added-state root (slowest real root)")
-        pool.remove(i)
+        # the real root the added states own (participation over half), else the slowest: an
+        # added state such as a twin's differential propeller speed dn has a root between the
+        # spiral and the roll (jetstream −0.96 1/s), the height one slower than the phugoid
+        share = _participation_share(A, states, core | {"psi"}, lam, reals)
+        owned = max(reals, key=lambda i: share.get(i, 0.0))
+        if share.get(owned, 0.0) > 0.5:
+            names[owned] = ("other", f"root of the added state(s), λ = {lam[owned].real:.4g}")
+            pool.remove(owned)
+        else:
+            i = min(reals, key=lambda i: abs(lam[i]))
+            names[i] = ("other", "height / added-state root (slowest real root)")
+            pool.remove(i)
         extra_needed -= 1
     pairs = sorted([i for i in pool if lam[i].imag > 0], key=lambda i: abs(lam[i]))
     reals = sorted([i for i in pool if lam[i].imag == 0], key=lambda i: abs(lam[i]))
