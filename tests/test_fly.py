@@ -184,3 +184,22 @@ def test_cli_errors_are_one_clear_line():
     out = subprocess.run([sys.executable, "-m", "lab.cli", "trim", "--aircraft", "c172p", "--altitude-ft", "4000",
                           "--speed-kcas", "35"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 3 and "below stall" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_turbulent_records_carry_the_gusts_flown_through(c172p):
+    """Simulator truth for studies: with turbulence the record holds JSBSim's rotary gusts and
+    turbulence velocities (SI), and the same seed gives the same gusts; a calm flight has none.
+    The aerodynamics see p - p_gust: the gust's rms is tens of mrad/s in severity 3 (measured
+    0.02-0.05), far above zero and below the aircraft's own rates' scale (1 rad/s)."""
+    tr = trim(c172p, C172_COND)
+    rec = fly(c172p, tr, [], 3.0, rate_hz=30, turbulence=Turbulence(severity=3), seed=5)
+    gust = ["p_gust_rad_s", "q_gust_rad_s", "r_gust_rad_s", "gust_north_m_s", "gust_east_m_s", "gust_down_m_s"]
+    assert set(gust) <= set(rec.channels)
+    assert 0.005 < np.std(rec["p_gust_rad_s"]) < 1.0
+    assert 0.05 < np.std(rec["gust_down_m_s"]) < 10.0
+    again = fly(c172p, trim(c172p, C172_COND), [], 3.0, rate_hz=30, turbulence=Turbulence(severity=3), seed=5)
+    np.testing.assert_array_equal(rec["p_gust_rad_s"], again["p_gust_rad_s"])
+    calm = fly(c172p, trim(c172p, C172_COND), [], 1.0, rate_hz=30)
+    assert not set(gust) & set(calm.channels)
+    # the propeller's speed is recorded in rad/s (the c172p's 2000-2700 rpm: 210-285 rad/s)
+    assert 150 < np.mean(calm["prop_speed_0_rad_s"]) < 320

@@ -188,3 +188,32 @@ def test_missing_channel_and_bad_sampling(f104):
         equation_error(FlightRecord(frame))
     with pytest.raises(RecordError, match="axes"):
         equation_error(rec, axes="vertical")
+
+
+def test_intervals_are_t_intervals_with_the_lag_windows_degrees_of_freedom():
+    """The coloured covariance is a lag-window estimate from one record: ν = N / Σ w_l² equivalent
+    degrees of freedom (N/(2L+1) truncated; N/(1 + 2 Σ (1 - l/(L+1))²) Bartlett), and a mode's
+    interval is widened about the draws' median by t_ν/z while its standard deviation is not."""
+    from scipy.stats import norm, t as student_t
+
+    from lab.ident.equation_error import lag_window_dof, modes_with_intervals
+    from lab.linear import from_matrices
+
+    assert lag_window_dof(2100, 10, "none") == pytest.approx(100.0)
+    bart = 1 + 2 * sum((1 - j / 4) ** 2 for j in range(1, 4))
+    assert lag_window_dof(300, 3, "bartlett") == pytest.approx(300 / bart)
+    # a first-order model x' = a x: the draws of a give the real root's interval directly
+    model = from_matrices(np.array([[-2.0]]), np.array([[1.0]]), states=["p"], inputs=["xi"], axes="lateral")
+    rng = np.random.default_rng(3)
+    A_s = (-2.0 + 0.1 * rng.standard_normal(20000))[:, None, None]
+    plain = modes_with_intervals(model, A_s)[0]
+    wide = modes_with_intervals(model, A_s, dof=12.0)[0]
+    k = student_t.ppf(0.975, 12) / norm.ppf(0.975)            # 1.112
+    med = float(np.median(A_s[:, 0, 0]))
+    for (lo, hi), (lo_w, hi_w) in ((plain.real_ci_1_s, wide.real_ci_1_s),):
+        assert lo_w == pytest.approx(med - k * (med - lo), rel=1e-12)
+        assert hi_w == pytest.approx(med + k * (hi - med), rel=1e-12)
+    assert (wide.real_ci_1_s[1] - wide.real_ci_1_s[0]) / (plain.real_ci_1_s[1] - plain.real_ci_1_s[0]) == pytest.approx(k)
+    assert wide.time_constant_std_s == plain.time_constant_std_s     # the spread is not widened
+    # and no dof: the normal interval (within the Monte Carlo's own ±1 %: 0.1 · 1.96 · 2 wide)
+    assert plain.real_ci_1_s[1] - plain.real_ci_1_s[0] == pytest.approx(2 * 1.96 * 0.1, rel=0.02)

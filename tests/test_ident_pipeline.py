@@ -180,3 +180,46 @@ def test_turbulent_records_report_the_air_data_equation_error(dutch_roll_flight)
     assert primary_method(est, mode="spiral") == "output_error"
     assert record_turbulent(FlightRecord.from_arrays(rec.t_s[:3], meta={"turbulence": {"severity": 3}},
                                                      q_rad_s=np.zeros(3)))
+
+
+def test_a_twins_lateral_model_holds_its_differential_propeller_speed():
+    """The jetstream's yaw couples with its two propellers' speeds (their inflow parts with the yaw
+    rate; the thrust difference yaws it back through the propellers' lag). A four-state lateral
+    model reads a Dutch roll that moves with the rudder's amplitude (noise-free, 480 Hz: ζ −0.0022
+    at 1.5°, −0.0010 at 3°); with dn = n_0 − n_1 in the model the amplitude no longer matters
+    (+0.0009 at both) and ζ is within 0.0015 of the truth. Tolerances: 0.0005 between the two
+    amplitudes (measured 0.00006 with dn, 0.0012 without); 0.0015 / 0.2 % against the truth
+    (measured +0.0009 / −0.03 %)."""
+    from lab import units as U
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.linearise import linearise
+    from lab.flight.trim import FlightCondition
+    from lab.ident.pipeline import with_propeller_differential
+    from lab.modes.campaign import MODE_SIM_RATE_HZ, mode_truth_dict
+
+    ac = Aircraft.load("jetstream")
+    ac.set_sim_rate(MODE_SIM_RATE_HZ)
+    cond = FlightCondition(10000 * U.FT_TO_M, V_cas_m_s=160 * U.KT_TO_M_S)
+    trim(ac, cond)
+    truth = mode_truth_dict(linearise(ac.fdm).mode_truth()["dutch_roll"])
+    zeta = {}
+    for amp in (1.5, 3.0):
+        man = manoeuvre("dutch_roll", "commuter", turbulent=True, amplitude_deg=amp)
+        rec = fly(ac, trim(ac, cond), man.inputs, man.duration_s, rate_hz=60, holds=man.holds, freeze_fuel=True)
+        assert {"prop_speed_0_rad_s", "prop_speed_1_rad_s"} <= set(rec.channels)
+        assert "prop_speed_diff_rad_s" in with_propeller_differential(rec)
+        four = FlightRecord(rec.to_frame().drop(columns=["prop_speed_0_rad_s", "prop_speed_1_rad_s"]), rec.meta)
+        for label, r in (("dn", rec), ("four", four)):
+            mi = identify_mode(r, "dutch_roll", methods=["instrumental_variable"])
+            assert ("dn" in mi.results["instrumental_variable"].states) == (label == "dn")
+            err = compare_with_truth("dutch_roll", mi.estimates["instrumental_variable"], truth)
+            zeta[label, amp] = err["zeta_error"]
+            if label == "dn":
+                assert any("differential propeller speed" in n for n in mi.notes)
+                assert abs(err["zeta_error"]) < 0.0015 and abs(err["wn_rel_error"]) < 0.002, err
+    assert abs(zeta["dn", 1.5] - zeta["dn", 3.0]) < 0.0005, zeta
+    assert abs(zeta["four", 1.5] - zeta["four", 3.0]) > 0.0008, zeta      # the effect the state removes
+    # a single-engine record gets no dn (the c172p: one propeller speed)
+    c = Aircraft.load("c172p")
+    rec1 = fly(c, trim(c, C172_COND), [], 1.0, rate_hz=30)
+    assert "prop_speed_0_rad_s" in rec1 and "prop_speed_diff_rad_s" not in with_propeller_differential(rec1)

@@ -92,3 +92,26 @@ def test_coupled_model_split_into_axes():
     an = modal_analysis(A, list(lon.states) + list(lat.states), velocity_scale=178.0)
     names = sorted(m.name for m in an.modes)
     assert names == sorted(["short_period", "phugoid", "roll", "spiral", "dutch_roll", "heading"])
+
+
+def test_an_added_engine_state_keeps_its_own_root_out_of_the_lateral_names():
+    """A twin's differential propeller speed dn has a real root between the spiral and the roll
+    (jetstream: -0.96 1/s). Named by size alone it was called the spiral (and the spiral 'other');
+    the root the added state owns (participation over half) is set aside first. Numbers: the
+    jetstream's flown lateral model at 10 000 ft, 160 KCAS (SI; dn in rad/s), its propeller
+    couplings r -> dn 3.19 and dn -> r 0.0079 from the flown linearisation."""
+    A = np.array([
+        [-0.1041, 1.8018, -28.9157, 9.7522, 0.0026],
+        [-0.2236, -2.7207, 0.6876, 0.0007, -0.0001],
+        [0.1093, -0.1069, -0.4461, 0.0043, 0.0079],
+        [0.0, 1.0028, 0.0620, 0.0, 0.0],
+        [0.0010, -0.0322, 3.1928, 0.0, -0.9611],
+    ])
+    an = modal_analysis(A, ["v", "p", "r", "phi", "dn"], axes="lateral")
+    by = {m.name: m for m in an.modes}
+    assert set(by) == {"roll", "spiral", "dutch_roll", "other"}
+    assert by["other"].eigenvalue.real == pytest.approx(-0.96, abs=0.05)
+    assert abs(by["spiral"].eigenvalue) < 0.05 and by["roll"].eigenvalue.real < -2.0
+    # without the added state the same airframe names the same three modes
+    base = {m.name for m in modal_analysis(A[:4, :4], ["v", "p", "r", "phi"], axes="lateral").modes}
+    assert base == {"roll", "spiral", "dutch_roll"}
