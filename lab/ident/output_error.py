@@ -585,9 +585,9 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                           name=name or f"{model.name} (output error)", axes=model.axes, frame=model.frame,
                           length_unit=model.length_unit, flight_condition=model.flight_condition,
                           source="output_error", notes=(f"output error from {model.name!r}", trim_note))
-    # (no covariance: no draws, and the modes come without intervals)
     # t intervals: the coloured middle is a lag-window estimate from this record (lag_window_dof)
     cov_dof = lag_window_dof(e.shape[0], max_lag)
+    # (no covariance: no draws, and the modes come without intervals)
     draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov, int(n_samples), seed)
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for k, (w, i, j) in enumerate(free):
