@@ -326,7 +326,7 @@ def lag_window_dof(n_samples: int, max_lag: int, taper: str = "bartlett") -> flo
     interval with ν degrees of freedom, not a normal one (the fixed-b view of Kiefer & Vogelsang
     2005 says the same). Measured: over seeds 1000-1199 of the jetstream in light turbulence
     (ν 12-18, instrumental variables) the normal intervals held the truth in 181 (roll) and 165
-    (Dutch roll) of 200, the t intervals in 185 and 176 (z-spreads 1.13 → 1.05 and ζ 1.18 → 1.06).
+    (Dutch roll) of 200, the t intervals in 184 and 177 (z-spreads 1.13 → 1.05 and ζ 1.18 → 1.05).
     """
     L = int(max_lag)
     s = 1.0 + 2.0 * sum(_lag_weight(j, L, taper) ** 2 for j in range(1, L + 1))

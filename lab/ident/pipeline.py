@@ -118,7 +118,7 @@ def with_propeller_differential(record):
     read −0.0010 at the 3° rudder 3-2-1-1 and −0.0030 at 0.375° (the estimate moved with the
     amplitude), with ``dn`` in the model +0.0009 to +0.0011 at every amplitude from 0.375° to 6°;
     in light turbulence (seeds 1000-1199, instrumental variables) ζ −0.0017 ± 0.0047 without it,
-    +0.0001 ± 0.0052 with it, and the intervals held the truth in 176 and 181 of 200.
+    +0.0001 ± 0.0052 with it, and the intervals held the truth in 177 and 181 of 200.
 
     Real records: map the propeller (N_p) channels to ``prop_speed_0_rad_s`` and
     ``prop_speed_1_rad_s`` (unit ``rpm`` is known), or give the difference as
