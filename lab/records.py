@@ -56,6 +56,9 @@ __all__ = [
 
 RECORD_FORMAT_VERSION = 1
 
+#: Engines whose propeller speed has a canonical channel (``prop_speed_0_rad_s`` .. ``prop_speed_3_rad_s``).
+MAX_PROPELLER_CHANNELS = 4
+
 #: The canonical channels: name -> (SI unit, description). Every record uses these names.
 CHANNELS: dict[str, tuple[str, str]] = {
     "t_s": ("s", "time since the start of the record"),
@@ -115,7 +118,7 @@ CHANNELS: dict[str, tuple[str, str]] = {
     # propulsion, mass and balance
     "thrust_N": ("N", "total engine thrust"),
     **{f"prop_speed_{i}_rad_s": ("rad/s", f"propeller (or engine shaft) speed of engine {i} (JSBSim's engine[{i}], "
-                                           "counted from 0)") for i in range(4)},
+                                           "counted from 0)") for i in range(MAX_PROPELLER_CHANNELS)},
     "prop_speed_diff_rad_s": ("rad/s", "a twin's differential propeller speed, engine 0 minus engine 1 (its yaw couples "
                                        "with it; made from prop_speed_0/1_rad_s when a record has both)"),
     "mass_kg": ("kg", "aircraft mass"),

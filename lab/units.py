@@ -32,11 +32,14 @@ DEG_TO_RAD = math.pi / 180.0
 RAD_TO_DEG = 180.0 / math.pi
 
 #: Multiplicative factor from a unit to the lab's SI unit of the same dimension.
+#: revolutions per minute -> rad/s (propeller and engine speeds)
+RPM_TO_RAD_S = 2 * math.pi / 60.0
+
 UNIT_FACTORS: dict[str, float] = {
     # angle
     "rad": 1.0, "deg": DEG_TO_RAD,
     # angular rate
-    "rad/s": 1.0, "deg/s": DEG_TO_RAD, "rpm": 2 * math.pi / 60.0,
+    "rad/s": 1.0, "deg/s": DEG_TO_RAD, "rpm": RPM_TO_RAD_S,
     "rad/s2": 1.0, "rad/s^2": 1.0, "deg/s2": DEG_TO_RAD, "deg/s^2": DEG_TO_RAD,
     # length
     "m": 1.0, "ft": FT_TO_M, "in": IN_TO_M, "km": 1000.0, "nmi": 1852.0,

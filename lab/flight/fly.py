@@ -25,7 +25,7 @@ import pandas as pd
 from .. import __version__
 from .. import units as U
 from ..errors import FlightConditionError, SignalError
-from ..records import FlightRecord
+from ..records import MAX_PROPELLER_CHANNELS, FlightRecord
 from ..signals import INPUT_CHANNELS, Signal
 from .aircraft import Aircraft
 from .controls import angle_to_command, surface_map
@@ -237,9 +237,9 @@ def _convert(ac: Aircraft, raw: dict, sm) -> dict:
             ch["nx"] = ch["ax_m_s2"] / U.G0_M_S2
             ch["ny"] = ch["ay_m_s2"] / U.G0_M_S2
             ch["nz"] = -ch["az_m_s2"] / U.G0_M_S2
-    for e in range(4):
+    for e in range(MAX_PROPELLER_CHANNELS):
         if f"prop{e}" in raw:
-            ch[f"prop_speed_{e}_rad_s"] = raw[f"prop{e}"] * (2.0 * np.pi / 60.0)
+            ch[f"prop_speed_{e}_rad_s"] = raw[f"prop{e}"] * U.RPM_TO_RAD_S
     ch.update(_surface_channels(ac, raw, sm))
     return ch
 
@@ -357,8 +357,8 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     gusts = _GUST_PROPERTIES if turbulence is not None and channels != "basic" else ()
     # the propellers' speeds: engine states that a twin's yaw couples with (a yaw rate changes the
     # two propellers' inflow in opposite senses); recorded with the full channel set
-    props_rpm = tuple((f"prop{e}", f"propulsion/engine[{e}]/propeller-rpm") for e in range(min(ac.engine_count, 4))
-                      ) if channels != "basic" else ()
+    n_props = min(ac.engine_count, MAX_PROPELLER_CHANNELS) if channels != "basic" else 0
+    props_rpm = tuple((f"prop{e}", f"propulsion/engine[{e}]/propeller-rpm") for e in range(n_props))
     for k, p in RECORDED_PROPERTIES + _OPTIONAL_PROPERTIES + gusts + props_rpm:
         if channels == "basic" and k not in _BASIC:
             continue
