@@ -89,6 +89,10 @@ def _fly(model, signals, *, gust=None, moment_noise=None, duration_s=30.0, dt_s=
         ch[ACC[st[k]]] = f[:, k] + (-G if st[k] == "w" else 0.0)
     for k, s in enumerate(inp):
         ch[CH[s]] = U[:, k]
+    if moment_noise is not None and "q" in moment_noise:
+        # the pitching-moment disturbance as a measured channel (as lab.ident.gusts reconstructs the
+        # rotary gust), in units of a pitch rate through a damping of -2 1/s
+        ch["q_gust_est_rad_s"] = d[:, st.index("q")] / -2.0
     ch.setdefault("u_m_s", np.full(t.size, U_E))
     ch.setdefault("w_m_s", np.full(t.size, W_E))
     ch.setdefault("theta_rad", np.full(t.size, TH_E))
@@ -173,6 +177,37 @@ def test_instrumental_variables_remove_the_process_noise_bias(f104):
     assert max(ls) < 0 and np.mean(ls) < -0.02
     assert abs(np.mean(iv)) < 0.3 * abs(np.mean(ls))
     assert cov_iv >= 7
+
+
+def test_a_measured_disturbance_removes_the_least_squares_bias(f104):
+    """The same disturbance as above, now measured (the rotary gust reconstructed, lab.ident.gusts)
+    and regressed as a disturbance: least squares is then unbiased and the disturbance's coefficient
+    is recovered (the record's channel is d_q / -2: D[q, q_g] = -2).
+
+    Measured over the 8 seeds: ζ error -0.0002 .. -0.0011 (what is left is the regressor filter's
+    quadrature, as noise-free; least squares without the disturbance: mean -0.034), ω_n within
+    0.1 %, D[q, q_g] -1.996 .. -2.000. Bands: ζ within 0.002 in every seed (a seventeenth of the
+    bias without it), D within 1 %. The intervals are not judged: with the disturbance measured the
+    residual is the quadrature's alone, not noise."""
+    st, inp, A, B, _ = f104
+    truth = _modes(A, st, inp)["short_period"]
+    steps = [Multistep3211(np.deg2rad(1.0), t0, 0.6) for t0 in (2.0, 20.0, 40.0)]
+    signal = [lambda t: sum(s(t) for s in steps)]
+    err = []
+    for seed in range(8):
+        rec, _ = _fly(f104, signal, moment_noise={"q": 0.02}, seed=seed, duration_s=60.0)
+        r = equation_error(rec, states=st, inputs=inp, translational="accelerometer", disturbances=["q_g"],
+                           seed=seed)
+        assert r.disturbances == ("q_g",) and r.settings["disturbances"] == ("q_g",)
+        assert r.D[st.index("q"), 0] == pytest.approx(-2.0, rel=0.01)
+        assert r.D[st.index("theta"), 0] == 0.0 and r.D_se[st.index("theta"), 0] == 0.0   # a fixed row
+        assert "D[q,q_g]" in r.parameter_names
+        assert r.model.inputs == tuple(inp)                 # not a control of the model
+        err.append(r.mode("short_period").zeta - truth.zeta)
+        assert r.mode("short_period").wn_rad_s == pytest.approx(truth.wn_rad_s, rel=0.002)
+    assert max(abs(e) for e in err) < 0.002
+    with pytest.raises(RecordError, match="disturbance 'w_g'"):
+        equation_error(rec, states=st, inputs=inp, translational="accelerometer", disturbances=["w_g"])
 
 
 def test_instrument_horizon(f104):

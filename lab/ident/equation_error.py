@@ -60,6 +60,13 @@ Instrumental variables
     not see the turbulence, so the estimate is consistent under process noise such as the rotary
     gusts, at the price of using only the input-driven part of the response (a larger variance).
     The covariance is the same coloured-residual sandwich with ``W`` in place of ``Z``.
+Measured disturbances
+    ``disturbances=["q_g"]`` regresses a measured disturbance in every estimated row beside the
+    states and inputs, with coefficients of its own (``D``) that are not part of the model: the
+    rotary pitch gust, which the air-data form leaves in the pitch row, reconstructed from the
+    accelerometer and the air data (:mod:`lab.ident.gusts`). Not used by
+    :func:`lab.ident.pipeline.identify_mode`: on the phugoid it lowers the scatter of ω_n but the
+    intervals shrink faster (numbers in :mod:`lab.ident.gusts`).
 Kinematic rows
     ``kinematics="fixed"`` (default): the rows ``θ̇ = q``, ``φ̇ = p``, ``ψ̇ = r`` are not estimated
     but set as in the lab's linear models (Cook 4.65; the small ``r tan θ_e`` and ``sec θ_e`` terms of
@@ -127,6 +134,10 @@ STATE_CHANNELS: dict[str, str] = {
     # a twin's differential propeller speed (engine state; lab.ident.pipeline adds it to the lateral model)
     "dn": "prop_speed_diff_rad_s",
 }
+#: Measured disturbance name -> canonical record channel: regressed in the estimated rows like an
+#: input, but not part of the model (``disturbances=``). ``q_g``: the rotary pitch gust
+#: reconstructed from the record (:mod:`lab.ident.gusts`).
+DISTURBANCE_CHANNELS: dict[str, str] = {"q_g": "q_gust_est_rad_s"}
 #: Model input name -> canonical record channel (Cook's η, ξ, ζ; the throttle lever 0..1).
 INPUT_CHANNELS: dict[str, str] = {
     "eta": "elevator_rad", "xi": "aileron_rad", "zeta": "rudder_rad", "throttle": "throttle",
@@ -536,6 +547,9 @@ class EquationErrorResult:
         :func:`whiteness` of each estimated equation's residual.
     settings : dict
         Smoothing, window, regressor filter, kinematics, samples used, trim note.
+    disturbances : tuple of str
+        Measured disturbances regressed (``disturbances=``); ``D``, ``D_se`` their coefficients
+        and standard errors per state row (n x len(disturbances); zero in the fixed rows).
     t_s : ndarray
         Times of the samples used in the regression [s].
     """
@@ -564,6 +578,9 @@ class EquationErrorResult:
     settings: dict
     t_s: np.ndarray = field(repr=False)
     notes: tuple[str, ...] = ()
+    disturbances: tuple[str, ...] = ()
+    D: np.ndarray | None = field(default=None, repr=False)
+    D_se: np.ndarray | None = field(default=None, repr=False)
 
     def mode(self, name: str) -> IdentifiedMode:
         """The first identified mode called ``name``."""
@@ -810,7 +827,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    instruments: str = "none", iv_iterations: int = 1, iv_horizon_s: float | None = None,
                    speed_scaling: bool | None = None, operating_point: Mapping[str, float] | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
-                   channels: Mapping[str, str] | None = None, max_condition: float = 1e3,
+                   channels: Mapping[str, str] | None = None, disturbances: Sequence[str] | None = None,
+                   max_condition: float = 1e3,
                    n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
                    name: str | None = None) -> EquationErrorResult:
     """Identify the concise derivatives of a decoupled model by equation error (least squares).
@@ -845,6 +863,13 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         velocities (default), or from the accelerometers (the air-data form, see the module notes:
         unbiased in turbulence). ``"accelerometer"`` needs ``ax_m_s2, az_m_s2`` (``ay_m_s2``),
         the velocity states ``u, w`` / ``v`` (not α, β) and the ``theta_rad`` channel.
+    disturbances : sequence of str, optional
+        Measured disturbances regressed in every estimated row beside the states and inputs
+        (:data:`DISTURBANCE_CHANNELS`, or ``channels``), e.g. ``["q_g"]``, the rotary pitch gust
+        reconstructed by :func:`lab.ident.gusts.with_rotary_pitch_gust`. Their coefficients are
+        in the result's ``D`` / ``D_se`` and not in the model (they are not controls): the modes
+        are those of A. Filtered like the states (the trapezoidal kernel), scaled like the rates by
+        the speed scaling; with instruments, each is its own instrument.
     instruments : {"none", "simulated"}
         ``"simulated"``: after least squares, ``iv_iterations`` passes of instrumental variables
         with the identified model's response to the measured inputs as instruments (see the
@@ -949,13 +974,16 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         raise RecordError("equation error needs at least one state and one input")
     x_ch = _resolve_channels(states, STATE_CHANNELS, channels, "state")
     u_ch = _resolve_channels(inputs, INPUT_CHANNELS, channels, "input")
-    record.require(*x_ch, *u_ch)
+    disturbances = list(disturbances or ())
+    d_ch = _resolve_channels(disturbances, DISTURBANCE_CHANNELS, channels, "disturbance")
+    record.require(*x_ch, *u_ch, *d_ch)
 
     t = record.t_s
     dt = _uniform_dt(t, "equation error")
     X = np.column_stack([record[c] for c in x_ch])
     U = np.column_stack([record[c] for c in u_ch])
-    for arr, chs in ((X, x_ch), (U, u_ch)):
+    Dm = np.column_stack([record[c] for c in d_ch]) if d_ch else np.zeros((t.size, 0))
+    for arr, chs in ((X, x_ch), (U, u_ch), (Dm, d_ch)):
         bad = [c for j, c in enumerate(chs) if not np.all(np.isfinite(arr[:, j]))]
         if bad:
             raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them "
@@ -964,10 +992,11 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         if s in _ANGLES_TO_UNWRAP:
             X[:, j] = np.unwrap(X[:, j])
 
-    n, m = len(states), len(inputs)
+    n, m, md = len(states), len(inputs), len(disturbances)
     trim_vals, trim_note = _trim_values(t, X, U, x_ch + u_ch, trim_window_s, trim)
     dX = X - np.array([trim_vals[c] for c in x_ch])
     dU = U - np.array([trim_vals[c] for c in u_ch])
+    dD = Dm - Dm.mean(axis=0)                  # (the bias column takes any offset)
 
     # which rows are estimated
     fixed_rows: dict[int, dict[int, float]] = {}
@@ -984,7 +1013,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
     reg_cols = list(range(n)) if accel is None else accel["regressor_states"]
     # regressors: the perturbations, or with speed scaling the aerodynamic ones scaled by V/V_e
-    dXr, dUr = dX, dU
+    dXr, dUr, dDr = dX, dU, dD
     if speed_scaling is None:
         speed_scaling = accel is not None and "V_tas_m_s" in record
     speed_note = None
@@ -1022,12 +1051,13 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         surf = np.isin(inputs, _SURFACE_INPUTS)
         dUr = dU.copy()
         dUr[:, surf] = dU[:, surf] * (sc ** 2 * dens)[:, None]
+        dDr = dD * sc_x[:, None]                # a disturbance acts like a rate (or velocity)
         speed_note = (f"aerodynamic regressors scaled by ρV/(ρ_e V_e) (control surfaces by ρV²/(ρ_e V_e²)), "
                       f"V_e = {V_e:.4g} m/s; the speed varied {100 * (sc.min() - 1):+.1f} .. {100 * (sc.max() - 1):+.1f} %"
                       + (f", the density {100 * (dens.min() - 1):+.1f} .. {100 * (dens.max() - 1):+.1f} %"
                          if rho is not None else " (no usable rho_kg_m3 channel: density held)"))
     nr = len(reg_cols)
-    k_par = nr + m + 1
+    k_par = nr + m + md + 1
     N = t.size
 
     # ---- derivatives and regressors
@@ -1050,11 +1080,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         Xd = _conv_valid(dX, g)
         if regressor_filter == "consistent":
             Xr, Ur = _conv_valid(dXr, w), _conv_valid(dUr, w_zoh if input_hold == "zoh" else w)
+            Dr = _conv_valid(dDr, w)
         elif regressor_filter == "smooth":
-            Xr, Ur = _conv_valid(dXr, s0), _conv_valid(dUr, s0)
+            Xr, Ur, Dr = _conv_valid(dXr, s0), _conv_valid(dUr, s0), _conv_valid(dDr, s0)
         else:
             half = win // 2
-            Xr, Ur = dXr[half:N - half], dUr[half:N - half]
+            Xr, Ur, Dr = dXr[half:N - half], dUr[half:N - half], dDr[half:N - half]
         if accel is not None:
             # the specific force is the translational equations' "derivative": filtered like the
             # states (k * f), so that k * f = A (k * x) + B (k * u) holds as the rotational rows' g * x does
@@ -1079,6 +1110,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         if regressor_filter == "none":
             Xr = dXr.copy()
         Ur = dUr.copy()
+        Dr = dDr.copy()
         if accel is not None:
             dF = accel["dF"]
             Fr = dF.copy() if regressor_filter == "none" else np.column_stack(
@@ -1086,14 +1118,15 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         t_used = t
         window_used = None
 
-    reg_names = [*(states[j] for j in reg_cols), *inputs, "bias"]
-    Z = np.hstack([Xr[:, reg_cols], Ur, np.ones((Xr.shape[0], 1))])
+    reg_names = [*(states[j] for j in reg_cols), *inputs, *disturbances, "bias"]
+    Z = np.hstack([Xr[:, reg_cols], Ur, Dr, np.ones((Xr.shape[0], 1))])
     Nu = Z.shape[0]
     norms = np.linalg.norm(Z, axis=0)
     scale_ref = np.max(norms[:-1]) if norms[:-1].size else 1.0
-    reg_ch = [x_ch[j] for j in reg_cols] + u_ch
-    dead = [reg_names[j] for j in range(nr + m) if norms[j] <= 1e-12 * max(scale_ref, 1e-300)
-            or np.ptp(Z[:, j]) <= 1e-12 * max(abs(trim_vals[reg_ch[j]]), 1.0)]
+    reg_ch = [x_ch[j] for j in reg_cols] + u_ch + d_ch
+    trim_ref = {**trim_vals, **{c: 0.0 for c in d_ch}}
+    dead = [reg_names[j] for j in range(nr + m + md) if norms[j] <= 1e-12 * max(scale_ref, 1e-300)
+            or np.ptp(Z[:, j]) <= 1e-12 * max(abs(trim_ref[reg_ch[j]]), 1.0)]
     if dead:
         raise InsufficientDataError(
             f"regressor(s) {', '.join(dead)} do not move in the record (constant after removing the trim): "
@@ -1122,7 +1155,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                 iv_note = ("instrumental variables skipped: the least-squares model's simulated response diverges "
                            "over the record; the least-squares estimate is kept")
                 break
-            Wz = np.hstack([sim[:, reg_cols], Ur, np.ones((Nu, 1))]) / norms
+            Wz = np.hstack([sim[:, reg_cols], Ur, Dr, np.ones((Nu, 1))]) / norms
             if np.linalg.matrix_rank(Wz.T @ Zn) < k_par:
                 iv_note = "instrumental variables skipped: the simulated instruments are rank deficient"
                 break
@@ -1130,6 +1163,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         ZtZ_inv = np.linalg.inv(Wn.T @ Zn)
         A = np.zeros((n, n))
         B = np.zeros((n, m))
+        Dg = np.zeros((n, md))
         bias = np.full(n, np.nan)
         theta_rows, resid, r2, white = [], [], {}, {}
         for i, row in fixed_rows.items():
@@ -1144,6 +1178,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             resid.append(v)
             A[i, reg_cols] = th[:nr]
             B[i] = th[nr:nr + m]
+            Dg[i] = th[nr + m:nr + m + md]
             bias[i] = th[-1]
             ss = float(np.sum((y - y.mean()) ** 2))
             r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
@@ -1179,15 +1214,17 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     A_se = np.zeros((n, n))
     B_se = np.zeros((n, m))
+    D_se = np.zeros((n, md))
     bias_se = np.full(n, np.nan)
     par_names = []
     for b, i in enumerate(est_rows):
         sl = se[b * k_par:(b + 1) * k_par]
         A_se[i, reg_cols] = sl[:nr]
         B_se[i] = sl[nr:nr + m]
+        D_se[i] = sl[nr + m:nr + m + md]
         bias_se[i] = sl[-1]
         par_names += [f"A[{states[i]},{states[j]}]" for j in reg_cols] + [f"B[{states[i]},{u}]" for u in inputs] \
-            + [f"bias[{states[i]}]"]
+            + [f"D[{states[i]},{d}]" for d in disturbances] + [f"bias[{states[i]}]"]
     params = np.concatenate(theta_rows) if theta_rows else np.zeros(0)
     est_A = np.zeros((n, n), bool)
     est_B = np.zeros((n, m), bool)
@@ -1225,7 +1262,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         notes.append(speed_note)
     if iv_note:
         notes.append(iv_note)
-    settings = dict(translational=translational, speed_scaling=bool(speed_scaling),
+    if disturbances:
+        notes.append(f"measured disturbance(s) {', '.join(f'{d} ({c})' for d, c in zip(disturbances, d_ch))} regressed "
+                     "in the estimated rows; their coefficients (D) are not part of the model")
+    settings = dict(disturbances=tuple(disturbances), translational=translational, speed_scaling=bool(speed_scaling),
                     operating_point={k: v for k, v in op.items() if v is not None} or None,
                     instruments=instruments if passes > 1 and Wn is not Zn else "none",
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
@@ -1239,7 +1279,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         estimated_A=est_A, estimated_B=est_B, bias=bias, bias_se=bias_se, r_squared=r2,
         colouring_factor=colour, condition_number=cond, parameter_names=tuple(par_names),
         parameters=params, covariance=cov, trim=trim_vals, modes=modes, residual_whiteness=white,
-        settings=settings, t_s=t_used, notes=tuple(notes))
+        settings=settings, t_s=t_used, notes=tuple(notes), disturbances=tuple(disturbances), D=Dg, D_se=D_se)
 
 
 def _flight_condition(record, trim_vals: Mapping[str, float], x_ch: Sequence[str]) -> dict:
