@@ -5,8 +5,8 @@ specific force on the *air-relative* velocities, so the linear gusts no longer b
 left is the rotary gust: the gust's gradient along the aircraft, which the pitch damping sees as a
 pitch rate ``q_g`` that no sensor at the cg measures. In the MIL-F-8785C model (Dryden form, as
 JSBSim flies it; MIL-F-8785C §3.7.3, and Etkin, *Dynamics of Atmospheric Flight*, §13.5) it is the
-vertical gust's rate over the airspeed, lagged by the time the air takes to cross a quarter of the
-span's π-fraction:
+vertical gust's rate over the airspeed, lagged by 4b/(πV), the time the air takes to travel 4/π
+spans:
 
     q_g(s) = (s / V) / (1 + (4 b / (π V)) s) · w_g(s).
 
@@ -24,7 +24,7 @@ between the c172p's records and the jetstream's; flown at 120 Hz the correlation
 Regressed as a measured disturbance (``equation_error(..., disturbances=["q_g"])``; its
 coefficients are not part of the model) it takes out much of the rotary gust's effect on the
 phugoid — and yet it is **not** the pipeline's default, because the intervals shrink faster than
-the errors. Least squares, seeds 1000-..., campaign records:
+the errors. Least squares on the campaign's records, seeds from 1000:
 
 * jetstream, turbulence alone (10 seeds): ω_n +0.98 ± 0.97 %, ζ −0.0027 ± 0.0038 without it;
   +0.37 ± 0.84 %, ζ −0.0041 ± 0.0031 with it; with JSBSim's true ``q_g``, +0.37 ± 0.82 %;
