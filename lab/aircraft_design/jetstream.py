@@ -53,6 +53,8 @@ __all__ = [
     "generate_files",
     "write_files",
     "design_neutral_points",
+    "GOVERNOR_TABLE_J",
+    "GOVERNOR_TABLE_CP",
     "models_root",
     "main",
 ]
@@ -359,8 +361,9 @@ def _blade_angle_for_power(d: Design, J, cp):
 #: rises, 0.080-0.102, but for a 0.001 dip over 158-162 KCAS (docs/modes.md).
 PROP_TABLE_J = tuple(round(0.02 * i, 2) for i in range(0, 201))
 PROP_TABLE_BETA_STEP_DEG = 1.0
-_GOV_J = tuple(round(0.02 * i, 2) for i in range(0, 126))
-_GOV_CP = tuple(round(0.005 * i, 3) for i in range(0, 121))
+#: The governor's table (blade angle for the power): advance-ratio rows, power-coefficient columns.
+GOVERNOR_TABLE_J = tuple(round(0.02 * i, 2) for i in range(0, 126))
+GOVERNOR_TABLE_CP = tuple(round(0.005 * i, 3) for i in range(0, 121))
 
 
 def prop_table_betas(d: Design) -> list[float]:
@@ -371,8 +374,8 @@ def prop_table_betas(d: Design) -> list[float]:
 
 
 def governor_table(d: Design) -> np.ndarray:
-    """The governor's blade angles [deg] over (:data:`_GOV_J`, :data:`_GOV_CP`), unrounded."""
-    return _blade_angle_for_power(d, np.asarray(_GOV_J)[:, None], np.asarray(_GOV_CP)[None, :])
+    """The governor's blade angles [deg] over (:data:`GOVERNOR_TABLE_J`, :data:`GOVERNOR_TABLE_CP`), unrounded."""
+    return _blade_angle_for_power(d, np.asarray(GOVERNOR_TABLE_J)[:, None], np.asarray(GOVERNOR_TABLE_CP)[None, :])
 
 
 def prop_tables(d: Design) -> tuple[np.ndarray, np.ndarray]:
@@ -385,9 +388,9 @@ def _governor_channel(d: Design) -> str:
     n = d["propulsion.prop_rpm"] / 60.0
     D_ft = d["propulsion.prop_diameter_m"] * M_TO_FT
     P_ftlbs = d["propulsion.power_W"] / (LBF_TO_N * FT_TO_M)     # W -> ft lbf/s
-    head = "                " + "".join(f"{c:9.3f}" for c in _GOV_CP)
+    head = "                " + "".join(f"{c:9.3f}" for c in GOVERNOR_TABLE_CP)
     gov = governor_table(d)
-    rows = "\n".join(f"          {J:5.2f} " + "".join(f"{b:9.3f}" for b in gov[i]) for i, J in enumerate(_GOV_J))
+    rows = "\n".join(f"          {J:5.2f} " + "".join(f"{b:9.3f}" for b in gov[i]) for i, J in enumerate(GOVERNOR_TABLE_J))
     out = [f"""    <channel name="Propeller Governor">
       <!-- An ideal constant-speed unit: JSBSim's propeller runs in manual-pitch mode and this
            channel sets the blade angle that absorbs the engine's power at {_f(d["propulsion.prop_rpm"])} rpm for the

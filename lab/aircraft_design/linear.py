@@ -238,7 +238,7 @@ def _propeller_cached(key: tuple) -> _Propeller:
     ct = tuple(tuple(round(float(v), 5) for v in row) for row in ct_a)
     cp = tuple(tuple(round(float(v), 5) for v in row) for row in cp_a)
     gov = tuple(tuple(round(float(v), 3) for v in row) for row in js.governor_table(d))
-    return _Propeller(Js, betas, ct, cp, tuple(js._GOV_J), tuple(js._GOV_CP), gov,
+    return _Propeller(Js, betas, ct, cp, tuple(js.GOVERNOR_TABLE_J), tuple(js.GOVERNOR_TABLE_CP), gov,
                       d["propulsion.power_W"], d["propulsion.prop_rpm"] / 60.0,
                       d["propulsion.prop_diameter_m"])
 
