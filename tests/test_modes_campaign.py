@@ -66,8 +66,8 @@ def _coarse_jetstream_root(tmp_path, monkeypatch):
     root = tmp_path / "models"
     shutil.copytree(lab_models_root(), root)
     with monkeypatch.context() as m:
-        m.setattr(js, "_GOV_J", tuple(round(0.1 * i, 1) for i in range(26)))
-        m.setattr(js, "_GOV_CP", tuple(round(0.025 * i, 3) for i in range(25)))
+        m.setattr(js, "GOVERNOR_TABLE_J", tuple(round(0.1 * i, 1) for i in range(26)))
+        m.setattr(js, "GOVERNOR_TABLE_CP", tuple(round(0.025 * i, 3) for i in range(25)))
         m.setattr(js, "PROP_TABLE_J", tuple(round(0.1 * i, 1) for i in range(41)))
         m.setattr(js, "PROP_TABLE_BETA_STEP_DEG", 5.0)
         js.write_files(root=root)
