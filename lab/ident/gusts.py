@@ -43,6 +43,7 @@ import numpy as np
 from scipy.signal import lfilter, savgol_filter
 
 from lab.errors import InsufficientDataError, RecordError
+from lab.ident.equation_error import _uniform_dt
 from lab.units import G0_M_S2
 
 __all__ = ["ROTARY_PITCH_GUST_CHANNEL", "ROTARY_PITCH_GUST_NEEDS", "rotary_pitch_gust_estimate",
@@ -79,7 +80,7 @@ def rotary_pitch_gust_estimate(record, span_m: float, *, window_s: float = GUST_
     t = np.asarray(record.t_s, float)
     if t.size < 5:
         raise InsufficientDataError(f"the rotary gust's reconstruction needs at least 5 samples, the record has {t.size}")
-    dt = float(np.median(np.diff(t)))
+    dt = _uniform_dt(t, "the rotary gust's reconstruction")
 
     def ch(name, default=0.0):
         if name not in record:
