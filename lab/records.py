@@ -112,6 +112,8 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "p_gust_rad_s": ("rad/s", "rotary gust about body x: JSBSim's atmosphere/p-turb-rad_sec (the aerodynamics see p - p_gust)"),
     "q_gust_rad_s": ("rad/s", "rotary gust about body y: atmosphere/q-turb-rad_sec"),
     "r_gust_rad_s": ("rad/s", "rotary gust about body z: atmosphere/r-turb-rad_sec"),
+    "q_gust_est_rad_s": ("rad/s", "the rotary pitch gust reconstructed from accelerometer and air data "
+                                  "(lab.ident.gusts; a measured disturbance for equation error)"),
     "gust_north_m_s": ("m/s", "turbulence air velocity, north component (atmosphere/turb-north-fps)"),
     "gust_east_m_s": ("m/s", "turbulence air velocity, east component (atmosphere/turb-east-fps)"),
     "gust_down_m_s": ("m/s", "turbulence air velocity, down component (atmosphere/turb-down-fps)"),

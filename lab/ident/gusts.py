@@ -74,8 +74,14 @@ def rotary_pitch_gust_estimate(record, span_m: float, *, window_s: float = GUST_
 
     ``span_m``: the wing span [m], for the gust-gradient lag ``4 b / (π V)``. Needs the channels
     :data:`ROTARY_PITCH_GUST_NEEDS`, uniformly sampled."""
-    if not (isinstance(span_m, (int, float)) and math.isfinite(span_m) and span_m > 0):
-        raise RecordError(f"the rotary gust's reconstruction needs the wing span in metres, positive; got {span_m!r}")
+    for what, value in (("the wing span span_m [m]", span_m), ("the ẇ window window_s [s]", window_s)):
+        try:
+            ok = math.isfinite(float(value)) and float(value) > 0
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise RecordError(f"the rotary gust's reconstruction needs {what}, finite and positive; got {value!r}")
+    span_m, window_s = float(span_m), float(window_s)
     record.require(*ROTARY_PITCH_GUST_NEEDS)
     t = np.asarray(record.t_s, float)
     if t.size < 5:
