@@ -11,6 +11,9 @@ still-air default), and reads the spiral's root by
   wander of the bank taken as measurement noise;
 * ``process_noise``: the bank's 3 s means as a first-order process the gusts drive
   (``identify_spiral_in_gusts``), what the pipeline reports in turbulence;
+* ``process_noise_true_roll_gust``: the same with the simulator's own roll gust
+  (``p_gust_rad_s``, which no sensor at the cg measures) as a measured disturbance: an oracle, the
+  best this estimator could do if the roll gust were known;
 
 against the linearisation as flown. Prints bias, spread, worst error, the count within 0.01 1/s,
 the errors' spread in units of their standard errors and the intervals' coverage; writes JSON.
@@ -34,7 +37,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
-ESTIMATORS = ("free_response", "process_noise")
+ESTIMATORS = ("free_response", "process_noise", "process_noise_true_roll_gust")
 _STATE: dict = {}
 
 
@@ -77,7 +80,9 @@ def _one(job):
     releases = [h[1] for h in man.holds[0].schedule] if man.holds else [man.input_end_s + 3.0]
     out["bank_at_releases_deg"] = [float(phi[min(np.searchsorted(t, r), t.size - 1)]) for r in releases]
     for name, fn in (("free_response", lambda r: identify_modal(r, mode="spiral", channels=["phi_rad"])),
-                     ("process_noise", identify_spiral_in_gusts)):
+                     ("process_noise", identify_spiral_in_gusts),
+                     ("process_noise_true_roll_gust",
+                      lambda r: identify_spiral_in_gusts(r, disturbances=["p_gust_rad_s"]))):
         try:
             est = fn(rec)
         except FlightLabError as e:

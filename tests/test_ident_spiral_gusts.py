@@ -251,3 +251,47 @@ def test_an_end_before_any_free_response_is_one_clear_error():
     rec = ou_record(4)
     with pytest.raises(InsufficientDataError, match="end_s = 1 s comes before the record's first stretch"):
         identify_spiral_in_gusts(rec, end_s=1.0)
+
+
+def forced_record(seed, lam=-0.025, tau_s=1.0, sd_rad_s=0.03, sd_deg=1.0, T=92.0):
+    """The OU record's bank, plus a measured roll-rate disturbance d (Gauss-Markov, lag tau_s)
+    integrated into it (x' = λ x + d + noise): what a roll gust the instrumentation resolved does."""
+    t, y = ou_record(seed, lam, sd_deg=sd_deg, T=T, meta=False)
+    rng = np.random.default_rng(10_000 + seed)
+    rho = math.exp(-DT / tau_s)
+    d = lfilter([math.sqrt(1 - rho * rho) * sd_rad_s], [1.0, -rho], rng.standard_normal(t.size))
+    a = math.exp(lam * DT)
+    forced = lfilter([(a - 1) / lam], [1.0, -a], np.where(t > 2.0 + 1e-9, d, 0.0))    # exact for d held per step
+    return FlightRecord.from_arrays(t, meta={"inputs": [INPUT]}, phi_rad=y + forced, p_dist_rad_s=d)
+
+
+def test_a_measured_disturbance_takes_its_part_out_of_the_innovations():
+    """Over 100 seeded records whose wander is mostly a measured disturbance, regressing its interval
+    means removes most of the error: the spread falls below 0.6 of the plain estimator's (measured
+    0.37), the bias stays under 0.004 1/s (four standard errors of the mean: sd about 0.009 / 10) and
+    the intervals still cover (>= 0.88 of 100: the binomial sd is 2.2 %); the coefficient is about
+    the interval (a rate integrated over Δ = 3 s), within 0.5-1.5 of it on average."""
+    lam = -0.025
+    plain, forced, hit, coef = [], [], 0, []
+    for seed in range(100):
+        rec = forced_record(seed, lam)
+        plain.append(identify_spiral_in_gusts(rec).eigenvalue_1_s - lam)
+        est = identify_spiral_in_gusts(rec, disturbances=["p_dist_rad_s"])
+        forced.append(est.eigenvalue_1_s - lam)
+        hit += est.eigenvalue_ci95[0] <= lam <= est.eigenvalue_ci95[1]
+        coef.append(est.diagnostics["disturbances"]["p_dist_rad_s"]["coefficient"])
+    assert np.std(forced) < 0.6 * np.std(plain), (np.std(forced), np.std(plain))
+    assert abs(np.mean(forced)) < 0.004, np.mean(forced)
+    assert hit >= 88, hit
+    assert 0.5 * SPIRAL_GUST_INTERVAL_S <= np.mean(coef) <= 1.5 * SPIRAL_GUST_INTERVAL_S, np.mean(coef)
+    assert "measured disturbance p_dist_rad_s" in est.method
+
+
+def test_a_disturbance_channel_must_be_there_and_distinct():
+    from lab.errors import MissingChannelsError
+
+    rec = forced_record(0)
+    with pytest.raises(MissingChannelsError, match="r_gust_rad_s"):
+        identify_spiral_in_gusts(rec, disturbances=["r_gust_rad_s"])
+    with pytest.raises(ValueError, match="distinct"):
+        identify_spiral_in_gusts(rec, disturbances=["phi_rad"])

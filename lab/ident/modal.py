@@ -1159,7 +1159,8 @@ def _free_windows(spans, t_first: float, t_last: float) -> list[tuple[float, flo
 
 
 def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, end_s: float | None = None,
-                             interval_s: float = SPIRAL_GUST_INTERVAL_S, channel: str = "phi_rad") -> ModalEstimate:
+                             interval_s: float = SPIRAL_GUST_INTERVAL_S, channel: str = "phi_rad",
+                             disturbances: Sequence[str] = ()) -> ModalEstimate:
     """The spiral's root from a bank record flown in turbulence (controls fixed after each release).
 
     Over times long beside the roll subsidence and the Dutch roll the bank follows the spiral
@@ -1191,6 +1192,14 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         of the record's stretches without input; ``end_s`` alone: those stretches up to it.
     interval_s : float
         Δ [s].
+    disturbances : sequence of str
+        Channels of a *measured* disturbance (a gust the aircraft's instrumentation resolves, e.g.
+        the simulator's own roll gust ``p_gust_rad_s`` in a study): each one's mean over the
+        intervals k and k+1 are further regressors, ``x_{k+1} = a x_k + Σ_j (b_j d_j,k + c_j d_j,k+1)
+        + e_k`` (the change from one interval's mean to the next integrates the forcing over both),
+        taking their part out of the innovations. ``diagnostics["disturbances"]`` has the
+        coefficients; their sum is the bank per unit of a steady disturbance. Default none: the
+        gusts are all process noise.
 
     Returns
     -------
@@ -1207,9 +1216,16 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     """
     if not (isinstance(interval_s, (int, float)) and math.isfinite(interval_s) and interval_s > 0):
         raise ValueError(f"interval_s must be a positive time [s], got {interval_s!r}")
-    t_all, arrays, meta = _gather(record_or_arrays, [channel])
+    if isinstance(disturbances, str):
+        disturbances = [disturbances]
+    disturbances = [str(d) for d in disturbances]
+    if channel in disturbances or len(set(disturbances)) != len(disturbances):
+        raise ValueError(f"disturbances must be distinct channels other than {channel!r}, got {disturbances!r}")
+    t_all, arrays, meta = _gather(record_or_arrays, [channel, *disturbances])
     y_all = arrays[channel]
     finite = np.isfinite(y_all)
+    for d in disturbances:
+        finite &= np.isfinite(arrays[d])
     try:
         spans = _input_intervals(meta.get("inputs"))
     except (TypeError, ValueError, KeyError, AttributeError):
@@ -1247,6 +1263,7 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
             "(two samples each at least). Sample faster, or give a longer interval_s")
     ref = trim if trim is not None else 0.0
     segs = []     # per stretch: (interval edges, means - ref)
+    dist_means = []   # per stretch: (n_blocks, n_disturbances) interval means of the disturbances
     for w0, w1 in windows:
         t0 = w0 + settle
         n_blocks = int(math.floor((w1 - t0 + 0.5 * dt) / interval_s))
@@ -1254,16 +1271,26 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
             continue
         edges = t0 + interval_s * np.arange(n_blocks + 1)
         means = np.full(n_blocks, np.nan)
+        dmeans = np.full((n_blocks, len(disturbances)), np.nan)
         for k in range(n_blocks):
             sel = (t_all >= edges[k] - 0.5 * dt) & (t_all < edges[k + 1] - 0.5 * dt) & finite
             if np.sum(sel) >= 2:
                 means[k] = np.mean(y_all[sel])
+                for j, d in enumerate(disturbances):
+                    dmeans[k, j] = np.mean(arrays[d][sel])
         segs.append((edges, means - ref))
-    x0 = np.concatenate([x[:-1][np.isfinite(x[:-1]) & np.isfinite(x[1:])] for _, x in segs]) if segs else np.empty(0)
-    x1 = np.concatenate([x[1:][np.isfinite(x[:-1]) & np.isfinite(x[1:])] for _, x in segs]) if segs else np.empty(0)
+        dist_means.append(dmeans)
+    pair_ok = [np.isfinite(x[:-1]) & np.isfinite(x[1:]) for _, x in segs]
+    x0 = np.concatenate([x[:-1][ok] for (_, x), ok in zip(segs, pair_ok)]) if segs else np.empty(0)
+    x1 = np.concatenate([x[1:][ok] for (_, x), ok in zip(segs, pair_ok)]) if segs else np.empty(0)
+    # each disturbance's means over both intervals of a pair: the bank's change from one interval's
+    # mean to the next integrates the forcing over both (a triangular weight)
+    d01 = (np.concatenate([np.hstack([dm[:-1], dm[1:]])[ok] for dm, ok in zip(dist_means, pair_ok)]) if segs
+           else np.empty((0, 2 * len(disturbances))))
     n_pairs = int(x0.size)
     intercept = trim is None
-    n_par = 2 if intercept else 1
+    n_dist = 2 * len(disturbances)
+    n_par = (2 if intercept else 1) + n_dist
     where = ", ".join(f"[{a + settle:g}, {b:g}] s" for a, b in windows)
     if n_pairs < MIN_SPIRAL_PAIRS + n_par - 1:
         raise InsufficientDataError(
@@ -1274,7 +1301,7 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         raise InsufficientDataError(
             f"the bank does not move over {where}: no spiral response to identify. Establish a bank "
             "before the release (a larger aileron input)")
-    X = np.column_stack([x0, np.ones_like(x0)]) if intercept else x0[:, None]
+    X = np.column_stack([x0, *([np.ones_like(x0)] if intercept else []), *d01.T])
     try:
         XtX_inv = np.linalg.inv(X.T @ X)
     except np.linalg.LinAlgError:
@@ -1300,6 +1327,8 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     lam_ci = (lam - z95 * se_l, lam + z95 * se_l)
     T_ci = _time_constant_ci(lam_ci, "spiral")
     c = float(coef[1]) if intercept else 0.0
+    b_dist = coef[n_par - n_dist:]       # per disturbance: (interval k, interval k+1)
+    se_dist = np.sqrt(np.maximum(np.diag(cov_ls)[n_par - n_dist:], 0.0))
     phi_e = ref + (c / (1.0 - a) if intercept and a != 1.0 else 0.0)
 
     # curves per stretch: interval mid-times, means, one-step predictions, the free decay from the
@@ -1311,7 +1340,9 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         if not np.any(keep):
             continue
         tk, xk = mid[keep], x[keep]
-        pred = np.concatenate([[np.nan], a * xk[:-1] + c])     # the first mean has no prediction
+        dm = dist_means[j][keep]
+        forced = np.hstack([dm[:-1], dm[1:]]) @ b_dist if disturbances else 0.0
+        pred = np.concatenate([[np.nan], a * xk[:-1] + c + forced])     # the first mean has no prediction
         free = (xk[0] - (phi_e - ref)) * np.exp(lam * (tk - tk[0])) + (phi_e - ref)
         if T_:
             gap = 0.5 * (T_[-1][-1] + tk[0])
@@ -1331,6 +1362,11 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         "process_noise_sd_per_sqrt_s": (math.sqrt(s2 * 2 * abs(lam) / max(abs(1 - a * a), 1e-300)) if lam != 0
                                         else math.sqrt(s2 / interval_s)),
         "equilibrium": phi_e, "equilibrium_estimated": intercept,
+        "disturbances": {d: {"coefficient_interval_k": float(b_dist[j]), "se_interval_k": float(se_dist[j]),
+                             "coefficient_interval_k1": float(b_dist[len(disturbances) + j]),
+                             "se_interval_k1": float(se_dist[len(disturbances) + j]),
+                             "coefficient": float(b_dist[j] + b_dist[len(disturbances) + j])}
+                         for j, d in enumerate(disturbances)},
         "free_windows_s": [[float(edges[0]), float(edges[-1])] for edges, _ in segs],
         "r2": r2, "r2_per_channel": {channel: r2}, "residual_rms": {channel: res_rms},
         "residual_lag1_correlation": r1,
@@ -1343,7 +1379,7 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     }
     _real_root_diagnostics(diagnostics, lam, duration)
     method = (f"bank {interval_s:g} s means as a first-order autoregression (the spiral with the gusts as process "
-              f"noise); {n_pairs} pairs from {len(segs)} free response{'s' if len(segs) != 1 else ''}; equilibrium "
+              f"noise){'; measured disturbance ' + ', '.join(disturbances) if disturbances else ''}; {n_pairs} pairs from {len(segs)} free response{'s' if len(segs) != 1 else ''}; equilibrium "
               f"{'estimated' if intercept else 'the pre-input trim'}; Newey-West (lag 1) standard error")
     return ModalEstimate(
         mode="spiral", eigenvalue=complex(lam, 0.0), wn_rad_s=None, zeta=None, wd_rad_s=None,
