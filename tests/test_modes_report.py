@@ -238,3 +238,27 @@ def test_turbulent_time_history_draws_the_reported_model():
     assert _turbulent_model(mt("modal")) == "instrumental_variable"
     assert _turbulent_model(mt("modal", results=("modal",))) is None
     assert _turbulent_model(mt("equation_error", turbulent=False)) is None
+
+
+def test_the_summary_names_the_rule_that_chose_each_estimate():
+    """Still air: output error first. Flown in turbulence: the gusts' order (instrumental variables
+    first; the phugoid's least squares, the spiral's modal fit), not the still-air one; both say
+    the intervals are statistical only."""
+    from types import SimpleNamespace as NS
+
+    from lab.report.modes import _primary_rule_text
+
+    calm = _primary_rule_text(NS(tests=[NS(mode="short_period", turbulent=False)]))
+    assert calm.startswith("The primary estimate of each mode (output error, else modal")
+    gusty = _primary_rule_text(NS(tests=[NS(mode="short_period", turbulent=True), NS(mode="phugoid", turbulent=True),
+                                         NS(mode="spiral", turbulent=True)]))
+    assert "turbulence" in gusty and "(instrumental variables, else equation error" in gusty
+    assert "the phugoid: equation error, else instrumental variables" in gusty
+    assert "the spiral: modal (free response), else instrumental variables" in gusty
+    assert "output error, else modal, else frequency" not in gusty
+
+
+def test_the_summary_says_what_the_intervals_hold(report):
+    out, _ = report
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "The 95 % intervals are statistical" in md and "not the model-structure error" in md

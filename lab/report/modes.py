@@ -1008,6 +1008,25 @@ def _summary_rows(outcome) -> list[str]:
     return L
 
 
+def _primary_rule_text(outcome) -> str:
+    """Which method's estimate the summary reports, as the pipeline chose it (still air or gusts)."""
+    from ..ident.pipeline import PREFERENCE, TURBULENT_PREFERENCE, TURBULENT_PREFERENCE_BY_MODE
+
+    def order(seq):
+        return ", else ".join(_METHOD_NAMES.get(m, m) for m in seq)
+
+    tests = list(getattr(outcome, "tests", []) or [])
+    turbulent = [t for t in tests if getattr(t, "turbulent", False)]
+    if not turbulent:
+        return f"The primary estimate of each mode ({order(PREFERENCE)}) beside the truth."
+    special = sorted({t.mode for t in turbulent if t.mode in TURBULENT_PREFERENCE_BY_MODE})
+    text = (f"The primary estimate of each mode beside the truth; flown in turbulence, so chosen for the gusts "
+            f"({order(TURBULENT_PREFERENCE)}")
+    for m in special:
+        text += f"; the {MODE_TITLES.get(m, m).lower()}: {order(TURBULENT_PREFERENCE_BY_MODE[m])}"
+    return text + ")."
+
+
 def modes_markdown_section(outcome, figures_rel_dir: str = ".", *, figures: Mapping | None = None,
                            skipped: Mapping | None = None, level: int = 2) -> str:
     """The per-mode part of the report as Markdown, for embedding in another report.
@@ -1034,8 +1053,10 @@ def modes_markdown_section(outcome, figures_rel_dir: str = ".", *, figures: Mapp
                 skipped[f"{mt.mode}_bode"] = why
     h = "#" * level
     L = [f"{h} Summary of the modes", "",
-         "The primary estimate of each mode (output error, else modal, else frequency domain, else equation error) "
-         "beside the truth. ω_n in rad/s, ζ dimensionless, T_R in s, λ_s in 1/s (positive = divergent)."
+         _primary_rule_text(outcome) + " ω_n in rad/s, ζ dimensionless, T_R in s, λ_s in 1/s (positive = divergent). "
+         "The 95 % intervals are statistical: they hold the instrumentation noise and the gusts (corrected for "
+         "coloured residuals), not the model-structure error, the linear model's departure from the aircraft "
+         "over the test's excursion (`docs/modes.md`)."
          + (" ⚠: truth mismatch expected (control system)." if any(t.truth_mismatch_expected for t in outcome.tests)
             else ""), ""]
     L += _summary_rows(outcome) + [""]
