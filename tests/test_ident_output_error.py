@@ -159,3 +159,50 @@ def test_a_record_that_does_not_identify_the_parameters_gets_no_interval(f4c):
     # a record that separates the two controls is identified as before
     r2 = output_error(fly(f4c, LAT_INPUT), f4c, n_samples=50)
     assert r2.fisher_condition < 1e10 and r2.mode("dutch_roll").wn_ci_rad_s is not None
+
+
+def test_input_noise_is_in_the_intervals(f104):
+    """Output error drives its model with the *measured* inputs. 20 seeded 3-2-1-1 flights with
+    the outputs' noise at a fifth of the other tests' and white noise of 0.002 rad on the measured
+    elevator (a ninth of the 3-2-1-1's amplitude): the Cramér-Rao bounds of the output noise alone
+    are too narrow (the short period's ω_n errors spread 2.0 of their standard errors, 13/20
+    intervals held the truth, when measured); with the inputs' noise in the covariance (the
+    default) 0.92 and 20/20. Bands: the z-spread of 20 draws has a relative sd of about 0.16, so
+    0.6-1.5 with the term and above 1.4 without it (three sd from 2.0 and from 1.0); coverage
+    >= 16/20 with it. The noise estimate from the second differences within 10 % of 0.002."""
+    truth = analyse(f104).mode("short_period")
+    noise = {k: 0.2 * v for k, v in LON_NOISE.items()}
+    z = {True: [], False: []}
+    hits, sd_est = 0, []
+    for k in range(20):
+        rec = fly(f104, LON_INPUT, noise=noise, seed=k)
+        df = rec.to_frame()
+        df["elevator_rad"] = df["elevator_rad"] + 0.002 * np.random.default_rng(100 + k).standard_normal(len(df))
+        rec = FlightRecord(df, meta=dict(rec.meta))
+        ee = equation_error(rec, n_samples=10)
+        for flag in (True, False):
+            r = output_error_from_equation_error(rec, ee, n_samples=200, seed=k, input_noise=flag)
+            sp = r.mode("short_period")
+            z[flag].append((sp.wn_rad_s - truth.wn_rad_s) / sp.wn_std_rad_s)
+            if flag:
+                hits += sp.wn_ci_rad_s[0] <= truth.wn_rad_s <= sp.wn_ci_rad_s[1]
+                sd_est.append(r.settings["input_noise_std"]["eta"])
+                assert 0 < r.settings["input_noise_variance_share"] < 1
+    assert 0.6 < np.std(z[True]) < 1.5, np.std(z[True])
+    assert np.std(z[False]) > 1.4, np.std(z[False])
+    assert hits >= 16, hits
+    assert np.median(sd_est) == pytest.approx(0.002, rel=0.1)
+
+
+def test_input_noise_estimate_reads_the_noise_not_the_steps():
+    """σ from the second differences: a noise-free pulse or 3-2-1-1 reads 0 (its edges are a few
+    samples the median ignores), the same with 0.001 of white noise reads 0.001 within 5 % (a MAD of
+    3000 samples has a relative sd of about 2 %), a smooth sine sampled at 50 Hz under 1e-4 of its amplitude."""
+    from lab.ident.output_error import input_noise_std
+
+    t = np.arange(3000) * 0.02
+    steps = Multistep3211(0.05, 2.0, 0.6)(t)
+    assert input_noise_std(steps)[0] == 0.0
+    noisy = steps + 0.001 * np.random.default_rng(0).standard_normal(t.size)
+    assert input_noise_std(noisy)[0] == pytest.approx(0.001, rel=0.05)
+    assert input_noise_std(0.05 * np.sin(0.5 * t))[0] < 1e-4 * 0.05     # measured 4e-5 of the amplitude

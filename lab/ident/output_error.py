@@ -28,6 +28,8 @@ Uncertainty
     and cross-correlations within a Bartlett lag window
     (:func:`~lab.ident.equation_error.coloured_middle`, which says why not over all lags);
     ``colouring_factor`` is the median ratio of corrected to plain bounds. Both covariances are kept.
+    The model is driven by the measured inputs, whose noise the bounds do not count; its part is
+    added (:func:`_input_noise_middle`, ``input_noise=True``).
 Free parameters
     Default: every entry of A and B that is non-zero in the initial model, except the kinematic
     rows ``θ̇ = q``, ``φ̇ = p``, ``ψ̇ = r`` (:data:`~lab.ident.equation_error.KINEMATIC_ROWS`); plus
@@ -382,7 +384,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                  input_hold: str = "zoh", max_relaxations: int = 10, tol: float = 1e-3,
                  max_iterations: int = 100,
                  n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
-                 name: str | None = None) -> OutputErrorResult:
+                 name: str | None = None, input_noise: bool = True) -> OutputErrorResult:
     """Maximum-likelihood output-error fit of a linear model to a flight record.
 
     Parameters
@@ -417,6 +419,13 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         Most Gauss–Newton iterations per optimisation (each costs one model run per parameter).
     n_samples, confidence, seed
         Monte Carlo draws for the mode intervals, their probability, the seed.
+    input_noise : bool
+        Add the measured inputs' noise to the covariance (default): the model is driven by the
+        *measured* surface positions, and their noise, passed through the model, moves the
+        estimates by more than the Cramér-Rao bounds of the output noise say
+        (:func:`_input_noise_middle`). ``settings["input_noise_std"]`` has the noise estimated per
+        input, ``settings["input_noise_variance_share"]`` the median share of the parameters'
+        variance it adds.
 
     Returns
     -------
@@ -545,6 +554,14 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     max_lag = _lag_window(e)
     middle = coloured_middle(Sw, e, max_lag)
     cov = cov_cr @ middle @ cov_cr
+    if input_noise:
+        A_, B_, _x0, _b = unpack(theta)
+        input_noise_std, middle_in = _input_noise_middle(A_, B_, C, Dm, dt, input_hold, u, Sw, sig)
+        if middle_in is not None:
+            cov_in = cov_cr @ middle_in @ cov_cr
+            cov = cov + cov_in
+    else:
+        input_noise_std, cov_in = {}, None
     singular = not fisher_cond <= FISHER_SINGULAR_CONDITION
     if singular:
         # the pseudo-inverse drops the directions the record holds no information on, and so gives
@@ -554,6 +571,9 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         cov_cr = np.full_like(cov_cr, np.nan)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     cr = np.sqrt(np.clip(np.diag(cov_cr), 0, None))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        input_share = (float("nan") if singular or not input_noise or middle_in is None
+                       else float(np.nanmedian(np.clip(np.diag(cov_in), 0, None) / np.diag(cov))))
     with np.errstate(divide="ignore", invalid="ignore"):
         colour = float("nan") if singular else float(np.nanmedian(se / cr))
 
@@ -611,7 +631,10 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     settings = dict(input_hold=input_hold, sample_interval_s=dt, samples=int(N), trim=trim_note,
                     covariance_lags=max_lag, covariance_dof=cov_dof, max_relaxations=max_relaxations, tol=tol, max_iterations=max_iterations, n_samples=int(n_samples), confidence=confidence,
                     seed=seed, estimate_initial_state=bool(estimate_initial_state),
-                    biased_outputs=[outputs[k] for k in bias_out])
+                    biased_outputs=[outputs[k] for k in bias_out],
+                    input_noise=bool(input_noise),
+                    input_noise_std={inputs[i]: v for i, v in (input_noise_std or {}).items()},
+                    input_noise_variance_share=input_share)
     return OutputErrorResult(
         model=ident, initial_model=model, outputs=tuple(outputs),
         channels=dict(zip(outputs + inputs, y_ch + u_ch)), A=A, B=B, A_se=A_se, B_se=B_se, A_cr=A_cr,
@@ -621,6 +644,61 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         colouring_factor=colour, fisher_condition=fisher_cond, modes=modes, trim=trim_vals,
         cost=float(0.5 * np.sum((v / sig) ** 2)), converged=bool(converged), relaxations=int(relax),
         settings=settings, t_s=t, y_measured=y, y_model=y_model, notes=tuple(notes))
+
+
+def input_noise_std(u: np.ndarray) -> np.ndarray:
+    """White-noise standard deviation of each input column, from its second differences.
+
+    ``σ = 1.4826 · MAD(Δ²u) / √6``: a second difference of white noise has variance 6σ², a smooth
+    input's (a pilot's, sampled fast) is near zero, and the median ignores the few samples at a
+    step's edges, so a pulse or a 3-2-1-1 reads its noise, not its steps. Zero for a noise-free
+    record."""
+    u = np.atleast_2d(np.asarray(u, float).T).T
+    if u.shape[0] < 5:
+        return np.zeros(u.shape[1])
+    d2 = np.diff(u, n=2, axis=0)
+    mad = np.median(np.abs(d2 - np.median(d2, axis=0)), axis=0)
+    return 1.4826 * mad / np.sqrt(6.0)
+
+
+def _input_noise_middle(A, B, C, Dm, dt, input_hold, u, Sw, sig):
+    """The inputs' measurement noise as a covariance middle: ``({input: σ}, Σ_i σ_i² H_i H_iᵀ)``.
+
+    Output error drives the model with the measured inputs ``u + n``. At the estimate the weighted
+    residual then holds ``−G n / σ_y`` (G the model's response to the inputs), and the estimate
+    moves by ``δθ = M⁻¹ Sᵀ R^{-1/2} (G n / σ_y)``: with white input noise of variance σ_i² its
+    covariance is ``M⁻¹ [Σ_i σ_i² H_i H_iᵀ] M⁻¹``, ``H_i[j, m] = Σ_k Σ_o S_w[k, o, j] g_i[k − m, o]``
+    (``g_i`` the weighted impulse response of input i). Cramér-Rao bounds count the output noise
+    only; the input noise is what they miss where the model amplifies an input (measured on the
+    jetstream's phugoid in still air with the light instrumentation: the estimates spread 0.30 %
+    in ω_n where the bounds said 0.05 %, and 0.016 % with the surfaces' noise switched off). The
+    residual-based middle sees part of the same term when the lag window spans the model's
+    response; the sum errs on the wide side. ``None`` for a noise-free input."""
+    from scipy.signal import fftconvolve
+
+    sd = input_noise_std(u)
+    out = {i: float(v) for i, v in enumerate(sd)}
+    if not np.any(sd > 0):
+        return out, None
+    N, p, P = Sw.shape
+    n, m = B.shape
+    Phi, G0, G1 = discretise(A, B, dt, input_hold)
+    middle = np.zeros((P, P))
+    for i in range(m):
+        if not sd[i] > 0:
+            continue
+        imp = np.zeros((N, m))
+        imp[0, i] = 1.0
+        g = (simulate_discrete(Phi, G0, G1, imp, np.zeros(n)) @ C.T + imp @ Dm.T) / sig[None, :]
+        H = np.zeros((P, N))
+        for o in range(p):
+            if not np.any(g[:, o]):
+                continue
+            # H[j, m] = Σ_k Sw[k, o, j] g[k - m, o]: the correlation of the sensitivity with the response
+            full = fftconvolve(Sw[:, o, :], g[::-1, o][:, None], axes=0)
+            H += full[N - 1:, :].T
+        middle += sd[i] ** 2 * (H @ H.T)
+    return out, middle
 
 
 def _typical(theta: np.ndarray, names: Sequence[str], k: int) -> float:
