@@ -464,6 +464,11 @@ def cmd_identify(args) -> int:
                               "column names or units") from e
     if args.start_s is not None and args.end_s is not None and not args.end_s > args.start_s:
         raise FlightLabError(f"--end-s ({args.end_s}) must be after --start-s ({args.start_s})")
+    from .ident.pipeline import check_segment
+    try:
+        check_segment(record, args.start_s, args.end_s)
+    except RecordError as e:
+        raise RecordError(str(e).replace("start_s", "--start-s").replace("end_s", "--end-s")) from None
     op = {}
     for key, val, scale, what in (("V_tas_m_s", args.trim_tas_kt, U.KT_TO_M_S, "--trim-tas-kt"),
                                   ("alpha_rad", args.trim_alpha_deg, math.pi / 180, "--trim-alpha-deg"),
@@ -504,6 +509,10 @@ def cmd_identify(args) -> int:
                     print(f"{'':>16}{q} uncertainty from: {budget_text(bud, q)}")
         for meth, why in (m.get("failures") or {}).items():
             print(f"{'':>14}{meth} gave nothing: {why}")
+        for note in m.get("notes") or ():
+            print(f"{'':>14}note: {note}")
+    if results:
+        print("(intervals: 95 % confidence)")
     return 0
 
 

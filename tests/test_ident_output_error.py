@@ -206,3 +206,19 @@ def test_input_noise_estimate_reads_the_noise_not_the_steps():
     noisy = steps + 0.001 * np.random.default_rng(0).standard_normal(t.size)
     assert input_noise_std(noisy)[0] == pytest.approx(0.001, rel=0.05)
     assert input_noise_std(0.05 * np.sin(0.5 * t))[0] < 1e-4 * 0.05     # measured 4e-5 of the amplitude
+
+
+def test_simulation_of_a_defective_map_matches_the_recursion():
+    """A Jordan block (no eigenvector basis: the triangular Schur path) and a nearly defective map
+    simulate as the plain recursion does, to rounding (measured 1e-15 relative)."""
+    rng = np.random.default_rng(0)
+    for Phi in (np.array([[0.99, 1.0, 0.0], [0.0, 0.99, 1.0], [0.0, 0.0, 0.99]]),
+                np.diag([0.9, 0.9 + 1e-12, 0.5]) + 1e-3 * np.eye(3, k=1)):
+        G0, U, x0 = rng.standard_normal((3, 2)), rng.standard_normal((400, 2)), rng.standard_normal(3)
+        X = np.empty((400, 3))
+        x = x0.copy()
+        for k in range(400):
+            X[k] = x
+            x = Phi @ x + G0 @ U[k]
+        got = simulate_discrete(Phi, G0, np.zeros((3, 2)), U, x0)
+        assert np.max(np.abs(got - X)) < 1e-10 * np.max(np.abs(X))

@@ -223,3 +223,52 @@ def test_a_twins_lateral_model_holds_its_differential_propeller_speed():
     c = Aircraft.load("c172p")
     rec1 = fly(c, trim(c, C172_COND), [], 1.0, rate_hz=30)
     assert "prop_speed_0_rad_s" in rec1 and "prop_speed_diff_rad_s" not in with_propeller_differential(rec1)
+
+
+def test_a_foreign_record_without_input_times_finds_its_free_response(dutch_roll_flight):
+    """A table that knows nothing of the input: the modal method starts its free response where
+    the rudder last moved, not at the first sample (which is inside the doublet). On the c172p's
+    noise-free doublet the detected end is the doublet's end to a sample, and the Dutch roll reads
+    as from the lab record given that start (the same segment: the same fit). A
+    record whose control moves to its end has no free response to detect (None)."""
+    from lab.ident.pipeline import detected_input_end
+
+    man, rec = dutch_roll_flight
+    ref = identify_mode(rec, "dutch_roll", methods=["modal"]).estimates["modal"]
+    t0 = man.inputs[0].signal.start_s + 0.6            # starts during the doublet
+    bare = FlightRecord(rec.segment(t0, rec.t_s[-1]).to_frame(), {"aircraft": "c172p"})
+    t_end, ch = detected_input_end(bare, "dutch_roll")
+    assert ch == "rudder_rad" and abs(t_end - man.input_end_s) <= 1.5 / 60
+    mi = identify_mode(bare, "dutch_roll", methods=["modal"])
+    got = mi.estimates["modal"]
+    # the same segment as the lab record given that start: the same fit (to rounding)
+    same = identify_mode(rec, "dutch_roll", methods=["modal"], start_s=t_end).estimates["modal"]
+    assert got["wn_rad_s"] == pytest.approx(same["wn_rad_s"], rel=1e-9)
+    assert got["zeta"] == pytest.approx(same["zeta"], rel=1e-9)
+    # and near the one from the input times: the surface, recorded as the mean over each row's
+    # interval, still moves in the row at the command's end, so the detected start is a sample
+    # later (and the order the BIC picks 7, not 8): measured 0.08 % / 0.0011
+    assert got["wn_rad_s"] == pytest.approx(ref["wn_rad_s"], rel=5e-3)
+    assert got["zeta"] == pytest.approx(ref["zeta"], abs=3e-3)
+    assert any("no input times" in n and "rudder_rad last moved" in n for n in mi.notes)
+    # a control still moving at the end: nothing detected
+    frame = bare.to_frame()
+    frame["rudder_rad"] = 0.01 * np.sin(2.0 * frame.index.to_numpy())
+    assert detected_input_end(FlightRecord(frame, {"aircraft": "c172p"}), "dutch_roll") is None
+
+
+def test_a_segment_outside_the_record_is_one_clear_error(dutch_roll_flight, tmp_path, capsys):
+    """Asked for times the record does not hold (another clock's, or past its end), identify says
+    where the record runs instead of fitting something else (it had fitted the whole record)."""
+    from lab.errors import RecordError
+
+    man, rec = dutch_roll_flight
+    t1 = float(rec.t_s[-1])
+    for start, end in ((t1 + 10, t1 + 20), (-50.0, -40.0), (1.0, t1 + 30)):
+        with pytest.raises(RecordError, match="outside the record: the record runs from t = 0 s to"):
+            identify_mode(rec, "dutch_roll", methods=["modal"], start_s=start, end_s=end)
+    path = rec.save(tmp_path / "dr.csv")
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--start-s", str(t1 + 10), "--end-s",
+                 str(t1 + 20)]) == 2
+    err = capsys.readouterr().err
+    assert "--start-s" in err and "outside the record" in err and "Traceback" not in err

@@ -110,7 +110,7 @@ def simulate_discrete(Phi, G0, G1, U, x0) -> np.ndarray:
     """States ``x_k`` (N × n) of ``x_{k+1} = Φ x_k + Γ0 u_k + Γ1 (u_{k+1} − u_k)`` from ``x_0``.
 
     Uses the modal form (one first-order recursion per eigenvalue, :func:`scipy.signal.lfilter`),
-    falling back to a plain loop when Φ is nearly defective.
+    or the triangular Schur form when Φ is nearly defective.
     """
     U = np.asarray(U, float)
     N = U.shape[0]
@@ -131,12 +131,21 @@ def simulate_discrete(Phi, G0, G1, U, x0) -> np.ndarray:
             if N > 1:
                 Z[1:, i] = lfilter([1.0], [1.0, -lam[i]], Fm[:-1, i], zi=[lam[i] * z0[i]])[0]
         return np.real(Z @ V.T)
-    X = np.empty((N, n))
-    x = np.asarray(x0, float).copy()
-    for k in range(N):
-        X[k] = x
-        x = Phi @ x + F[k]
-    return X
+    # nearly defective: the complex Schur form Φ = Q T Qᴴ, T upper triangular, solved from the last
+    # state up, each a first-order recursion driven by the ones below it (exact; a plain loop over
+    # the samples cost 10-30 ms a run and made a struggling fit take minutes)
+    from scipy.linalg import schur
+
+    T, Q = schur(Phi.astype(complex), output="complex")
+    G = F @ Q.conj()                       # rows: (Qᴴ f_k)ᵀ
+    z0 = Q.conj().T @ np.asarray(x0, float)
+    Z = np.empty((N, n), complex)
+    for i in range(n - 1, -1, -1):
+        drive = G[:, i] + (Z[:, i + 1:] @ T[i, i + 1:] if i + 1 < n else 0.0)
+        Z[0, i] = z0[i]
+        if N > 1:
+            Z[1:, i] = lfilter([1.0], [1.0, -T[i, i]], drive[:-1], zi=[T[i, i] * z0[i]])[0]
+    return np.real(Z @ Q.T)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -416,7 +425,9 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     tol : float
         Relative change in R that ends the relaxation.
     max_iterations : int
-        Most Gauss–Newton iterations per optimisation (each costs one model run per parameter).
+        The optimiser's budget: ``max_iterations × (P + 1)`` Levenberg–Marquardt steps (each with a
+        finite-difference Jacobian of P model runs) over all the relaxations together; a fit that
+        spends it is returned as not converged.
     n_samples, confidence, seed
         Monte Carlo draws for the mode intervals, their probability, the seed.
     input_noise : bool
@@ -509,6 +520,10 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     converged = False
     opt_ok = True
     relax = 0
+    # one budget of optimiser steps over all the relaxations (scipy's "lm" counts the steps, not
+    # the finite-difference Jacobian's runs): a fit that cannot settle (a drifting gyro the model
+    # has no term for) had spent it once per relaxation, minutes on one record
+    budget = max_iterations * (P + 1)
     for relax in range(1, max_relaxations + 1):
         sig = np.sqrt(R)
 
@@ -517,7 +532,8 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
             return np.nan_to_num(r, nan=1e6, posinf=1e6, neginf=-1e6).ravel()
 
         sol = least_squares(wres, theta, method="lm", x_scale="jac", xtol=1e-10, ftol=1e-10, gtol=1e-10,
-                            max_nfev=max_iterations * (P + 1))
+                            max_nfev=max(budget, P + 1))
+        budget -= int(sol.nfev)
         opt_ok = sol.status > 0
         theta = sol.x
         v = residual(theta)
@@ -527,6 +543,8 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         if change < tol:
             converged = opt_ok
             break
+        if not opt_ok or budget <= P + 1:
+            break                          # the optimiser's budget is spent: not converged
 
     # ---- sensitivities at the solution (central differences) and the covariances
     sig = np.sqrt(R)

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lab.errors import FlightLabError, InsufficientDataError
+from lab.errors import FlightLabError, InsufficientDataError, RecordError
 from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
@@ -371,17 +371,16 @@ def _modal(record, mode, start_s, end_s, channels, turbulent=False):
         t0 = start_s if start_s is not None else _free_start(record)
         t1 = end_s if end_s is not None else float(t[-1])
         length = (t1 - t0) / 2.0
-        err = first
         while est is None and length > 0:
             try:
                 est = identify_modal(record, mode=mode, channels=chans, start_s=t0, end_s=t0 + length)
             except InsufficientDataError as e:
-                err = e
                 length /= 2.0
                 if "shorter than" in str(e) or "samples" in str(e):
                     break
         if est is None:
-            raise err from None
+            # the whole segment's reason: the shorter tries' messages name segments nobody asked for
+            raise first from None
     # second pass on a segment matched to the mode found
     lam = est.eigenvalue
     if mode in SECOND_PASS_MODES and lam.real < 0:
@@ -397,6 +396,81 @@ def _modal(record, mode, start_s, end_s, channels, turbulent=False):
             except InsufficientDataError:
                 pass
     return est
+
+
+#: The control channels whose last movement ends a mode's excitation (:func:`detected_input_end`).
+MODE_INPUT_CHANNELS = {"short_period": ("elevator_rad",), "phugoid": ("elevator_rad",),
+                       "dutch_roll": ("rudder_rad", "aileron_rad"), "roll": ("aileron_rad",),
+                       "spiral": ("aileron_rad",)}
+
+
+def check_segment(record, start_s: float | None, end_s: float | None) -> None:
+    """A segment (``start_s``, ``end_s`` [s]) inside ``record``'s own time span, or one clear
+    :class:`~lab.errors.RecordError` saying where the record runs."""
+    t = np.asarray(record.t_s, float)
+    t0, t1 = float(t[0]), float(t[-1])
+    half = 0.5 * float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    span = (f"the record runs from t = {t0:.6g} s to {t1:.6g} s (times are on the record's own clock, "
+            "from its first sample's time): give times within it")
+    for name, v in (("start_s", start_s), ("end_s", end_s)):
+        if v is None:
+            continue
+        if not (isinstance(v, (int, float, np.floating)) and math.isfinite(float(v))):
+            raise RecordError(f"{name} must be a time [s], got {v!r}")
+    if start_s is not None and not (t0 - half <= float(start_s) < t1):
+        raise RecordError(f"the segment asked starts at start_s = {float(start_s):.6g} s, outside the record: {span}")
+    if end_s is not None and not (t0 < float(end_s) <= t1 + half):
+        raise RecordError(f"the segment asked ends at end_s = {float(end_s):.6g} s, outside the record: {span}")
+    if start_s is not None and end_s is not None and not float(end_s) > float(start_s):
+        raise RecordError(f"end_s ({float(end_s):.6g} s) must be after start_s ({float(start_s):.6g} s)")
+
+
+def _has_input_times(record) -> bool:
+    from lab.ident.modal import _input_times
+    try:
+        return _input_times((getattr(record, "meta", None) or {}).get("inputs")) is not None
+    except (TypeError, ValueError, KeyError, AttributeError):
+        return False
+
+
+def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tuple[float, str] | None:
+    """When a record without input times (a foreign table) ends its excitation: ``(t [s], channel)``.
+
+    For each of the mode's controls (:data:`MODE_INPUT_CHANNELS`) in the record: its rest value is
+    the median of the record's last quarter (up to ``end_s``), its noise σ from the second
+    differences (:func:`lab.ident.output_error.input_noise_std`); it moves where it departs from the
+    rest by more than 5 σ and 2 % of its largest departure. The time is the sample after the last
+    such movement of any control that moves at all (largest departure over
+    :data:`MOVING_INPUT_RATIO` σ). None when no control moves, or one is still moving in the
+    record's last tenth (no free response after it: a sweep, a pilot on the controls)."""
+    from lab.ident.output_error import input_noise_std
+
+    t = np.asarray(record.t_s, float)
+    keep = t <= float(end_s) if end_s is not None else np.ones(t.size, bool)
+    t = t[keep]
+    if t.size < 20:
+        return None
+    best = None
+    for ch in MODE_INPUT_CHANNELS.get(mode, ()):
+        if ch not in record:
+            continue
+        u = np.asarray(record[ch], float)[keep]
+        if not np.all(np.isfinite(u)):
+            continue
+        rest = float(np.median(u[-max(5, u.size // 4):]))
+        dev = np.abs(u - rest)
+        sd = float(input_noise_std(u)[0])
+        big = float(dev.max())
+        if not big > MOVING_INPUT_RATIO * max(sd, 1e-12):
+            continue
+        moving = np.flatnonzero(dev > max(5.0 * sd, 0.02 * big))
+        k = int(moving[-1])
+        if t[k] > t[0] + 0.9 * (t[-1] - t[0]):
+            return None
+        t_end = float(t[min(k + 1, t.size - 1)])
+        if best is None or t_end > best[0]:
+            best = (t_end, ch)
+    return best
 
 
 def _free_start(record) -> float:
@@ -453,6 +527,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     bad = [m for m in methods if m not in METHODS]
     if bad:
         raise FlightLabError(f"unknown method(s) {', '.join(bad)}; methods: {', '.join(METHODS)}")
+    check_segment(record, start_s, end_s)          # a segment outside the record: one clear error, before any fit
     if operating_point is not None:
         check_operating_point(operating_point)     # a bad one is one clear error, before any fit
     # the given values over the record's own trim (its sidecar's), key by key
@@ -470,10 +545,19 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         if first_error is None:
             first_error = e
 
+    modal_start = start_s
+    if start_s is None and "modal" in methods and not _has_input_times(record):
+        detected = detected_input_end(record, mode, end_s=end_s)
+        if detected is not None:
+            t_end, ch = detected
+            modal_start = t_end
+            out.notes.append(f"the record carries no input times: the modal method's free response starts at "
+                             f"t = {t_end:.6g} s, where {ch} last moved (detected; give start_s / --start-s to "
+                             "choose the segment)")
     modal_est = None
     if "modal" in methods:
         try:
-            modal_est = _modal(record, mode, start_s, end_s, channels, out.turbulent)
+            modal_est = _modal(record, mode, modal_start, end_s, channels, out.turbulent)
             out.results["modal"] = modal_est
             est = modal_est.to_dict()["identified"]
             if mode in ("roll", "spiral"):
