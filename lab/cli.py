@@ -462,6 +462,10 @@ def cmd_identify(args) -> int:
         except RecordError as e:
             raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
                               "column names or units") from e
+    if args.resample_hz is not None:
+        if not (math.isfinite(args.resample_hz) and args.resample_hz > 0):
+            raise FlightLabError(f"--resample-hz must be a positive rate [Hz], got {args.resample_hz!r}")
+        record = record.resample(args.resample_hz)
     if args.start_s is not None and args.end_s is not None and not args.end_s > args.start_s:
         raise FlightLabError(f"--end-s ({args.end_s}) must be after --start-s ({args.start_s})")
     from .ident.pipeline import check_segment
@@ -623,6 +627,8 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("--column-map", help="column map TOML: which foreign column is which channel, in what unit")
     idn.add_argument("--start-s", type=float, help="start of the free response to use [s]")
     idn.add_argument("--end-s", type=float, help="end of the segment [s]")
+    idn.add_argument("--resample-hz", type=float, help="resample the record to this rate first [Hz] (linear "
+                     "interpolation): for a record whose sample interval varies (a logger's jitter)")
     idn.add_argument("--turbulent", action=argparse.BooleanOptionalAction, default=None,
                      help="the record was flown in turbulence: report instrumental variables first (the air-data "
                           "equation error for the phugoid, the modal fit for the spiral; default: what the record's "

@@ -3,6 +3,7 @@ import json
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from lab.cli import main
@@ -272,3 +273,27 @@ def test_a_segment_outside_the_record_is_one_clear_error(dutch_roll_flight, tmp_
                  str(t1 + 20)]) == 2
     err = capsys.readouterr().err
     assert "--start-s" in err and "outside the record" in err and "Traceback" not in err
+
+
+def test_a_jittered_record_is_resampled_on_the_command_line(dutch_roll_flight, tmp_path, capsys):
+    """A logger's jitter (±20 % of the interval): equation error refuses the record and says how to
+    resample it; with --resample-hz it runs (the same flight: within 1 % / 0.01 of the clean
+    record's estimate, measured 0.04 % / 0.0001)."""
+    man, rec = dutch_roll_flight
+    frame = rec.to_frame()
+    t = frame.index.to_numpy()
+    jitter = 0.2 * (t[1] - t[0]) * np.random.default_rng(0).uniform(-1, 1, t.size)
+    jitter[0] = 0.0
+    frame.index = pd.Index(t + jitter, name="t_s")
+    path = FlightRecord(frame, dict(rec.meta)).save(tmp_path / "jitter.csv")
+    out = tmp_path / "out"
+    args = ["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error", "--json"]
+    assert main(args) == 2
+    assert "--resample-hz" in capsys.readouterr().err
+    assert main(args + ["--resample-hz", "60", "--out", str(out)]) == 0
+    got = json.loads((out / "identify.json").read_text())["modes"][0]["identified"]
+    ref = identify_mode(rec, "dutch_roll", methods=["equation_error"]).estimates["equation_error"]
+    assert got["wn_rad_s"] == pytest.approx(ref["wn_rad_s"], rel=0.01)
+    assert got["zeta"] == pytest.approx(ref["zeta"], abs=0.01)
+    assert main(args + ["--resample-hz", "-1"]) == 2
+    assert "--resample-hz must be a positive rate" in capsys.readouterr().err

@@ -368,7 +368,7 @@ def _uniform_dt(t: np.ndarray, what: str) -> float:
     if np.max(np.abs(d - dt)) > 0.01 * dt:
         raise RecordError(f"{what} needs uniformly sampled data; the sample interval varies from "
                           f"{d.min():.6g} s to {d.max():.6g} s. Resample the record first "
-                          f"(record.resample(rate_hz))")
+                          f"(record.resample(rate_hz); flightlab identify --resample-hz)")
     return dt
 
 

@@ -526,7 +526,7 @@ def _uniform_dt(t: np.ndarray) -> float:
         raise RecordError(
             f"spectral estimates need uniformly sampled data; the sample interval varies from {d.min():.6g} s "
             f"to {d.max():.6g} s (median {dt:.6g} s; worst at t = {t[i]:.6g} s). Resample the record first "
-            "(record.resample(rate_hz))")
+            "(record.resample(rate_hz); flightlab identify --resample-hz)")
     return dt
 
 
