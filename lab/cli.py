@@ -655,12 +655,21 @@ def main(argv=None) -> int:
         return int(args.func(args) or 0)
     except TrimError as exc:
         print(f"flightlab: trim failed: {exc}", file=sys.stderr)
+        _json_error(args, exc, 3)
         return 3
     except FlightLabError as exc:
         print(f"flightlab: error: {exc}", file=sys.stderr)
+        _json_error(args, exc, 2)
         return 2
     except BrokenPipeError:
         return 0
+
+
+def _json_error(args, exc: Exception, code: int) -> None:
+    """With ``--json`` the error is also one JSON object on stdout, for a script that reads it:
+    ``{"error": {"type": ..., "message": ..., "exit_code": ...}}``."""
+    if getattr(args, "json", False):
+        print(json.dumps({"error": {"type": type(exc).__name__, "message": str(exc), "exit_code": code}}))
 
 
 if __name__ == "__main__":

@@ -297,3 +297,15 @@ def test_a_jittered_record_is_resampled_on_the_command_line(dutch_roll_flight, t
     assert got["zeta"] == pytest.approx(ref["zeta"], abs=0.01)
     assert main(args + ["--resample-hz", "-1"]) == 2
     assert "--resample-hz must be a positive rate" in capsys.readouterr().err
+
+
+def test_with_json_an_error_is_one_json_object_too(dutch_roll_flight, tmp_path, capsys):
+    """A script reading --json gets the error as JSON on stdout (type, message, exit code) beside the
+    message on stderr."""
+    _, rec = dutch_roll_flight
+    path = rec.save(tmp_path / "dr.csv")
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--start-s", "999", "--json"]) == 2
+    out = capsys.readouterr()
+    err = json.loads(out.out)["error"]
+    assert err["type"] == "RecordError" and err["exit_code"] == 2 and "outside the record" in err["message"]
+    assert "outside the record" in out.err
