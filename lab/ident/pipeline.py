@@ -497,8 +497,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     methods : sequence of str, optional
         Subset of :data:`METHODS`.
     start_s, end_s : float, optional
-        The free response used by the modal method [s]; equation and output error use the record
-        from ``start_s - `` (the input included) — so pass the whole manoeuvre, input and response.
+        The free response used by the modal method [s], within the record's own time span
+        (:func:`check_segment`); by default from the input's end: the record's input times, else
+        where the mode's control last moved (:func:`detected_input_end`, said in the notes).
+        Equation and output error use the record up to ``end_s`` (the input included) — so pass
+        the whole manoeuvre, input and response.
     channels : list of str, optional
         Modal channels (default :data:`MODAL_CHANNELS`).
     turbulent : bool, optional
