@@ -168,7 +168,8 @@ def test_input_noise_is_in_the_intervals(f104):
     are too narrow (the short period's ω_n errors spread 2.0 of their standard errors, 13/20
     intervals held the truth, when measured); with the inputs' noise in the covariance (the
     default) 0.92 and 20/20. Bands: the z-spread of 20 draws has a relative sd of about 0.16, so
-    0.6-1.5 with the term and above 1.4 without it (three sd from 2.0 and from 1.0); coverage
+    0.6-1.5 with the term (2.5 sd either side of 1) and above 1.4 without it (1.9 sd below 2.0,
+    2.5 sd above a calibrated 1.0; the records are seeded, so the test does not flake); coverage
     >= 16/20 with it. The noise estimate from the second differences within 10 % of 0.002."""
     truth = analyse(f104).mode("short_period")
     noise = {k: 0.2 * v for k, v in LON_NOISE.items()}
@@ -222,3 +223,36 @@ def test_simulation_of_a_defective_map_matches_the_recursion():
             x = Phi @ x + G0 @ U[k]
         got = simulate_discrete(Phi, G0, np.zeros((3, 2)), U, x0)
         assert np.max(np.abs(got - X)) < 1e-10 * np.max(np.abs(X))
+        G1 = rng.standard_normal((3, 2))              # a first-order hold's term too
+        X1 = np.empty((400, 3))
+        x = x0.copy()
+        for k in range(400):
+            X1[k] = x
+            x = Phi @ x + G0 @ U[k] + (G1 @ (U[k + 1] - U[k]) if k + 1 < 400 else 0.0)
+        got1 = simulate_discrete(Phi, G0, G1, U, x0)
+        assert np.max(np.abs(got1[:-1] - X1[:-1])) < 1e-10 * np.max(np.abs(X1))
+
+
+@pytest.mark.parametrize("hold", ["zoh", "linear"])
+def test_the_input_noise_middle_is_the_brute_force_sum(hold):
+    """H from the correlation of the sensitivities with the impulse response equals, sample by
+    sample, the response to a unit input at each sample (both holds: with a first-order hold a
+    sample acts on the step before it too), to rounding (measured 1e-14)."""
+    from lab.ident.output_error import _input_noise_middle
+
+    rng = np.random.default_rng(1)
+    A = np.array([[-0.5, 1.0], [-2.0, -0.8]])
+    B = np.array([[0.2], [1.5]])
+    C, Dm = np.eye(2), np.zeros((2, 1))
+    N, P, dt = 40, 3, 0.05
+    Sw, sig = rng.standard_normal((N, 2, P)), np.array([0.5, 2.0])
+    u = 0.01 * rng.standard_normal((N, 1))
+    sd, middle = _input_noise_middle(A, B, C, Dm, dt, hold, u, Sw, sig)
+    Phi, G0, G1 = discretise(A, B, dt, hold)
+    Hb = np.zeros((P, N))
+    for m in range(N):
+        e = np.zeros((N, 1))
+        e[m, 0] = 1.0
+        y = simulate_discrete(Phi, G0, G1, e, np.zeros(2)) @ C.T / sig
+        Hb[:, m] = np.einsum("kop,ko->p", Sw, y)
+    assert middle == pytest.approx(sd[0] ** 2 * Hb @ Hb.T, rel=1e-10, abs=1e-14 * np.abs(middle).max())

@@ -242,8 +242,8 @@ def test_turbulent_time_history_draws_the_reported_model():
 
 def test_the_summary_names_the_rule_that_chose_each_estimate():
     """Still air: output error first. Flown in turbulence: the gusts' order (instrumental variables
-    first; the phugoid's least squares, the spiral's modal fit), not the still-air one; both say
-    the intervals are statistical only."""
+    first; the phugoid's least squares, the spiral's modal fit), not the still-air one; a record of
+    both names both (what the report says of the intervals: the next test)."""
     from types import SimpleNamespace as NS
 
     from lab.report.modes import _primary_rule_text
@@ -256,6 +256,9 @@ def test_the_summary_names_the_rule_that_chose_each_estimate():
     assert "the phugoid: equation error, else instrumental variables" in gusty
     assert "the spiral: modal (free response), else instrumental variables" in gusty
     assert "output error, else modal, else frequency" not in gusty
+    mixed = _primary_rule_text(NS(tests=[NS(mode="short_period", turbulent=False), NS(mode="roll", turbulent=True)]))
+    assert "in still air (short period) output error, else modal" in mixed
+    assert "the modes flown in turbulence chosen for the gusts (instrumental variables" in mixed
 
 
 def test_the_summary_says_what_the_intervals_hold(report):

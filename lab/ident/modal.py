@@ -1198,8 +1198,11 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         intervals k and k+1 are further regressors, ``x_{k+1} = a x_k + Σ_j (b_j d_j,k + c_j d_j,k+1)
         + e_k`` (the change from one interval's mean to the next integrates the forcing over both),
         taking their part out of the innovations. ``diagnostics["disturbances"]`` has the
-        coefficients; their sum is the bank per unit of a steady disturbance. Default none: the
-        gusts are all process noise.
+        coefficients and their standard errors (the wider of the ordinary and the Newey-West ones, as
+        for a); their sum is the
+        bank's change over one interval per unit of a steady disturbance. The equilibrium stays the
+        trim's: a disturbance's mean is part of its forcing. Default none: the gusts are all
+        process noise.
 
     Returns
     -------
@@ -1216,7 +1219,9 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     """
     if not (isinstance(interval_s, (int, float)) and math.isfinite(interval_s) and interval_s > 0):
         raise ValueError(f"interval_s must be a positive time [s], got {interval_s!r}")
-    if isinstance(disturbances, str):
+    if disturbances is None:
+        disturbances = []
+    elif isinstance(disturbances, str):
         disturbances = [disturbances]
     disturbances = [str(d) for d in disturbances]
     if channel in disturbances or len(set(disturbances)) != len(disturbances):
@@ -1328,7 +1333,12 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
     T_ci = _time_constant_ci(lam_ci, "spiral")
     c = float(coef[1]) if intercept else 0.0
     b_dist = coef[n_par - n_dist:]       # per disturbance: (interval k, interval k+1)
-    se_dist = np.sqrt(np.maximum(np.diag(cov_ls)[n_par - n_dist:], 0.0))
+    blk = slice(n_par - n_dist, n_par)
+    # the wider of the two covariances of the block, as for a (one matrix, not an elementwise max)
+    cov_b = ((cov_hac if np.trace(cov_hac[blk, blk]) >= np.trace(cov_ls[blk, blk]) else cov_ls)[blk, blk]
+             if n_dist else np.zeros((0, 0)))
+    se_dist = np.sqrt(np.maximum(np.diag(cov_b), 0.0))
+    nd = len(disturbances)
     phi_e = ref + (c / (1.0 - a) if intercept and a != 1.0 else 0.0)
 
     # curves per stretch: interval mid-times, means, one-step predictions, the free decay from the
@@ -1363,9 +1373,10 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
                                         else math.sqrt(s2 / interval_s)),
         "equilibrium": phi_e, "equilibrium_estimated": intercept,
         "disturbances": {d: {"coefficient_interval_k": float(b_dist[j]), "se_interval_k": float(se_dist[j]),
-                             "coefficient_interval_k1": float(b_dist[len(disturbances) + j]),
-                             "se_interval_k1": float(se_dist[len(disturbances) + j]),
-                             "coefficient": float(b_dist[j] + b_dist[len(disturbances) + j])}
+                             "coefficient_interval_k1": float(b_dist[nd + j]), "se_interval_k1": float(se_dist[nd + j]),
+                             "coefficient": float(b_dist[j] + b_dist[nd + j]),
+                             "se": math.sqrt(max(float(cov_b[j, j] + cov_b[nd + j, nd + j] + 2 * cov_b[j, nd + j]),
+                                                 0.0))}
                          for j, d in enumerate(disturbances)},
         "free_windows_s": [[float(edges[0]), float(edges[-1])] for edges, _ in segs],
         "r2": r2, "r2_per_channel": {channel: r2}, "residual_rms": {channel: res_rms},

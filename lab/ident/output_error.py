@@ -27,7 +27,8 @@ Uncertainty
     Identification*, 2006, ch. 6; Morelli & Klein, J. Aircraft 34(2), 1997), ``M⁻¹ [Σ_i Σ_j S_iᵀ R⁻¹ R_vv(i−j) R⁻¹ S_j] M⁻¹`` with the residual auto-
     and cross-correlations within a Bartlett lag window
     (:func:`~lab.ident.equation_error.coloured_middle`, which says why not over all lags);
-    ``colouring_factor`` is the median ratio of corrected to plain bounds. Both covariances are kept.
+    ``colouring_factor`` is the median ratio of the colour-corrected to the plain bounds. Both
+    covariances are kept.
     The model is driven by the measured inputs, whose noise the bounds do not count; its part is
     added (:func:`_input_noise_middle`, ``input_noise=True``).
 Free parameters
@@ -425,9 +426,10 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     tol : float
         Relative change in R that ends the relaxation.
     max_iterations : int
-        The optimiser's budget: ``max_iterations × (P + 1)`` Levenberg–Marquardt steps (each with a
-        finite-difference Jacobian of P model runs) over all the relaxations together; a fit that
-        spends it is returned as not converged.
+        Most Levenberg–Marquardt evaluations per optimisation (``max_iterations × (P + 1)`` as
+        scipy counts them), and the fit's budget: ``max_iterations × (P + 1)²`` model runs over
+        all the relaxations together, counted here (each step costs a finite-difference Jacobian
+        of P runs); a fit that spends it is returned as not converged, at the best point seen.
     n_samples, confidence, seed
         Monte Carlo draws for the mode intervals, their probability, the seed.
     input_noise : bool
@@ -520,22 +522,38 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     converged = False
     opt_ok = True
     relax = 0
-    # one budget of optimiser steps over all the relaxations (scipy's "lm" counts the steps, not
-    # the finite-difference Jacobian's runs): a fit that cannot settle (a drifting gyro the model
-    # has no term for) had spent it once per relaxation, minutes on one record
-    budget = max_iterations * (P + 1)
+    # one budget of model runs over all the relaxations, counted here (what scipy's "lm" counts in
+    # nfev, with or without the finite-difference Jacobian's runs, depends on its version): a fit
+    # that cannot settle (a drifting gyro the model has no term for) had spent a fresh one in every
+    # relaxation, minutes on one record. The best point seen is kept when it runs out.
+    runs = {"left": max_iterations * (P + 1) ** 2, "best": (np.inf, theta0)}
+
+    class _Spent(Exception):
+        pass
+
     for relax in range(1, max_relaxations + 1):
         sig = np.sqrt(R)
 
         def wres(th, sig=sig):
-            r = residual(th) / sig
-            return np.nan_to_num(r, nan=1e6, posinf=1e6, neginf=-1e6).ravel()
+            if runs["left"] <= 0:
+                raise _Spent
+            runs["left"] -= 1
+            r = np.nan_to_num(residual(th) / sig, nan=1e6, posinf=1e6, neginf=-1e6).ravel()
+            cost = float(r @ r)
+            if cost < runs["best"][0]:
+                runs["best"] = (cost, np.array(th, float))
+            return r
 
-        sol = least_squares(wres, theta, method="lm", x_scale="jac", xtol=1e-10, ftol=1e-10, gtol=1e-10,
-                            max_nfev=max(budget, P + 1))
-        budget -= int(sol.nfev)
-        opt_ok = sol.status > 0
-        theta = sol.x
+        runs["best"] = (np.inf, theta)
+        try:
+            sol = least_squares(wres, theta, method="lm", x_scale="jac", xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                                max_nfev=max_iterations * (P + 1))
+            opt_ok = sol.status > 0
+            theta = sol.x
+        except _Spent:
+            opt_ok = False
+            theta = runs["best"][1]
+            sol = None
         v = residual(theta)
         R_new = np.maximum(np.mean(v ** 2, axis=0), R_floor)
         change = float(np.max(np.abs(R_new - R) / R))
@@ -543,7 +561,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         if change < tol:
             converged = opt_ok
             break
-        if not opt_ok or budget <= P + 1:
+        if not opt_ok:
             break                          # the optimiser's budget is spent: not converged
 
     # ---- sensitivities at the solution (central differences) and the covariances
@@ -572,14 +590,14 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     max_lag = _lag_window(e)
     middle = coloured_middle(Sw, e, max_lag)
     cov = cov_cr @ middle @ cov_cr
+    cov_coloured = cov
+    in_sd, middle_in, cov_in = {}, None, None
     if input_noise:
         A_, B_, _x0, _b = unpack(theta)
-        input_noise_std, middle_in = _input_noise_middle(A_, B_, C, Dm, dt, input_hold, u, Sw, sig)
+        in_sd, middle_in = _input_noise_middle(A_, B_, C, Dm, dt, input_hold, u, Sw, sig)
         if middle_in is not None:
             cov_in = cov_cr @ middle_in @ cov_cr
             cov = cov + cov_in
-    else:
-        input_noise_std, cov_in = {}, None
     singular = not fisher_cond <= FISHER_SINGULAR_CONDITION
     if singular:
         # the pseudo-inverse drops the directions the record holds no information on, and so gives
@@ -590,10 +608,11 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     cr = np.sqrt(np.clip(np.diag(cov_cr), 0, None))
     with np.errstate(divide="ignore", invalid="ignore"):
-        input_share = (float("nan") if singular or not input_noise or middle_in is None
+        input_share = (float("nan") if singular or cov_in is None
                        else float(np.nanmedian(np.clip(np.diag(cov_in), 0, None) / np.diag(cov))))
     with np.errstate(divide="ignore", invalid="ignore"):
-        colour = float("nan") if singular else float(np.nanmedian(se / cr))
+        colour = (float("nan") if singular else
+                  float(np.nanmedian(np.sqrt(np.clip(np.diag(cov_coloured), 0, None)) / cr)))
 
     A, B, x0, b = unpack(theta)
     A_se, B_se, A_cr, B_cr = (np.zeros((n, n)), np.zeros((n, m)), np.zeros((n, n)), np.zeros((n, m)))
@@ -635,7 +654,9 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
 
     notes = []
     if not opt_ok:
-        notes.append(f"the optimiser stopped without converging: {sol.message}")
+        notes.append("the optimiser stopped without converging: "
+                     + (sol.message if sol is not None else
+                        f"its budget of {max_iterations * (P + 1) ** 2} model runs is spent"))
     if not converged and opt_ok:
         notes.append(f"the noise covariance was still changing after {max_relaxations} relaxations")
     if singular:
@@ -651,7 +672,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                     seed=seed, estimate_initial_state=bool(estimate_initial_state),
                     biased_outputs=[outputs[k] for k in bias_out],
                     input_noise=bool(input_noise),
-                    input_noise_std={inputs[i]: v for i, v in (input_noise_std or {}).items()},
+                    input_noise_std={inputs[i]: v for i, v in in_sd.items()},
                     input_noise_variance_share=input_share)
     return OutputErrorResult(
         model=ident, initial_model=model, outputs=tuple(outputs),
@@ -670,7 +691,10 @@ def input_noise_std(u: np.ndarray) -> np.ndarray:
     ``σ = 1.4826 · MAD(Δ²u) / √6``: a second difference of white noise has variance 6σ², a smooth
     input's (a pilot's, sampled fast) is near zero, and the median ignores the few samples at a
     step's edges, so a pulse or a 3-2-1-1 reads its noise, not its steps. Zero for a noise-free
-    record."""
+    record. Not for every record: a resampled (interpolated) input's noise is no longer white and
+    reads low (0.001 read 0.0005 after linear resampling to 60 Hz), a quantised one with noise
+    below a step reads 0, and a fast input's own curvature reads as noise (a 2 Hz sine sampled at
+    50 Hz: 2.6 % of its amplitude) — the covariance term is then low or high in proportion."""
     u = np.atleast_2d(np.asarray(u, float).T).T
     if u.shape[0] < 5:
         return np.zeros(u.shape[1])
@@ -705,9 +729,11 @@ def _input_noise_middle(A, B, C, Dm, dt, input_hold, u, Sw, sig):
     for i in range(m):
         if not sd[i] > 0:
             continue
-        imp = np.zeros((N, m))
-        imp[0, i] = 1.0
-        g = (simulate_discrete(Phi, G0, G1, imp, np.zeros(n)) @ C.T + imp @ Dm.T) / sig[None, :]
+        # the impulse at sample 1 of N + 1: with a first-order hold a sample acts on the step before
+        # it too (Γ1), which an impulse at sample 0 would drop
+        imp = np.zeros((N + 1, m))
+        imp[1, i] = 1.0
+        g = ((simulate_discrete(Phi, G0, G1, imp, np.zeros(n)) @ C.T + imp @ Dm.T) / sig[None, :])[1:]
         H = np.zeros((P, N))
         for o in range(p):
             if not np.any(g[:, o]):
@@ -715,6 +741,10 @@ def _input_noise_middle(A, B, C, Dm, dt, input_hold, u, Sw, sig):
             # H[j, m] = Σ_k Sw[k, o, j] g[k - m, o]: the correlation of the sensitivity with the response
             full = fftconvolve(Sw[:, o, :], g[::-1, o][:, None], axes=0)
             H += full[N - 1:, :].T
+        if np.any(G1):
+            # the first sample has no step before it for its first-order-hold term: its own response
+            g0 = (simulate_discrete(Phi, G0, G1, imp[1:], np.zeros(n)) @ C.T + imp[1:] @ Dm.T) / sig[None, :]
+            H[:, 0] = np.einsum("kop,ko->p", Sw, g0)
         middle += sd[i] ** 2 * (H @ H.T)
     return out, middle
 

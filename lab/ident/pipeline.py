@@ -32,6 +32,7 @@ Pure numpy/scipy/pandas: no simulator.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -408,6 +409,8 @@ def check_segment(record, start_s: float | None, end_s: float | None) -> None:
     """A segment (``start_s``, ``end_s`` [s]) inside ``record``'s own time span, or one clear
     :class:`~lab.errors.RecordError` saying where the record runs."""
     t = np.asarray(record.t_s, float)
+    if t.size == 0:
+        raise RecordError("the record has no samples: nothing to identify")
     t0, t1 = float(t[0]), float(t[-1])
     half = 0.5 * float(np.median(np.diff(t))) if t.size > 1 else 0.0
     span = (f"the record runs from t = {t0:.6g} s to {t1:.6g} s (times are on the record's own clock, "
@@ -415,7 +418,7 @@ def check_segment(record, start_s: float | None, end_s: float | None) -> None:
     for name, v in (("start_s", start_s), ("end_s", end_s)):
         if v is None:
             continue
-        if not (isinstance(v, (int, float, np.floating)) and math.isfinite(float(v))):
+        if isinstance(v, bool) or not (isinstance(v, numbers.Real) and math.isfinite(float(v))):
             raise RecordError(f"{name} must be a time [s], got {v!r}")
     if start_s is not None and not (t0 - half <= float(start_s) < t1):
         raise RecordError(f"the segment asked starts at start_s = {float(start_s):.6g} s, outside the record: {span}")
@@ -439,7 +442,8 @@ def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tupl
     For each of the mode's controls (:data:`MODE_INPUT_CHANNELS`) in the record: its rest value is
     the median of the record's last quarter (up to ``end_s``), its noise σ from the second
     differences (:func:`lab.ident.output_error.input_noise_std`); it moves where it departs from the
-    rest by more than 5 σ and 2 % of its largest departure. The time is the sample after the last
+    rest by more than 5 σ and 2 % of its largest departure (σ at least the channel's smallest step
+    when it steps in more than 5 % of its samples: a quantised channel's flicker). The time is the sample after the last
     such movement of any control that moves at all (largest departure over
     :data:`MOVING_INPUT_RATIO` σ). None when no control moves, or one is still moving in the
     record's last tenth (no free response after it: a sweep, a pilot on the controls)."""
@@ -460,6 +464,10 @@ def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tupl
         rest = float(np.median(u[-max(5, u.size // 4):]))
         dev = np.abs(u - rest)
         sd = float(input_noise_std(u)[0])
+        steps = np.abs(np.diff(u))
+        steps = steps[steps > 0]
+        if steps.size > 0.05 * u.size:      # a quantised channel flickers: its noise is a quantum
+            sd = max(sd, float(np.min(steps)))
         big = float(dev.max())
         if not big > MOVING_INPUT_RATIO * max(sd, 1e-12):
             continue

@@ -1020,11 +1020,14 @@ def _primary_rule_text(outcome) -> str:
     if not turbulent:
         return f"The primary estimate of each mode ({order(PREFERENCE)}) beside the truth."
     special = sorted({t.mode for t in turbulent if t.mode in TURBULENT_PREFERENCE_BY_MODE})
-    text = (f"The primary estimate of each mode beside the truth; flown in turbulence, so chosen for the gusts "
-            f"({order(TURBULENT_PREFERENCE)}")
+    gusts = f"{order(TURBULENT_PREFERENCE)}"
     for m in special:
-        text += f"; the {MODE_TITLES.get(m, m).lower()}: {order(TURBULENT_PREFERENCE_BY_MODE[m])}"
-    return text + ")."
+        gusts += f"; the {MODE_TITLES.get(m, m).lower()}: {order(TURBULENT_PREFERENCE_BY_MODE[m])}"
+    if len(turbulent) < len(tests):
+        still = ", ".join(MODE_TITLES.get(t.mode, t.mode).lower() for t in tests if not getattr(t, "turbulent", False))
+        return (f"The primary estimate of each mode beside the truth: in still air ({still}) {order(PREFERENCE)}; "
+                f"the modes flown in turbulence chosen for the gusts ({gusts}).")
+    return f"The primary estimate of each mode beside the truth; flown in turbulence, so chosen for the gusts ({gusts})."
 
 
 def modes_markdown_section(outcome, figures_rel_dir: str = ".", *, figures: Mapping | None = None,
