@@ -428,12 +428,13 @@ def check_segment(record, start_s: float | None, end_s: float | None) -> None:
         raise RecordError(f"end_s ({float(end_s):.6g} s) must be after start_s ({float(start_s):.6g} s)")
 
 
-def _has_input_times(record) -> bool:
+def _input_window(record) -> tuple[float, float] | None:
+    """The record's input times from its meta (``(first start, last end)`` [s]), or None."""
     from lab.ident.modal import _input_times
     try:
-        return _input_times((getattr(record, "meta", None) or {}).get("inputs")) is not None
+        return _input_times((getattr(record, "meta", None) or {}).get("inputs"))
     except (TypeError, ValueError, KeyError, AttributeError):
-        return False
+        return None
 
 
 def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tuple[float, str] | None:
@@ -443,8 +444,8 @@ def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tupl
     the median of the record's last quarter (up to ``end_s``), its noise σ from the second
     differences (:func:`lab.ident.output_error.input_noise_std`); it moves where it departs from the
     rest by more than 5 σ and 2 % of its largest departure (σ at least the channel's smallest step
-    when it steps in more than 5 % of its samples: a quantised channel's flicker). The time is the sample after the last
-    such movement of any control that moves at all (largest departure over
+    when it steps in more than 5 % of its samples: a quantised channel's flicker). The time is the
+    sample after the last such movement of any control that moves at all (largest departure over
     :data:`MOVING_INPUT_RATIO` σ). None when no control moves, or one is still moving in the
     record's last tenth (no free response after it: a sweep, a pilot on the controls)."""
     from lab.ident.output_error import input_noise_std
@@ -482,11 +483,7 @@ def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tupl
 
 
 def _free_start(record) -> float:
-    from lab.ident.modal import _input_times
-    try:
-        w = _input_times(record.meta.get("inputs"))
-    except (TypeError, ValueError, KeyError, AttributeError):
-        w = None
+    w = _input_window(record)
     return float(w[1]) if w is not None and math.isfinite(w[1]) else float(record.t_s[0])
 
 
@@ -557,7 +554,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             first_error = e
 
     modal_start = start_s
-    if start_s is None and "modal" in methods and not _has_input_times(record):
+    if start_s is None and "modal" in methods and _input_window(record) is None:
         detected = detected_input_end(record, mode, end_s=end_s)
         if detected is not None:
             t_end, ch = detected
