@@ -466,8 +466,6 @@ def cmd_identify(args) -> int:
         if not (math.isfinite(args.resample_hz) and args.resample_hz > 0):
             raise FlightLabError(f"--resample-hz must be a positive rate [Hz], got {args.resample_hz!r}")
         record = record.resample(args.resample_hz)
-    if args.start_s is not None and args.end_s is not None and not args.end_s > args.start_s:
-        raise FlightLabError(f"--end-s ({args.end_s}) must be after --start-s ({args.start_s})")
     from .ident.pipeline import check_segment
     try:
         check_segment(record, args.start_s, args.end_s)

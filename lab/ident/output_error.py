@@ -437,8 +437,9 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         *measured* surface positions, and their noise, passed through the model, moves the
         estimates by more than the Cramér-Rao bounds of the output noise say
         (:func:`_input_noise_middle`). ``settings["input_noise_std"]`` has the noise estimated per
-        input, ``settings["input_noise_variance_share"]`` the median share of the parameters'
-        variance it adds.
+        input, in the input's own SI unit (rad for the surfaces, 0..1 for the throttle);
+        ``settings["input_noise_variance_share"]`` the median share of the parameters' variance
+        it adds.
 
     Returns
     -------
@@ -526,7 +527,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     # nfev, with or without the finite-difference Jacobian's runs, depends on its version): a fit
     # that cannot settle (a drifting gyro the model has no term for) had spent a fresh one in every
     # relaxation, minutes on one record. The best point seen is kept when it runs out.
-    runs = {"left": max_iterations * (P + 1) ** 2, "best": (np.inf, theta0)}
+    runs = {"left": max_iterations * (P + 1) ** 2}
 
     class _Spent(Exception):
         pass
