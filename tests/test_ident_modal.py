@@ -318,3 +318,34 @@ def test_noise_free_flight_whose_residual_is_its_own_non_linearity():
     est = identify_modal(rec, mode="phugoid")
     assert est.wn_rad_s == pytest.approx(truth.wn_rad_s, rel=0.02)
     assert est.zeta == pytest.approx(truth.zeta, abs=0.02)
+
+
+def test_spiral_interval_holds_the_trim_windows_own_error():
+    """The spiral's offset is the pre-input window's mean, not fitted: its error (10 samples of
+    0.002 rad noise: 0.0006 rad) moves a decaying spiral's root by more than the free response's
+    noise does, and the interval must hold it. 100 records; binomial: 95 % intervals cover fewer
+    than 88 of 100 with probability 0.15 %. Measured: 93 of 100, scatter / claimed 0.96; without the
+    trim term 45 of 100, 4.0."""
+    rng = np.random.default_rng(5)
+    t = np.arange(0, 91, 0.1)
+    lam = -0.025
+    after = t >= 2.0
+    clean = np.full(t.size, 0.01)
+    tau = t[after] - 2.0
+    clean[after] += 0.2 * np.exp(lam * tau) - 0.02 * np.exp(-3.0 * tau)
+    meta = {"inputs": [{"channel": "aileron_rad", "kind": "pulse", "amplitude": 0.05, "start_s": 1.0,
+                        "width_s": 1.0}]}
+    hits, errs, ses, trim_se = 0, [], [], []
+    for _ in range(100):
+        rec = FlightRecord.from_arrays(t, meta=meta, phi_rad=clean + 0.002 * rng.standard_normal(t.size))
+        est = identify_modal(rec, mode="spiral", order=2)
+        lo, hi = est.eigenvalue_ci95
+        hits += lo <= lam <= hi
+        errs.append(est.eigenvalue_1_s - lam)
+        ses.append(est.eigenvalue_se)
+        trim_se.append(est.diagnostics["trim_offset_se"]["phi_rad"])
+    assert 88 <= hits <= 100, hits
+    # the standard error claimed against the scatter seen (sampling sd of 100 draws: ±7 %; 25 %)
+    assert 0.8 <= np.std(errs) / np.mean(ses) <= 1.25, (np.std(errs), np.mean(ses))
+    # the trim window holds 10 samples (t = 0 … 0.9 s): 0.002/√10 = 0.00063 rad
+    assert np.median(trim_se) == pytest.approx(0.002 / math.sqrt(10), rel=0.2)

@@ -47,7 +47,12 @@ _DEG = math.pi / 180.0
 
 # class -> mode -> (channel, kind, amplitude [deg], width [s], record length [s]). Small-perturbation
 # amplitudes: a 4 deg rudder doublet on the c172p gave a Dutch-roll damping 0.02 low (amplitude-
-# dependent, i.e. nonlinear); 2 deg reproduces the linearisation within 0.001.
+# dependent, i.e. nonlinear); 2 deg reproduces the linearisation within 0.001. The commuter's spiral
+# is released from about 2 deg of bank: its root (+0.0017 1/s on the jetstream) is a near-cancellation
+# that second-order terms in the bank move, and the modal method read it −0.0010 1/s off from the
+# 13 deg a 3 deg, 1.5 s pulse banks it to (−0.0003 at 7 deg, −0.00006 at 2.2 deg, noise-free; still
+# air, 10 seeds: −0.0011 ± 0.00001, intervals 0/10, against −0.00001 ± 0.00006, 10/10 from the
+# 0.45 deg, 1.5 s pulse flown now).
 _DEFAULTS = {
     "light": {"short_period": ("elevator", "doublet", 2.0, 0.5, 8.0),
               "phugoid": ("elevator", "pulse", -3.0, 2.0, 120.0),
@@ -58,7 +63,7 @@ _DEFAULTS = {
                  "phugoid": ("elevator", "pulse", -1.5, 2.0, 180.0),
                  "dutch_roll": ("rudder", "doublet", 2.0, 1.0, 20.0),
                  "roll": ("aileron", "pulse", 4.0, 1.5, 6.0),
-                 "spiral": ("aileron", "pulse", 3.0, 1.5, 120.0)},
+                 "spiral": ("aileron", "pulse", 0.45, 1.5, 120.0)},
     "jet": {"short_period": ("elevator", "doublet", 1.0, 1.0, 12.0),
             "phugoid": ("elevator", "pulse", -1.5, 4.0, 300.0),
             "dutch_roll": ("rudder", "doublet", 2.0, 1.5, 25.0),

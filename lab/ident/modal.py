@@ -691,7 +691,9 @@ def _covariance(pb: _Problem, fit: _Fit):
     """Linearised covariance of the roots: ``s² (J_wᵀ J_w)⁻¹`` on the whitened problem (AR
     coefficients included as parameters), the sandwich with the whitened residual's
     autocovariance (a check that whitening worked), per-channel (tau_int, K) of the whitened
-    residual, and the degrees of freedom n_eff - P."""
+    residual, the degrees of freedom n_eff - P, and the roots' sensitivity (n_nl, C) to the trim
+    offset taken off each channel (``dθ/dc = (JᵀJ)⁻¹ Jᵀ ∂y/∂c``, the data moving by −1 per unit of
+    trim: the Gauss-Newton step a shifted trim would make)."""
     N, C = fit.resid.shape
     pb = _Problem(pb.tau, pb.Y, pb.n_poly, pb.w, fit.filters if fit.filters is not None else pb.filters,
                   pb.dt, pb.duration)
@@ -701,7 +703,7 @@ def _covariance(pb: _Problem, fit: _Fit):
     n_nl = fit.theta.size
     n_ar = int(sum(ar_p))
     P = n_nl + n_ar + C * p_lin
-    blocks, res = [], []
+    blocks, res, shifts = [], [], []
     a_off = n_nl
     for c in range(C):
         Jc = np.zeros((N, P))
@@ -716,6 +718,7 @@ def _covariance(pb: _Problem, fit: _Fit):
             a_off += ar_p[c]
         blocks.append(Jw)
         res.append(pb.whiten(fit.resid[:, c], c) * pb.w[c])
+        shifts.append(-pb.whiten(np.ones(N), c) * pb.w[c])
     J = np.vstack(blocks)
     D = np.linalg.norm(J, axis=0)
     D[~(D > 0)] = 1.0
@@ -750,7 +753,14 @@ def _covariance(pb: _Problem, fit: _Fit):
     Dinv = 1.0 / D
     cov_gls = (cov_gls * np.outer(Dinv, Dinv))[:n_nl, :n_nl]
     cov_hac = (cov_hac * np.outer(Dinv, Dinv))[:n_nl, :n_nl]
-    return cov_gls, cov_hac, noise, dof
+    d_trim = np.zeros((n_nl, C))
+    row = 0
+    for c in range(C):
+        dy = np.zeros(n_rows)
+        dy[row:row + shifts[c].size] = shifts[c]
+        row += shifts[c].size
+        d_trim[:, c] = (Dinv * (Binv @ (Js.T @ dy)))[:n_nl]
+    return cov_gls, cov_hac, noise, dof, d_trim
 
 
 # ------------------------------------------------------------------------------------------------
@@ -1013,7 +1023,25 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
                 f"{MIN_TIME_CONSTANTS[mode]:g} ({MIN_TIME_CONSTANTS[mode] * tc:.3g} s) are needed. Record longer")
 
     # -- uncertainty
-    cov, cov_hac, noise, dof = _covariance(pb, fit)
+    cov, cov_hac, noise, dof, d_trim = _covariance(pb, fit)
+    trim_se = None
+    if pb.n_poly == 0 and trim_window is not None:
+        # The offset is not fitted: the pre-input window's mean is taken off, and its own error
+        # moves the roots (a slow spiral's most of all: the c172p's in still air, 1 s of trim at
+        # 10 Hz, read 0.0005 1/s off with intervals a third that wide before this term). Its
+        # variance is the window mean's: the samples' scatter over their number, times their
+        # correlation time when the window is long enough to measure it (20 samples or more),
+        # propagated by dθ/dc.
+        pre = (t_all < window[0]) & finite
+        n_pre = int(np.sum(pre))
+        var_c = np.empty(C)
+        for c in range(C):
+            x = Y_all[pre, c] - Y_all[pre, c].mean()
+            tau_c = min(max(_window(_acov(x))[1], 1.0), float(n_pre)) if n_pre >= 20 else 1.0
+            var_c[c] = float(np.var(x, ddof=1)) * tau_c / n_pre
+        add = (d_trim * var_c) @ d_trim.T
+        cov, cov_hac = cov + add, cov_hac + add
+        trim_se = {ch: float(math.sqrt(v)) for ch, v in zip(channels, var_c)}
     z95 = float(student_t.ppf(0.975, dof))
     idx = [i_nl, i_nl + 1] if oscillatory else [i_nl]
     Sig = cov[np.ix_(idx, idx)]
@@ -1075,6 +1103,7 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         "input_window_s": list(window) if window is not None else None,
         "trim_window_s": trim_window,
         "trim_offset": {c: float(v) for c, v in zip(channels, trim)},
+        "trim_offset_se": trim_se,
         "polynomial": poly_names,
         "channel_weights": {c: float(v) for c, v in zip(channels, w)},
         "noise_ar_order": {c: int(k) for c, k in zip(channels, ar_orders)},

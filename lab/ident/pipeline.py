@@ -487,6 +487,31 @@ def _free_start(record) -> float:
     return float(w[1]) if w is not None and math.isfinite(w[1]) else float(record.t_s[0])
 
 
+#: Largest bank [rad] from which the modal method's spiral is read as the small-perturbation root
+#: without a note. The spiral's root is a near-cancellation (L_v N_r − L_r N_v), and terms of
+#: second order in the bank move it: the jetstream's, noise-free, read −0.00006, −0.0003 and
+#: −0.0010 1/s from the linearisation's +0.0017 at 2.2°, 7° and 13° of bank (docs/modes.md).
+SPIRAL_SMALL_BANK_RAD = math.radians(5.0)
+
+
+def _spiral_bank_note(record, est) -> str | None:
+    """A note when the spiral's free response was read from a bank beyond :data:`SPIRAL_SMALL_BANK_RAD`."""
+    try:
+        t = np.asarray(record.t_s, float)
+        phi = np.asarray(record["phi_rad"], float)
+        seg = (t >= est.diagnostics["start_s"]) & (t <= est.diagnostics["end_s"]) & np.isfinite(phi)
+        off = float((est.diagnostics.get("trim_offset") or {}).get("phi_rad", 0.0))
+        bank = float(np.max(np.abs(phi[seg] - off)))
+    except (FlightLabError, KeyError, ValueError, TypeError):
+        return None
+    if not bank > SPIRAL_SMALL_BANK_RAD:
+        return None
+    return (f"the spiral was read from a bank of up to {math.degrees(bank):.0f}°: its rate there is the aircraft's at that "
+            f"bank, which may differ from the small-perturbation root (second-order terms in the bank move a near-neutral "
+            f"spiral's most: the lab's Jetstream reads 0.0006 1/s at 13° against 0.0017 1/s below 3°); release from "
+            f"{math.degrees(SPIRAL_SMALL_BANK_RAD):.0f}° or less to compare with a linear model")
+
+
 def identify_mode(record, mode: str, *, methods=None, start_s: float | None = None,
                   end_s: float | None = None, channels: list[str] | None = None,
                   seed: int | None = 0, turbulent: bool | None = None,
@@ -575,6 +600,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             out.segment = {"start_s": modal_est.diagnostics["start_s"], "end_s": modal_est.diagnostics["end_s"]}
             if "free_windows_s" in modal_est.diagnostics:      # a spiral read over several releases
                 out.segment["windows_s"] = modal_est.diagnostics["free_windows_s"]
+            elif mode == "spiral":
+                note = _spiral_bank_note(record, modal_est)
+                if note:
+                    out.notes.append(note)
         except FlightLabError as e:
             fail("modal", e)
 
