@@ -178,7 +178,10 @@ def test_turbulent_records_report_the_air_data_equation_error(dutch_roll_flight)
     assert "instrumental variables" in full.primary["method"]
     est = {m: {"eigenvalue_1_s": -0.01} for m in ("modal", "equation_error", "output_error")}
     assert primary_method(est, mode="spiral", turbulent=True) == "modal"
-    assert primary_method(est, mode="spiral") == "output_error"
+    # in still air too: the spiral is read from its free response first (PREFERENCE_BY_MODE)
+    assert primary_method(est, mode="spiral") == "modal"
+    assert primary_method({m: est[m] for m in ("equation_error", "output_error")}, mode="spiral") == "output_error"
+    assert primary_method(est, mode="roll") == "output_error"
     assert record_turbulent(FlightRecord.from_arrays(rec.t_s[:3], meta={"turbulence": {"severity": 3}},
                                                      q_rad_s=np.zeros(3)))
 

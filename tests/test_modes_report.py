@@ -250,6 +250,9 @@ def test_the_summary_names_the_rule_that_chose_each_estimate():
 
     calm = _primary_rule_text(NS(tests=[NS(mode="short_period", turbulent=False)]))
     assert calm.startswith("The primary estimate of each mode (output error, else modal")
+    assert "the spiral:" not in calm
+    calm_spiral = _primary_rule_text(NS(tests=[NS(mode="short_period", turbulent=False), NS(mode="spiral", turbulent=False)]))
+    assert "; the spiral: modal (free response), else output error" in calm_spiral
     gusty = _primary_rule_text(NS(tests=[NS(mode="short_period", turbulent=True), NS(mode="phugoid", turbulent=True),
                                          NS(mode="spiral", turbulent=True)]))
     assert "turbulence" in gusty and "(instrumental variables, else equation error" in gusty

@@ -47,7 +47,7 @@ from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
            "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE",
-           "TURBULENT_PREFERENCE"]
+           "PREFERENCE_BY_MODE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
 
@@ -168,6 +168,15 @@ SEGMENT_MIN_PERIODS = 2.0
 #: Order in which a mode's single "identified" estimate is chosen among the methods that worked.
 PREFERENCE = ("output_error", "modal", "frequency", "equation_error", "instrumental_variable")
 
+#: Still-air exceptions to :data:`PREFERENCE`. The spiral's root is read from its free response
+#: first: the bank's decay (or growth) is the root itself, where the model-based methods get it
+#: as a near-cancellation of derivatives (L_v N_r − L_r N_v), each with its own error, that the
+#: small bank the spiral is released from (``lab.flight.excite``) barely excites. Still air,
+#: instrumentation, 10 seeds: c172p modal −0.0004 ± 0.0006 1/s (worst 0.0013), intervals 10/10,
+#: output error +0.0075 ± 0.0078 (0.024), 8/10; jetstream modal −0.00001 ± 0.00006, 10/10,
+#: output error's Fisher matrix singular (no interval).
+PREFERENCE_BY_MODE = {"spiral": ("modal", "output_error", "equation_error", "instrumental_variable")}
+
 #: The same in turbulence. Output error and the modal method assume that only the controls drive
 #: the aircraft; gusts break that. The air-data equation error's force equations use the measured
 #: air-relative velocities, so the translational gusts do not bias it, but the rotary gusts do;
@@ -214,8 +223,9 @@ class ModeIdentification:
 
     @property
     def primary(self) -> dict | None:
-        """The preferred estimate (:data:`PREFERENCE`, or :data:`TURBULENT_PREFERENCE` when the
-        record was flown in turbulence), or None when every method failed."""
+        """The preferred estimate (:data:`PREFERENCE` with its per-mode exceptions, or
+        :data:`TURBULENT_PREFERENCE` when the record was flown in turbulence), or None when every
+        method failed."""
         return primary_estimate(self.estimates, mode=self.mode, turbulent=self.turbulent)
 
     def to_dict(self) -> dict:
@@ -225,10 +235,12 @@ class ModeIdentification:
 
 
 def primary_method(estimates: dict, *, mode: str | None = None, turbulent: bool = False) -> str | None:
-    """The method whose estimate is reported as *the* identified value (:data:`PREFERENCE`, or in
-    turbulence :data:`TURBULENT_PREFERENCE`; an output-error fit that did not converge, or whose
+    """The method whose estimate is reported as *the* identified value (:data:`PREFERENCE` and
+    :data:`PREFERENCE_BY_MODE`, or in turbulence :data:`TURBULENT_PREFERENCE` and its per-mode
+    table; an output-error fit that did not converge, or whose
     record did not identify its parameters (no interval), is passed over)."""
-    order = (TURBULENT_PREFERENCE_BY_MODE.get(mode, TURBULENT_PREFERENCE) if turbulent else PREFERENCE)
+    order = (TURBULENT_PREFERENCE_BY_MODE.get(mode, TURBULENT_PREFERENCE) if turbulent
+             else PREFERENCE_BY_MODE.get(mode, PREFERENCE))
     for m in order:
         if m in estimates and estimates[m].get("converged", True) and estimates[m].get("parameters_identified", True):
             return m

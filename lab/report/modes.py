@@ -1010,22 +1010,25 @@ def _summary_rows(outcome) -> list[str]:
 
 def _primary_rule_text(outcome) -> str:
     """Which method's estimate the summary reports, as the pipeline chose it (still air or gusts)."""
-    from ..ident.pipeline import PREFERENCE, TURBULENT_PREFERENCE, TURBULENT_PREFERENCE_BY_MODE
+    from ..ident.pipeline import PREFERENCE, PREFERENCE_BY_MODE, TURBULENT_PREFERENCE, TURBULENT_PREFERENCE_BY_MODE
 
     def order(seq):
         return ", else ".join(_METHOD_NAMES.get(m, m) for m in seq)
 
     tests = list(getattr(outcome, "tests", []) or [])
     turbulent = [t for t in tests if getattr(t, "turbulent", False)]
+    still_special = sorted({t.mode for t in tests if not getattr(t, "turbulent", False) and t.mode in PREFERENCE_BY_MODE})
+    still_air = f"{order(PREFERENCE)}" + "".join(
+        f"; the {MODE_TITLES.get(m, m).lower()}: {order(PREFERENCE_BY_MODE[m])}" for m in still_special)
     if not turbulent:
-        return f"The primary estimate of each mode ({order(PREFERENCE)}) beside the truth."
+        return f"The primary estimate of each mode ({still_air}) beside the truth."
     special = sorted({t.mode for t in turbulent if t.mode in TURBULENT_PREFERENCE_BY_MODE})
     gusts = f"{order(TURBULENT_PREFERENCE)}"
     for m in special:
         gusts += f"; the {MODE_TITLES.get(m, m).lower()}: {order(TURBULENT_PREFERENCE_BY_MODE[m])}"
     if len(turbulent) < len(tests):
         still = ", ".join(MODE_TITLES.get(t.mode, t.mode).lower() for t in tests if not getattr(t, "turbulent", False))
-        return (f"The primary estimate of each mode beside the truth: in still air ({still}) {order(PREFERENCE)}; "
+        return (f"The primary estimate of each mode beside the truth: in still air ({still}) {still_air}; "
                 f"the modes flown in turbulence chosen for the gusts ({gusts}).")
     return f"The primary estimate of each mode beside the truth; flown in turbulence, so chosen for the gusts ({gusts})."
 
