@@ -42,6 +42,7 @@ from ..flight.excite import MODES, SWEEP_MODES, aircraft_class, manoeuvre, sweep
 from ..flight.fly import Turbulence, fly
 from ..flight.linearise import linearise
 from ..flight.trim import FlightCondition, trim
+from ..ident.output_error import input_noise_std
 from ..ident.pipeline import METHODS, compare_with_truth, identify_mode, primary_method
 from ..sensors import MeasurementModel
 
@@ -79,6 +80,12 @@ YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
 #: input's amplitude (and 0.01 deg). Measured: 0.089 for the 737's yaw-damped rudder after a
 #: 2 deg doublet; below 0.002 for a stock c172p with light instrumentation noise.
 CONTROL_ACTIVITY_RATIO = 0.03
+#: ... and this many times the rms the averages' sensor noise alone gives (their white noise
+#: σ/√k and the reference's σ/√n): beside a small input (the commuter's 0.45 deg spiral pulse,
+#: recorded at 10 Hz: 0.0005 rad of noise averaged over 5 samples is 0.013 deg, 0.028 of the
+#: pulse) sensor noise is not a control system. Pure noise passes twice its floor only when the
+#: reference is 2.5 of its σ off (about 1 %).
+CONTROL_ACTIVITY_NOISE_FACTOR = 2.0
 
 #: The truth's neighbourhood (:func:`truth_neighbourhood`): the modes re-linearised as the truth
 #: is (:func:`lab.flight.linearise.linearise`) at trims this fraction of the calibrated airspeed
@@ -351,9 +358,15 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
             continue
         rms = float(np.sqrt(np.mean((x[post] - ref) ** 2)))
         ratio = rms / amp if amp > 0 else math.inf
+        # what the averages' own noise gives: the sensor's white noise (from the second differences,
+        # lab.ident.output_error.input_noise_std) over the window's k samples, and the reference's
+        # over the samples before the input
+        sigma = float(input_noise_std(raw[post])[0]) if post.sum() >= 5 else 0.0
+        floor = sigma * math.sqrt(1.0 / k + 1.0 / max(int(np.sum(t < t0)), 1))
         surface = ch.replace("_rad", "")
-        out[surface] = {"rms_deg": math.degrees(rms), "ratio": ratio,
-                        "active": surface not in held and bool(ratio > CONTROL_ACTIVITY_RATIO and math.degrees(rms) > 0.01)}
+        out[surface] = {"rms_deg": math.degrees(rms), "ratio": ratio, "noise_floor_deg": math.degrees(floor),
+                        "active": surface not in held and bool(ratio > CONTROL_ACTIVITY_RATIO and math.degrees(rms) > 0.01
+                                                               and rms > CONTROL_ACTIVITY_NOISE_FACTOR * floor)}
         if surface in held:
             out[surface]["held_by"] = held[surface]
     return out
