@@ -30,7 +30,7 @@ def test_manoeuvres_per_mode_and_class():
 
 
 def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
-    from lab.flight.excite import TURBULENT, TURBULENT_SECOND, TURBULENT_SPIRAL
+    from lab.flight.excite import TURBULENT, TURBULENT_SECOND, TURBULENT_SPIRAL, TURBULENT_SPIRAL_ROLL_IN
 
     for cls in ("light", "commuter", "jet"):
         for m in MODES:
@@ -40,14 +40,15 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
                 bank_deg, hold_s, releases, free_s = TURBULENT_SPIRAL[cls]
                 (hold,) = gusty.holds
                 assert len(gusty.inputs) == 2 * releases and len(hold.schedule) == releases
-                width = calm.input_end_s - 1.0
+                # rolled in by its own pulse (the still-air spiral's, to a small bank, is smaller)
+                amp_deg, width = TURBULENT_SPIRAL_ROLL_IN[cls]
+                assert abs(calm.inputs[0].signal.amplitude) * calm.inputs[0].signal.width_s <= math.radians(amp_deg) * width
                 for k in range(releases):
                     pulse, window = gusty.inputs[2 * k], gusty.inputs[2 * k + 1]
                     t_k = 1.0 + k * (width + hold_s + free_s)
                     assert pulse.channel == window.channel == "aileron"
-                    ref = calm.inputs[0].signal
                     assert (pulse.signal.amplitude, pulse.signal.start_s, pulse.signal.width_s) == pytest.approx(
-                        (ref.amplitude * (-1) ** k, t_k, ref.width_s))
+                        (math.radians(amp_deg) * (-1) ** k, t_k, width))
                     assert (window.signal.start_s, window.signal.end_s) == pytest.approx((t_k + width, t_k + width + hold_s))
                     assert np.all(window.signal(np.linspace(0.0, gusty.duration_s, 500)) == 0.0)
                     start, release, target = hold.schedule[k]

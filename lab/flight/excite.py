@@ -39,7 +39,7 @@ from ..signals import Doublet, HoldWindow, Multistep3211, Pulse, Signal, SumSign
 from .fly import BankHold, Input, WingsLevelHold
 
 __all__ = ["MODES", "SWEEP_MODES", "TURBULENT", "TURBULENT_SECOND", "TURBULENT_PHUGOID", "TURBULENT_PHUGOID_HOLDS",
-           "TURBULENT_SPIRAL", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
+           "TURBULENT_SPIRAL", "TURBULENT_SPIRAL_ROLL_IN", "Manoeuvre", "aircraft_class", "manoeuvre", "sweep"]
 
 MODES = ("short_period", "phugoid", "dutch_roll", "roll", "spiral")
 
@@ -150,6 +150,9 @@ TURBULENT_PHUGOID_HOLDS = {"light": (WingsLevelHold(),), "commuter": (WingsLevel
 #: pulse alone, 0.0194 from one held release, 0.0155 from three; jetstream 0.0084, 0.0068, 0.0055
 #: (docs/modes.md, "The spiral in turbulence").
 TURBULENT_SPIRAL = {"light": (15.0, 8.0, 3, 45.0), "commuter": (15.0, 8.0, 3, 60.0), "jet": (15.0, 10.0, 3, 60.0)}
+#: The aileron pulse [deg, s] that rolls the turbulence variant in, towards the held bank (the
+#: still-air spiral's own pulse, to a small bank, is smaller: :data:`_DEFAULTS`).
+TURBULENT_SPIRAL_ROLL_IN = {"light": (3.0, 1.0), "commuter": (3.0, 1.5), "jet": (2.5, 2.0)}
 
 
 #: class -> mode -> (channel, amplitude [deg], f_start [Hz], f_end [Hz], sweep length [s]).
@@ -264,6 +267,8 @@ def manoeuvre(mode: str, aircraft_cls: str = "light", *, amplitude_deg: float | 
         return Manoeuvre(mode, (Input(channel, sig),), t_pulse + width, t_pulse + width + dur, desc, holds)
     if turbulent and mode == "spiral" and aircraft_cls in TURBULENT_SPIRAL:
         bank_deg, hold_s, releases, free_s = TURBULENT_SPIRAL[aircraft_cls]
+        amp = amplitude_deg if amplitude_deg is not None else TURBULENT_SPIRAL_ROLL_IN[aircraft_cls][0]
+        width = width_s if width_s is not None else TURBULENT_SPIRAL_ROLL_IN[aircraft_cls][1]
         if duration_s is not None:
             free_s = duration_s
         ins, sched, t = [], [], start_s
