@@ -10,7 +10,9 @@ decoupled). Reported per aircraft × mode × method × noise level:
 * ``bias`` and ``spread`` (mean and standard deviation over the seeds) of the error: relative error
   of ω_n, absolute error of ζ (oscillatory modes), relative error of the roll time constant,
   absolute error of the spiral eigenvalue [1/s];
-* ``coverage``: the fraction of seeds whose 95 % interval covers the truth, with
+* ``coverage``: the fraction of seeds whose 95 % interval covers the truth (both ω_n's and ζ's
+  for an oscillatory mode: two calibrated 95 % intervals, about independent, hold jointly in
+  about 90 %; each quantity's own is ``stats[q]["coverage"]``), with
   ``coverage_ci95``, its exact (Clopper-Pearson) 95 % interval: ten seeds cannot tell 95 % from
   80 % coverage (exact 95 % intervals cover fewer than 9 of 10 seeds 8.6 % of the time);
 * ``z_mean`` and ``z_spread`` per quantity: mean and standard deviation over the seeds of
@@ -98,12 +100,17 @@ def _one(job):
 
 
 def _metrics(mode: str, err: dict) -> dict:
+    """Errors per quantity, ``covered`` (every quantity's interval holds the truth: the judged
+    coverage) and ``covered_each`` (per quantity)."""
     if "wn_rel_error" in err:
-        return {"wn": err["wn_rel_error"], "zeta": err["zeta_error"],
-                "covered": bool(err.get("wn_covered")) and bool(err.get("zeta_covered"))}
+        each = {"wn": bool(err.get("wn_covered")), "zeta": bool(err.get("zeta_covered"))}
+        return {"wn": err["wn_rel_error"], "zeta": err["zeta_error"], "covered": all(each.values()),
+                "covered_each": each}
     if "time_constant_rel_error" in err:
-        return {"roll": err["time_constant_rel_error"], "covered": bool(err.get("time_constant_covered"))}
-    return {"spiral": err["eigenvalue_error_1_s"], "covered": bool(err.get("eigenvalue_covered"))}
+        c = bool(err.get("time_constant_covered"))
+        return {"roll": err["time_constant_rel_error"], "covered": c, "covered_each": {"roll": c}}
+    c = bool(err.get("eigenvalue_covered"))
+    return {"spiral": err["eigenvalue_error_1_s"], "covered": c, "covered_each": {"spiral": c}}
 
 
 #: quantity -> (estimate key, interval key, truth key); the spiral's error is absolute
@@ -176,6 +183,8 @@ def summarise(runs: list) -> list:
                     continue
                 mt = _metrics(m["name"], entry["error"])
                 r["covered"].append(mt.pop("covered"))
+                for q, c in mt.pop("covered_each").items():
+                    r.setdefault("covered_each", {}).setdefault(q, []).append(c)
                 r["values"].append(mt)
                 for q, z in z_scores(m["name"], entry.get("estimate") or {}, m.get("truth") or {}).items():
                     r["z"].setdefault(q, []).append(z)
@@ -191,6 +200,9 @@ def summarise(runs: list) -> list:
             if v:
                 stats[q] = {"bias": float(np.mean(v)), "spread": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
                             "max_abs": float(np.max(np.abs(v))), "n": len(v)}
+                each = r.get("covered_each", {}).get(q)
+                if each:
+                    stats[q]["coverage"] = float(np.mean(each))     # this quantity's interval alone
                 z = r["z"].get(q, [])
                 if len(z) > 1:
                     stats[q].update(z_mean=float(np.mean(z)), z_spread=float(np.std(z, ddof=1)), z_n=len(z))

@@ -48,9 +48,9 @@ def test_coverage_interval_is_clopper_pearson():
 
 def test_summarise_reports_calibration():
     # two seeds of one method: errors +1 and -1 claimed standard error -> z_mean 0, z_spread sqrt(2)
-    def run(seed, wn):
+    def run(seed, wn, zeta_covered=True):
         est = {"wn_rad_s": wn, "wn_ci95": [wn - 1.96 * 0.1, wn + 1.96 * 0.1], "zeta": 0.3, "zeta_ci95": [0.2, 0.4]}
-        err = {"wn_rel_error": wn / 2.0 - 1, "zeta_error": 0.0, "wn_covered": True, "zeta_covered": True}
+        err = {"wn_rel_error": wn / 2.0 - 1, "zeta_error": 0.0, "wn_covered": True, "zeta_covered": zeta_covered}
         return {"aircraft": "c172p", "noise": "light", "seed": seed, "modes": [
             {"name": "short_period", "truth": {"wn_rad_s": 2.0, "zeta": 0.3},
              "methods": [{"method": "modal", "estimate": est, "error": err}]}]}
@@ -63,6 +63,10 @@ def test_summarise_reports_calibration():
     assert row["stats"]["wn"]["z_mean"] == pytest.approx(0.0, abs=1e-9)
     assert row["stats"]["wn"]["z_spread"] == pytest.approx(np.sqrt(2.0))
     assert row["coverage"] == 1.0 and row["coverage_ci95"] == pytest.approx([0.1581, 1.0], abs=1e-4)
+    # the judged coverage is joint (both intervals of a seed); each quantity's own is in its stats
+    (row,) = bench.summarise([run(0, 2.1), run(1, 1.9, zeta_covered=False)])
+    assert row["coverage"] == 0.5
+    assert row["stats"]["wn"]["coverage"] == 1.0 and row["stats"]["zeta"]["coverage"] == 0.5
 
 
 def test_mode_records_study_summary():
