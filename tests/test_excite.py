@@ -40,8 +40,10 @@ def test_turbulence_variants_are_3211s_that_end_before_the_free_response():
                 bank_deg, hold_s, releases, free_s = TURBULENT_SPIRAL[cls]
                 (hold,) = gusty.holds
                 assert len(gusty.inputs) == 2 * releases and len(hold.schedule) == releases
-                # rolled in by its own pulse (the still-air spiral's, to a small bank, is smaller)
+                # rolled in by its own pulse (the still-air spiral's, to a small bank, is smaller):
+                # the pulses the campaign's turbulent records were flown with
                 amp_deg, width = TURBULENT_SPIRAL_ROLL_IN[cls]
+                assert (amp_deg, width) == {"light": (3.0, 1.0), "commuter": (3.0, 1.5), "jet": (2.5, 2.0)}[cls]
                 assert abs(calm.inputs[0].signal.amplitude) * calm.inputs[0].signal.width_s <= math.radians(amp_deg) * width
                 for k in range(releases):
                     pulse, window = gusty.inputs[2 * k], gusty.inputs[2 * k + 1]

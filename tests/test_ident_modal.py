@@ -324,7 +324,7 @@ def test_spiral_interval_holds_the_trim_windows_own_error():
     """The spiral's offset is the pre-input window's mean, not fitted: its error (10 samples of
     0.002 rad noise: 0.0006 rad) moves a decaying spiral's root by more than the free response's
     noise does, and the interval must hold it. 100 records; binomial: 95 % intervals cover fewer
-    than 88 of 100 with probability 0.15 %. Measured: 93 of 100, scatter / claimed 0.96; without the
+    than 88 of 100 with probability 0.15 %. Measured: 96 of 100, scatter / claimed 0.96; without the
     trim term 45 of 100, 4.0."""
     rng = np.random.default_rng(5)
     t = np.arange(0, 91, 0.1)

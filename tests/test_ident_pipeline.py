@@ -312,3 +312,21 @@ def test_with_json_an_error_is_one_json_object_too(dutch_roll_flight, tmp_path, 
     err = json.loads(out.out)["error"]
     assert err["type"] == "RecordError" and err["exit_code"] == 2 and "outside the record" in err["message"]
     assert "outside the record" in out.err
+
+
+def test_a_spiral_read_from_a_large_bank_gets_a_note():
+    """The still-air spiral's root moves with the bank it is read from (second-order terms in a
+    near-cancellation): past SPIRAL_SMALL_BANK_RAD the result says so; below it, nothing."""
+    from lab.ident.pipeline import SPIRAL_SMALL_BANK_RAD
+
+    t = np.arange(0, 90, 0.1)
+    meta = {"inputs": [{"channel": "aileron_rad", "kind": "pulse", "amplitude": 0.05, "start_s": 1.0,
+                        "width_s": 1.0}]}
+    for bank_deg, noted in ((3.0, False), (12.0, True)):
+        phi = np.where(t >= 2.0, np.radians(bank_deg) * np.exp(-0.02 * np.clip(t - 2.0, 0, None)), 0.0) + 0.01
+        rec = FlightRecord.from_arrays(t, meta=meta, phi_rad=phi)
+        out = identify_mode(rec, "spiral", methods=["modal"])
+        notes = [n for n in out.notes if "read from a bank" in n]
+        assert bool(notes) is noted, (bank_deg, out.notes)
+        assert out.estimates["modal"]["eigenvalue_1_s"] == pytest.approx(-0.02, rel=1e-3)
+    assert f"{math.degrees(SPIRAL_SMALL_BANK_RAD):.0f}°" in notes[0] and "12°" in notes[0]

@@ -163,8 +163,9 @@ def test_control_activity_ignores_the_input_and_sensor_noise_but_not_a_damper():
     quiet = FlightRecord.from_arrays(t, rudder_rad=0.01 + dbl(t) + noise(), elevator_rad=noise(), aileron_rad=noise())
     assert not any(a["active"] for a in control_activity(quiet, info).values())
     # a small input recorded slowly (the commuter's 0.45 deg spiral pulse at 10 Hz): the half-second
-    # averages of the other surfaces' noise are 0.028 of the input, past the ratio, but not past
-    # their own noise floor; a damper of 0.05 deg rms still is
+    # averages of the other surfaces' noise are past the ratio to the input, but not past their own
+    # noise floor; a damper of 0.05 deg rms still is
+    from lab.modes.campaign import CONTROL_ACTIVITY_RATIO
     from lab.signals import Pulse
 
     t10 = np.arange(0, 120, 0.1)
@@ -173,7 +174,7 @@ def test_control_activity_ignores_the_input_and_sensor_noise_but_not_a_damper():
     info10 = {"input_end_s": 2.5, "inputs": [dict(channel="aileron", **pulse.describe())]}
     small = FlightRecord.from_arrays(t10, aileron_rad=pulse(t10) + n10(), elevator_rad=-0.03 + n10(), rudder_rad=n10())
     act = control_activity(small, info10)
-    assert act["elevator"]["ratio"] > 0.02 and not any(a["active"] for a in act.values()), act
+    assert act["elevator"]["ratio"] > CONTROL_ACTIVITY_RATIO and not any(a["active"] for a in act.values()), act
     yd = np.where(t10 > 2.5, np.radians(0.07) * np.sin(0.9 * t10), 0.0)
     damped = FlightRecord.from_arrays(t10, aileron_rad=pulse(t10) + n10(), elevator_rad=-0.03 + n10(), rudder_rad=n10() + yd)
     act = control_activity(damped, info10)

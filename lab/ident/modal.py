@@ -54,7 +54,10 @@ The method (:func:`identify_modal`):
    is reported relative to it (``se_hac_ratio``, ≈ 1 when the whitening worked).
 
 Spiral: a slow real root is itself nearly a constant plus a trend over a record, so for the spiral
-the trend is not fitted, nor the offset when a pre-input trim window exists.
+the trend is not fitted, nor the offset when a pre-input trim window exists. The window's mean is
+then a measurement with an error of its own, which moves the roots: the interval adds it (the
+roots' sensitivity to the offset times the mean's variance, with Welch-Satterthwaite degrees of
+freedom).
 
 Checks (:class:`lab.errors.InsufficientDataError`, each saying what to do): too few samples; a
 segment shorter than 1.5 periods (oscillatory modes; first of the fastest mode in the band, then
@@ -185,12 +188,14 @@ class ModalEstimate:
         characteristic channel) and ``snr_rms``, ``cycles`` (ω_d T_rec / 2π) or
         ``time_constants_in_record``, ``order`` and ``order_by_gap``, ``order_selection``,
         ``bic`` per order, ``singular_values``, ``roots`` (all fitted, ``[re, im]``), segment
-        ``start_s``/``end_s``/``duration_s``, ``n_samples``, ``trim_offset`` per channel,
+        ``start_s``/``end_s``/``duration_s``, ``n_samples``, ``trim_offset`` per channel and,
+        when the offset is not fitted (the spiral with a pre-input window), ``trim_offset_se``
+        (the window mean's standard error, whose effect on the roots the interval holds),
         ``polynomial`` terms fitted, ``noise_ar_order`` (order of the whitening AR model per
         channel), ``tau_int`` (integrated autocorrelation time of the residual [samples]) and
         ``n_eff`` = N / tau_int per channel, ``whitened_tau_int``, ``se_hac_ratio`` (the standard
         error of ω_n or λ from the autocorrelation-robust sandwich on the whitened residual over
-        the one reported: near 1 when the whitening worked).
+        the fit's own, both without the trim term: near 1 when the whitening worked), ``dof``.
     t_s : ndarray
         Segment times [s].
     y, y_fit, y_mode : dict of ndarray
@@ -1024,14 +1029,19 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
 
     # -- uncertainty
     cov, cov_hac, noise, dof, d_trim = _covariance(pb, fit)
+    idx = [i_nl, i_nl + 1] if oscillatory else [i_nl]
+    Sig_h = cov_hac[np.ix_(idx, idx)]       # the whitening check compares the fit's own terms
+    Sig_fit = cov[np.ix_(idx, idx)]
     trim_se = None
     if pb.n_poly == 0 and trim_window is not None:
         # The offset is not fitted: the pre-input window's mean is taken off, and its own error
         # moves the roots (a slow spiral's most of all: the c172p's in still air, 1 s of trim at
         # 10 Hz, read 0.0005 1/s off with intervals a third that wide before this term). Its
         # variance is the window mean's: the samples' scatter over their number, times their
-        # correlation time when the window is long enough to measure it (20 samples or more),
-        # propagated by dθ/dc.
+        # correlation time when the window is long enough to measure it (20 samples or more;
+        # a shorter one is taken as white noise, as the lab's sensors are), propagated by dθ/dc.
+        # The interval's degrees of freedom combine the fit's and the window's (n − 1) by
+        # Welch-Satterthwaite on the root's real part.
         pre = (t_all < window[0]) & finite
         n_pre = int(np.sum(pre))
         var_c = np.empty(C)
@@ -1040,12 +1050,13 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
             tau_c = min(max(_window(_acov(x))[1], 1.0), float(n_pre)) if n_pre >= 20 else 1.0
             var_c[c] = float(np.var(x, ddof=1)) * tau_c / n_pre
         add = (d_trim * var_c) @ d_trim.T
-        cov, cov_hac = cov + add, cov_hac + add
+        v_fit, v_trim = float(cov[i_nl, i_nl]), float(add[i_nl, i_nl])
+        if v_trim > 0 and n_pre >= 2:
+            dof = (v_fit + v_trim) ** 2 / (v_fit ** 2 / dof + v_trim ** 2 / (n_pre - 1))
+        cov = cov + add
         trim_se = {ch: float(math.sqrt(v)) for ch, v in zip(channels, var_c)}
     z95 = float(student_t.ppf(0.975, dof))
-    idx = [i_nl, i_nl + 1] if oscillatory else [i_nl]
     Sig = cov[np.ix_(idx, idx)]
-    Sig_h = cov_hac[np.ix_(idx, idx)]
     def ci(x, se):
         return (float(x - z95 * se), float(x + z95 * se))
     sig, wd = lam.real, lam.imag
@@ -1063,7 +1074,7 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         se_wd = float(math.sqrt(Sig[1, 1]))
         est.update(wn_rad_s=wn, zeta=zeta, wd_rad_s=wd, wn_se=se_wn, zeta_se=se_z, wd_se=se_wd,
                    wn_ci95=ci(wn, se_wn), zeta_ci95=ci(zeta, se_z), wd_ci95=ci(wd, se_wd))
-        inflation = math.sqrt(max(g_wn @ Sig_h @ g_wn, 0.0)) / max(se_wn, 1e-300)
+        inflation = math.sqrt(max(g_wn @ Sig_h @ g_wn, 0.0) / max(g_wn @ Sig_fit @ g_wn, 1e-300))
     else:
         se_l = float(math.sqrt(Sig[0, 0]))
         lam_ci = ci(sig, se_l)
@@ -1071,7 +1082,7 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         T_ci = _time_constant_ci(lam_ci, mode)
         est.update(eigenvalue_1_s=sig, eigenvalue_se=se_l, eigenvalue_ci95=lam_ci, time_constant_s=T,
                    time_constant_se=se_l / sig**2, time_constant_ci95=(float(T_ci[0]), float(T_ci[1])))
-        inflation = math.sqrt(max(Sig_h[0, 0], 0.0)) / max(se_l, 1e-300)
+        inflation = math.sqrt(max(Sig_h[0, 0], 0.0) / max(Sig_fit[0, 0], 1e-300))
 
     # -- diagnostics and curves
     Phi = _basis(fit.theta, fit.kinds, tau, n_poly)

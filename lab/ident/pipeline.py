@@ -371,7 +371,7 @@ def _modal(record, mode, start_s, end_s, channels, turbulent=False):
         # three releases; benchmarks/study_spiral_gusts.py): c172p -0.0054 +- 0.017 1/s (worst
         # 0.052), intervals 30/30; jetstream -0.0037 +- 0.0053 (0.019), 27/30. The free-response
         # fit on the same records: -0.044 +- 0.081 (8 of 30 refused) and -0.002 +- 0.019, its
-        # intervals 13/22 and 14/30.
+        # intervals 13/22 and 14/30 (before its interval held the trim window's error).
         return identify_spiral_in_gusts(record, start_s=start_s, end_s=end_s)
     chans = [c for c in (channels or MODAL_CHANNELS[mode]) if c in record] or [MODAL_CHANNELS[mode][0]]
     est = None
@@ -520,7 +520,7 @@ def _spiral_bank_note(record, est) -> str | None:
         return None
     return (f"the spiral was read from a bank of up to {math.degrees(bank):.0f}°: its rate there is the aircraft's at that "
             f"bank, which may differ from the small-perturbation root (second-order terms in the bank move a near-neutral "
-            f"spiral's most: the lab's Jetstream reads 0.0006 1/s at 13° against 0.0017 1/s below 3°); release from "
+            f"spiral's most: the lab's Jetstream, noise-free, reads 0.0007 1/s from 13° against 0.0017 1/s from 2°); release from "
             f"{math.degrees(SPIRAL_SMALL_BANK_RAD):.0f}° or less to compare with a linear model")
 
 

@@ -81,10 +81,10 @@ YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
 #: 2 deg doublet; below 0.002 for a stock c172p with light instrumentation noise.
 CONTROL_ACTIVITY_RATIO = 0.03
 #: ... and this many times the rms the averages' sensor noise alone gives (their white noise
-#: σ/√k and the reference's σ/√n): beside a small input (the commuter's 0.45 deg spiral pulse,
-#: recorded at 10 Hz: 0.0005 rad of noise averaged over 5 samples is 0.013 deg, 0.028 of the
-#: pulse) sensor noise is not a control system. Pure noise passes twice its floor only when the
-#: reference is 2.5 of its σ off (about 1 %).
+#: σ/√k and the reference's): beside a small input (the commuter's 0.45 deg spiral pulse,
+#: recorded at 10 Hz: 0.0005 rad of noise averaged over 5 samples is 0.013 deg, the other
+#: surfaces' rms 0.029-0.035 of the pulse) sensor noise is not a control system. Pure noise passes
+#: twice its floor only when the reference is 2.8 of its σ off (0.5 % a surface, at 10 or 60 Hz).
 CONTROL_ACTIVITY_NOISE_FACTOR = 2.0
 
 #: The truth's neighbourhood (:func:`truth_neighbourhood`): the modes re-linearised as the truth
@@ -358,11 +358,15 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
             continue
         rms = float(np.sqrt(np.mean((x[post] - ref) ** 2)))
         ratio = rms / amp if amp > 0 else math.inf
-        # what the averages' own noise gives: the sensor's white noise (from the second differences,
-        # lab.ident.output_error.input_noise_std) over the window's k samples, and the reference's
-        # over the samples before the input
+        # what the averages' own noise gives: the sensor's white noise σ (from the second
+        # differences, lab.ident.output_error.input_noise_std) over the window's k samples, and
+        # the reference's: the mean of the averages over the pre-input window, Σ w_i² σ²
         sigma = float(input_noise_std(raw[post])[0]) if post.sum() >= 5 else 0.0
-        floor = sigma * math.sqrt(1.0 / k + 1.0 / max(int(np.sum(t < t0)), 1))
+        if pre.sum() >= 3:
+            w_ref = np.convolve(pre / pre.sum(), np.ones(k) / k, mode="same") if raw.size > k else pre / pre.sum()
+        else:
+            w_ref = (t < t0) / max(int(np.sum(t < t0)), 1)
+        floor = sigma * math.sqrt(1.0 / k + float(np.sum(w_ref ** 2)))
         surface = ch.replace("_rad", "")
         out[surface] = {"rms_deg": math.degrees(rms), "ratio": ratio, "noise_floor_deg": math.degrees(floor),
                         "active": surface not in held and bool(ratio > CONTROL_ACTIVITY_RATIO and math.degrees(rms) > 0.01
