@@ -84,7 +84,8 @@ CONTROL_ACTIVITY_RATIO = 0.03
 #: σ/√k and the reference's): beside a small input (the commuter's 0.45 deg spiral pulse,
 #: recorded at 10 Hz: 0.0005 rad of noise averaged over 5 samples is 0.013 deg, the other
 #: surfaces' rms 0.029-0.035 of the pulse) sensor noise is not a control system. Pure noise passes
-#: twice its floor only when the reference is 2.8 of its σ off (0.5 % a surface, at 10 or 60 Hz).
+#: twice its floor only when the reference is 2.8 of its σ off (measured over 1500 noise records:
+#: 0.5 % a surface at 10 Hz, 0.7 % at 60 Hz).
 CONTROL_ACTIVITY_NOISE_FACTOR = 2.0
 
 #: The truth's neighbourhood (:func:`truth_neighbourhood`): the modes re-linearised as the truth
