@@ -363,10 +363,12 @@ def control_activity(record, manoeuvre_info: dict) -> dict:
         # differences, lab.ident.output_error.input_noise_std) over the window's k samples, and
         # the reference's: the mean of the averages over the pre-input window, Σ w_i² σ²
         sigma = float(input_noise_std(raw[post])[0]) if post.sum() >= 5 else 0.0
-        if pre.sum() >= 3:
+        if pre.sum() >= 3:          # the weights of the raw samples in ref, as ref is taken above
             w_ref = np.convolve(pre / pre.sum(), np.ones(k) / k, mode="same") if raw.size > k else pre / pre.sum()
+        elif np.any(t < t0):
+            w_ref = (t < t0) / np.sum(t < t0)
         else:
-            w_ref = (t < t0) / max(int(np.sum(t < t0)), 1)
+            w_ref = np.ones(1)
         floor = sigma * math.sqrt(1.0 / k + float(np.sum(w_ref ** 2)))
         surface = ch.replace("_rad", "")
         out[surface] = {"rms_deg": math.degrees(rms), "ratio": ratio, "noise_floor_deg": math.degrees(floor),

@@ -1015,17 +1015,17 @@ def _primary_rule_text(outcome) -> str:
     def order(seq):
         return ", else ".join(_METHOD_NAMES.get(m, m) for m in seq)
 
+    def rule(base, by_mode, tests):
+        """The order, then the exceptions of the modes among ``tests`` that have one."""
+        special = sorted({t.mode for t in tests if t.mode in by_mode})
+        return order(base) + "".join(f"; the {MODE_TITLES.get(m, m).lower()}: {order(by_mode[m])}" for m in special)
+
     tests = list(getattr(outcome, "tests", []) or [])
     turbulent = [t for t in tests if getattr(t, "turbulent", False)]
-    still_special = sorted({t.mode for t in tests if not getattr(t, "turbulent", False) and t.mode in PREFERENCE_BY_MODE})
-    still_air = f"{order(PREFERENCE)}" + "".join(
-        f"; the {MODE_TITLES.get(m, m).lower()}: {order(PREFERENCE_BY_MODE[m])}" for m in still_special)
+    still_air = rule(PREFERENCE, PREFERENCE_BY_MODE, [t for t in tests if not getattr(t, "turbulent", False)])
     if not turbulent:
         return f"The primary estimate of each mode ({still_air}) beside the truth."
-    special = sorted({t.mode for t in turbulent if t.mode in TURBULENT_PREFERENCE_BY_MODE})
-    gusts = f"{order(TURBULENT_PREFERENCE)}"
-    for m in special:
-        gusts += f"; the {MODE_TITLES.get(m, m).lower()}: {order(TURBULENT_PREFERENCE_BY_MODE[m])}"
+    gusts = rule(TURBULENT_PREFERENCE, TURBULENT_PREFERENCE_BY_MODE, turbulent)
     if len(turbulent) < len(tests):
         still = ", ".join(MODE_TITLES.get(t.mode, t.mode).lower() for t in tests if not getattr(t, "turbulent", False))
         return (f"The primary estimate of each mode beside the truth: in still air ({still}) {still_air}; "
