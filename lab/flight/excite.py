@@ -48,13 +48,13 @@ _DEG = math.pi / 180.0
 # class -> mode -> (channel, kind, amplitude [deg], width [s], record length [s]). Small-perturbation
 # amplitudes: a 4 deg rudder doublet on the c172p gave a Dutch-roll damping 0.02 low (amplitude-
 # dependent, i.e. nonlinear); 2 deg reproduces the linearisation within 0.001. The spiral is
-# released from a small bank (c172p 3.4 deg, pa28 1.2 deg, jetstream 2.2 deg): its root is a
+# released from a small bank (c172p 2.9 deg, pa28 1.2 deg, jetstream 2.2 deg): its root is a
 # near-cancellation (L_v N_r − L_r N_v) that second-order terms in the bank move. The jetstream's
 # (+0.0017 1/s) read −0.0010 1/s off by the modal method from the 13 deg a 3 deg, 1.5 s pulse banks
 # it to (−0.0003 at 7 deg, −0.00006 at 2.2 deg, noise-free); in still air (instrumentation, 10 seeds)
 # −0.0011 ± 0.00001 with intervals 0/10, against −0.00001 ± 0.00006, 10/10 from the 0.45 deg pulse.
 # The c172p's from 13.5 deg: +0.0001 ± 0.0025 (worst 0.0042), 6/10, against −0.0004 ± 0.0006
-# (0.0013), 10/10 from 3.4 deg. The model-based methods need the larger bank (their derivatives
+# (0.0013), 10/10 from 2.9 deg. The model-based methods need the larger bank (their derivatives
 # come from the roll and yaw the pulse excites): from the small one they are shown, not preferred
 # (lab.ident.pipeline.PREFERENCE_BY_MODE).
 _DEFAULTS = {
