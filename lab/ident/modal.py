@@ -1041,8 +1041,7 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         # correlation time when the window is long enough to measure it (20 samples or more;
         # a shorter one is taken as white noise, as the lab's sensors are), propagated by dθ/dc.
         # The interval's degrees of freedom combine the fit's and the window's (n − 1) by
-        # Welch-Satterthwaite on the root's real part.
-        pre = (t_all < window[0]) & finite
+        # Welch-Satterthwaite on the root's real part. (``pre``: the trim window's samples, above.)
         n_pre = int(np.sum(pre))
         var_c = np.empty(C)
         for c in range(C):

@@ -506,16 +506,13 @@ def _free_start(record) -> float:
 SPIRAL_SMALL_BANK_RAD = math.radians(5.0)
 
 
-def _spiral_bank_note(record, est) -> str | None:
-    """A note when the spiral's free response was read from a bank beyond :data:`SPIRAL_SMALL_BANK_RAD`."""
-    try:
-        t = np.asarray(record.t_s, float)
-        phi = np.asarray(record["phi_rad"], float)
-        seg = (t >= est.diagnostics["start_s"]) & (t <= est.diagnostics["end_s"]) & np.isfinite(phi)
-        off = float((est.diagnostics.get("trim_offset") or {}).get("phi_rad", 0.0))
-        bank = float(np.max(np.abs(phi[seg] - off)))
-    except (FlightLabError, KeyError, ValueError, TypeError):
+def _spiral_bank_note(est) -> str | None:
+    """A note when the spiral's free response (the modal fit's measured bank, about its trim) was
+    read from a bank beyond :data:`SPIRAL_SMALL_BANK_RAD`; None without a bank channel in the fit."""
+    if "phi_rad" not in est.y:
         return None
+    off = float((est.diagnostics.get("trim_offset") or {}).get("phi_rad", 0.0))
+    bank = float(np.max(np.abs(np.asarray(est.y["phi_rad"], float) - off)))
     if not bank > SPIRAL_SMALL_BANK_RAD:
         return None
     return (f"the spiral was read from a bank of up to {math.degrees(bank):.0f}°: its rate there is the aircraft's at that "
@@ -613,7 +610,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             if "free_windows_s" in modal_est.diagnostics:      # a spiral read over several releases
                 out.segment["windows_s"] = modal_est.diagnostics["free_windows_s"]
             elif mode == "spiral":
-                note = _spiral_bank_note(record, modal_est)
+                note = _spiral_bank_note(modal_est)
                 if note:
                     out.notes.append(note)
         except FlightLabError as e:
