@@ -73,24 +73,49 @@ Kinematic rows
     the exact body-axis kinematics are not modelled, so with a large ``θ_e`` in body axes prefer
     ``"estimated"``). ``"estimated"`` regresses them like the others.
 Standard errors
-    Equation-error residuals are coloured (smoothing, model and sensor error), so ``σ² (XᵀX)⁻¹``
-    is optimistic. The covariance is Morelli & Klein's (2006, ch. 5; Morelli & Klein 1997) correction
-    using the residual autocorrelation, taken within a Bartlett lag window at least one
-    differentiation window wide (see :func:`coloured_middle` for why not over all lags),
+    Equation-error residuals are coloured (smoothing, model and sensor error, and in turbulence the
+    unmeasured gusts), so ``σ² (XᵀX)⁻¹`` is optimistic. The covariance is Morelli & Klein's (2006,
+    ch. 5; Morelli & Klein 1997) correction using the residual autocorrelation, taken within a
+    Bartlett lag window (see :func:`coloured_middle` for why not over all lags),
     ``Cov(θ̂) = (XᵀX)⁻¹ [Σ_i Σ_j x_i R_vv(i − j) x_jᵀ] (XᵀX)⁻¹``, extended across equations with the
     residual cross-correlations so that the parameters of different rows are correlated as they
-    should be (needed for the eigenvalue uncertainty). The ratio of the corrected to the white
-    standard error is reported per equation as ``colouring_factor``.
+    should be (needed for the eigenvalue uncertainty). The window is long: eight times the lag at
+    which the residuals' autocorrelation first enters its noise band (:data:`COVARIANCE_LOBES`; at
+    least one differentiation window, at most N/4), and the intervals use its fixed-b critical
+    value (:mod:`lab.ident.fixed_b`), which holds for a long window where the spectral degrees of
+    freedom do not. The ratio of the corrected to the white standard error is reported per
+    equation as ``colouring_factor``.
+
+    Measured (instrumental variables, jetstream in light turbulence, seeds 1030-1199, which the
+    benchmark does not judge; intervals holding the truth in both ω_n and ζ, or in T, of 170):
+
+    ========================================  ===========  ====
+    window, critical value                    Dutch roll   roll
+    ========================================  ===========  ====
+    truncated, 2 first crossings, t_ν (was)   155          160
+    truncated, 2, fixed-b                     158          166
+    Bartlett, 4, fixed-b                      154          160
+    Bartlett, 6, fixed-b                      158          163
+    Bartlett, 8, fixed-b (kept)               159          165
+    Bartlett, 12, fixed-b                     164          166
+    ========================================  ===========  ====
+
+    The truncation was kept before because the smoothing's colour has a finite support; with a
+    window this long the Bartlett weights over it are above 0.9, and the truncation's fixed-b
+    critical value is infinite past b = L/N ≈ 0.12 (a tenth of the Dutch roll records): it is not
+    positive definite. Eight is the shortest window whose intervals held the truth alone in at
+    least 95 % of these seeds in every quantity (ω_n 166, ζ 163, T 165; six: ζ 162, T 163).
 Modes
     ``ω_n``, ``ζ`` and time constants of :func:`lab.linear.modes.analyse` of the identified model,
     with intervals from Monte Carlo sampling of the parameter covariance (``n_samples`` draws,
     seeded): each draw's eigenvalues are matched to the nominal ones (optimal assignment), a pair
     gives ``ω_n² = λ₁λ₂`` and ``2ζω_n = −(λ₁ + λ₂)`` (so a pair that splits into two real roots in a
     draw still has a value), and the interval is the central ``confidence`` percentile range, widened
-    about the draws' median by t_ν/z with the lag-window covariance's equivalent degrees of freedom
-    ν (:func:`lag_window_dof`, ``settings["covariance_dof"]``): the covariance is estimated from the
-    one record, and an interval built on it is a t interval (ν = 12-18 on the jetstream's lateral
-    records in light turbulence, 7-11 % wider than a normal one). Standard errors are not widened.
+    about the draws' median by c/z, c the fixed-b critical value of the lag window
+    (``settings["critical_value"]``, with ``settings["covariance_bandwidth_fraction"]`` b = L/N and,
+    for comparison, the window's spectral degrees of freedom ``settings["covariance_dof"]``,
+    :func:`lag_window_dof`): the covariance is estimated from the one record. Standard errors are
+    not widened.
 
 The module takes records and arrays only; it never touches the simulator.
 """
@@ -105,6 +130,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.signal import savgol_coeffs
 
 from lab.errors import InsufficientDataError, RecordError
+from lab.ident.fixed_b import bandwidth_fraction, critical_value
 from lab.units import G0_M_S2
 from lab.linear.model import LinearModel, default_units, from_matrices
 from lab.linear.modes import analyse
@@ -148,7 +174,12 @@ KINEMATIC_ROWS: dict[str, dict[str, float]] = {"theta": {"q": 1.0}, "phi": {"p":
 LONGITUDINAL_STATES = ("u", "w", "q", "theta")
 LATERAL_STATES = ("v", "p", "r", "phi", "psi")
 _ANGLES_TO_UNWRAP = ("psi",)
-COVARIANCE_TAPER = "none"   # the filter colour has finite support: truncate, do not taper
+#: lag weights of the coloured-residual covariance (see "Standard errors" above)
+COVARIANCE_TAPER = "bartlett"
+#: its bandwidth in first crossings of the residuals' autocorrelation (:func:`_lag_window`)
+COVARIANCE_LOBES = 8.0
+#: and at most this many samples (besides N/4)
+COVARIANCE_LONGEST_LAG = 1600
 
 
 # ------------------------------------------------------------------------------------------------
@@ -243,8 +274,15 @@ def _t_widening(confidence: float, dof: float | None) -> float:
     return float(student_t.ppf(q, dof) / norm.ppf(q))
 
 
+def _z_widening(confidence: float, critical_value: float) -> float:
+    """critical value / z at ``confidence``."""
+    from scipy.stats import norm
+
+    return float(critical_value) / float(norm.ppf(0.5 * (1.0 + confidence)))
+
+
 def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidence: float = 0.95,
-                         dof: float | None = None) -> tuple[IdentifiedMode, ...]:
+                         dof: float | None = None, critical_value: float | None = None) -> tuple[IdentifiedMode, ...]:
     """Modes of ``model`` with intervals from Monte Carlo draws of its A matrix.
 
     Parameters
@@ -261,6 +299,11 @@ def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidenc
         t_ν / z (the Student-t quantile over the normal one) — the covariance is estimated from
         the record, and an interval on it is a t interval. The standard deviations stay those of
         the draws. Default: normal intervals.
+    critical_value : float, optional
+        The interval's critical value in place of t_ν: each interval is widened about the draws'
+        median by ``critical_value / z`` (the fixed-b value of :func:`lab.ident.fixed_b.critical_value`,
+        which equation error and output error give; ``inf`` gives unbounded intervals). Overrides
+        ``dof``.
 
     Returns
     -------
@@ -268,7 +311,7 @@ def modes_with_intervals(model: LinearModel, A_samples: np.ndarray, *, confidenc
         In the order of ``analyse(model).modes``.
     """
     analysis = analyse(model)
-    widen = _t_widening(confidence, dof)
+    widen = _t_widening(confidence, dof) if critical_value is None else _z_widening(confidence, critical_value)
     lam_nom = np.asarray(analysis.eigenvalues, dtype=complex)
     A_samples = np.asarray(A_samples, dtype=float)
     S = A_samples.shape[0]
@@ -411,22 +454,23 @@ def _trim_values(t: np.ndarray, X: np.ndarray, U: np.ndarray, names: Sequence[st
     return values, how
 
 
-def _lag_window(e: np.ndarray, minimum: int = 1) -> int:
-    """Bandwidth L [samples] of the Bartlett lag window for the coloured-residual covariance.
+def _lag_window(e: np.ndarray, minimum: int = 1, lobes: float = 2.0, longest: int = 400) -> int:
+    """Bandwidth L [samples] of the lag window for the coloured-residual covariance.
 
-    Twice the largest lag at which a residual's autocorrelation first enters the ±1.96/√N band
-    (so the first negative lobe is included), at least ``minimum``, at most N/4 and 400.
+    ``lobes`` times the largest lag at which a residual's autocorrelation first enters the
+    ±1.96/√N band (twice: the first negative lobe is included), at least ``minimum``, at most N/4
+    and ``longest``.
     """
     e = np.atleast_2d(np.asarray(e, float).T).T
     N = e.shape[0]
     band = 1.96 / math.sqrt(N)
-    cap = int(max(1, min(N // 4, 400)))
+    cap = int(max(1, min(N // 4, longest)))
     first = 1
     for j in range(e.shape[1]):
         rho = _autocorrelation(e[:, j], cap)
         inside = np.flatnonzero(np.abs(rho[1:]) < band)
         first = max(first, int(inside[0]) + 1 if inside.size else cap)
-    return int(min(max(2 * first, minimum), cap))
+    return int(min(max(int(round(lobes * first)), minimum), cap))
 
 
 def _lag_weight(lag: int, max_lag: int, taper: str) -> float:
@@ -1192,7 +1236,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     dof = Nu / max(Nu - k_par, 1)
     G = (ZtZ_inv @ (Wn.T @ Wn) @ ZtZ_inv.T) / np.outer(norms, norms)   # white covariance / σ², original scaling
     E_res = np.column_stack(resid) if resid else np.zeros((Nu, 0))
-    max_lag = _lag_window(E_res, minimum=win if smoothing == "savgol" else 1) if resid else 0
+    max_lag = _lag_window(E_res, minimum=win if smoothing == "savgol" else 1, lobes=COVARIANCE_LOBES,
+                          longest=COVARIANCE_LONGEST_LAG) if resid else 0
     middle_n = _coloured_middle_shared_regressors(Wn, E_res, max_lag, COVARIANCE_TAPER) * dof
     P = len(est_rows) * k_par
     Ginv_blk = np.zeros((P, P))
@@ -1244,12 +1289,14 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                           frame="body", flight_condition=fc, source="equation_error",
                           notes=(f"equation error, {smoothing} differentiation", trim_note))
     cov_dof = lag_window_dof(Nu, max_lag, COVARIANCE_TAPER) if resid else None
+    cov_b = bandwidth_fraction(Nu, max_lag) if resid else None
+    crit = critical_value(cov_b, confidence, COVARIANCE_TAPER) if resid else None
     draws = _draws(params, cov, int(n_samples), seed) if params.size else np.zeros((0, 0))
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for b, i in enumerate(est_rows):
         A_samples[:, i, reg_cols] = draws[:, b * k_par: b * k_par + nr] + (
             0.0 if accel is None else accel["coupling"][i, reg_cols])
-    modes = modes_with_intervals(model, A_samples, confidence=confidence, dof=cov_dof)
+    modes = modes_with_intervals(model, A_samples, confidence=confidence, critical_value=crit)
 
     notes = []
     if fixed_rows:
@@ -1270,7 +1317,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                     instruments=instruments if passes > 1 and Wn is not Zn else "none",
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
-                    covariance_dof=cov_dof,
+                    covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit,
                     sample_interval_s=dt, trim=trim_note, max_condition=max_condition,
                     n_samples=int(n_samples), confidence=confidence, seed=seed)
     return EquationErrorResult(

@@ -28,7 +28,8 @@ Uncertainty
     and cross-correlations within a Bartlett lag window
     (:func:`~lab.ident.equation_error.coloured_middle`, which says why not over all lags);
     ``colouring_factor`` is the median ratio of the colour-corrected to the plain bounds. Both
-    covariances are kept.
+    covariances are kept. The intervals on the corrected one use the fixed-b critical value of
+    its lag window (:func:`lab.ident.fixed_b.critical_value`, ``settings["critical_value"]``).
     The model is driven by the measured inputs, whose noise the bounds do not count; its part is
     added (:func:`_input_noise_middle`, ``input_noise=True``).
 Free parameters
@@ -55,6 +56,7 @@ from scipy.optimize import least_squares
 from scipy.signal import lfilter
 
 from lab.errors import InsufficientDataError, LinearModelError, RecordError
+from lab.ident.fixed_b import bandwidth_fraction, critical_value
 from lab.ident.equation_error import (
     INPUT_CHANNELS,
     KINEMATIC_ROWS,
@@ -643,15 +645,18 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                           name=name or f"{model.name} (output error)", axes=model.axes, frame=model.frame,
                           length_unit=model.length_unit, flight_condition=model.flight_condition,
                           source="output_error", notes=(f"output error from {model.name!r}", trim_note))
-    # t intervals: the coloured middle is a lag-window estimate from this record (lag_window_dof)
+    # the coloured middle is a lag-window estimate from this record: fixed-b critical values
+    # (lab.ident.fixed_b; lag_window_dof is the spectral degrees of freedom, reported)
     cov_dof = lag_window_dof(e.shape[0], max_lag)
+    cov_b = bandwidth_fraction(e.shape[0], max_lag)
+    crit = critical_value(cov_b, confidence, "bartlett")
     # (no covariance: no draws, and the modes come without intervals)
     draws = np.full((1, theta.size), np.nan) if singular else _draws(theta, cov, int(n_samples), seed)
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for k, (w, i, j) in enumerate(free):
         if w == "A":
             A_samples[:, i, j] = draws[:, k]
-    modes = modes_with_intervals(ident, A_samples, confidence=confidence, dof=cov_dof)
+    modes = modes_with_intervals(ident, A_samples, confidence=confidence, critical_value=crit)
 
     notes = []
     if not opt_ok:
@@ -669,7 +674,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         notes.append(f"the Fisher matrix is ill-conditioned (condition {fisher_cond:.3g}): some parameters trade "
                      "off against each other; their bounds are large")
     settings = dict(input_hold=input_hold, sample_interval_s=dt, samples=int(N), trim=trim_note,
-                    covariance_lags=max_lag, covariance_dof=cov_dof, max_relaxations=max_relaxations, tol=tol, max_iterations=max_iterations, n_samples=int(n_samples), confidence=confidence,
+                    covariance_lags=max_lag, covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit, max_relaxations=max_relaxations, tol=tol, max_iterations=max_iterations, n_samples=int(n_samples), confidence=confidence,
                     seed=seed, estimate_initial_state=bool(estimate_initial_state),
                     biased_outputs=[outputs[k] for k in bias_out],
                     input_noise=bool(input_noise),

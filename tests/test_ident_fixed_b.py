@@ -1,0 +1,65 @@
+"""Fixed-b critical values of the lag-window intervals (lab.ident.fixed_b)."""
+import math
+
+import numpy as np
+import pytest
+
+from lab.ident.fixed_b import B_MAX, critical_value
+
+
+def test_bartlett_table_matches_kiefer_vogelsang():
+    """The simulated Bartlett table against Kiefer & Vogelsang's (2005) published fit of the 97.5 %
+    quantile, 1.9600 + 2.9694 b + 0.4160 b² − 0.5324 b³ with their b = M/T = (L+1)/N.
+
+    Tolerance 2.5 %: the table's own simulation error is 0.3 % (200 000 repeats), the published
+    polynomial is a fit over b up to 1 of their simulation; the two agree to 1.0-1.8 % at b ≤ 0.3
+    (the table lower). The t_ν approximation it replaces is 4-6 % below at b = 0.1-0.3, so a
+    table of the wrong statistic fails.
+    """
+    N = 4000
+    for L in (40, 100, 200, 400, 800, 1000):
+        b_kv = (L + 1) / N
+        kv = 1.96 + 2.9694 * b_kv + 0.4160 * b_kv ** 2 - 0.5324 * b_kv ** 3
+        assert critical_value(L / N) == pytest.approx(kv, rel=0.025), L
+
+
+def test_limits_and_shape():
+    assert critical_value(0.0) == pytest.approx(1.959964, abs=1e-6)
+    assert critical_value(0.0, 0.9) == pytest.approx(1.644854, abs=1e-6)
+    grid = np.linspace(0.0, B_MAX, 40)
+    for taper in ("bartlett", "none"):
+        v = [critical_value(b, 0.95, taper) for b in grid]
+        assert all(b >= a for a, b in zip(v, v[1:])), taper          # wider with the window
+    assert critical_value(0.1, 0.9) < critical_value(0.1, 0.95) < critical_value(0.1, 0.99)
+    # the truncation is not positive definite: past b ≈ 0.12 no finite 95 % value
+    assert math.isinf(critical_value(0.2, 0.95, "none"))
+    assert critical_value(0.05, 0.95, "none") > critical_value(0.05, 0.95, "bartlett")
+
+
+def test_bad_requests_are_refused():
+    with pytest.raises(ValueError, match="outside the fixed-b table"):
+        critical_value(0.5)
+    with pytest.raises(ValueError, match="levels"):
+        critical_value(0.1, 0.999)
+    with pytest.raises(ValueError, match="no fixed-b table"):
+        critical_value(0.1, 0.95, "parzen")
+
+
+def test_truncated_table_against_an_independent_simulation():
+    """A fresh simulation (another seed and length, 40 000 repeats) of the truncated window's |t|
+    quantile at b = 0.05. Tolerance 0.06: the quantile's standard error at this many repeats is
+    about 0.015 (density of |t| near 0.08 at 2.44), and a finite length of 500 against the table's
+    4000 moves it by less than 0.02 (measured at 500, 1000, 4000)."""
+    rng = np.random.default_rng(7)
+    T, L = 500, 25
+    ts = []
+    for _ in range(10):
+        e = rng.standard_normal((4000, T))
+        m = e.mean(axis=1)
+        u = e - m[:, None]
+        F = np.fft.rfft(u, 1024, axis=1)
+        g = np.fft.irfft(np.abs(F) ** 2, 1024, axis=1)[:, :L + 1] / T
+        om = g[:, 0] + 2 * g[:, 1:].sum(axis=1)
+        ts.append(np.where(om > 0, np.abs(math.sqrt(T) * m) / np.sqrt(np.abs(om)), np.inf))
+    q = float(np.quantile(np.concatenate(ts), 0.95))
+    assert critical_value(L / T, 0.95, "none") == pytest.approx(q, abs=0.06)
