@@ -40,7 +40,7 @@ def test_bad_requests_are_refused():
     with pytest.raises(ValueError, match="outside the fixed-b table"):
         critical_value(0.5)
     with pytest.raises(ValueError, match="levels"):
-        critical_value(0.1, 0.999)
+        critical_value(0.1, 0.9999)
     with pytest.raises(ValueError, match="no fixed-b table"):
         critical_value(0.1, 0.95, "parzen")
 
@@ -63,3 +63,58 @@ def test_truncated_table_against_an_independent_simulation():
         ts.append(np.where(om > 0, np.abs(math.sqrt(T) * m) / np.sqrt(np.abs(om)), np.inf))
     q = float(np.quantile(np.concatenate(ts), 0.95))
     assert critical_value(L / T, 0.95, "none") == pytest.approx(q, abs=0.06)
+
+
+def test_off_grid_values_against_a_direct_simulation():
+    """Between grid points and levels the table is interpolated (linear in b; the ratio to z linear
+    in z). A direct simulation of the Bartlett statistic at b = 0.1613 (off the 0.0025 grid) and at
+    the levels 0.93 and 0.985 (between tabulated ones): T 1000, 40 000 repeats. Tolerance 2 %: the
+    simulated quantiles' standard error is about 0.6 % (0.93) to 1 % (0.985), the interpolation's
+    error under 1 % (measured against 100 000 repeats), and a finite T of 1000 moves them by
+    under 0.5 %."""
+    rng = np.random.default_rng(11)
+    T = 1000
+    L = 161
+    w = 1.0 - np.arange(1, L + 1) / (L + 1.0)
+    ts = []
+    for _ in range(10):
+        e = rng.standard_normal((4000, T))
+        m = e.mean(axis=1)
+        u = e - m[:, None]
+        F = np.fft.rfft(u, 2048, axis=1)
+        g = np.fft.irfft(np.abs(F) ** 2, 2048, axis=1)[:, :L + 1] / T
+        om = g[:, 0] + 2 * (w * g[:, 1:]).sum(axis=1)
+        ts.append(np.abs(math.sqrt(T) * m) / np.sqrt(om))
+    t = np.concatenate(ts)
+    for level in (0.93, 0.985):
+        assert critical_value(L / T, level) == pytest.approx(float(np.quantile(t, level)), rel=0.02), level
+
+
+def test_equation_error_intervals_use_the_fixed_b_value():
+    """The wiring: the result reports b = L/N and the critical value of its window, and a mode's
+    interval is its draws' percentile interval widened about their median by exactly c/z."""
+    from scipy.stats import norm
+
+    from lab.ident import equation_error
+    from lab.ident.equation_error import COVARIANCE_TAPER, modes_with_intervals
+    from lab.linear import from_matrices
+
+    from test_ident_equation_error import LON_INPUT, LON_NOISE, book_model, fly
+
+    res = equation_error(fly(book_model("f104_sea_level_longitudinal.toml"), LON_INPUT, noise=LON_NOISE, seed=4),
+                         n_samples=200, seed=4)
+    st = res.settings
+    b = st["covariance_lags"] / st["samples_used"]
+    assert st["covariance_bandwidth_fraction"] == pytest.approx(b)
+    assert st["critical_value"] == pytest.approx(critical_value(b, st["confidence"], COVARIANCE_TAPER))
+    assert st["critical_value"] > norm.ppf(0.975)
+    # the widening itself, on draws of a first-order model
+    model = from_matrices(np.array([[-2.0]]), np.array([[1.0]]), states=["p"], inputs=["xi"], axes="lateral")
+    A_s = (-2.0 + 0.1 * np.random.default_rng(3).standard_normal(20000))[:, None, None]
+    plain = modes_with_intervals(model, A_s)[0].real_ci_1_s
+    c = 2.5
+    wide = modes_with_intervals(model, A_s, critical_value=c, dof=5.0)[0].real_ci_1_s     # c overrides dof
+    k = c / norm.ppf(0.975)
+    med = float(np.median(A_s[:, 0, 0]))
+    assert wide[0] == pytest.approx(med - k * (med - plain[0]), rel=1e-12)
+    assert wide[1] == pytest.approx(med + k * (plain[1] - med), rel=1e-12)

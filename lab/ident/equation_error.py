@@ -79,32 +79,41 @@ Standard errors
     Bartlett lag window (see :func:`coloured_middle` for why not over all lags),
     ``Cov(θ̂) = (XᵀX)⁻¹ [Σ_i Σ_j x_i R_vv(i − j) x_jᵀ] (XᵀX)⁻¹``, extended across equations with the
     residual cross-correlations so that the parameters of different rows are correlated as they
-    should be (needed for the eigenvalue uncertainty). The window is long: eight times the lag at
-    which the residuals' autocorrelation first enters its noise band (:data:`COVARIANCE_LOBES`; at
-    least one differentiation window, at most N/4), and the intervals use its fixed-b critical
-    value (:mod:`lab.ident.fixed_b`), which holds for a long window where the spectral degrees of
-    freedom do not. The ratio of the corrected to the white standard error is reported per
-    equation as ``colouring_factor``.
+    should be (needed for the eigenvalue uncertainty). The residual correlation ``R_vv(l)`` is
+    averaged over the record and multiplied by the regressors' own lag products (Morelli & Klein's
+    factored form), not the scores' ``x_i v_i`` autocovariance of Newey & West. The window is long:
+    eight times the lag at which the residuals' autocorrelation first enters its noise band
+    (:data:`COVARIANCE_LOBES`; at least one differentiation window, at most N/4 and
+    :data:`COVARIANCE_LONGEST_LAG`), and the intervals use the fixed-b critical value of a window
+    of that length (:mod:`lab.ident.fixed_b`). That value is exact for the Newey-West form; for the
+    factored one it is an approximation whose quality depends on how slowly the regressors vary
+    (one regressor, AR(0.9) residuals, b = 0.15: the factored form's 95 % value is 2.27 for an
+    AR(0.98) regressor and 2.47 for an AR(0.995) one, against the table's 2.375; 2.00 for a white
+    one: ``benchmarks/fixed_b_tables.py --check-factored``). What supports the change is the seed study below. The ratio of the
+    corrected to the white standard error is reported per equation as ``colouring_factor``.
 
     Measured (instrumental variables, jetstream in light turbulence, seeds 1030-1199, which the
-    benchmark does not judge; intervals holding the truth in both ω_n and ζ, or in T, of 170):
+    benchmark does not judge; intervals holding the truth of 170, in both ω_n and ζ, or in T):
 
-    ========================================  ===========  ====
-    window, critical value                    Dutch roll   roll
-    ========================================  ===========  ====
-    truncated, 2 first crossings, t_ν (was)   155          160
-    truncated, 2, fixed-b                     158          166
-    Bartlett, 4, fixed-b                      154          160
-    Bartlett, 6, fixed-b                      158          163
-    Bartlett, 8, fixed-b (kept)               159          165
-    Bartlett, 12, fixed-b                     164          166
-    ========================================  ===========  ====
+    ==========================================  ========================  ====
+    window, critical value                      Dutch roll (ω_n, ζ)       roll
+    ==========================================  ========================  ====
+    truncated, 2 first crossings, t_ν (was)     155 (166, 159)            160
+    truncated, 2, fixed-b                       158 (166, 162)            --
+    Bartlett, 4, fixed-b                        154 (166, 158)            159
+    Bartlett, 6, fixed-b                        158 (166, 162)            160
+    Bartlett, 8, fixed-b (kept)                 159 (166, 163)            164
+    Bartlett, 12, fixed-b                       163 (167, 166)            165
+    ==========================================  ========================  ====
 
+    The rule, set before the table was read: the shortest window whose intervals held the truth
+    alone in at least 95 % of these seeds (161.5 of 170) in every quantity. Eight is (six: T 160).
     The truncation was kept before because the smoothing's colour has a finite support; with a
-    window this long the Bartlett weights over it are above 0.9, and the truncation's fixed-b
-    critical value is infinite past b = L/N ≈ 0.12 (a tenth of the Dutch roll records): it is not
-    positive definite. Eight is the shortest window whose intervals held the truth alone in at
-    least 95 % of these seeds in every quantity (ω_n 166, ζ 163, T 165; six: ζ 162, T 163).
+    window this long the Bartlett weights over that support are above 0.9, and the truncation
+    has no fixed-b critical value past b = L/N ≈ 0.12: it is not positive definite (--: not
+    measured, the run stopped on a record whose interval came out undefined). When the residuals stay correlated over the window's
+    cap (a noise-free record: its residuals are model error) the covariance cannot be estimated
+    from the record, and a note says so.
 Modes
     ``ω_n``, ``ζ`` and time constants of :func:`lab.linear.modes.analyse` of the identified model,
     with intervals from Monte Carlo sampling of the parameter covariance (``n_samples`` draws,
@@ -376,11 +385,13 @@ def lag_window_dof(n_samples: int, max_lag: int, taper: str = "bartlett") -> flo
     The middle matrix is a lag-window estimate of the scores' spectrum at frequency zero from one
     record, and is itself uncertain: its variance is 2/ν of its square, ν = N / Σ_{|l|≤L} w_l²
     (the equivalent degrees of freedom of a lag-window spectral estimate, Priestley 1981, §6.2.3,
-    at frequency zero: N/(2L+1) for the plain truncation). An interval built on it is a Student-t
-    interval with ν degrees of freedom, not a normal one (the fixed-b view of Kiefer & Vogelsang
-    2005 says the same). Measured: over seeds 1000-1199 of the jetstream in light turbulence
-    (ν 12-18, instrumental variables) the normal intervals held the truth in 181 (roll) and 165
-    (Dutch roll) of 200, the t intervals in 184 and 177 (z-spreads 1.13 → 1.05 and ζ 1.18 → 1.05).
+    at frequency zero: N/(2L+1) for the plain truncation). Reported beside the intervals
+    (``settings["covariance_dof"]``), which no longer use it: a Student-t interval on ν counts the
+    estimate's scatter but not its bias from the fitted residuals, which grows with the window; the
+    intervals take the fixed-b critical value instead (:mod:`lab.ident.fixed_b`). Measured when
+    they used it: over seeds 1000-1199 of the jetstream in light turbulence (truncated window of
+    two first crossings, ν 12-18, instrumental variables) the normal intervals held the truth in
+    181 (roll) and 165 (Dutch roll) of 200, the t intervals in 184 and 177.
     """
     L = int(max_lag)
     s = 1.0 + 2.0 * sum(_lag_weight(j, L, taper) ** 2 for j in range(1, L + 1))
@@ -483,7 +494,9 @@ def coloured_middle(S: np.ndarray, e: np.ndarray, max_lag: int, taper: str = "ba
     Morelli & Klein's correction ``Cov = M⁻¹ [Σ_i Σ_j S_iᵀ R_vv(i−j) S_j] M⁻¹`` with the residual
     auto- and cross-correlation ``R_vv(l) = (1/N) Σ_k v_k v_{k+l}ᵀ`` taken over ``|l| ≤ max_lag`` with
     Bartlett weights ``w_l = 1 − |l|/(max_lag+1)`` (Newey & West 1987; ``taper="none"``: a plain
-    truncation, right when the colour has a known finite support such as a FIR smoothing filter's).
+    truncation, which holds a colour of known finite support, such as a FIR smoothing filter's, at
+    full weight, but is not positive definite and has no fixed-b interval past b = L/N ≈ 0.12:
+    :mod:`lab.ident.fixed_b`).
     Summing over *all* lags, as
     the book writes it, is biased low: fitted residuals are orthogonal to the sensitivities, and
     the far lags then cancel the near ones (with white residuals it came out 25 % below the
@@ -1299,6 +1312,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     modes = modes_with_intervals(model, A_samples, confidence=confidence, critical_value=crit)
 
     notes = []
+    lag_cap = int(max(1, min(Nu // 4, COVARIANCE_LONGEST_LAG)))
+    if resid and max_lag >= lag_cap:
+        notes.append(f"the residuals stay correlated over the covariance's whole lag window ({max_lag} samples, "
+                     f"{max_lag * dt:.3g} s, its cap of a quarter of the record or {COVARIANCE_LONGEST_LAG} samples): "
+                     "the covariance cannot be estimated from this record (a noise-free record's residuals are "
+                     "model error), and the intervals are indicative only")
     if fixed_rows:
         notes.append("kinematic rows fixed: " + ", ".join(
             f"d{states[i]}/dt = " + " + ".join(f"{c:.6g} {states[j]}" for j, c in row.items())

@@ -8,9 +8,16 @@ nor the Student-t of the window's spectral degrees of freedom
 their autocovariance are biased low, by an amount that grows with the bandwidth, and the
 t approximation leaves that out. With the bandwidth a fraction ``b = L/N`` of the record, the
 t statistic's limit depends on the lag window and ``b`` alone (Kiefer & Vogelsang 2005: "fixed-b"
-asymptotics; for a regression the same as for a sample mean), and its quantiles are the critical
-values an interval needs. Measured on the Bartlett window at ``b`` = 0.1 and 95 %: 2.23, against
-2.13 from t_ν and 1.96 from the normal.
+asymptotics; for a regression with the scores' own autocovariance, the same as for a sample
+mean), and its quantiles are the critical values an interval needs. Measured on the Bartlett
+window at ``b`` = 0.1 and 95 %: 2.23, against 2.13 from t_ν and 1.96 from the normal.
+
+The lab's middle matrix is Morelli & Klein's factored form (the residuals' correlation averaged
+over the record, times the regressors' lag products), for which the statistic also depends on how
+slowly the regressors vary; the table is the Newey-West form's, and an approximation for it:
+within 4-5 % for regressors as slow as an aircraft's states at 10-60 Hz, wide for white ones
+(``benchmarks/fixed_b_tables.py --check-factored``). The seed studies in
+:mod:`lab.ident.equation_error` are what the lab's use of it rests on.
 
 The quantiles are tabulated by simulation in :mod:`lab.ident._fixed_b_tables` (written by
 ``benchmarks/fixed_b_tables.py``: the sample mean of 4000 white samples, 200 000 repeats) for the
@@ -61,10 +68,10 @@ def critical_value(b: float, confidence: float = 0.95, taper: str = "bartlett") 
     """Two-sided critical value at ``confidence`` of a t statistic on a lag-window variance of
     bandwidth fraction ``b = L/N`` with the lag weights ``taper`` ({"bartlett", "none"}).
 
-    Linear in ``b`` between the tabulated points; between the tabulated levels (0.5-0.99) the
+    Linear in ``b`` between the tabulated points; between the tabulated levels (0.1-0.999) the
     ratio to the normal quantile is linear in the normal quantile. ``b`` = 0 gives the normal
     quantile. Raises ``ValueError`` outside the table (``b`` above :data:`B_MAX`, or a level
-    outside 0.5-0.99); ``inf`` where the window gives no finite critical value (the truncation past
+    outside 0.1-0.999); ``inf`` where the window gives no finite critical value (the truncation past
     ``b ≈ 0.12`` at 95 %).
     """
     if taper not in _RATIO:
@@ -72,7 +79,7 @@ def critical_value(b: float, confidence: float = 0.95, taper: str = "bartlett") 
     b = float(b)
     if not (0.0 <= b <= B_MAX + 1e-12):
         raise ValueError(f"bandwidth fraction b = L/N = {b:.4g} is outside the fixed-b table (0 to {B_MAX:g}); "
-                         "a lag window that long is a quarter of the record or more: use a longer record")
+                         f"a lag window of more than {B_MAX:g} of the record: use a longer record or a shorter window")
     conf = float(confidence)
     if not (_LEVELS[0] - 1e-12 <= conf <= _LEVELS[-1] + 1e-12):
         raise ValueError(f"confidence {conf:g} is outside the fixed-b table's levels "
