@@ -89,8 +89,9 @@ Standard errors
     factored one it is an approximation whose quality depends on how slowly the regressors vary
     (one regressor, AR(0.9) residuals, b = 0.15: the factored form's 95 % value is 2.27 for an
     AR(0.98) regressor and 2.47 for an AR(0.995) one, against the table's 2.375; 2.00 for a white
-    one: ``benchmarks/fixed_b_tables.py --check-factored``). What supports the change is the seed study below. The ratio of the
-    corrected to the white standard error is reported per equation as ``colouring_factor``.
+    one: ``benchmarks/fixed_b_tables.py --check-factored``). What supports the change is the seed
+    study below. The ratio of the corrected to the white standard error is reported per equation
+    as ``colouring_factor``.
 
     Measured (instrumental variables, jetstream in light turbulence, seeds 1030-1199, which the
     benchmark does not judge; intervals holding the truth of 170, in both ω_n and ζ, or in T):
@@ -111,9 +112,9 @@ Standard errors
     The truncation was kept before because the smoothing's colour has a finite support; with a
     window this long the Bartlett weights over that support are above 0.9, and the truncation
     has no fixed-b critical value past b = L/N ≈ 0.12: it is not positive definite (--: not
-    measured, the run stopped on a record whose interval came out undefined). When the residuals stay correlated over the window's
-    cap (a noise-free record: its residuals are model error) the covariance cannot be estimated
-    from the record, and a note says so.
+    measured, the study stopped on an error in that run). When the residuals stay correlated over
+    the window's cap (a noise-free record: its residuals are model error) the covariance cannot be
+    estimated from the record, and a note says so.
 Modes
     ``ω_n``, ``ζ`` and time constants of :func:`lab.linear.modes.analyse` of the identified model,
     with intervals from Monte Carlo sampling of the parameter covariance (``n_samples`` draws,
@@ -465,6 +466,11 @@ def _trim_values(t: np.ndarray, X: np.ndarray, U: np.ndarray, names: Sequence[st
     return values, how
 
 
+def _lag_cap(n_samples: int, longest: int) -> int:
+    """The longest lag window [samples] :func:`_lag_window` gives: N/4, at most ``longest``."""
+    return int(max(1, min(int(n_samples) // 4, longest)))
+
+
 def _lag_window(e: np.ndarray, minimum: int = 1, lobes: float = 2.0, longest: int = 400) -> int:
     """Bandwidth L [samples] of the lag window for the coloured-residual covariance.
 
@@ -475,7 +481,7 @@ def _lag_window(e: np.ndarray, minimum: int = 1, lobes: float = 2.0, longest: in
     e = np.atleast_2d(np.asarray(e, float).T).T
     N = e.shape[0]
     band = 1.96 / math.sqrt(N)
-    cap = int(max(1, min(N // 4, longest)))
+    cap = _lag_cap(N, longest)
     first = 1
     for j in range(e.shape[1]):
         rho = _autocorrelation(e[:, j], cap)
@@ -1312,8 +1318,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     modes = modes_with_intervals(model, A_samples, confidence=confidence, critical_value=crit)
 
     notes = []
-    lag_cap = int(max(1, min(Nu // 4, COVARIANCE_LONGEST_LAG)))
-    if resid and max_lag >= lag_cap:
+    if resid and max_lag >= _lag_cap(Nu, COVARIANCE_LONGEST_LAG):
         notes.append(f"the residuals stay correlated over the covariance's whole lag window ({max_lag} samples, "
                      f"{max_lag * dt:.3g} s, its cap of a quarter of the record or {COVARIANCE_LONGEST_LAG} samples): "
                      "the covariance cannot be estimated from this record (a noise-free record's residuals are "

@@ -21,8 +21,8 @@ within 4-5 % for regressors as slow as an aircraft's states at 10-60 Hz, wide fo
 
 The quantiles are tabulated by simulation in :mod:`lab.ident._fixed_b_tables` (written by
 ``benchmarks/fixed_b_tables.py``: the sample mean of 4000 white samples, 200 000 repeats) for the
-two windows the lab uses, ``"bartlett"`` (``w_l = 1 − l/(L+1)``) and ``"none"`` (the plain
-truncation ``w_l = 1``), and checked against Kiefer & Vogelsang's published Bartlett polynomial in
+Bartlett window the lab uses, ``"bartlett"`` (``w_l = 1 − l/(L+1)``), and the plain truncation
+``"none"`` (``w_l = 1``), and checked against Kiefer & Vogelsang's published Bartlett polynomial in
 the tests. For the truncation the estimate is not positive definite: past ``b ≈ 0.12`` more than
 5 % of its estimates are not positive, and the 95 % critical value is infinite (an interval cannot
 be had from it; use the Bartlett window).
