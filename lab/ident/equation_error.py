@@ -107,8 +107,10 @@ Standard errors
     Bartlett, 12, fixed-b                       163 (167, 166)            165
     ==========================================  ========================  ====
 
-    The rule, set before the table was read: the shortest window whose intervals held the truth
-    alone in at least 95 % of these seeds (161.5 of 170) in every quantity. Eight is (six: T 160).
+    The rule: the shortest window whose intervals held the truth alone in at least 95 % of these
+    seeds (161.5 of 170) in every quantity. It was written after a first run of these windows had
+    been seen (with the published polynomial's critical values, about 1.5 % wider), so the choice
+    is not blind; with the table's values eight is the shortest (six: T 160).
     The truncation was kept before because the smoothing's colour has a finite support; with a
     window this long the Bartlett weights over that support are above 0.9, and the truncation
     has no fixed-b critical value past b = L/N ≈ 0.12: it is not positive definite (--: not
