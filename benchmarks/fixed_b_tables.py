@@ -141,8 +141,8 @@ def check_factored(R: int, N: int = 1000, b: float = 0.15, error_rho: float = 0.
             # the slope's variance uses the demeaned regressor (the intercept projected out)
             Sxx = (xc * xc).sum(1)
             Rv = lagsum(v, v) / N
-            m_fac = Rv[:, 0] * lagsum(xc, xc)[:, 0] + 2 * (w[1:] * Rv[:, 1:] * 0.5 * (lagsum(xc, xc)[:, 1:]
-                                                                                       + lagsum(xc, xc)[:, 1:])).sum(1)
+            Cxx = lagsum(xc, xc)
+            m_fac = (np.r_[1.0, 2 * w[1:]] * Rv * Cxx).sum(1)
             g = xc * v
             m_hac = (np.r_[1.0, 2 * w[1:]] * lagsum(g, g)).sum(1)
             fac.append(np.abs(beta) * Sxx / np.sqrt(m_fac))

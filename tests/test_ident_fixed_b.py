@@ -7,6 +7,22 @@ import pytest
 from lab.ident.fixed_b import B_MAX, critical_value
 
 
+def _abs_t(rng, T: int, w: np.ndarray, chunks: int = 10, chunk: int = 4000) -> np.ndarray:
+    """|t| of the sample mean of T white samples, the long-run variance γ̂_0 + 2 Σ_l w_l γ̂_l from
+    the demeaned samples (lags 1..len(w)); inf where it is not positive. chunks × chunk repeats."""
+    L = len(w)
+    nfft = 1 << int(math.ceil(math.log2(2 * T)))
+    ts = []
+    for _ in range(chunks):
+        e = rng.standard_normal((chunk, T))
+        m = e.mean(axis=1)
+        F = np.fft.rfft(e - m[:, None], nfft, axis=1)
+        g = np.fft.irfft(np.abs(F) ** 2, nfft, axis=1)[:, :L + 1] / T
+        om = g[:, 0] + 2 * (w * g[:, 1:]).sum(axis=1)
+        ts.append(np.where(om > 0, np.abs(math.sqrt(T) * m) / np.sqrt(np.abs(om)), np.inf))
+    return np.concatenate(ts)
+
+
 def test_bartlett_table_matches_kiefer_vogelsang():
     """The simulated Bartlett table against Kiefer & Vogelsang's (2005) published fit of the 97.5 %
     quantile, 1.9600 + 2.9694 b + 0.4160 b² − 0.5324 b³ with their b = M/T = (L+1)/N.
@@ -50,18 +66,8 @@ def test_truncated_table_against_an_independent_simulation():
     quantile at b = 0.05. Tolerance 0.06: the quantile's standard error at this many repeats is
     about 0.015 (density of |t| near 0.08 at 2.44), and a finite length of 500 against the table's
     4000 moves it by less than 0.02 (measured at 500, 1000, 4000)."""
-    rng = np.random.default_rng(7)
     T, L = 500, 25
-    ts = []
-    for _ in range(10):
-        e = rng.standard_normal((4000, T))
-        m = e.mean(axis=1)
-        u = e - m[:, None]
-        F = np.fft.rfft(u, 1024, axis=1)
-        g = np.fft.irfft(np.abs(F) ** 2, 1024, axis=1)[:, :L + 1] / T
-        om = g[:, 0] + 2 * g[:, 1:].sum(axis=1)
-        ts.append(np.where(om > 0, np.abs(math.sqrt(T) * m) / np.sqrt(np.abs(om)), np.inf))
-    q = float(np.quantile(np.concatenate(ts), 0.95))
+    q = float(np.quantile(_abs_t(np.random.default_rng(7), T, np.ones(L)), 0.95))
     assert critical_value(L / T, 0.95, "none") == pytest.approx(q, abs=0.06)
 
 
@@ -72,20 +78,9 @@ def test_off_grid_values_against_a_direct_simulation():
     simulated quantiles' standard error is about 0.6 % (0.93) to 1 % (0.985), the interpolation's
     error under 1 % (measured against 100 000 repeats), and a finite T of 1000 moves them by
     under 0.5 %."""
-    rng = np.random.default_rng(11)
     T = 1000
     L = 161
-    w = 1.0 - np.arange(1, L + 1) / (L + 1.0)
-    ts = []
-    for _ in range(10):
-        e = rng.standard_normal((4000, T))
-        m = e.mean(axis=1)
-        u = e - m[:, None]
-        F = np.fft.rfft(u, 2048, axis=1)
-        g = np.fft.irfft(np.abs(F) ** 2, 2048, axis=1)[:, :L + 1] / T
-        om = g[:, 0] + 2 * (w * g[:, 1:]).sum(axis=1)
-        ts.append(np.abs(math.sqrt(T) * m) / np.sqrt(om))
-    t = np.concatenate(ts)
+    t = _abs_t(np.random.default_rng(11), T, 1.0 - np.arange(1, L + 1) / (L + 1.0))
     for level in (0.93, 0.985):
         assert critical_value(L / T, level) == pytest.approx(float(np.quantile(t, level)), rel=0.02), level
 
