@@ -206,10 +206,13 @@ def test_jetstream_truth_and_what_fglinearization_misses(jetstream):
     t = lin.mode_truth()
     assert _pair(t["short_period"]) == pytest.approx((1.835, 0.475), rel=0.005)
     assert _pair(t["dutch_roll"]) == pytest.approx((1.7365, 0.144), rel=0.005)
-    assert _pair(t["phugoid"]) == pytest.approx((0.1289, 0.0685), rel=0.01)
-    # two propellers, each its own (slow, 1.4 s) speed state
+    # measured 0.1282, 0.0720 with the propeller's tables at J 0.004 and 0.2°; 0.1289, 0.0685 at
+    # J 0.02 and 1°: the linearisation reads one facet of the tabulated thrust (docs/modes.md)
+    assert _pair(t["phugoid"]) == pytest.approx((0.1282, 0.0720), rel=0.01)
+    # two propellers, each its own (slow, 1.1-1.3 s) speed state: measured -0.885 and -0.787 1/s
+    # (-0.787 and -0.792 with the coarser tables; the two read different facets of C_P)
     assert len(lin.flown_fit.engine_eigenvalues) == 2
-    assert all(-0.8 < lam.real < -0.6 for lam in lin.flown_fit.engine_eigenvalues)
+    assert all(-0.95 < lam.real < -0.6 for lam in lin.flown_fit.engine_eigenvalues)
     # FGLinearization's Alpha row is Getadot() of the previous internal run, in which the FCS
     # (where the jetstream computes its tail angle of attack from q) had not seen the
     # perturbation: d(alphadot)/dq is exactly the kinematic 1, i.e. Z_q = 0

@@ -356,21 +356,54 @@ def _blade_angle_for_power(d: Design, J, cp):
 #: The propeller's tables (C_THRUST, C_POWER): advance ratio rows, blade-angle columns [deg].
 #: The governor's table: advance ratio rows, power-coefficient columns. JSBSim interpolates
 #: them bilinearly, so thrust is piecewise linear in speed and the linearisation's derivatives
-#: are one facet's slopes: at J steps of 0.1, C_P steps of 0.025 and 5° of blade angle the
-#: jetstream's phugoid ζ read 0.064-0.115 over 150-170 KCAS, non-monotonic; at these steps it
-#: rises, 0.080-0.102, but for a 0.001 dip over 158-162 KCAS (docs/modes.md).
-PROP_TABLE_J = tuple(round(0.02 * i, 2) for i in range(0, 201))
+#: are one facet's slopes. Along the governed path (fixed power: J and the blade angle rise
+#: together) thrust's slope is the small difference of two large ones (∂C_T/∂J and
+#: ∂C_T/∂β dβ/dJ), so each lookup's interpolation error is magnified in it:
+#:
+#: * J steps of 0.1, C_P steps of 0.025 and 5° of blade angle: the phugoid ζ read 0.064-0.115
+#:   over 150-170 KCAS, non-monotonic (docs/modes.md);
+#: * J 0.02 and 1° everywhere: thrust's slope along the path at 160 KCAS, 10 000 ft swung ±18 %
+#:   about the smooth model's with a period of ΔJ = 0.02 (1.5 % of the speed), and the phugoid's
+#:   ζ in a sawtooth 0.079-0.095 of that period (the linearisation at the test point 0.0905, the
+#:   sawtooth's mean about 0.086; the noise-free modal and output-error fits read that mean);
+#: * the steps below (J 0.004 and 0.2° over the flight envelope, and more digits, without which
+#:   the rounding of the finer cells brings the error back): ±3 % of the slope.
+#:
+#: The fine band covers the lab's flight tests (J 1.0-2.0 is 120-240 KCAS at 10 000 ft); outside
+#: it the steps stay J 0.02 and 1°.
+PROP_TABLE_J_STEP = 0.02
+PROP_TABLE_J_FINE = (0.9, 2.1, 0.004)          # from, to, step
 PROP_TABLE_BETA_STEP_DEG = 1.0
+PROP_TABLE_BETA_FINE_DEG = (20.0, 48.0, 0.2)    # from, to, step [deg]
+#: Digits written: the tables' J and blade-angle keys, C_T and C_P, the governor's blade angles.
+PROP_TABLE_DIGITS = {"J": 3, "beta": 2, "coefficient": 7, "governor_beta": 5}
+
+
+def _graded(lo: float, hi: float, step: float, fine, digits: int) -> tuple:
+    """Keys from ``lo`` to ``hi`` at ``step``, with ``fine`` = (from, to, step) inside (None: none)."""
+    def run(a, b, h):
+        n = max(1, int(round((b - a) / h)))
+        return [a + (b - a) * k / n for k in range(n + 1)]
+    if fine is None or fine[0] >= hi or fine[1] <= lo:
+        keys = run(lo, hi, step)
+    else:
+        f0, f1 = max(fine[0], lo), min(fine[1], hi)
+        keys = [k for k in run(lo, hi, step) if k < f0 - 1e-9] + run(f0, f1, fine[2]) \
+            + [k for k in run(lo, hi, step) if k > f1 + 1e-9]
+    return tuple(sorted({round(k, digits) for k in keys}))
+
+
+PROP_TABLE_J = _graded(0.0, 4.0, PROP_TABLE_J_STEP, PROP_TABLE_J_FINE, PROP_TABLE_DIGITS["J"])
 #: The governor's table (blade angle for the power): advance-ratio rows, power-coefficient columns.
-GOVERNOR_TABLE_J = tuple(round(0.02 * i, 2) for i in range(0, 126))
+GOVERNOR_TABLE_J = _graded(0.0, 2.5, PROP_TABLE_J_STEP, PROP_TABLE_J_FINE, PROP_TABLE_DIGITS["J"])
 GOVERNOR_TABLE_CP = tuple(round(0.005 * i, 3) for i in range(0, 121))
 
 
 def prop_table_betas(d: Design) -> list[float]:
-    """Blade-angle columns of the propeller's tables [deg], pitch stop to pitch stop."""
+    """Blade-angle columns of the propeller's tables [deg], pitch stop to pitch stop
+    (:data:`PROP_TABLE_BETA_STEP_DEG`, finer over :data:`PROP_TABLE_BETA_FINE_DEG`)."""
     pmin, pmax = d["propulsion.prop_pitch_min_deg"], d["propulsion.prop_pitch_max_deg"]
-    n = int(round((pmax - pmin) / PROP_TABLE_BETA_STEP_DEG))
-    return [pmin + (pmax - pmin) * k / n for k in range(n + 1)]
+    return list(_graded(pmin, pmax, PROP_TABLE_BETA_STEP_DEG, PROP_TABLE_BETA_FINE_DEG, PROP_TABLE_DIGITS["beta"]))
 
 
 def governor_table(d: Design) -> np.ndarray:
@@ -388,9 +421,11 @@ def _governor_channel(d: Design) -> str:
     n = d["propulsion.prop_rpm"] / 60.0
     D_ft = d["propulsion.prop_diameter_m"] * M_TO_FT
     P_ftlbs = d["propulsion.power_W"] / (LBF_TO_N * FT_TO_M)     # W -> ft lbf/s
-    head = "                " + "".join(f"{c:9.3f}" for c in GOVERNOR_TABLE_CP)
+    head = "           " + " " * (PROP_TABLE_DIGITS["J"] + 3) + "".join(f"{c:{PROP_TABLE_DIGITS['governor_beta'] + 6}.3f}" for c in GOVERNOR_TABLE_CP)
     gov = governor_table(d)
-    rows = "\n".join(f"          {J:5.2f} " + "".join(f"{b:9.3f}" for b in gov[i]) for i, J in enumerate(GOVERNOR_TABLE_J))
+    jd, bd = PROP_TABLE_DIGITS["J"], PROP_TABLE_DIGITS["governor_beta"]
+    rows = "\n".join(f"          {J:{jd + 3}.{jd}f} " + "".join(f"{b:{bd + 6}.{bd}f}" for b in gov[i])
+                     for i, J in enumerate(GOVERNOR_TABLE_J))
     out = [f"""    <channel name="Propeller Governor">
       <!-- An ideal constant-speed unit: JSBSim's propeller runs in manual-pitch mode and this
            channel sets the blade angle that absorbs the engine's power at {_f(d["propulsion.prop_rpm"])} rpm for the
@@ -430,8 +465,9 @@ def generate_propeller_xml(d: Design) -> str:
     ixx_slugft2 = d["propulsion.prop_ixx_kg_m2"] / SLUG_FT2_TO_KG_M2
 
     def table(idx: int) -> str:
-        head = "              " + "".join(f"{b:10.1f}" for b in betas)
-        rows = [f"       {J:5.2f}  " + "".join(f"{c:10.5f}" for c in tables[idx][i])
+        jd, bd, cd = PROP_TABLE_DIGITS["J"], PROP_TABLE_DIGITS["beta"], PROP_TABLE_DIGITS["coefficient"]
+        head = "       " + " " * (jd + 5) + "".join(f"{b:{cd + 5}.{bd}f}" for b in betas)
+        rows = [f"       {J:{jd + 3}.{jd}f}  " + "".join(f"{c:{cd + 5}.{cd}f}" for c in tables[idx][i])
                 for i, J in enumerate(PROP_TABLE_J)]
         return "\n".join([head] + rows)
 

@@ -231,13 +231,13 @@ def _propeller_cached(key: tuple) -> _Propeller:
     d = js.Design({k: {"value": v, "unit": "", "source": ""} for k, v in key})
     Js = tuple(js.PROP_TABLE_J)
     exact = js.prop_table_betas(d)
-    betas = tuple(float(f"{b:.1f}") for b in exact)
-    # the XML writes the blade-angle keys with 1 decimal, C_T, C_P with 5 and the governor's blade
-    # angles with 3 (generate_propeller_xml, _governor_channel)
+    dg = js.PROP_TABLE_DIGITS
+    # rounded as the XML writes them (generate_propeller_xml, _governor_channel)
+    betas = tuple(round(float(b), dg["beta"]) for b in exact)
     ct_a, cp_a = js.prop_tables(d)
-    ct = tuple(tuple(round(float(v), 5) for v in row) for row in ct_a)
-    cp = tuple(tuple(round(float(v), 5) for v in row) for row in cp_a)
-    gov = tuple(tuple(round(float(v), 3) for v in row) for row in js.governor_table(d))
+    ct = tuple(tuple(round(float(v), dg["coefficient"]) for v in row) for row in ct_a)
+    cp = tuple(tuple(round(float(v), dg["coefficient"]) for v in row) for row in cp_a)
+    gov = tuple(tuple(round(float(v), dg["governor_beta"]) for v in row) for row in js.governor_table(d))
     return _Propeller(Js, betas, ct, cp, tuple(js.GOVERNOR_TABLE_J), tuple(js.GOVERNOR_TABLE_CP), gov,
                       d["propulsion.power_W"], d["propulsion.prop_rpm"] / 60.0,
                       d["propulsion.prop_diameter_m"])
@@ -589,7 +589,7 @@ def design_linear_models(design=None, *, V_tas_m_s: float, rho_kg_m3: float, mas
         throttle = brentq(f_thr, 1e-4, 1.0, xtol=1e-12)
         _, n_rps, blade = prop.thrust(u_e, rho, throttle)
         rpm = 60.0 * n_rps
-        du = 1e-3 * V
+        du = 1e-5 * V          # inside one cell of the tables (J 0.004 is 0.29 m/s), as FGLinearization's step
         T_u = n_e * (prop.thrust(u_e + du, rho, throttle)[0]
                      - prop.thrust(u_e - du, rho, throttle)[0]) / (2 * du)
         drho = 1e-4 * rho
