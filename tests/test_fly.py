@@ -203,3 +203,36 @@ def test_turbulent_records_carry_the_gusts_flown_through(c172p):
     assert not set(gust) & set(calm.channels)
     # the propeller's speed is recorded in rad/s (the c172p's 2000-2700 rpm: 210-285 rad/s)
     assert 150 < np.mean(calm["prop_speed_0_rad_s"]) < 320
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 120.0, 200.0])
+def test_turbulence_axes_follow_the_heading(heading_deg):
+    """JSBSim makes the pitch and yaw gusts from the rates of the vertical and lateral gusts as an
+    aircraft flying along its turbulence axes meets them, and points those axes at the mean
+    wind's azimuth, which in still air was the round-off wind the trim leaves (ψ_w = π on both
+    the c172p and the jetstream, for no reason but a sign: q_g then correlated −0.52 with ẇ_g on
+    the c172p, +0.54 on the jetstream with coarser propeller tables). With the axes along the
+    heading, q_g rises with ẇ_g and r_g with the rate of the gust along the body's y axis, at
+    any heading, and the longitudinal and lateral gusts keep their own rms (JSBSim turns its axes
+    by −ψ_w: x at azimuth −ψ_w). Measured here (30 s, seed 3) at 0°, 120° and 200°: q_g +0.385,
+    r_g +0.461, the lateral gust's rms 2.13 m/s, the same at each heading to the third digit (at
+    120° with the axes turned the other way: q_g −0.22, rms 1.06 m/s). Bands: the signs, with a
+    margin for a short record (above +0.15), and the lateral rms within 20 % of 2.13 m/s."""
+    from lab.flight.aircraft import Aircraft
+    from lab.modes.campaign import MODE_SIM_RATE_HZ
+
+    ac = Aircraft.load("c172p")
+    ac.set_sim_rate(MODE_SIM_RATE_HZ)
+    cond = FlightCondition(C172_COND.altitude_m, V_cas_m_s=C172_COND.V_cas_m_s, psi_rad=math.radians(heading_deg))
+    tr = trim(ac, cond)
+    rec = fly(ac, tr, [], 30.0, rate_hz=20, turbulence=Turbulence.level("light"), seed=3)
+    psi = math.radians(heading_deg)
+    # the trimmed heading, 5e-6 rad from the one asked (measured)
+    assert math.remainder(ac.fdm["atmosphere/psiw-rad"] + psi, 2 * math.pi) == pytest.approx(0.0, abs=1e-4)
+    t = rec.t_s
+    w_dot = np.gradient(np.asarray(rec["gust_down_m_s"]), t)
+    v_lat = -math.sin(psi) * np.asarray(rec["gust_north_m_s"]) + math.cos(psi) * np.asarray(rec["gust_east_m_s"])
+    v_dot = np.gradient(v_lat, t)
+    assert np.corrcoef(rec["q_gust_rad_s"], w_dot)[0, 1] > 0.15
+    assert np.corrcoef(rec["r_gust_rad_s"], v_dot)[0, 1] > 0.15
+    assert np.std(v_lat) == pytest.approx(2.13, rel=0.2)

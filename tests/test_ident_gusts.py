@@ -30,11 +30,12 @@ def turbulent_record():
 
 
 def test_reconstruction_follows_jsbsim_rotary_gust(turbulent_record):
-    """Measured on this flight (480 Hz, recorded at 10 Hz): correlation -0.89, regression gain
-    -0.94. JSBSim's q_g has the opposite sign to F(s) ẇ_g / V on the c172p's records and the same
-    on the jetstream's (+0.89); the regression's coefficient is free, so the sign does not matter
-    to identification. Without the gust-gradient lag F(s) the correlation is about half. Bands:
-    |correlation| above 0.8, |gain| within 20 % of 1."""
+    """Measured on this flight (480 Hz, recorded at 10 Hz): correlation +0.87, regression gain
+    +0.97. With the turbulence's axes along the heading (lab.flight.fly) JSBSim's q_g has the sign
+    of F(s) ẇ_g / V on every aircraft; before, it took the sign of the trim's round-off wind
+    (−0.89 on the c172p, +0.89 on the jetstream). Without the gust-gradient lag F(s) the
+    correlation is about half. Bands: correlation above 0.8, gain within 20 % of 1, signs
+    included."""
     rec = turbulent_record
     b = record_span_m(rec)
     assert b == pytest.approx(10.9, abs=0.1)             # the c172p's span, from the record's geometry
@@ -44,8 +45,8 @@ def test_reconstruction_follows_jsbsim_rotary_gust(turbulent_record):
     k = 20                                              # past the filter's start
     corr = np.corrcoef(est[k:], q_g[k:])[0, 1]
     gain = float(est[k:] @ q_g[k:] / (est[k:] @ est[k:]))
-    assert abs(corr) > 0.8
-    assert 0.8 < abs(gain) < 1.2
+    assert corr > 0.8
+    assert 0.8 < gain < 1.2
     rec2 = with_rotary_pitch_gust(rec)
     assert np.allclose(rec2[ROTARY_PITCH_GUST_CHANNEL], est)
     assert with_rotary_pitch_gust(rec2) is rec2

@@ -216,8 +216,11 @@ def test_the_turbulence_variant_holds_the_bank_and_releases_it(c172p_turbulent_s
 def test_the_pipeline_reads_a_turbulent_spiral_as_process_noise(c172p_turbulent_spiral):
     """identify_mode on the turbulent record takes this estimator for the modal method, over the
     three releases: this seed's error must be within three of its standard errors, and the
-    standard error below 0.02 1/s (it is 0.011 here; one release's is about 0.02, the
-    free-response fit's was 0.12 on the pulse alone, same seed)."""
+    standard error below 0.04 1/s, a third of the free-response fit's on the pulse alone (0.12,
+    same seed). Measured 0.021 here (0.011 before the turbulence's axes were put along the
+    heading, which made JSBSim's yaw gust follow the side gust the other way); over the
+    campaign's seeds 1000-1009 0.013-0.035, errors −0.008 ± 0.022 1/s, all within their
+    intervals."""
     from lab.ident.pipeline import identify_mode
 
     rec, truth, man = c172p_turbulent_spiral
@@ -229,7 +232,7 @@ def test_the_pipeline_reads_a_turbulent_spiral_as_process_noise(c172p_turbulent_
     assert [a for a, _ in est.diagnostics["free_windows_s"]] == pytest.approx(
         [r + SPIRAL_GUST_INTERVAL_S for r in releases], abs=0.11)
     assert m.segment["windows_s"] == est.diagnostics["free_windows_s"]
-    assert est.eigenvalue_se < 0.02
+    assert est.eigenvalue_se < 0.04
     assert abs(est.eigenvalue_1_s - truth) < 3 * est.eigenvalue_se
     # not in still air: the free-response fit stays
     m_calm = identify_mode(rec, "spiral", methods=["modal"], turbulent=False)

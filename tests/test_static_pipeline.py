@@ -32,7 +32,7 @@ def test_cli_static_on_real_data(tmp_path):
                           "--out", str(tmp_path / "r"), "--json"], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
-    # the shipped points reduce to 0.3696 (se 0.0030); noise-free the plan reads 0.3710
+    # the shipped points reduce to 0.3693 (se 0.0025); noise-free the plan reads 0.3710
     assert d["neutral_point_fixed"]["h"] == pytest.approx(0.3710, abs=0.005)
     assert len(d["cg"]) == 3 and all(c["points"] == 9 for c in d["cg"])
     for f in ("README.md", "results.json", "points.csv"):
@@ -98,9 +98,12 @@ def test_example_data_set_regenerates(tmp_path):
     library grow through 60 s of turbulent flight with a stick that sticks and breaks out of its
     friction band. So: the files that hold no flight, the loading and trim columns, and at least
     three quarters of the points exactly; and the regenerated points reduce to neutral points
-    inside the shipped result's 95 % intervals (shipped: 0.3696 [0.3636, 0.3762] and 0.4385
-    [0.4246, 0.4549]; the data set made before the propeller's tables were refined, regenerated
-    there, read 0.3710 and 0.4366 against its 0.3712 [0.3661, 0.3768] and 0.4383 [0.4263, 0.4520])."""
+    inside the shipped result's 95 % intervals (shipped: 0.3693 [0.3644, 0.3746] and 0.4365
+    [0.4265, 0.4478], regenerated when the propeller's tables were refined a second time, to
+    J 0.004 and 0.2° over the envelope, and the turbulence's axes were put along the heading
+    (lab.flight.fly._align_turbulence_axes); the set before it read 0.3696 [0.3636, 0.3762] and 0.4385
+    [0.4246, 0.4549]; the set before the first refinement, regenerated there, read 0.3710 and
+    0.4366 against its 0.3712 [0.3661, 0.3768] and 0.4383 [0.4263, 0.4520])."""
     import pandas as pd
 
     from lab.static.example import make_example

@@ -114,6 +114,41 @@ class SpeedHold:
 
 
 _LCG_MODULUS = 2**31 - 1
+#: The mean wind [ft/s] left along the flight path so that JSBSim's turbulence axes follow it
+#: (:func:`_align_turbulence_axes`): a millionth of a millimetre per second.
+_TURBULENCE_AXIS_WIND_FPS = 1e-9
+
+
+def _align_turbulence_axes(f) -> None:
+    """Point JSBSim's turbulence axes along the aircraft's heading.
+
+    JSBSim's MIL-F-8785C model (``FGWinds::Turbulence``, Yeager's formulation) generates the gusts
+    in axes whose x is the flight path: the pitch and yaw gusts are made from the rates of the
+    vertical and lateral gusts (q_g from ẇ_g, r_g from v̇_g) as an aircraft flying along that x
+    meets them. It points that x by the mean wind's azimuth ψ_w, rotating by −ψ_w (north
+    = cos ψ_w ξ_u + sin ψ_w ξ_v, east = −sin ψ_w ξ_u + cos ψ_w ξ_v, the rotary gusts alike), so
+    x lies at azimuth −ψ_w. In still air ψ_w is ``atan2`` of the round-off wind the trim leaves
+    (measured −1.1e-13 north, 3e-17 east ft/s on the jetstream, −7.8e-12, 2.8e-17 on the c172p:
+    ψ_w = π), and its sign set the sign of q_g against ẇ_g (records of one seed correlating +0.54
+    and −0.54 with it) and of r_g against v_g: a change as small as the propeller's tables
+    flipped it. Here the round-off wind is replaced by :data:`_TURBULENCE_AXIS_WIND_FPS` at
+    azimuth −ψ, so that x is the heading ψ (JSBSim keeps ψ_w when the wind is exactly zero and
+    resets it to 0 when it is set then: hence a wind, not zero). Measured (c172p, 30 s, one seed)
+    at headings 0°, 90°, 120° and 200°: q_g correlates +0.385 with ẇ_g and r_g +0.461 with the
+    lateral gust's rate, and the gusts along and across the path have rms 1.94 and 2.13 m/s, at
+    every heading to the third digit (axes turned by +ψ instead, at 120°: −0.22, −0.25, 2.67 and
+    1.06 m/s).
+
+    Whether JSBSim's signs are physical is its convention, kept: the aerodynamics see q − q_g
+    and r − r_g, and its q_g = +F ẇ_g/V, r_g = +F v̇_g/V take the same sign, where Etkin's
+    q_g = −∂w_g/∂x, r_g = +∂v_g/∂x take opposite ones (a frozen field flown along x)."""
+    psi = float(f["attitude/psi-rad"])
+    f["atmosphere/wind-down-fps"] = 0.0
+    f["atmosphere/wind-north-fps"] = _TURBULENCE_AXIS_WIND_FPS * math.cos(psi)
+    f["atmosphere/wind-east-fps"] = -_TURBULENCE_AXIS_WIND_FPS * math.sin(psi)
+    f["atmosphere/psiw-rad"] = (-psi) % (2 * math.pi)
+
+
 
 #: Recorded surface properties (keys of :data:`RECORDED_PROPERTIES` / ``_OPTIONAL_PROPERTIES``)
 #: re-timed to the record interval they act over (see :func:`fly`).
@@ -347,6 +382,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
         f["atmosphere/turb-type"] = 3
         f["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = turbulence.wind_at_20ft_m_s * U.M_TO_FT
         f["atmosphere/turbulence/milspec/severity"] = int(turbulence.severity)
+        _align_turbulence_axes(f)
     else:
         f["atmosphere/turb-type"] = 0
     if freeze_fuel:
