@@ -18,8 +18,10 @@ body axes, z down), and that of the air-relative velocity the vanes give (``d/dt
 
 from the record alone (the span ``b`` from the record's geometry or given). Measured on the
 campaign's phugoid records in light turbulence (480 Hz flown, 10 Hz recorded): correlation with
-JSBSim's own ``q_g`` 0.86-0.92 in magnitude, regression gain 0.84-0.94 (JSBSim's sign differs
-between the c172p's records and the jetstream's; flown at 120 Hz the correlation is 0.65).
+JSBSim's own ``q_g`` 0.86-0.92 in magnitude, regression gain 0.84-0.94 (flown at 120 Hz the
+correlation is 0.65). Its sign is JSBSim's since the lab points the turbulence's axes along the
+heading (:func:`lab.flight.fly._align_turbulence_axes`; measured +0.87, gain +0.97 on the c172p);
+before, it followed the sign of the trim's round-off wind and differed between the aircraft.
 
 Regressed as a measured disturbance (``equation_error(..., disturbances=["q_g"])``; its
 coefficients are not part of the model) it takes out much of the rotary gust's effect on the
@@ -32,6 +34,12 @@ the errors. Least squares on the campaign's records, seeds from 1000:
   52/60; with it +0.50 ± 0.97 %, ζ −0.0045 ± 0.0032, **29/60**;
 * c172p, light (60 seeds): +0.39 ± 0.95 %, ζ +0.0008 ± 0.0035, 48/60; with it +0.44 ± 0.68 %,
   ζ +0.0013 ± 0.0034, 44/60 (true ``q_g``: +0.45 ± 0.61 %, 38/60).
+
+(Those were flown with the turbulence's axes as the round-off left them: against the heading on
+the c172p, along it on the jetstream. With them along the heading, seeds 1000-1029: c172p
++0.76 ± 1.08 %, 22/30 without it, +0.41 ± 1.06 %, 21/30 with it, +0.31 ± 1.06 %, 20/30 with the
+true ``q_g``; jetstream with its refined propeller tables +0.59 ± 0.91 %, 27/30, +0.23 ± 0.90 %,
+21/30 and −0.12 ± 1.06 %, 20/30.)
 
 Pure numpy/scipy: no simulator.
 """
