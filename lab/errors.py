@@ -20,6 +20,7 @@ __all__ = [
     "ColumnMapError",
     "SignalError",
     "InsufficientDataError",
+    "SettingsError",
     "ModelFileError",
     "LinearModelError",
     "finite_number",
@@ -82,6 +83,10 @@ class SignalError(FlightLabError, ValueError):
 
 class InsufficientDataError(FlightLabError, ValueError):
     """Too few points, too short or too noisy a record for the analysis asked."""
+
+
+class SettingsError(FlightLabError, ValueError):
+    """An analysis setting outside what the method supports (a confidence level, a lag window)."""
 
 
 class ModelFileError(FlightLabError, ValueError):

@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from lab.errors import InsufficientDataError, SettingsError
 from lab.ident.fixed_b import B_MAX, critical_value
 
 
@@ -53,11 +54,13 @@ def test_limits_and_shape():
 
 
 def test_bad_requests_are_refused():
-    with pytest.raises(ValueError, match="outside the fixed-b table"):
+    """Typed errors (both ``ValueError``s): a window too long for the record is the record's
+    shortfall, a level or taper outside the table a setting's."""
+    with pytest.raises(InsufficientDataError, match="outside the fixed-b table"):
         critical_value(0.5)
-    with pytest.raises(ValueError, match="levels"):
+    with pytest.raises(SettingsError, match="levels"):
         critical_value(0.1, 0.9999)
-    with pytest.raises(ValueError, match="no fixed-b table"):
+    with pytest.raises(SettingsError, match="no fixed-b table"):
         critical_value(0.1, 0.95, "parzen")
 
 
