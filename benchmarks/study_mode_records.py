@@ -14,7 +14,7 @@ intervals give a spread near 1) and the intervals' coverage.
 
     python benchmarks/study_mode_records.py --aircraft jetstream --mode roll [--seeds 30]
         [--first-seed 1000] [--methods instrumental_variable,equation_error] [--noise light]
-        [--workers 2] [--records DIR] [--out FILE]
+        [--repeats N] [--workers 2] [--records DIR] [--out FILE]
 
 To fly a changed model, point ``FLIGHTLAB_MODELS_ROOT`` at an edited copy of ``jsbsim_models``
 (and keep its records in their own ``--records`` directory). Findings and the files in
@@ -37,7 +37,7 @@ from bench_modes import CASES, z_scores  # noqa: E402
 _STATE: dict = {}
 
 
-def _setup(aircraft: str, mode: str):
+def _setup(aircraft: str, mode: str, repeats: int | None = None):
     from lab import units as U
     from lab.flight.aircraft import Aircraft
     from lab.flight.excite import aircraft_class, manoeuvre
@@ -51,8 +51,8 @@ def _setup(aircraft: str, mode: str):
     cond = FlightCondition(alt_ft * U.FT_TO_M, V_cas_m_s=kcas * U.KT_TO_M_S)
     trim(ac, cond)
     truth = mode_truth_dict(linearise(ac.fdm).mode_truth()[mode])
-    man = manoeuvre(mode, aircraft_class(ac.mass_properties().mass_kg), turbulent=True)
-    _STATE.update(key=(aircraft, mode), ac=ac, cond=cond, truth=truth, man=man)
+    man = manoeuvre(mode, aircraft_class(ac.mass_properties().mass_kg), turbulent=True, repeats=repeats)
+    _STATE.update(key=(aircraft, mode, repeats), ac=ac, cond=cond, truth=truth, man=man)
 
 
 #: --noise: (instrumentation preset, turbulence level); "light" is the campaign's
@@ -81,14 +81,15 @@ def kept_record(path: Path | None, fly):
     return rec
 
 
-def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str = "light"):
+def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str = "light",
+           repeats: int | None = None):
     """The campaign's record of ``mode`` for ``seed`` at ``noise`` (:data:`NOISE`; flown, or read
-    from ``records``)."""
+    from ``records``); ``repeats``: the turbulence variant's 3-2-1-1s other than the campaign's."""
     from lab.modes.campaign import RECORD_RATE_HZ, _fly
 
-    if _STATE.get("key") != (aircraft, mode):      # one process may be asked for another case
-        _setup(aircraft, mode)
-    tag = "" if noise == "light" else f"-{noise}"
+    if _STATE.get("key") != (aircraft, mode, repeats):      # one process may be asked for another case
+        _setup(aircraft, mode, repeats)
+    tag = ("" if noise == "light" else f"-{noise}") + ("" if repeats is None else f"-x{repeats}")
     preset, turb = NOISE[noise]
     return kept_record(Path(records) / f"{aircraft}-{mode}{tag}-{seed}.csv" if records else None,
                        lambda: _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ[mode], preset, turb,
@@ -96,11 +97,11 @@ def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str 
 
 
 def _one(job):
-    aircraft, mode, seed, records, methods, noise = job
+    aircraft, mode, seed, records, methods, noise, repeats = job
     from lab.errors import FlightLabError
     from lab.ident.pipeline import compare_with_truth, identify_mode
 
-    rec = record(aircraft, mode, seed, records, noise)
+    rec = record(aircraft, mode, seed, records, noise, repeats)
     truth = _STATE["truth"]
     out = {"seed": seed, "truth": truth}
     try:
@@ -153,6 +154,8 @@ def main(argv=None) -> int:
     ap.add_argument("--noise", default="light", choices=sorted(NOISE),
                     help="light: the campaign's (instrumentation and turbulence); turbulence: the gusts alone, "
                          "recorded without instrumentation; calm: the instrumentation alone; none: neither (one seed is enough)")
+    ap.add_argument("--repeats", type=int, default=None,
+                    help="the turbulence variant's 3-2-1-1s (default the campaign's, lab.flight.excite.TURBULENT)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--records", default=None, metavar="DIR")
     ap.add_argument("--out", default=None)
@@ -160,7 +163,7 @@ def main(argv=None) -> int:
     if a.seeds < 1:
         ap.error(f"--seeds must be at least 1 (got {a.seeds})")
     methods = [m for m in a.methods.split(",") if m]
-    jobs = [(a.aircraft, a.mode, a.first_seed + k, a.records, methods, a.noise) for k in range(a.seeds)]
+    jobs = [(a.aircraft, a.mode, a.first_seed + k, a.records, methods, a.noise, a.repeats) for k in range(a.seeds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as ex:
         runs = sorted(ex.map(_one, jobs), key=lambda r: r["seed"])
@@ -174,7 +177,7 @@ def main(argv=None) -> int:
         from lab.io import atomic_write_text
 
         atomic_write_text(Path(a.out), json.dumps({
-            "aircraft": a.aircraft, "mode": a.mode, "noise": a.noise, "seeds": [a.first_seed, a.first_seed + a.seeds - 1],
+            "aircraft": a.aircraft, "mode": a.mode, "noise": a.noise, "repeats": a.repeats, "seeds": [a.first_seed, a.first_seed + a.seeds - 1],
             "methods": methods, "summary": summary, "runs": runs, "wall_s": time.perf_counter() - t0}, indent=2))
     return 0
 
