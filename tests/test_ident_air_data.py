@@ -226,6 +226,35 @@ def test_instrument_horizon(f104):
         assert abs(m.wn_rad_s / truth.wn_rad_s - 1) < 1e-3 and abs(m.zeta - truth.zeta) < 1e-3
 
 
+def test_own_instruments(f104):
+    """A regressor as its own instrument: with every state so, the instrumental-variable pass is
+    least squares (to rounding); with u alone, under the pitching-moment disturbance above, the
+    short period stays instrumental variables' and the setting and note say which state
+    instruments itself. Measured over 4 seeds: ζ error by least squares −0.021 .. −0.047, by
+    instrumental variables −0.023 .. +0.017, with u its own instrument within 0.0008 of those in
+    each seed (60 s of three 3-2-1-1s drive u well, so its simulated instrument was not weak).
+    Bands: within 0.003 of instrumental variables in each seed, and least squares' mean bias
+    below −0.02 (the disturbance is there to be removed)."""
+    st, inp, A, B, _ = f104
+    truth = _modes(A, st, inp)["short_period"]
+    steps = [Multistep3211(np.deg2rad(1.0), t0, 0.6) for t0 in (2.0, 20.0, 40.0)]
+    signal = [lambda t: sum(s(t) for s in steps)]
+    kw = dict(states=st, inputs=inp, translational="accelerometer")
+    ls = []
+    for seed in range(4):
+        rec, _ = _fly(f104, signal, moment_noise={"q": 0.02}, seed=seed, duration_s=60.0)
+        r_ls = equation_error(rec, **kw, seed=seed)
+        every = equation_error(rec, **kw, instruments="simulated", iv_own_instruments=st, seed=seed)
+        np.testing.assert_allclose(every.model.A, r_ls.model.A, rtol=1e-7, atol=1e-9)
+        r_iv = equation_error(rec, **kw, instruments="simulated", seed=seed)
+        r_u = equation_error(rec, **kw, instruments="simulated", iv_own_instruments="u", seed=seed)
+        assert r_u.settings["iv_own_instruments"] == ["u"] and r_iv.settings["iv_own_instruments"] == []
+        assert any("u instruments itself" in n for n in r_u.notes)
+        ls.append(r_ls.mode("short_period").zeta - truth.zeta)
+        assert r_u.mode("short_period").zeta == pytest.approx(r_iv.mode("short_period").zeta, abs=0.003)
+    assert np.mean(ls) < -0.02
+
+
 def test_accelerometer_form_errors(f104):
     st, inp, *_ = f104
     rec, _ = _fly(f104, LON)

@@ -890,6 +890,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
                    kinematics: str = "fixed", translational: str = "derivative",
                    instruments: str = "none", iv_iterations: int = 1, iv_horizon_s: float | None = None,
+                   iv_own_instruments: Sequence[str] = (),
                    speed_scaling: bool | None = None, operating_point: Mapping[str, float] | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, disturbances: Sequence[str] | None = None,
@@ -971,6 +972,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         instrumental-variable ω_n read −0.02 ± 1.13 % with V_e from the pre-input mean,
         +0.07 ± 1.04 % with the trim's speed as V_e and +0.15 ± 1.00 % with the whole trim
         (intervals holding the truth 17, 19 and 18 times).
+    iv_own_instruments : sequence of str
+        States whose regressor is its own instrument in the instrumental-variable passes (treated
+        as exogenous): for a state the inputs hardly drive in the record, whose simulated response
+        would be a weak instrument (heavy-tailed estimates). Default none; the pipeline's per mode
+        in :data:`lab.ident.pipeline.IV_OWN_INSTRUMENTS` (the short period's u). Names that are
+        not regressors are ignored.
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -1017,6 +1024,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         raise RecordError(f"input_hold must be 'zoh' or 'linear', got {input_hold!r}")
     if kinematics not in ("fixed", "estimated"):
         raise RecordError(f"kinematics must be 'fixed' or 'estimated', got {kinematics!r}")
+    if isinstance(iv_own_instruments, str):
+        iv_own_instruments = (iv_own_instruments,)
+    iv_own_instruments = tuple(iv_own_instruments)
     if instruments not in ("none", "simulated"):
         raise RecordError(f"instruments must be 'none' or 'simulated', got {instruments!r}")
     if iv_horizon_s is not None and not (np.isfinite(iv_horizon_s) and iv_horizon_s > 0):
@@ -1221,6 +1231,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                            "over the record; the least-squares estimate is kept")
                 break
             Wz = np.hstack([sim[:, reg_cols], Ur, Dr, np.ones((Nu, 1))]) / norms
+            for c, j in enumerate(reg_cols):
+                if states[j] in iv_own_instruments:
+                    Wz[:, c] = Zn[:, c]        # this regressor instruments itself
             if np.linalg.matrix_rank(Wz.T @ Zn) < k_par:
                 iv_note = "instrumental variables skipped: the simulated instruments are rank deficient"
                 break
@@ -1249,8 +1262,11 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
             white[states[i]] = whiteness(v)
     if passes > 1 and iv_note is None:
+        own = [states[j] for j in reg_cols if states[j] in iv_own_instruments]
         iv_note = (f"instrumental variables ({passes - 1} passes): instruments are the regressors of the model "
-                   "simulated from the measured inputs alone")
+                   "simulated from the measured inputs alone"
+                   + (f"; {', '.join(own)} instrument{'s' if len(own) == 1 else ''} "
+                      f"{'itself' if len(own) == 1 else 'themselves'}" if own else ""))
 
     # ---- covariance: coloured-residual sandwich over all estimated rows (Morelli & Klein 5.73);
     # for instrumental variables (WᵀZ)⁻¹ [Σ w_i R_vv w_jᵀ] (ZᵀW)⁻¹
@@ -1341,6 +1357,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     settings = dict(disturbances=tuple(disturbances), translational=translational, speed_scaling=bool(speed_scaling),
                     operating_point={k: v for k, v in op.items() if v is not None} or None,
                     instruments=instruments if passes > 1 and Wn is not Zn else "none",
+                    iv_own_instruments=[states[j] for j in reg_cols if states[j] in iv_own_instruments]
+                    if passes > 1 and Wn is not Zn else [],
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
                     covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit,

@@ -94,6 +94,20 @@ def ee_states(mode: str, form: str, record, turbulent: bool = False) -> list[str
     return states
 
 
+#: mode -> states whose regressor instruments itself in instrumental variables
+#: (:func:`lab.ident.equation_error.equation_error`'s ``iv_own_instruments``). The short period's
+#: record (twelve 3-2-1-1s, 25 s) barely moves the speed: the model's simulated u is a weak
+#: instrument for u, and weak instruments give IV estimates heavy tails. Light turbulence, the
+#: campaign's records, seeds 1100-1299 (which the benchmark does not judge): with the simulated u
+#: the c172p's short-period ζ read −0.003 ± 0.017 (worst 0.106; three seeds past 0.04, their
+#: intervals 20-50 times the usual width) and the jetstream's +0.003 ± 0.024 (worst 0.31); with u
+#: as its own instrument −0.003 ± 0.013 (worst 0.042) and +0.001 ± 0.008 (0.028), ω_n worst 2.1 %
+#: and 2.0 % (were 1.9 % and 4.0 %), intervals holding both 190 and 185 of 200 (were 193, 193;
+#: z-spreads ζ 0.88 and 0.89). The u column's derivatives (X_u, Z_u, M_u) then carry the gusts'
+#: correlation with u, which hardly moves the short period. The roll's v as its own instrument
+#: changed nothing (T worst 5.3 % and 4.5 % either way).
+IV_OWN_INSTRUMENTS: dict[str, tuple[str, ...]] = {"short_period": ("u",)}
+
 #: Lateral modes whose model holds a twin's differential propeller speed (:func:`with_propeller_differential`).
 #: Not the roll: its root moves 0.02 % with the propellers (jetstream: −2.7304 with their speeds
 #: frozen, −2.7309 free), and the state's five more parameters cost precision. Over seeds 1000-1199
@@ -679,7 +693,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         "accelerometers (ax, az / ay) and the air-relative u, w, theta channels"))
                 else:
                     try:
-                        iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated")
+                        iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated",
+                                            iv_own_instruments=IV_OWN_INSTRUMENTS.get(mode, ()))
                         out.results["instrumental_variable"] = iv
                         out.estimates["instrumental_variable"] = _with_budget(summary_of(
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
