@@ -542,7 +542,8 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                 raise _Spent
             runs["left"] -= 1
             r = np.nan_to_num(residual(th) / sig, nan=1e6, posinf=1e6, neginf=-1e6).ravel()
-            cost = float(r @ r)
+            with np.errstate(over="ignore"):      # a diverging trial's huge finite residuals: cost inf, not kept
+                cost = float(r @ r)
             if cost < runs["best"][0]:
                 runs["best"] = (cost, np.array(th, float))
             return r
