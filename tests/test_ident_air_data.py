@@ -253,6 +253,8 @@ def test_own_instruments(f104):
         ls.append(r_ls.mode("short_period").zeta - truth.zeta)
         assert r_u.mode("short_period").zeta == pytest.approx(r_iv.mode("short_period").zeta, abs=0.003)
     assert np.mean(ls) < -0.02
+    with pytest.raises(RecordError, match="iv_own_instruments names 'beta'"):
+        equation_error(rec, **kw, instruments="simulated", iv_own_instruments=["beta"])
 
 
 def test_accelerometer_form_errors(f104):

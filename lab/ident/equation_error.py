@@ -976,8 +976,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         States whose regressor is its own instrument in the instrumental-variable passes (treated
         as exogenous): for a state the inputs hardly drive in the record, whose simulated response
         would be a weak instrument (heavy-tailed estimates). Default none; the pipeline's per mode
-        in :data:`lab.ident.pipeline.IV_OWN_INSTRUMENTS` (the short period's u). Names that are
-        not regressors are ignored.
+        in :data:`lab.ident.pipeline.IV_OWN_INSTRUMENTS` (the short period's u). A state that is
+        not a regressor (an attitude in the air-data form) is ignored; a name that is not a state
+        raises :class:`~lab.errors.RecordError`.
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -1047,6 +1048,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     inputs = list(inputs)
     if not states or not inputs:
         raise RecordError("equation error needs at least one state and one input")
+    unknown_own = [x for x in iv_own_instruments if x not in states]
+    if unknown_own:
+        raise RecordError(f"iv_own_instruments names {', '.join(map(repr, unknown_own))}, not states of the model "
+                          f"({', '.join(states)}): name states whose regressor should instrument itself")
     x_ch = _resolve_channels(states, STATE_CHANNELS, channels, "state")
     u_ch = _resolve_channels(inputs, INPUT_CHANNELS, channels, "input")
     disturbances = list(disturbances or ())
@@ -1087,6 +1092,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     est_rows = [i for i in range(n) if i not in fixed_rows]
     #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
     reg_cols = list(range(n)) if accel is None else accel["regressor_states"]
+    own_cols = [c for c, j in enumerate(reg_cols) if states[j] in iv_own_instruments]   # regressors instrumenting themselves
     # regressors: the perturbations, or with speed scaling the aerodynamic ones scaled by V/V_e
     dXr, dUr, dDr = dX, dU, dD
     if speed_scaling is None:
@@ -1231,9 +1237,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                            "over the record; the least-squares estimate is kept")
                 break
             Wz = np.hstack([sim[:, reg_cols], Ur, Dr, np.ones((Nu, 1))]) / norms
-            for c, j in enumerate(reg_cols):
-                if states[j] in iv_own_instruments:
-                    Wz[:, c] = Zn[:, c]        # this regressor instruments itself
+            Wz[:, own_cols] = Zn[:, own_cols]
             if np.linalg.matrix_rank(Wz.T @ Zn) < k_par:
                 iv_note = "instrumental variables skipped: the simulated instruments are rank deficient"
                 break
@@ -1262,7 +1266,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
             white[states[i]] = whiteness(v)
     if passes > 1 and iv_note is None:
-        own = [states[j] for j in reg_cols if states[j] in iv_own_instruments]
+        own = [states[reg_cols[c]] for c in own_cols]
         iv_note = (f"instrumental variables ({passes - 1} passes): instruments are the regressors of the model "
                    "simulated from the measured inputs alone"
                    + (f"; {', '.join(own)} instrument{'s' if len(own) == 1 else ''} "
@@ -1357,8 +1361,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     settings = dict(disturbances=tuple(disturbances), translational=translational, speed_scaling=bool(speed_scaling),
                     operating_point={k: v for k, v in op.items() if v is not None} or None,
                     instruments=instruments if passes > 1 and Wn is not Zn else "none",
-                    iv_own_instruments=[states[j] for j in reg_cols if states[j] in iv_own_instruments]
-                    if passes > 1 and Wn is not Zn else [],
+                    iv_own_instruments=[states[reg_cols[c]] for c in own_cols] if passes > 1 and Wn is not Zn else [],
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
                     covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit,

@@ -73,19 +73,19 @@ def critical_value(b: float, confidence: float = 0.95, taper: str = "bartlett") 
     ratio to the normal quantile is linear in the normal quantile. ``b`` = 0 gives the normal
     quantile. Outside the table raises :class:`~lab.errors.InsufficientDataError` for ``b`` above
     :data:`B_MAX` (a window longer than the record supports) and :class:`~lab.errors.SettingsError`
-    for a level outside 0.1-0.999 or an unknown taper (both are ``ValueError``); ``inf`` where the window gives no finite critical value (the truncation past
-    ``b ≈ 0.12`` at 95 %).
+    for a level outside 0.1-0.999 or an unknown taper (both are ``ValueError``); ``inf`` where the
+    window gives no finite critical value (the truncation past ``b ≈ 0.12`` at 95 %).
     """
     if taper not in _RATIO:
         raise SettingsError(f"no fixed-b table for the lag window {taper!r}: known are {sorted(_RATIO)}")
     b = float(b)
     if not (0.0 <= b <= B_MAX + 1e-12):
         raise InsufficientDataError(f"bandwidth fraction b = L/N = {b:.4g} is outside the fixed-b table (0 to {B_MAX:g}); "
-                         f"a lag window of more than {B_MAX:g} of the record: use a longer record or a shorter window")
+                                    f"a lag window of more than {B_MAX:g} of the record: use a longer record or a shorter window")
     conf = float(confidence)
     if not (_LEVELS[0] - 1e-12 <= conf <= _LEVELS[-1] + 1e-12):
         raise SettingsError(f"confidence {conf:g} is outside the fixed-b table's levels "
-                         f"({_LEVELS[0]:g} to {_LEVELS[-1]:g})")
+                            f"({_LEVELS[0]:g} to {_LEVELS[-1]:g})")
     R = _RATIO[taper]
     col = np.array([_lin(b, _B, R[:, j]) for j in range(R.shape[1])])    # along b, every level
     z = _z(conf)
