@@ -57,6 +57,32 @@ def test_methods_agree_on_a_flown_dutch_roll(dutch_roll_flight):
         assert b["zeta"]["linearised_se"] == pytest.approx(mi.estimates[meth]["zeta_se"], rel=0.05), meth
     assert mi.estimates["equation_error"]["uncertainty_budget"]["zeta"]["terms"][0]["derivative"].startswith("n_")
     assert "uncertainty_budget" not in mi.estimates["modal"]
+    assert "own instrument" not in mi.estimates["instrumental_variable"]["method"]
+
+
+def test_short_period_speed_instruments_itself():
+    """The short period's instrumental variables take u as its own instrument
+    (lab.ident.pipeline.IV_OWN_INSTRUMENTS), and say so. On a noise-free doublet both forms of the
+    estimator read the flight alike: measured ω_n within 0.001 %, ζ within 0.00002 of the plain
+    instrumental variables' (7.1654 rad/s, 0.6050); bands 0.5 % / 0.005, far below the
+    weak-instrument tails the change removes in turbulence (ζ 0.1-0.3), so that a change which
+    broke the estimator's instruments would show."""
+    from lab.flight.aircraft import Aircraft
+    from lab.ident.equation_error import equation_error, find_mode
+
+    ac = Aircraft.load("c172p")
+    tr = trim(ac, C172_COND)
+    man = manoeuvre("short_period", "light")
+    rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=60)
+    mi = identify_mode(rec, "short_period", methods=["instrumental_variable"])
+    iv = mi.results["instrumental_variable"]
+    assert iv.settings["iv_own_instruments"] == ["u"]
+    assert "u its own instrument" in mi.estimates["instrumental_variable"]["method"]
+    plain = equation_error(rec, states=list(iv.states), inputs=list(iv.model.inputs), translational="accelerometer",
+                           window_s=iv.settings["window_s"], instruments="simulated",
+                           operating_point=iv.settings["operating_point"])
+    a, b = find_mode(iv.modes, "short_period"), find_mode(plain.modes, "short_period")
+    assert a.wn_rad_s == pytest.approx(b.wn_rad_s, rel=0.005) and a.zeta == pytest.approx(b.zeta, abs=0.005)
 
 
 def test_identify_a_foreign_csv_that_starts_mid_manoeuvre(dutch_roll_flight, tmp_path):
