@@ -384,12 +384,10 @@ def _graded(lo: float, hi: float, step: float, fine, digits: int) -> tuple:
     def run(a, b, h):
         n = max(1, int(round((b - a) / h)))
         return [a + (b - a) * k / n for k in range(n + 1)]
-    if fine is None or fine[0] >= hi or fine[1] <= lo:
-        keys = run(lo, hi, step)
-    else:
+    keys = run(lo, hi, step)
+    if fine is not None and fine[0] < hi and fine[1] > lo:
         f0, f1 = max(fine[0], lo), min(fine[1], hi)
-        keys = [k for k in run(lo, hi, step) if k < f0 - 1e-9] + run(f0, f1, fine[2]) \
-            + [k for k in run(lo, hi, step) if k > f1 + 1e-9]
+        keys = [k for k in keys if k < f0 - 1e-9 or k > f1 + 1e-9] + run(f0, f1, fine[2])
     return tuple(sorted({round(k, digits) for k in keys}))
 
 

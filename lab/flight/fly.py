@@ -149,7 +149,6 @@ def _align_turbulence_axes(f) -> None:
     f["atmosphere/psiw-rad"] = (-psi) % (2 * math.pi)
 
 
-
 #: Recorded surface properties (keys of :data:`RECORDED_PROPERTIES` / ``_OPTIONAL_PROPERTIES``)
 #: re-timed to the record interval they act over (see :func:`fly`).
 _SURFACE_KEYS = ("elev", "rud", "flap", "ail_l", "ail_r", "ail", "tab")

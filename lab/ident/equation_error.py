@@ -1266,11 +1266,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
             white[states[i]] = whiteness(v)
     if passes > 1 and iv_note is None:
-        own = [states[reg_cols[c]] for c in own_cols]
         iv_note = (f"instrumental variables ({passes - 1} passes): instruments are the regressors of the model "
                    "simulated from the measured inputs alone"
-                   + (f"; {', '.join(own)} instrument{'s' if len(own) == 1 else ''} "
-                      f"{'itself' if len(own) == 1 else 'themselves'}" if own else ""))
+                   + "".join(f"; {states[reg_cols[c]]} instruments itself" for c in own_cols))
 
     # ---- covariance: coloured-residual sandwich over all estimated rows (Morelli & Klein 5.73);
     # for instrumental variables (WᵀZ)⁻¹ [Σ w_i R_vv w_jᵀ] (ZᵀW)⁻¹

@@ -696,8 +696,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated",
                                             iv_own_instruments=IV_OWN_INSTRUMENTS.get(mode, ()))
                         out.results["instrumental_variable"] = iv
-                        own = iv.settings.get("iv_own_instruments") or []
-                        own_text = f"; {', '.join(own)} {'its' if len(own) == 1 else 'their'} own instrument{'s' * (len(own) > 1)}" if own else ""
+                        own_text = "".join(f"; {x} its own instrument" for x in iv.settings["iv_own_instruments"])
                         out.estimates["instrumental_variable"] = _with_budget(summary_of(
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
                             f"from the model's response to the inputs alone{own_text}; Savitzky-Golay {window:.2g} s; "
