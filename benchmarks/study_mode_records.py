@@ -14,7 +14,7 @@ intervals give a spread near 1) and the intervals' coverage.
 
     python benchmarks/study_mode_records.py --aircraft jetstream --mode roll [--seeds 30]
         [--first-seed 1000] [--methods instrumental_variable,equation_error] [--noise light]
-        [--repeats N] [--workers 2] [--records DIR] [--out FILE]
+        [--repeats N] [--sim-rate-hz R] [--workers 2] [--records DIR] [--out FILE]
 
 To fly a changed model, point ``FLIGHTLAB_MODELS_ROOT`` at an edited copy of ``jsbsim_models``
 (and keep its records in their own ``--records`` directory). Findings and the files in
@@ -37,7 +37,7 @@ from bench_modes import CASES, z_scores  # noqa: E402
 _STATE: dict = {}
 
 
-def _setup(aircraft: str, mode: str, repeats: int | None = None):
+def _setup(aircraft: str, mode: str, repeats: int | None = None, sim_rate_hz: float | None = None):
     from lab import units as U
     from lab.flight.aircraft import Aircraft
     from lab.flight.excite import aircraft_class, manoeuvre
@@ -47,12 +47,12 @@ def _setup(aircraft: str, mode: str, repeats: int | None = None):
 
     alt_ft, kcas, _ = CASES[aircraft]
     ac = Aircraft.load(aircraft)
-    ac.set_sim_rate(MODE_SIM_RATE_HZ)
+    ac.set_sim_rate(sim_rate_hz or MODE_SIM_RATE_HZ)
     cond = FlightCondition(alt_ft * U.FT_TO_M, V_cas_m_s=kcas * U.KT_TO_M_S)
     trim(ac, cond)
     truth = mode_truth_dict(linearise(ac.fdm).mode_truth()[mode])
     man = manoeuvre(mode, aircraft_class(ac.mass_properties().mass_kg), turbulent=True, repeats=repeats)
-    _STATE.update(key=(aircraft, mode, repeats), ac=ac, cond=cond, truth=truth, man=man)
+    _STATE.update(key=(aircraft, mode, repeats, sim_rate_hz), ac=ac, cond=cond, truth=truth, man=man)
 
 
 #: --noise: (instrumentation preset, turbulence level); "light" is the campaign's
@@ -82,14 +82,16 @@ def kept_record(path: Path | None, fly):
 
 
 def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str = "light",
-           repeats: int | None = None):
+           repeats: int | None = None, sim_rate_hz: float | None = None):
     """The campaign's record of ``mode`` for ``seed`` at ``noise`` (:data:`NOISE`; flown, or read
-    from ``records``); ``repeats``: the turbulence variant's 3-2-1-1s other than the campaign's."""
+    from ``records``); ``repeats``: the turbulence variant's 3-2-1-1s other than the campaign's;
+    ``sim_rate_hz``: JSBSim's rate other than the campaign's (the record's rate unchanged)."""
     from lab.modes.campaign import RECORD_RATE_HZ, _fly
 
-    if _STATE.get("key") != (aircraft, mode, repeats):      # one process may be asked for another case
-        _setup(aircraft, mode, repeats)
-    tag = ("" if noise == "light" else f"-{noise}") + ("" if repeats is None else f"-x{repeats}")
+    if _STATE.get("key") != (aircraft, mode, repeats, sim_rate_hz):      # one process may be asked for another case
+        _setup(aircraft, mode, repeats, sim_rate_hz)
+    tag = (("" if noise == "light" else f"-{noise}") + ("" if repeats is None else f"-x{repeats}")
+           + ("" if sim_rate_hz is None else f"-{sim_rate_hz:g}hz"))
     preset, turb = NOISE[noise]
     return kept_record(Path(records) / f"{aircraft}-{mode}{tag}-{seed}.csv" if records else None,
                        lambda: _fly(_STATE["ac"], _STATE["cond"], _STATE["man"], RECORD_RATE_HZ[mode], preset, turb,
@@ -97,11 +99,11 @@ def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str 
 
 
 def _one(job):
-    aircraft, mode, seed, records, methods, noise, repeats = job
+    aircraft, mode, seed, records, methods, noise, repeats, sim_rate_hz = job
     from lab.errors import FlightLabError
     from lab.ident.pipeline import compare_with_truth, identify_mode
 
-    rec = record(aircraft, mode, seed, records, noise, repeats)
+    rec = record(aircraft, mode, seed, records, noise, repeats, sim_rate_hz)
     truth = _STATE["truth"]
     out = {"seed": seed, "truth": truth}
     try:
@@ -156,6 +158,8 @@ def main(argv=None) -> int:
                          "recorded without instrumentation; calm: the instrumentation alone; none: neither (one seed is enough)")
     ap.add_argument("--repeats", type=int, default=None,
                     help="the turbulence variant's 3-2-1-1s (default the campaign's, lab.flight.excite.TURBULENT)")
+    ap.add_argument("--sim-rate-hz", type=float, default=None,
+                    help="JSBSim's simulation rate (default the campaign's, lab.modes.campaign.MODE_SIM_RATE_HZ)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--records", default=None, metavar="DIR")
     ap.add_argument("--out", default=None)
@@ -163,7 +167,8 @@ def main(argv=None) -> int:
     if a.seeds < 1:
         ap.error(f"--seeds must be at least 1 (got {a.seeds})")
     methods = [m for m in a.methods.split(",") if m]
-    jobs = [(a.aircraft, a.mode, a.first_seed + k, a.records, methods, a.noise, a.repeats) for k in range(a.seeds)]
+    jobs = [(a.aircraft, a.mode, a.first_seed + k, a.records, methods, a.noise, a.repeats, a.sim_rate_hz)
+            for k in range(a.seeds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as ex:
         runs = sorted(ex.map(_one, jobs), key=lambda r: r["seed"])
@@ -177,7 +182,7 @@ def main(argv=None) -> int:
         from lab.io import atomic_write_text
 
         atomic_write_text(Path(a.out), json.dumps({
-            "aircraft": a.aircraft, "mode": a.mode, "noise": a.noise, "repeats": a.repeats, "seeds": [a.first_seed, a.first_seed + a.seeds - 1],
+            "aircraft": a.aircraft, "mode": a.mode, "noise": a.noise, "repeats": a.repeats, "sim_rate_hz": a.sim_rate_hz, "seeds": [a.first_seed, a.first_seed + a.seeds - 1],
             "methods": methods, "summary": summary, "runs": runs, "wall_s": time.perf_counter() - t0}, indent=2))
     return 0
 

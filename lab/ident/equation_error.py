@@ -617,6 +617,9 @@ class EquationErrorResult:
         and standard errors per state row (n x len(disturbances); zero in the fixed rows).
     t_s : ndarray
         Times of the samples used in the regression [s].
+    input_delay_s : dict
+        ``"<state>,<input>"`` -> (delay τ [s], its standard error [s]) for each input of
+        ``input_delays=`` in each estimated row (positive: the input acts later than recorded).
     """
 
     model: LinearModel
@@ -646,6 +649,7 @@ class EquationErrorResult:
     disturbances: tuple[str, ...] = ()
     D: np.ndarray | None = field(default=None, repr=False)
     D_se: np.ndarray | None = field(default=None, repr=False)
+    input_delay_s: dict = field(default_factory=dict)
 
     def mode(self, name: str) -> IdentifiedMode:
         """The first identified mode called ``name``."""
@@ -676,7 +680,9 @@ class EquationErrorResult:
             modes=[m.to_dict() for m in self.modes],
             residual_whiteness={k: {kk: vv for kk, vv in v.items() if kk != "autocorrelation"}
                                 for k, v in self.residual_whiteness.items()},
-            settings=dict(self.settings), notes=list(self.notes))
+            settings=dict(self.settings), notes=list(self.notes),
+            **({"input_delay_s": {k: {"delay_s": v[0], "std_error_s": v[1]} for k, v in self.input_delay_s.items()}}
+               if self.input_delay_s else {}))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -691,6 +697,37 @@ def _sg_kernels(window: int, polyorder: int, dt: float):
     w = 0.5 * dt * (K + Kprev)               # weight of x_{n-m}, m = -M..M (trapezoid)
     w_zoh = dt * Kprev                       # an input held from each sample to the next
     return g, s0, w, w_zoh
+
+
+#: The largest input delay, in sample intervals, that ``input_delays``' first-order term absorbs
+#: for an input that moves in steps, as the lab's manoeuvres and most flight-test multisteps do (a
+#: note says when one is larger; a smooth input's reach is longer: the synthetic roll of
+#: tests/test_ident_prewhiten.py reads a 0.4-sample delay exactly). The c172p's roll records
+#: (60 Hz, light turbulence, the aileron shifted by linear interpolation, which also smooths it;
+#: order-6 prewhitened instrumental variables, seeds 1000-1029, unshifted −0.21 ± 1.32 %): a shift
+#: of 0.02 of a sample moved T by −0.6 % with the delay regressed (−1.6 % without), 0.1 by −2.4 %
+#: (−7.0 %), 0.5 by +6.2 % (−14.5 %; the delay read 11.7 ms of 8.3).
+INPUT_DELAY_FIRST_ORDER_SAMPLES = 0.2
+
+
+def _yule_walker_polynomial(e: np.ndarray, order: int) -> np.ndarray | None:
+    """a(q⁻¹) = [1, a_1 … a_k] of the order-``order`` autoregression of ``e`` by Yule-Walker (the
+    biased autocovariance, so the polynomial is stable), for :func:`_conv_valid` as a causal filter
+    (y_n = Σ a_i x_{n-i}); None when ``e`` is too short or degenerate."""
+    from scipy.linalg import solve_toeplitz
+
+    e = np.asarray(e, float) - np.mean(e)
+    if e.size <= 4 * order:
+        return None
+    r = np.array([e[:e.size - k] @ e[k:] for k in range(order + 1)]) / e.size
+    if not r[0] > 0:
+        return None
+    try:
+        phi = solve_toeplitz(r[:-1], r[1:])
+    except np.linalg.LinAlgError:
+        return None
+    a = np.concatenate([[1.0], -phi])
+    return a if np.all(np.isfinite(a)) else None
 
 
 def _conv_valid(X: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -891,6 +928,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    kinematics: str = "fixed", translational: str = "derivative",
                    instruments: str = "none", iv_iterations: int = 1, iv_horizon_s: float | None = None,
                    iv_own_instruments: Sequence[str] = (),
+                   prewhiten_order: int = 0, prewhiten_state: str | None = None,
+                   input_delays: Sequence[str] = (),
                    speed_scaling: bool | None = None, operating_point: Mapping[str, float] | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, disturbances: Sequence[str] | None = None,
@@ -979,6 +1018,29 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         in :data:`lab.ident.pipeline.IV_OWN_INSTRUMENTS` (the short period's u). A state that is
         not a regressor (an attitude in the air-data form) is ignored; a name that is not a state
         raises :class:`~lab.errors.RecordError`.
+    prewhiten_order : int
+        Order k of an autoregressive prewhitening filter (default 0: none). The first
+        (least-squares) pass's residual of ``prewhiten_state``'s row is fitted by an AR(k) model
+        a(q⁻¹) e = white, and a(q⁻¹) is applied to every row's target, regressors and instruments
+        before the passes that follow (least squares again when there are no instruments; the
+        instrumental-variable passes when there are). One fixed filter on both sides keeps the
+        estimate consistent and the sandwich covariance valid (on the filtered residuals); it
+        weights the bands where the residual is small, where the record has the most information
+        per unit of process noise. It also weights the inputs' edges, where the timing of the
+        input against the states counts: pair it with ``input_delays``. ``settings["prewhiten"]``
+        holds the filter. It is for instrumental variables: least squares under process noise
+        that drives the regressors stays biased, the filter being fitted to a biased fit's
+        residual (a synthetic roll in a 0.03 rad/s roll gust: L_p −29 % plain, −22 %
+        prewhitened; instrumental variables −3 ± 4 % and −2 ± 3 %, tests/test_ident_prewhiten.py).
+    prewhiten_state : str, optional
+        The state whose row's residual sets the filter; default the first estimated row.
+    input_delays : sequence of str
+        Inputs whose delay against the states is estimated in every estimated row: the input's
+        rate (the time derivative of its regressor) is regressed beside it, as a first-order
+        delay, b ξ(t − τ) ≈ b ξ(t) − b τ ξ̇(t), its coefficient −b τ; with instruments, its own
+        instrument. For a record whose channels are skewed by a fraction of a sample (a real
+        record's sensors and surface positions, or a simulator's step against the record's
+        sampling). ``input_delay_s`` in the result: τ [s] and its standard error per row.
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -1034,6 +1096,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         raise RecordError(f"iv_horizon_s must be a positive time [s], got {iv_horizon_s!r}")
     if translational not in ("derivative", "accelerometer"):
         raise RecordError(f"translational must be 'derivative' or 'accelerometer', got {translational!r}")
+    if isinstance(input_delays, str):
+        input_delays = (input_delays,)
+    input_delays = tuple(input_delays)
+    if int(prewhiten_order) != prewhiten_order or not 0 <= prewhiten_order <= 20:
+        raise RecordError(f"prewhiten_order is an autoregression's order, 0 (no filter) to 20, got {prewhiten_order!r}")
+    prewhiten_order = int(prewhiten_order)
 
     states = list(states) if states is not None else list(
         LONGITUDINAL_STATES if axes == "longitudinal" else LATERAL_STATES)
@@ -1052,6 +1120,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     if unknown_own:
         raise RecordError(f"iv_own_instruments names {', '.join(map(repr, unknown_own))}, not states of the model "
                           f"({', '.join(states)}): name states whose regressor should instrument itself")
+    bad_delay = [x for x in input_delays if x not in inputs]
+    if bad_delay or len(set(input_delays)) != len(input_delays):
+        raise RecordError(f"input_delays names {', '.join(map(repr, input_delays))}: each must be one of the model's "
+                          f"inputs ({', '.join(inputs)}), once")
+    if prewhiten_state is not None and prewhiten_state not in states:
+        raise RecordError(f"prewhiten_state {prewhiten_state!r} is not a state of the model ({', '.join(states)})")
     x_ch = _resolve_channels(states, STATE_CHANNELS, channels, "state")
     u_ch = _resolve_channels(inputs, INPUT_CHANNELS, channels, "input")
     disturbances = list(disturbances or ())
@@ -1138,7 +1212,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                       + (f", the density {100 * (dens.min() - 1):+.1f} .. {100 * (dens.max() - 1):+.1f} %"
                          if rho is not None else " (no usable rho_kg_m3 channel: density held)"))
     nr = len(reg_cols)
-    k_par = nr + m + md + 1
+    delay_idx = [inputs.index(x) for x in input_delays]
+    mr = len(delay_idx)
+    k_par = nr + m + md + mr + 1
     N = t.size
 
     # ---- derivatives and regressors
@@ -1199,8 +1275,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         t_used = t
         window_used = None
 
-    reg_names = [*(states[j] for j in reg_cols), *inputs, *disturbances, "bias"]
-    Z = np.hstack([Xr[:, reg_cols], Ur, Dr, np.ones((Xr.shape[0], 1))])
+    # an input's delay, to first order: the rate of its own regressor (the filter's derivative)
+    Rr = np.gradient(Ur[:, delay_idx], dt, axis=0) if mr else np.zeros((Ur.shape[0], 0))
+    reg_names = [*(states[j] for j in reg_cols), *inputs, *disturbances, *(f"d{x}/dt" for x in input_delays), "bias"]
+    Z = np.hstack([Xr[:, reg_cols], Ur, Dr, Rr, np.ones((Xr.shape[0], 1))])
     Nu = Z.shape[0]
     norms = np.linalg.norm(Z, axis=0)
     scale_ref = np.max(norms[:-1]) if norms[:-1].size else 1.0
@@ -1226,26 +1304,60 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     iv_note = None
     A = B = None   # set by the first (least-squares) pass, which the instrumental passes start from
     passes = 1 + (int(iv_iterations) if instruments == "simulated" else 0)
+    ar = None      # the prewhitening polynomial a(q⁻¹), fitted after the first pass
+    exog = np.hstack([Ur, Dr, Rr, np.ones((Nu, 1))])       # the regressors that instrument themselves
+    if prewhiten_order and instruments != "simulated":
+        passes += 1                               # least squares again, on the filtered rows
+    pw_row = est_rows[0] if prewhiten_state is None else states.index(prewhiten_state)
+    if prewhiten_order and pw_row not in est_rows:
+        raise RecordError(f"prewhiten_state {states[pw_row]!r} has a fixed (kinematic) row: name an estimated state")
     for it in range(passes):
-        if it > 0:
+        if it == 1 and prewhiten_order:
+            # the first pass's residual of the chosen row sets one filter for every row (Yule-Walker:
+            # a stable polynomial), applied to the targets, regressors and instruments alike
+            e0 = resid[est_rows.index(pw_row)]
+            ar = _yule_walker_polynomial(e0, prewhiten_order)
+            if ar is None:
+                raise InsufficientDataError(
+                    f"the prewhitening autoregression of order {prewhiten_order} cannot be fitted to the "
+                    f"{states[pw_row]} row's residual (zero or degenerate); lower prewhiten_order or leave it 0")
+            Xd = _conv_valid(Xd, ar)
+            if accel is not None:
+                Fr = _conv_valid(Fr, ar)
+            Z = _conv_valid(Z, ar)
+            exog = _conv_valid(exog, ar)
+            t_used = t_used[ar.size - 1:]
+            Nu = Z.shape[0]
+            norms = np.linalg.norm(Z, axis=0)
+            Zn = Z / norms
+            Wn = Zn
+        if it > 0 and instruments == "simulated":
             sim = _simulated_instruments(A + (0.0 if accel is None else accel["coupling"]), B, dU, dt,
                                          regressor_filter, smoothing, win if smoothing == "savgol" else 1,
                                          w if smoothing == "savgol" else None, s0 if smoothing == "savgol" else None,
                                          iv_horizon_s)
+            Wz = None
             if sim is None:
                 iv_note = ("instrumental variables skipped: the least-squares model's simulated response diverges "
                            "over the record; the least-squares estimate is kept")
-                break
-            Wz = np.hstack([sim[:, reg_cols], Ur, Dr, np.ones((Nu, 1))]) / norms
-            Wz[:, own_cols] = Zn[:, own_cols]
-            if np.linalg.matrix_rank(Wz.T @ Zn) < k_par:
-                iv_note = "instrumental variables skipped: the simulated instruments are rank deficient"
-                break
-            Wn = Wz
+            else:
+                Ws = sim[:, reg_cols] if ar is None else _conv_valid(sim[:, reg_cols], ar)
+                Wz = np.hstack([Ws, exog]) / norms
+                Wz[:, own_cols] = Zn[:, own_cols]
+                if np.linalg.matrix_rank(Wz.T @ Zn) < k_par:
+                    iv_note = "instrumental variables skipped: the simulated instruments are rank deficient"
+                    Wz = None
+            if Wz is None:
+                if ar is None:
+                    break                         # the least-squares pass stands as it is
+                Wn = Zn                           # least squares on the filtered rows, then stop
+            else:
+                Wn = Wz
         ZtZ_inv = np.linalg.inv(Wn.T @ Zn)
         A = np.zeros((n, n))
         B = np.zeros((n, m))
         Dg = np.zeros((n, md))
+        Rg = np.zeros((n, mr))
         bias = np.full(n, np.nan)
         theta_rows, resid, r2, white = [], [], {}, {}
         for i, row in fixed_rows.items():
@@ -1261,11 +1373,14 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             A[i, reg_cols] = th[:nr]
             B[i] = th[nr:nr + m]
             Dg[i] = th[nr + m:nr + m + md]
+            Rg[i] = th[nr + m + md:nr + m + md + mr]
             bias[i] = th[-1]
             ss = float(np.sum((y - y.mean()) ** 2))
             r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
             white[states[i]] = whiteness(v)
-    if passes > 1 and iv_note is None:
+        if iv_note is not None:
+            break
+    if instruments == "simulated" and passes > 1 and iv_note is None:
         iv_note = (f"instrumental variables ({passes - 1} passes): instruments are the regressors of the model "
                    "simulated from the measured inputs alone"
                    + "".join(f"; {states[reg_cols[c]]} instruments itself" for c in own_cols))
@@ -1308,7 +1423,19 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         D_se[i] = sl[nr + m:nr + m + md]
         bias_se[i] = sl[-1]
         par_names += [f"A[{states[i]},{states[j]}]" for j in reg_cols] + [f"B[{states[i]},{u}]" for u in inputs] \
-            + [f"D[{states[i]},{d}]" for d in disturbances] + [f"bias[{states[i]}]"]
+            + [f"D[{states[i]},{d}]" for d in disturbances] + [f"B[{states[i]},d{x}/dt]" for x in input_delays] \
+            + [f"bias[{states[i]}]"]
+    # the delays: tau = -c / b per row and input (first order), its standard error by the delta method
+    input_delay_s = {}
+    for b, i in enumerate(est_rows):
+        for jr, ii in enumerate(delay_idx):
+            kb, kc = b * k_par + nr + ii, b * k_par + nr + m + md + jr
+            bb, cc = float(B[i, ii]), float(Rg[i, jr])
+            if bb == 0.0:
+                continue
+            J = np.array([cc / bb ** 2, -1.0 / bb])
+            sub = cov[np.ix_([kb, kc], [kb, kc])]
+            input_delay_s[f"{states[i]},{inputs[ii]}"] = (-cc / bb, float(np.sqrt(max(J @ sub @ J, 0.0))))
     params = np.concatenate(theta_rows) if theta_rows else np.zeros(0)
     est_A = np.zeros((n, n), bool)
     est_B = np.zeros((n, m), bool)
@@ -1353,6 +1480,25 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         notes.append(speed_note)
     if iv_note:
         notes.append(iv_note)
+    if ar is not None:
+        notes.append(f"prewhitened: the {states[pw_row]} row's first-pass residual fitted by an autoregression of order "
+                     f"{ar.size - 1}, whose polynomial ({', '.join(f'{c:.4g}' for c in ar)}) filters every row's target, "
+                     "regressors and instruments")
+    if input_delay_s:
+        # a row where the input hardly acts cannot time it: its delay is shown in the result, not here
+        timed = {k: v for k, v in input_delay_s.items()
+                 if abs(B[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])])
+                 > 10.0 * B_se[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])]}
+        notes.append("input delay(s) estimated to first order (the input's rate regressed beside it): " + ("; ".join(
+            f"{k.split(',')[1]} in the {k.split(',')[0]} row {1e3 * v[0]:+.3g} ± {1e3 * v[1]:.2g} ms"
+            for k, v in timed.items()) or "no row's input coefficient is large enough to time it (|b| > 10 se)"))
+        late = {k: v for k, v in timed.items() if abs(v[0]) > INPUT_DELAY_FIRST_ORDER_SAMPLES * dt}
+        if late:
+            notes.append("input delay(s) past first order's reach (more than "
+                         f"{INPUT_DELAY_FIRST_ORDER_SAMPLES:g} of a sample, {1e3 * INPUT_DELAY_FIRST_ORDER_SAMPLES * dt:.3g} ms): "
+                         + ", ".join(f"{k.split(',')[1]} in the {k.split(',')[0]} row {1e3 * v[0]:+.3g} ms" for k, v in late.items())
+                         + " (for an input that moves in steps); the estimates may still carry part of the skew. Align "
+                         "the channels (shift the input by the delay read) and identify again")
     if disturbances:
         notes.append(f"measured disturbance(s) {', '.join(f'{d} ({c})' for d, c in zip(disturbances, d_ch))} regressed "
                      "in the estimated rows; their coefficients (D) are not part of the model")
@@ -1360,6 +1506,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                     operating_point={k: v for k, v in op.items() if v is not None} or None,
                     instruments=instruments if passes > 1 and Wn is not Zn else "none",
                     iv_own_instruments=[states[reg_cols[c]] for c in own_cols] if passes > 1 and Wn is not Zn else [],
+                    prewhiten=None if ar is None else {"order": int(ar.size - 1), "state": states[pw_row],
+                                                        "polynomial": [float(c) for c in ar]},
+                    input_delays=list(input_delays),
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
                     covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit,
@@ -1371,7 +1520,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         estimated_A=est_A, estimated_B=est_B, bias=bias, bias_se=bias_se, r_squared=r2,
         colouring_factor=colour, condition_number=cond, parameter_names=tuple(par_names),
         parameters=params, covariance=cov, trim=trim_vals, modes=modes, residual_whiteness=white,
-        settings=settings, t_s=t_used, notes=tuple(notes), disturbances=tuple(disturbances), D=Dg, D_se=D_se)
+        settings=settings, t_s=t_used, notes=tuple(notes), disturbances=tuple(disturbances), D=Dg, D_se=D_se,
+        input_delay_s=input_delay_s)
 
 
 def _flight_condition(record, trim_vals: Mapping[str, float], x_ch: Sequence[str]) -> dict:

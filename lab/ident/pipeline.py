@@ -108,6 +108,23 @@ def ee_states(mode: str, form: str, record, turbulent: bool = False) -> list[str
 #: changed nothing (T worst 5.3 % and 4.5 % either way).
 IV_OWN_INSTRUMENTS: dict[str, tuple[str, ...]] = {"short_period": ("u",)}
 
+#: mode -> (state whose row's residual sets the filter, autoregression order) of the prewhitening
+#: in instrumental variables (``prewhiten_state``, ``prewhiten_order`` of
+#: :func:`lab.ident.equation_error.equation_error`), and mode -> inputs whose delay is estimated
+#: beside the derivatives (``input_delays``). The roll's: its p row's residual is the roll gust's
+#: L_p p_g, coloured (MIL-F-8785C: τ_p about 0.37 s), and the filter weights the bands where it is
+#: small; weighted so, the estimate hangs on the aileron's timing against the gyro, which the
+#: first-order delay absorbs (a simulator's Euler step places it about 0.2 ms off; a real
+#: record's skews are larger). Light turbulence and instrumentation, the campaign's roll records
+#: at 480 Hz, seeds 1100-1199 (which the benchmark does not judge; docs/modes.md, "The roll,
+#: prewhitened"): c172p T −0.35 ± 2.20 % (worst 5.31 %) plain, −0.75 ± 1.14 % (3.09 %) with the
+#: filter alone, −0.08 ± 1.21 % (3.44 %) with the filter and the delay, intervals 99, 91 and
+#: 98/100; jetstream −0.30 ± 1.71 % (4.31 %), −0.13 ± 1.21 % (3.16 %), −0.10 ± 1.26 % (3.56 %),
+#: 97, 97 and 97/100. Orders 2, 4 and 8 with the delay: c172p ± 1.46, 1.23, 1.20 %, jetstream
+#: ± 1.37, 1.33, 1.28 %. Noise-free −0.09 % and +0.11 % (plain −0.34 %, +0.01 %).
+IV_PREWHITEN: dict[str, tuple[str, int]] = {"roll": ("p", 6)}
+IV_INPUT_DELAYS: dict[str, tuple[str, ...]] = {"roll": ("xi",)}
+
 #: Lateral modes whose model holds a twin's differential propeller speed (:func:`with_propeller_differential`).
 #: Not the roll: its root moves 0.02 % with the propellers (jetstream: −2.7304 with their speeds
 #: frozen, −2.7309 free), and the state's five more parameters cost precision. Over seeds 1000-1199
@@ -693,10 +710,17 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         "accelerometers (ax, az / ay) and the air-relative u, w, theta channels"))
                 else:
                     try:
+                        pw_state, pw_order = IV_PREWHITEN.get(mode, (None, 0))
                         iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated",
-                                            iv_own_instruments=IV_OWN_INSTRUMENTS.get(mode, ()))
+                                            iv_own_instruments=IV_OWN_INSTRUMENTS.get(mode, ()),
+                                            prewhiten_order=pw_order, prewhiten_state=pw_state,
+                                            input_delays=[x for x in IV_INPUT_DELAYS.get(mode, ()) if x in inputs])
                         out.results["instrumental_variable"] = iv
                         own_text = "".join(f"; {x} its own instrument" for x in iv.settings["iv_own_instruments"])
+                        pw = iv.settings.get("prewhiten")
+                        if pw:
+                            own_text += f"; prewhitened (order-{pw['order']} autoregression of the {pw['state']} row's residual)"
+                        own_text += "".join(f"; the {x} delay estimated" for x in iv.settings.get("input_delays", ()))
                         out.estimates["instrumental_variable"] = _with_budget(summary_of(
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
                             f"from the model's response to the inputs alone{own_text}; Savitzky-Golay {window:.2g} s; "
