@@ -1305,6 +1305,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     A = B = None   # set by the first (least-squares) pass, which the instrumental passes start from
     passes = 1 + (int(iv_iterations) if instruments == "simulated" else 0)
     ar = None      # the prewhitening polynomial a(q⁻¹), fitted after the first pass
+    resid: list[np.ndarray] = []                          # each pass's residuals (the first's set the filter)
     exog = np.hstack([Ur, Dr, Rr, np.ones((Nu, 1))])       # the regressors that instrument themselves
     if prewhiten_order and instruments != "simulated":
         passes += 1                               # least squares again, on the filtered rows
