@@ -152,7 +152,7 @@ def test_flown_roll_in_light_turbulence_is_prewhitened_and_timed(c172p):
     mi = identify_mode(rec, "roll", methods=["instrumental_variable"])
     est = mi.estimates["instrumental_variable"]
     assert "prewhitened (order-6 autoregression of the p row's residual)" in est["method"]
-    assert "the xi delay estimated" in est["method"]
+    assert "the xi delay estimated (" in est["method"] and "ms in the p row)" in est["method"]
     iv = mi.results["instrumental_variable"]
     assert iv.settings["prewhiten"]["order"] == P.IV_PREWHITEN["roll"][1] == 6
     tau, tau_se = iv.input_delay_s["p,xi"]

@@ -720,7 +720,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         pw = iv.settings.get("prewhiten")
                         if pw:
                             own_text += f"; prewhitened (order-{pw['order']} autoregression of the {pw['state']} row's residual)"
-                        own_text += "".join(f"; the {x} delay estimated" for x in iv.settings.get("input_delays", ()))
+                        for x in iv.settings.get("input_delays", ()):
+                            row = pw["state"] if pw else None
+                            tau = iv.input_delay_s.get(f"{row},{x}") if row else None
+                            own_text += f"; the {x} delay estimated" + (
+                                f" ({1e3 * tau[0]:+.2g} ± {1e3 * tau[1]:.2g} ms in the {row} row)" if tau else "")
                         out.estimates["instrumental_variable"] = _with_budget(summary_of(
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
                             f"from the model's response to the inputs alone{own_text}; Savitzky-Golay {window:.2g} s; "
