@@ -160,3 +160,7 @@ def test_flown_roll_in_light_turbulence_is_prewhitened_and_timed(c172p):
     assert est["time_constant_s"] / t_true - 1 == pytest.approx(0.0, abs=0.05)
     lo, hi = est["time_constant_ci95"]
     assert lo < est["time_constant_s"] < hi
+    # a record taken as still air is not prewhitened (its noise is the sensors', not the gusts')
+    calm = identify_mode(rec, "roll", methods=["instrumental_variable"], turbulent=False)
+    assert calm.results["instrumental_variable"].settings["prewhiten"] is None
+    assert "prewhitened" not in calm.estimates["instrumental_variable"]["method"]

@@ -121,7 +121,10 @@ IV_OWN_INSTRUMENTS: dict[str, tuple[str, ...]] = {"short_period": ("u",)}
 #: filter alone, −0.08 ± 1.21 % (3.44 %) with the filter and the delay, intervals 99, 91 and
 #: 98/100; jetstream −0.30 ± 1.71 % (4.31 %), −0.13 ± 1.21 % (3.16 %), −0.10 ± 1.26 % (3.56 %),
 #: 97, 97 and 97/100. Orders 2, 4 and 8 with the delay: c172p ± 1.46, 1.23, 1.20 %, jetstream
-#: ± 1.37, 1.33, 1.28 %. Noise-free −0.09 % and +0.11 % (plain −0.34 %, +0.01 %).
+#: ± 1.37, 1.33, 1.28 %. Noise-free −0.09 % and +0.11 % (plain −0.34 %, +0.01 %). In turbulence
+#: only (a record the pipeline takes as turbulent): in still air the campaign's roll is one aileron
+#: pulse, which times the aileron to ± 1-2 ms, and the c172p's calm seeds 1000-1002 read T +1.5,
+#: +0.3, −0.6 % plain against +2.8, −1.0, −1.2 % prewhitened and timed.
 IV_PREWHITEN: dict[str, tuple[str, int]] = {"roll": ("p", 6)}
 IV_INPUT_DELAYS: dict[str, tuple[str, ...]] = {"roll": ("xi",)}
 
@@ -710,11 +713,13 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         "accelerometers (ax, az / ay) and the air-relative u, w, theta channels"))
                 else:
                     try:
-                        pw_state, pw_order = IV_PREWHITEN.get(mode, (None, 0))
+                        # the prewhitening and the delay in turbulence only: the gusts are the coloured
+                        # noise the filter whitens, and a still-air record (one pulse) times its input poorly
+                        pw_state, pw_order = IV_PREWHITEN.get(mode, (None, 0)) if out.turbulent else (None, 0)
+                        delays = [x for x in IV_INPUT_DELAYS.get(mode, ()) if x in inputs] if out.turbulent else []
                         iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated",
                                             iv_own_instruments=IV_OWN_INSTRUMENTS.get(mode, ()),
-                                            prewhiten_order=pw_order, prewhiten_state=pw_state,
-                                            input_delays=[x for x in IV_INPUT_DELAYS.get(mode, ()) if x in inputs])
+                                            prewhiten_order=pw_order, prewhiten_state=pw_state, input_delays=delays)
                         out.results["instrumental_variable"] = iv
                         own_text = "".join(f"; {x} its own instrument" for x in iv.settings["iv_own_instruments"])
                         pw = iv.settings.get("prewhiten")
