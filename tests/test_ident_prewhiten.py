@@ -43,26 +43,46 @@ def _roll(seed: int, *, delay_s: float = 0.0, gust_rms_rad_s: float = 0.0, durat
 
 
 def test_input_delay_is_estimated_and_absorbed():
-    """A 4 ms lag of the aileron (0.4 of a sample; the roll time constant is 147 ms), noise-free.
-    Measured: L_p 6.4 % off without the delay, 0.03 % with it, the delay 4.07 ms. Bands: 0.2 %
-    and 0.3 ms (the first-order delay's neglected τ² ξ̈ / 2 on this 3 Hz input); the plain fit
-    must be more than 3 % off (the test sees the delay)."""
+    """A 4 ms lag of the aileron (0.4 of a sample; the roll time constant is 147 ms), noise-free,
+    first order only (``input_alignment_passes=0``). Measured: L_p 6.4 % off without the delay,
+    0.02 % with it, the delay 4.07 ms. Bands: 0.2 % and 0.3 ms (the first-order delay's neglected
+    τ² ξ̈ / 2 on this 3 Hz input); the plain fit must be more than 3 % off (the test sees the
+    delay). Past 0.05 of a sample the note says the first order may not hold (for a stepped input)."""
     rec = _roll(0, delay_s=0.004)
     plain = equation_error(rec, **KW)
-    timed = equation_error(rec, **KW, input_delays=["xi"])
+    timed = equation_error(rec, **KW, input_delays=["xi"], input_alignment_passes=0)
     assert abs(plain.A[0, 0] / L_P - 1) > 0.03
     assert timed.A[0, 0] / L_P - 1 == pytest.approx(0.0, abs=0.002)
     tau, tau_se = timed.input_delay_s["p,xi"]
     assert tau == pytest.approx(0.004, abs=3e-4) and 0 < tau_se < 1e-4
     assert "B[p,dxi/dt]" in timed.parameter_names and timed.settings["input_delays"] == ["xi"]
+    assert timed.settings["input_alignment_s"] == 0.0
     assert any("xi in the p row +4.07 ± " in n for n in timed.notes)
-    # 0.4 of a sample: past the first-order reach for a stepped input, which the note says
     assert any(n.startswith("input delay(s) past first order's reach") for n in timed.notes)
-    small = equation_error(_roll(0, delay_s=0.001), **KW, input_delays=["xi"])
-    assert not any("past first order's reach" in n for n in small.notes)
     assert timed.to_dict()["input_delay_s"]["p,xi"]["delay_s"] == pytest.approx(tau)
     # the model is unchanged by the nuisance column: B holds xi's coefficient, not its rate's
     assert timed.B[0, 0] == pytest.approx(L_XI, rel=2e-3)
+    small = equation_error(_roll(0, delay_s=0.0003), **KW, input_delays=["xi"])
+    assert small.settings["input_alignment_s"] == 0.0
+    assert not any("past first order's reach" in n for n in small.notes)
+
+
+def test_a_long_input_delay_is_aligned():
+    """25 ms (2.5 samples): the other channels are shifted to the aileron by the delay read and
+    the record fitted again (default, up to six passes). Measured: L_p +0.17 %, the delay
+    25.11 ms, the alignment 25.11 ms; without the delay regressed L_p is far off. Bands: 0.5 %
+    (the cubic spline's shift of the smooth channels), 0.3 ms."""
+    rec = _roll(0, delay_s=0.025)
+    plain = equation_error(rec, **KW)
+    timed = equation_error(rec, **KW, input_delays=["xi"])
+    assert abs(plain.A[0, 0] / L_P - 1) > 0.1
+    assert timed.A[0, 0] / L_P - 1 == pytest.approx(0.0, abs=0.005)
+    assert timed.input_delay_s["p,xi"][0] == pytest.approx(0.025, abs=3e-4)
+    assert timed.settings["input_alignment_s"] == pytest.approx(0.025, abs=1e-3)
+    assert any("every other channel first aligned to the inputs by +25" in n for n in timed.notes)
+    assert not any("past first order's reach" in n for n in timed.notes)
+    with pytest.raises(RecordError, match="input_alignment_passes is a number of passes"):
+        equation_error(rec, **KW, input_delays=["xi"], input_alignment_passes=-1)
 
 
 def test_prewhitened_instrumental_variables_stay_consistent():

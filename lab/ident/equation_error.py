@@ -699,15 +699,45 @@ def _sg_kernels(window: int, polyorder: int, dt: float):
     return g, s0, w, w_zoh
 
 
-#: The largest input delay, in sample intervals, that ``input_delays``' first-order term absorbs
-#: for an input that moves in steps, as the lab's manoeuvres and most flight-test multisteps do (a
-#: note says when one is larger; a smooth input's reach is longer: the synthetic roll of
-#: tests/test_ident_prewhiten.py reads a 0.4-sample delay exactly). The c172p's roll records
-#: (60 Hz, light turbulence, the aileron shifted by linear interpolation, which also smooths it;
-#: order-6 prewhitened instrumental variables, seeds 1000-1029, unshifted −0.21 ± 1.32 %): a shift
-#: of 0.02 of a sample moved T by −0.6 % with the delay regressed (−1.6 % without), 0.1 by −2.4 %
-#: (−7.0 %), 0.5 by +6.2 % (−14.5 %; the delay read 11.7 ms of 8.3).
-INPUT_DELAY_FIRST_ORDER_SAMPLES = 0.2
+#: The largest input delay, in sample intervals, that ``input_delays``' first-order term is left
+#: to absorb for an input that moves in steps, as the lab's manoeuvres and most flight-test
+#: multisteps do: past it the other channels are aligned to the inputs (``input_alignment_passes``)
+#: and, if the passes run out, a note says so. The c172p's roll records (60 Hz, light turbulence,
+#: order-6 prewhitened instrumental variables, seeds 1000-1029, unskewed −0.21 ± 1.32 % with the
+#: simulator's own −0.16 ms): the aileron shifted by linear interpolation (which also smooths it)
+#: by 0.02 of a sample moved T by −0.6 % with the first-order delay alone (−1.6 % without it), by
+#: 0.1 −2.4 % (−7.0 %), by 0.5 +6.2 % (−14.5 %; the delay read 11.7 ms of 8.3). With the other
+#: channels shifted instead (a cubic spline) and aligned back: 2 and −3 samples (33 and 50 ms,
+#: exact shifts) read −0.03 ± 1.30 % and −0.33 ± 1.31 %, the delay 33.57 and 49.89 ms; 0.2 and 0.5
+#: of a sample +1.4 % and +3.2 % (the test's own interpolation and the alignment's, twice).
+INPUT_DELAY_FIRST_ORDER_SAMPLES = 0.05
+
+
+def _aligned_to_inputs(record, shift_s: float, keep: Sequence[str]):
+    """``record`` with every channel but ``keep`` (the inputs) shifted ``shift_s`` earlier,
+    x(t) -> x(t + shift_s), by cubic-spline interpolation (held at the ends): an input that acts
+    ``shift_s`` later than recorded then acts when recorded. The smooth channels are shifted,
+    not the stepped input, whose interpolation would smooth its edges; a cubic spline, not a
+    straight line, because linear interpolation half a sample off is a two-point average."""
+    from scipy.interpolate import CubicSpline
+
+    from lab.records import FlightRecord
+
+    frame = record.to_frame()
+    t = record.t_s
+    for c in record.channels:
+        if c in keep:
+            continue
+        x = frame[c].to_numpy()
+        if not np.issubdtype(x.dtype, np.number):
+            continue
+        x = x.astype(float)
+        tq = np.clip(t + shift_s, t[0], t[-1])
+        if c == "psi_rad":                       # a heading wraps at ±π: shift it unwrapped
+            frame[c] = np.angle(np.exp(1j * CubicSpline(t, np.unwrap(x))(tq)))
+        elif np.all(np.isfinite(x)):
+            frame[c] = CubicSpline(t, x)(tq)
+    return FlightRecord(frame, dict(record.meta))
 
 
 def _yule_walker_polynomial(e: np.ndarray, order: int) -> np.ndarray | None:
@@ -929,7 +959,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    instruments: str = "none", iv_iterations: int = 1, iv_horizon_s: float | None = None,
                    iv_own_instruments: Sequence[str] = (),
                    prewhiten_order: int = 0, prewhiten_state: str | None = None,
-                   input_delays: Sequence[str] = (),
+                   input_delays: Sequence[str] = (), input_alignment_passes: int = 6,
+                   _input_alignment_s: float = 0.0,
                    speed_scaling: bool | None = None, operating_point: Mapping[str, float] | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, disturbances: Sequence[str] | None = None,
@@ -1041,6 +1072,17 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         instrument. For a record whose channels are skewed by a fraction of a sample (a real
         record's sensors and surface positions, or a simulator's step against the record's
         sampling). ``input_delay_s`` in the result: τ [s] and its standard error per row.
+    input_alignment_passes : int
+        With ``input_delays``: when a delay read is past first order's reach
+        (:data:`INPUT_DELAY_FIRST_ORDER_SAMPLES` of a sample), every channel but the inputs is
+        shifted by it (linear interpolation of the smooth channels, not of the stepped input) and
+        the record identified again, up to this many times (default 4; 0: first order only). The
+        delay is read in the row that times it best (the smallest standard error);
+        ``input_delay_s`` then holds the whole delay, ``settings["input_alignment_s"]`` the shift.
+        The c172p's roll records (light turbulence, seeds 1000-1029) with the smooth channels
+        shifted 0.5 and 2 samples against the aileron: T +17.5 % and +23.7 % after the first-order
+        pass, +0.19 % and +0.26 % after three alignments (unskewed: −0.21 % unaligned, +0.18 %
+        aligned by its own 0.16 ms).
     iv_horizon_s : float, optional
         Build the instruments from the last ``iv_horizon_s`` seconds of input only (the model's
         impulse response truncated there), so that a slow or unstable mode of the estimate cannot
@@ -1073,8 +1115,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     lab.errors.RecordError
         For non-uniform sampling, NaN in a channel or an unknown option.
     """
+    call_args = {k: v for k, v in locals().items() if k not in ("record", "_input_alignment_s")}
+    record_given = record                 # an alignment pass shifts this one, once, by the whole shift
     if axes not in ("longitudinal", "lateral"):
         raise RecordError(f"axes must be 'longitudinal' or 'lateral', got {axes!r}")
+    if int(input_alignment_passes) != input_alignment_passes or input_alignment_passes < 0:
+        raise RecordError(f"input_alignment_passes is a number of passes (0 or more), got {input_alignment_passes!r}")
     if smoothing not in ("savgol", "spline"):
         raise RecordError(f"smoothing must be 'savgol' or 'spline', got {smoothing!r}")
     if regressor_filter is None:
@@ -1131,6 +1177,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     disturbances = list(disturbances or ())
     d_ch = _resolve_channels(disturbances, DISTURBANCE_CHANNELS, channels, "disturbance")
     record.require(*x_ch, *u_ch, *d_ch)
+    if _input_alignment_s:
+        record = _aligned_to_inputs(record, _input_alignment_s, u_ch)
 
     t = record.t_s
     dt = _uniform_dt(t, "equation error")
@@ -1437,6 +1485,22 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             J = np.array([cc / bb ** 2, -1.0 / bb])
             sub = cov[np.ix_([kb, kc], [kb, kc])]
             input_delay_s[f"{states[i]},{inputs[ii]}"] = (-cc / bb, float(np.sqrt(max(J @ sub @ J, 0.0))))
+    # a row where the input hardly acts cannot time it (|b| <= 10 se): shown in the result only
+    timed = {k: v for k, v in input_delay_s.items()
+             if abs(B[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])])
+             > 10.0 * B_se[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])]}
+    # the row that times the input best (the smallest standard error) decides on an alignment
+    best = min(timed, key=lambda k: timed[k][1]) if timed else None
+    late = {best: timed[best]} if best and abs(timed[best][0]) > INPUT_DELAY_FIRST_ORDER_SAMPLES * dt else {}
+    if late and input_alignment_passes > 0:
+        # past first order: shift the smooth channels by that row's delay and fit again
+        shift = late[best][0]
+        return equation_error(record_given, **{**call_args, "input_alignment_passes": input_alignment_passes - 1},
+                              _input_alignment_s=_input_alignment_s + shift)
+    if _input_alignment_s:
+        input_delay_s = {k: (v[0] + _input_alignment_s, v[1]) for k, v in input_delay_s.items()}
+        timed = {k: (v[0] + _input_alignment_s, v[1]) for k, v in timed.items()}
+        late = {k: v for k, v in timed.items() if k == best and abs(v[0] - _input_alignment_s) > INPUT_DELAY_FIRST_ORDER_SAMPLES * dt}
     params = np.concatenate(theta_rows) if theta_rows else np.zeros(0)
     est_A = np.zeros((n, n), bool)
     est_B = np.zeros((n, m), bool)
@@ -1486,17 +1550,16 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                      f"{ar.size - 1}, whose polynomial ({', '.join(f'{c:.4g}' for c in ar)}) filters every row's target, "
                      "regressors and instruments")
     if input_delay_s:
-        # a row where the input hardly acts cannot time it: its delay is shown in the result, not here
-        timed = {k: v for k, v in input_delay_s.items()
-                 if abs(B[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])])
-                 > 10.0 * B_se[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])]}
-        notes.append("input delay(s) estimated to first order (the input's rate regressed beside it): " + ("; ".join(
-            f"{k.split(',')[1]} in the {k.split(',')[0]} row {1e3 * v[0]:+.3g} ± {1e3 * v[1]:.2g} ms"
-            for k, v in timed.items()) or "no row's input coefficient is large enough to time it (|b| > 10 se)"))
-        late = {k: v for k, v in timed.items() if abs(v[0]) > INPUT_DELAY_FIRST_ORDER_SAMPLES * dt}
+        notes.append("input delay(s) estimated (the input's rate regressed beside it, to first order"
+                     + (f"; every other channel first aligned to the inputs by {1e3 * _input_alignment_s:+.4g} ms"
+                        if _input_alignment_s else "") + "): " + ("; ".join(
+                            f"{k.split(',')[1]} in the {k.split(',')[0]} row {1e3 * v[0]:+.3g} ± {1e3 * v[1]:.2g} ms"
+                            for k, v in timed.items())
+                            or "no row's input coefficient is large enough to time it (|b| > 10 se)"))
         if late:
             notes.append("input delay(s) past first order's reach (more than "
-                         f"{INPUT_DELAY_FIRST_ORDER_SAMPLES:g} of a sample, {1e3 * INPUT_DELAY_FIRST_ORDER_SAMPLES * dt:.3g} ms): "
+                         f"{INPUT_DELAY_FIRST_ORDER_SAMPLES:g} of a sample, {1e3 * INPUT_DELAY_FIRST_ORDER_SAMPLES * dt:.3g} ms"
+                         + (" after the alignment passes" if _input_alignment_s else "") + "): "
                          + ", ".join(f"{k.split(',')[1]} in the {k.split(',')[0]} row {1e3 * v[0]:+.3g} ms" for k, v in late.items())
                          + " (for an input that moves in steps); the estimates may still carry part of the skew. Align "
                          "the channels (shift the input by the delay read) and identify again")
@@ -1509,7 +1572,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                     iv_own_instruments=[states[reg_cols[c]] for c in own_cols] if passes > 1 and Wn is not Zn else [],
                     prewhiten=None if ar is None else {"order": int(ar.size - 1), "state": states[pw_row],
                                                         "polynomial": [float(c) for c in ar]},
-                    input_delays=list(input_delays),
+                    input_delays=list(input_delays), input_alignment_s=float(_input_alignment_s),
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
                     covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit,

@@ -728,8 +728,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         for x in iv.settings.get("input_delays", ()):
                             row = pw["state"] if pw else None
                             tau = iv.input_delay_s.get(f"{row},{x}") if row else None
+                            shift = iv.settings.get("input_alignment_s") or 0.0
                             own_text += f"; the {x} delay estimated" + (
-                                f" ({1e3 * tau[0]:+.2g} ± {1e3 * tau[1]:.2g} ms in the {row} row)" if tau else "")
+                                f" ({1e3 * tau[0]:+.3g} ± {1e3 * tau[1]:.2g} ms in the {row} row"
+                                + (f"; the other channels aligned to it by {1e3 * shift:+.3g} ms" if shift else "")
+                                + ")" if tau else "")
                         out.estimates["instrumental_variable"] = _with_budget(summary_of(
                             mode, _named(iv, mode), "instrumental variables (air-data equation error, instruments "
                             f"from the model's response to the inputs alone{own_text}; Savitzky-Golay {window:.2g} s; "
