@@ -485,7 +485,8 @@ def cmd_identify(args) -> int:
     for mode in modes:
         try:
             mi = identify_mode(record, mode, methods=methods, start_s=args.start_s, end_s=args.end_s,
-                               turbulent=args.turbulent, operating_point=op or None)
+                               turbulent=args.turbulent, operating_point=op or None,
+                               input_delays=args.input_delays)
             results.append(mi.to_dict())
         except FlightLabError as e:
             if len(modes) == 1:
@@ -631,6 +632,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the record was flown in turbulence: report instrumental variables first (the air-data "
                           "equation error for the phugoid, the modal fit for the spiral; default: what the record's "
                           "sidecar says)")
+    idn.add_argument("--input-delays", action=argparse.BooleanOptionalAction, default=None,
+                     help="estimate the controls' delays against the sensors in instrumental variables, and align "
+                          "the channels when a delay is past 0.05 of a sample (for a record whose channels are skewed; "
+                          "default: the roll's aileron in turbulence)")
     for flag, what in (("--trim-tas-kt", "true airspeed [kt]"), ("--trim-alpha-deg", "angle of attack [deg]"),
                        ("--trim-theta-deg", "pitch attitude [deg]")):
         idn.add_argument(flag, type=float, help=f"the test point's trimmed {what}, when known better than the "

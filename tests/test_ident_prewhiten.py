@@ -146,7 +146,7 @@ def test_prewhitening_a_fixed_row_is_refused():
         equation_error(rec2, **{**KW, "states": ["p", "phi"]}, prewhiten_order=2, prewhiten_state="phi")
 
 
-def test_flown_roll_in_light_turbulence_is_prewhitened_and_timed(c172p):
+def test_flown_roll_in_light_turbulence_is_prewhitened_and_timed(c172p, tmp_path, capsys):
     """The campaign's roll record (ten alternating 6° aileron 3-2-1-1s, 480 Hz, light
     instrumentation and MIL-F-8785C light turbulence, seed 1100). The pipeline's instrumental
     variables prewhiten the p row (order 6) and time the aileron. Measured: T −2.4 % against the
@@ -184,3 +184,21 @@ def test_flown_roll_in_light_turbulence_is_prewhitened_and_timed(c172p):
     calm = identify_mode(rec, "roll", methods=["instrumental_variable"], turbulent=False)
     assert calm.results["instrumental_variable"].settings["prewhiten"] is None
     assert "prewhitened" not in calm.estimates["instrumental_variable"]["method"]
+    assert calm.results["instrumental_variable"].settings["input_delays"] == []
+    # the delays asked for or refused, whatever the air (identify_mode's input_delays, the CLI's flag)
+    timed = identify_mode(rec, "roll", methods=["instrumental_variable"], turbulent=False, input_delays=True)
+    assert timed.results["instrumental_variable"].settings["input_delays"] == ["xi"]
+    assert "the xi delay estimated (" in timed.estimates["instrumental_variable"]["method"]
+    untimed = identify_mode(rec, "roll", methods=["instrumental_variable"], input_delays=False)
+    assert untimed.results["instrumental_variable"].settings["input_delays"] == []
+    assert untimed.results["instrumental_variable"].settings["prewhiten"]["order"] == 6
+    import json
+
+    from lab.cli import main
+
+    path = tmp_path / "roll.csv"
+    rec.save(path)
+    assert main(["identify", str(path), "--mode", "roll", "--methods", "instrumental_variable",
+                 "--no-input-delays", "--json"]) == 0
+    method = json.loads(capsys.readouterr().out)["modes"][0]["identified"]["method"]
+    assert "prewhitened" in method and "delay estimated" not in method

@@ -558,7 +558,7 @@ def _spiral_bank_note(est) -> str | None:
 def identify_mode(record, mode: str, *, methods=None, start_s: float | None = None,
                   end_s: float | None = None, channels: list[str] | None = None,
                   seed: int | None = 0, turbulent: bool | None = None,
-                  operating_point: dict | None = None) -> ModeIdentification:
+                  operating_point: dict | None = None, input_delays: bool | None = None) -> ModeIdentification:
     """Identify ``mode`` from ``record`` by the methods that apply (default all of :data:`METHODS`).
 
     Parameters
@@ -585,6 +585,15 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         error's known terms and speed reference (``operating_point`` of
         :func:`~lab.ident.equation_error.equation_error`), key by key over the record's trim
         (:func:`record_operating_point`); a key neither gives comes from the means before the input.
+    input_delays : bool, optional
+        Estimate the inputs' delays against the states in instrumental variables (``input_delays``
+        of :func:`~lab.ident.equation_error.equation_error`, aligning the channels when a delay is
+        past first order): ``True`` every moving input of the model, ``False`` none; default
+        :data:`IV_INPUT_DELAYS` for the mode (the roll's aileron) in turbulence. For a real record
+        whose surface and sensor channels are skewed: the jetstream's Dutch roll (seeds 1100-1129,
+        light) with its smooth channels shifted 33 ms against the controls read ζ +0.0132 ± 0.0063
+        (intervals 20/30) plain and +0.0016 ± 0.0062 (25/30) with the delays; unskewed
+        +0.0017 ± 0.0056 (26/30) and ± 0.0062 (25/30): a little precision for the skew.
 
     Returns
     -------
@@ -716,7 +725,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         # the prewhitening and the delay in turbulence only: the gusts are the coloured
                         # noise the filter whitens, and a still-air record (one pulse) times its input poorly
                         pw_state, pw_order = IV_PREWHITEN.get(mode, (None, 0)) if out.turbulent else (None, 0)
-                        delays = [x for x in IV_INPUT_DELAYS.get(mode, ()) if x in inputs] if out.turbulent else []
+                        if input_delays is None:
+                            delays = [x for x in IV_INPUT_DELAYS.get(mode, ()) if x in inputs] if out.turbulent else []
+                        else:
+                            delays = list(inputs) if input_delays else []
                         iv = equation_error(rec_ee, **ee_kw, window_s=window, instruments="simulated",
                                             iv_own_instruments=IV_OWN_INSTRUMENTS.get(mode, ()),
                                             prewhiten_order=pw_order, prewhiten_state=pw_state, input_delays=delays)
@@ -726,8 +738,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         if pw:
                             own_text += f"; prewhitened (order-{pw['order']} autoregression of the {pw['state']} row's residual)"
                         for x in iv.settings.get("input_delays", ()):
-                            row = pw["state"] if pw else None
-                            tau = iv.input_delay_s.get(f"{row},{x}") if row else None
+                            # the row that times x best (the smallest standard error)
+                            rows = {k.split(",")[0]: v for k, v in iv.input_delay_s.items() if k.split(",")[1] == x}
+                            row = min(rows, key=lambda k: rows[k][1]) if rows else None
+                            tau = rows.get(row)
                             shift = iv.settings.get("input_alignment_s") or 0.0
                             own_text += f"; the {x} delay estimated" + (
                                 f" ({1e3 * tau[0]:+.3g} ± {1e3 * tau[1]:.2g} ms in the {row} row"
