@@ -1497,10 +1497,9 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         shift = late[best][0]
         return equation_error(record_given, **{**call_args, "input_alignment_passes": input_alignment_passes - 1},
                               _input_alignment_s=_input_alignment_s + shift)
-    if _input_alignment_s:
-        input_delay_s = {k: (v[0] + _input_alignment_s, v[1]) for k, v in input_delay_s.items()}
-        timed = {k: (v[0] + _input_alignment_s, v[1]) for k, v in timed.items()}
-        late = {k: v for k, v in timed.items() if k == best and abs(v[0] - _input_alignment_s) > INPUT_DELAY_FIRST_ORDER_SAMPLES * dt}
+    if _input_alignment_s:          # the delays read are what is left after the shift: report the whole
+        input_delay_s, timed, late = ({k: (v[0] + _input_alignment_s, v[1]) for k, v in d.items()}
+                                      for d in (input_delay_s, timed, late))
     params = np.concatenate(theta_rows) if theta_rows else np.zeros(0)
     est_A = np.zeros((n, n), bool)
     est_B = np.zeros((n, m), bool)
