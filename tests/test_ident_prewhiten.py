@@ -127,6 +127,8 @@ def test_prewhitened_least_squares_refits_on_the_filtered_rows():
 @pytest.mark.parametrize("kw, match", [
     ({"prewhiten_order": -1}, "prewhiten_order is an autoregression's order"),
     ({"prewhiten_order": 2.5}, "prewhiten_order is an autoregression's order"),
+    ({"prewhiten_order": None}, "prewhiten_order is an autoregression's order"),
+    ({"input_alignment_passes": "two"}, "input_alignment_passes is a number of passes"),
     ({"prewhiten_order": 2, "prewhiten_state": "q"}, "prewhiten_state 'q' is not a state"),
     ({"input_delays": ["eta"]}, "input_delays names 'eta'"),
     ({"input_delays": ["xi", "xi"]}, "each must be one of the model's inputs"),

@@ -713,6 +713,15 @@ def _sg_kernels(window: int, polyorder: int, dt: float):
 INPUT_DELAY_FIRST_ORDER_SAMPLES = 0.05
 
 
+def _is_count(value, lo: int, hi: int | None) -> bool:
+    """Whether ``value`` is a whole number in [lo, hi] (``hi`` None: no upper bound)."""
+    try:
+        ok = int(value) == value
+    except (TypeError, ValueError):
+        return False
+    return bool(ok) and value >= lo and (hi is None or value <= hi)
+
+
 def _aligned_to_inputs(record, shift_s: float, keep: Sequence[str]):
     """``record`` with every channel but ``keep`` (the inputs) shifted ``shift_s`` earlier,
     x(t) -> x(t + shift_s), by cubic-spline interpolation (held at the ends): an input that acts
@@ -1119,7 +1128,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     record_given = record                 # an alignment pass shifts this one, once, by the whole shift
     if axes not in ("longitudinal", "lateral"):
         raise RecordError(f"axes must be 'longitudinal' or 'lateral', got {axes!r}")
-    if int(input_alignment_passes) != input_alignment_passes or input_alignment_passes < 0:
+    if not _is_count(input_alignment_passes, 0, None):
         raise RecordError(f"input_alignment_passes is a number of passes (0 or more), got {input_alignment_passes!r}")
     if smoothing not in ("savgol", "spline"):
         raise RecordError(f"smoothing must be 'savgol' or 'spline', got {smoothing!r}")
@@ -1145,7 +1154,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     if isinstance(input_delays, str):
         input_delays = (input_delays,)
     input_delays = tuple(input_delays)
-    if int(prewhiten_order) != prewhiten_order or not 0 <= prewhiten_order <= 20:
+    if not _is_count(prewhiten_order, 0, 20):
         raise RecordError(f"prewhiten_order is an autoregression's order, 0 (no filter) to 20, got {prewhiten_order!r}")
     prewhiten_order = int(prewhiten_order)
 
@@ -1400,6 +1409,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                 if ar is None:
                     break                         # the least-squares pass stands as it is
                 Wn = Zn                           # least squares on the filtered rows, then stop
+                iv_note = iv_note.replace("the least-squares estimate is kept", "least squares on the prewhitened "
+                                          "rows is kept")
             else:
                 Wn = Wz
         ZtZ_inv = np.linalg.inv(Wn.T @ Zn)
@@ -1475,7 +1486,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
             + [f"D[{states[i]},{d}]" for d in disturbances] + [f"B[{states[i]},d{x}/dt]" for x in input_delays] \
             + [f"bias[{states[i]}]"]
     # the delays: tau = -c / b per row and input (first order), its standard error by the delta method
-    input_delay_s = {}
+    input_delay_s, timed = {}, {}
     for b, i in enumerate(est_rows):
         for jr, ii in enumerate(delay_idx):
             kb, kc = b * k_par + nr + ii, b * k_par + nr + m + md + jr
@@ -1484,12 +1495,17 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                 continue
             J = np.array([cc / bb ** 2, -1.0 / bb])
             sub = cov[np.ix_([kb, kc], [kb, kc])]
-            input_delay_s[f"{states[i]},{inputs[ii]}"] = (-cc / bb, float(np.sqrt(max(J @ sub @ J, 0.0))))
-    # a row where the input hardly acts cannot time it (|b| <= 10 se): shown in the result only
-    timed = {k: v for k, v in input_delay_s.items()
-             if abs(B[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])])
-             > 10.0 * B_se[states.index(k.split(",")[0]), inputs.index(k.split(",")[1])]}
-    # the row that times the input best (the smallest standard error) decides on an alignment
+            key = f"{states[i]},{inputs[ii]}"
+            input_delay_s[key] = (-cc / bb, float(np.sqrt(max(J @ sub @ J, 0.0))))
+            if abs(bb) > 10.0 * B_se[i, ii]:      # a row where the input hardly acts cannot time it
+                timed[key] = input_delay_s[key]
+    # per input, the row that times it best (the smallest standard error); the best of all decides
+    # on an alignment
+    best_row = {}
+    for key, v in timed.items():
+        row, x = key.split(",")
+        if x not in best_row or v[1] < timed[f"{best_row[x]},{x}"][1]:
+            best_row[x] = row
     best = min(timed, key=lambda k: timed[k][1]) if timed else None
     late = {best: timed[best]} if best and abs(timed[best][0]) > INPUT_DELAY_FIRST_ORDER_SAMPLES * dt else {}
     if late and input_alignment_passes > 0:
@@ -1572,6 +1588,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                     prewhiten=None if ar is None else {"order": int(ar.size - 1), "state": states[pw_row],
                                                         "polynomial": [float(c) for c in ar]},
                     input_delays=list(input_delays), input_alignment_s=float(_input_alignment_s),
+                    input_delay_rows=best_row,
                     smoothing=smoothing, window_s=window_used, input_hold=input_hold, covariance_lags=max_lag, polyorder=polyorder if smoothing == "savgol" else None,
                     regressor_filter=regressor_filter, kinematics=kinematics, samples_used=int(Nu),
                     covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit,

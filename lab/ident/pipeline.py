@@ -737,12 +737,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         pw = iv.settings.get("prewhiten")
                         if pw:
                             own_text += f"; prewhitened (order-{pw['order']} autoregression of the {pw['state']} row's residual)"
+                        shift = iv.settings.get("input_alignment_s") or 0.0
                         for x in iv.settings.get("input_delays", ()):
-                            # the row that times x best (the smallest standard error)
-                            rows = {k.split(",")[0]: v for k, v in iv.input_delay_s.items() if k.split(",")[1] == x}
-                            row = min(rows, key=lambda k: rows[k][1]) if rows else None
-                            tau = rows.get(row)
-                            shift = iv.settings.get("input_alignment_s") or 0.0
+                            row = iv.settings["input_delay_rows"].get(x)     # the row that times x best
+                            tau = iv.input_delay_s.get(f"{row},{x}") if row else None
                             own_text += f"; the {x} delay estimated" + (
                                 f" ({1e3 * tau[0]:+.3g} ± {1e3 * tau[1]:.2g} ms in the {row} row"
                                 + (f"; the other channels aligned to it by {1e3 * shift:+.3g} ms" if shift else "")
