@@ -14,7 +14,7 @@ intervals give a spread near 1) and the intervals' coverage.
 
     python benchmarks/study_mode_records.py --aircraft jetstream --mode roll [--seeds 30]
         [--first-seed 1000] [--methods instrumental_variable,equation_error] [--noise light]
-        [--repeats N] [--sim-rate-hz R] [--workers 2] [--records DIR] [--out FILE]
+        [--repeats N] [--sim-rate-hz R] [--input-delays on|off] [--workers 2] [--records DIR] [--out FILE]
 
 To fly a changed model, point ``FLIGHTLAB_MODELS_ROOT`` at an edited copy of ``jsbsim_models``
 (and keep its records in their own ``--records`` directory). Findings and the files in
@@ -99,7 +99,7 @@ def record(aircraft: str, mode: str, seed: int, records: str | None, noise: str 
 
 
 def _one(job):
-    aircraft, mode, seed, records, methods, noise, repeats, sim_rate_hz = job
+    aircraft, mode, seed, records, methods, noise, repeats, sim_rate_hz, input_delays = job
     from lab.errors import FlightLabError
     from lab.ident.pipeline import compare_with_truth, identify_mode
 
@@ -107,7 +107,7 @@ def _one(job):
     truth = _STATE["truth"]
     out = {"seed": seed, "truth": truth}
     try:
-        ident = identify_mode(rec, mode, methods=methods)
+        ident = identify_mode(rec, mode, methods=methods, input_delays=input_delays)
     except FlightLabError as e:
         out["failure"] = str(e)
         return out
@@ -160,6 +160,9 @@ def main(argv=None) -> int:
                     help="the turbulence variant's 3-2-1-1s (default the campaign's, lab.flight.excite.TURBULENT)")
     ap.add_argument("--sim-rate-hz", type=float, default=None,
                     help="JSBSim's simulation rate (default the campaign's, lab.modes.campaign.MODE_SIM_RATE_HZ)")
+    ap.add_argument("--input-delays", choices=("on", "off"), default=None,
+                    help="identify_mode(input_delays=True / False): the controls' delays estimated in the "
+                         "instrumental variables (and the channels aligned), or refused; default the pipeline's per mode")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--records", default=None, metavar="DIR")
     ap.add_argument("--out", default=None)
@@ -167,7 +170,8 @@ def main(argv=None) -> int:
     if a.seeds < 1:
         ap.error(f"--seeds must be at least 1 (got {a.seeds})")
     methods = [m for m in a.methods.split(",") if m]
-    jobs = [(a.aircraft, a.mode, a.first_seed + k, a.records, methods, a.noise, a.repeats, a.sim_rate_hz)
+    delays = None if a.input_delays is None else a.input_delays == "on"
+    jobs = [(a.aircraft, a.mode, a.first_seed + k, a.records, methods, a.noise, a.repeats, a.sim_rate_hz, delays)
             for k in range(a.seeds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as ex:
@@ -182,7 +186,8 @@ def main(argv=None) -> int:
         from lab.io import atomic_write_text
 
         atomic_write_text(Path(a.out), json.dumps({
-            "aircraft": a.aircraft, "mode": a.mode, "noise": a.noise, "repeats": a.repeats, "sim_rate_hz": a.sim_rate_hz, "seeds": [a.first_seed, a.first_seed + a.seeds - 1],
+            "aircraft": a.aircraft, "mode": a.mode, "noise": a.noise, "repeats": a.repeats, "sim_rate_hz": a.sim_rate_hz,
+            "input_delays": a.input_delays, "seeds": [a.first_seed, a.first_seed + a.seeds - 1],
             "methods": methods, "summary": summary, "runs": runs, "wall_s": time.perf_counter() - t0}, indent=2))
     return 0
 
