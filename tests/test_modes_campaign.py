@@ -221,3 +221,23 @@ def test_control_activity_reads_the_terms_of_repeated_inputs():
     rec = FlightRecord.from_arrays(t, elevator_rad=-0.02 + man.inputs[0].signal(t) + 0.0005 * rng.standard_normal(t.size))
     act = control_activity(rec, man.to_dict())
     assert not act["elevator"]["active"] and act["elevator"]["ratio"] < 0.01
+
+
+def test_a_control_system_counts_on_its_own_axis_only():
+    """The 737's yaw damper moves the rudder through its phugoid records in turbulence; the
+    longitudinal model (the truth's) holds no rudder, so the phugoid stays judged. The lateral
+    modes are flagged by the rudder, or by a declared damper; an elevator that moves by itself
+    flags the longitudinal modes only."""
+    from lab.modes.campaign import truth_mismatch_expected
+
+    rudder = {"elevator": {"active": False}, "aileron": {"active": False}, "rudder": {"active": True}}
+    assert truth_mismatch_expected("phugoid", rudder) is None
+    assert truth_mismatch_expected("short_period", rudder, declared_damper=True) is None
+    for mode in ("dutch_roll", "roll", "spiral"):
+        assert "yaw damper acts" in truth_mismatch_expected(mode, rudder)
+    quiet = {k: {"active": False} for k in rudder}
+    assert truth_mismatch_expected("dutch_roll", quiet, declared_damper=True).startswith("the aircraft has a yaw damper")
+    assert truth_mismatch_expected("dutch_roll", quiet) is None
+    elevator = {**quiet, "elevator": {"active": True}}
+    assert "the elevator moves without a pilot input" in truth_mismatch_expected("phugoid", elevator)
+    assert truth_mismatch_expected("roll", elevator) is None

@@ -18,7 +18,7 @@ Control-system dynamics: JSBSim's linearisation has no states for filters in the
 system (yaw dampers, washouts, actuators). :func:`control_activity` measures, in each record, how
 far the surfaces move that the pilot did not command after the input ends; where they do (or
 the fleet data declare a yaw damper) the result says so, and a mismatch with the truth for the
-modes that system acts on is flagged ``truth_mismatch_expected`` rather than called an
+modes that system acts on (the surfaces of the mode's own axis, :data:`MODE_SURFACES`) is flagged ``truth_mismatch_expected`` rather than called an
 identification error. A surface moved by the manoeuvre's own pilot hold (the light class's
 phugoid in turbulence is flown wings level, :data:`lab.flight.excite.TURBULENT_PHUGOID_HOLDS`) is
 the pilot's, not a control system's.
@@ -47,7 +47,7 @@ from ..ident.pipeline import METHODS, compare_with_truth, identify_mode, primary
 from ..sensors import MeasurementModel
 
 __all__ = ["NOISE_LEVELS", "ModesPlan", "ModeTest", "ModesOutcome", "run_modes", "control_activity",
-           "truth_neighbourhood", "neighbourhood_note", "TRUTH_NEIGHBOURHOOD_SPEED", "TRUTH_CURVATURE_LIMITS",
+           "truth_neighbourhood", "neighbourhood_note", "truth_mismatch_expected", "MODE_SURFACES", "TRUTH_NEIGHBOURHOOD_SPEED", "TRUTH_CURVATURE_LIMITS",
            "mode_truth_dict", "RECORD_RATE_HZ", "MODE_SIM_RATE_HZ"]
 
 #: noise level -> (measurement preset, turbulence level or None). ``calm`` is light
@@ -74,6 +74,12 @@ MODE_SIM_RATE_HZ = 480.0
 
 #: Modes a yaw damper acts on.
 YAW_DAMPER_MODES = ("dutch_roll", "spiral", "roll")
+#: The surfaces that act on each mode in the decoupled small-perturbation models the truth is
+#: (Cook 4.40 and 4.45): a control system moving a surface of the other axis does not act on the
+#: mode. The 737's yaw damper moves the rudder through its phugoid records in turbulence, and the
+#: phugoid was left unjudged for it; the longitudinal model holds no rudder.
+MODE_SURFACES = {"short_period": ("elevator",), "phugoid": ("elevator",),
+                 "dutch_roll": ("aileron", "rudder"), "roll": ("aileron", "rudder"), "spiral": ("aileron", "rudder")}
 
 #: A surface "moves by itself" when, after the input ends, its rms departure from its trim
 #: (half-second averages, so that sensor noise does not count) exceeds this fraction of the
@@ -321,6 +327,27 @@ def neighbourhood_note(row: dict) -> str | None:
             "truth is one local slope (of a tabulated model's facets, for one): part of an error here is the truth's")
 
 
+def truth_mismatch_expected(mode: str, activity: dict, declared_damper: bool = False) -> str | None:
+    """Why the truth may not hold what ``mode``'s record shows, or None.
+
+    ``activity`` is :func:`control_activity`'s. Only the surfaces of the mode's own axis count
+    (:data:`MODE_SURFACES`): the decoupled models the truth is made of hold no rudder in the
+    longitudinal modes and no elevator in the lateral ones. A yaw damper (declared in the fleet
+    data, or the rudder moving without a pilot input) acts on the lateral modes."""
+    active = [s for s, a in activity.items() if a.get("active") and s in MODE_SURFACES[mode]]
+    if mode in YAW_DAMPER_MODES and (declared_damper or "rudder" in active):
+        return (("the rudder moves without a pilot input (a yaw damper acts)" if "rudder" in active else
+                 "the aircraft has a yaw damper (fleet data)")
+                + ". The modal method sees the closed-loop aircraft; equation error, output error and the "
+                "frequency method take the measured rudder as an input and so identify the bare airframe. The "
+                "truth holds the damper's static gain but not its filter states: a mismatch here is not an "
+                "identification error")
+    if active:
+        return (f"the {', '.join(active)} moves without a pilot input: a control system "
+                "acts, whose dynamics JSBSim's linearisation does not hold")
+    return None
+
+
 def control_activity(record, manoeuvre_info: dict) -> dict:
     """How much each surface moves after the pilot's input ends: ``{surface: {rms_deg, ratio,
     active}}`` with ``ratio`` the rms departure from the pre-input value over the input amplitude.
@@ -504,18 +531,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
                     mt.errors[meth] = compare_with_truth(mode, est, mt.truth)
                 except (KeyError, TypeError, ZeroDivisionError):
                     pass
-        active = [s for s, a in mt.control_activity.items() if a["active"]]
-        if mode in YAW_DAMPER_MODES and (declared_damper or "rudder" in active):
-            mt.truth_mismatch_expected = (
-                "the rudder moves without a pilot input (a yaw damper acts)" if "rudder" in active else
-                "the aircraft has a yaw damper (fleet data)") + (
-                ". The modal method sees the closed-loop aircraft; equation error, output error and the "
-                "frequency method take the measured rudder as an input and so identify the bare airframe. The "
-                "truth holds the damper's static gain but not its filter states: a mismatch here is not an "
-                "identification error")
-        elif active:
-            mt.truth_mismatch_expected = (f"the {', '.join(active)} moves without a pilot input: a control system "
-                                          "acts, whose dynamics JSBSim's linearisation does not hold")
+        mt.truth_mismatch_expected = truth_mismatch_expected(mode, mt.control_activity, declared_damper)
         tests.append(mt)
         say(f"{mode}: done in {time.perf_counter() - t0:.1f} s")
     control_system = {"yaw_damper_declared": declared_damper,
