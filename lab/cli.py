@@ -8,12 +8,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
 from . import __version__
 from . import units as U
-from .errors import FlightLabError, RecordError, TrimError
+from .errors import FlightLabError, MissingChannelsError, RecordError, TrimError
 
 __all__ = ["main", "build_parser"]
 
@@ -442,6 +443,34 @@ def _write_modes(outcome, out: Path) -> dict:
     return {k: (str(v) if isinstance(v, Path) else v) for k, v in write_modes_report(outcome, out).items()}
 
 
+def _same_kind(e: FlightLabError, message: str) -> FlightLabError:
+    """A new error of ``e``'s type (a MissingChannelsError stays one, with its channels) saying
+    ``message``; a FlightLabError when the type cannot be made from a message."""
+    try:
+        new = type(e)(message, missing=e.missing) if isinstance(e, MissingChannelsError) else type(e)(message)
+    except TypeError:
+        new = FlightLabError(message)
+    if hasattr(e, "failures"):
+        new.failures = e.failures
+    return new
+
+
+def _writable_dir(value: str, flag: str) -> Path:
+    """``value`` as an output directory, made if missing: one clear error, before any work, when it
+    is a file or cannot be made."""
+    d = Path(value)
+    if d.exists() and not d.is_dir():
+        raise FlightLabError(f"{flag} {d} is a file, not a directory: give a directory for the results")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise FlightLabError(f"{flag} {d} cannot be made: {e.strerror or e}. Give a directory you can write "
+                             "to") from None
+    if not os.access(d, os.W_OK):
+        raise FlightLabError(f"{flag} {d} is not writable: give a directory you can write to")
+    return d
+
+
 def cmd_identify(args) -> int:
     from .flight.excite import MODES
     from .ident.equation_error import operating_point_value_ok
@@ -451,6 +480,7 @@ def cmd_identify(args) -> int:
 
     modes = _csv_list(args.mode, MODES, "mode(s)")
     methods = _csv_list(args.methods, METHODS, "method(s)")
+    out_dir = _writable_dir(args.out, "--out") if args.out else None
     path = Path(args.record)
     if not path.exists():
         raise FlightLabError(f"record {path} does not exist")
@@ -489,15 +519,21 @@ def cmd_identify(args) -> int:
                                input_delays=args.input_delays)
             results.append(mi.to_dict())
         except FlightLabError as e:
+            failures = getattr(e, "failures", None) or {"all": str(e)}
             if len(modes) == 1:
-                raise FlightLabError(f"cannot identify the {mode} from {path.name}: {e}") from e
-            results.append({"name": mode, "identified": None, "failures": {"all": str(e)}})
+                why = "; ".join(f"{m}: {w}" for m, w in failures.items()) if len(failures) > 1 else str(e)
+                raise _same_kind(e, f"cannot identify the {mode} from {path.name}: {why}") from e
+            results.append({"name": mode, "identified": None, "failures": failures})
     d = {"record": str(path), "duration_s": record.duration_s, "sample_rate_hz": record.sample_rate_hz,
          "modes": results}
     if args.out:
         from .io import atomic_write_text
 
-        atomic_write_text(Path(args.out) / "identify.json", json.dumps(d, indent=2, default=_json_default))
+        try:
+            atomic_write_text(out_dir / "identify.json", json.dumps(d, indent=2, default=_json_default))
+        except OSError as e:
+            raise FlightLabError(f"could not write {out_dir / 'identify.json'}: {e.strerror or e}. Give --out a "
+                                 "directory you can write to") from None
     if args.json:
         _print_json(d)
         return 0

@@ -340,6 +340,58 @@ def test_with_json_an_error_is_one_json_object_too(dutch_roll_flight, tmp_path, 
     assert "outside the record" in out.err
 
 
+def test_a_foreign_record_s_gaps_in_the_control_do_not_hide_the_input(dutch_roll_flight):
+    """Without input times the modal method finds where the rudder last moved; NaN samples in the
+    rudder channel used to make it skip the channel and fit from the record's first sample,
+    through the doublet, silently. Now the gaps are left out (the same start and root as the clean
+    record's: 0.5 % / 0.005, the fit's tolerance elsewhere in this file), a rudder channel that is
+    all NaN refuses the modal method (a typed error naming the channel), and a rudder that does not
+    move takes the record as a free response, with a note."""
+    man, rec = dutch_roll_flight
+    frame = rec.to_frame()
+    bare = FlightRecord(frame, {"aircraft": "c172p"})
+    ref = identify_mode(bare, "dutch_roll", methods=["modal"])
+    t = frame.index.to_numpy()
+    gaps = frame.copy()
+    k0 = int(np.searchsorted(t, man.inputs[0].signal.start_s + 0.2))
+    gaps.iloc[k0:k0 + 16, gaps.columns.get_loc("rudder_rad")] = np.nan
+    got = identify_mode(FlightRecord(gaps, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    assert got.segment["start_s"] == pytest.approx(ref.segment["start_s"], abs=1e-9)
+    assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(ref.estimates["modal"]["wn_rad_s"], rel=0.005)
+    assert got.estimates["modal"]["zeta"] == pytest.approx(ref.estimates["modal"]["zeta"], abs=0.005)
+    assert any("last moved" in n for n in got.notes)
+    dead = frame.copy()
+    dead["rudder_rad"] = np.nan
+    dead["aileron_rad"] = np.nan
+    with pytest.raises(MissingChannelsError, match="no usable rudder_rad or aileron_rad channel"):
+        identify_mode(FlightRecord(dead, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    free = frame[frame.index >= man.input_end_s + 0.5].copy()
+    got = identify_mode(FlightRecord(free, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    assert any("does not move" in n and "whole record" in n for n in got.notes)
+    assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(ref.estimates["modal"]["wn_rad_s"], rel=0.02)
+
+
+def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):
+    """A mode no method can identify: the JSON error keeps the first method's type (not a bare
+    FlightLabError) and the message lists each method's reason; an --out that is a file, or that
+    cannot be made, is one clear error before any work (it was a traceback)."""
+    _, rec = dutch_roll_flight
+    frame = rec.to_frame().drop(columns=["ax_m_s2", "ay_m_s2", "az_m_s2", "v_m_s", "beta_rad"])
+    path = FlightRecord(frame, dict(rec.meta)).save(tmp_path / "dr.csv")
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error,output_error",
+                 "--json"]) == 2
+    out = capsys.readouterr()
+    err = json.loads(out.out)["error"]
+    assert err["type"] == "MissingChannelsError", err
+    assert "equation_error:" in err["message"] and "output_error:" in err["message"]
+    full = rec.save(tmp_path / "full.csv")
+    afile = tmp_path / "afile.txt"
+    afile.write_text("x")
+    for bad, why in ((afile, "is a file, not a directory"), (afile / "sub", "cannot be made")):
+        assert main(["identify", str(full), "--mode", "dutch_roll", "--methods", "modal", "--out", str(bad)]) == 2
+        assert why in capsys.readouterr().err
+
+
 def test_a_spiral_read_from_a_large_bank_gets_a_note():
     """The still-air spiral's root moves with the bank it is read from (second-order terms in a
     near-cancellation): past SPIRAL_SMALL_BANK_RAD the result says so; below it, nothing."""

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lab.errors import FlightLabError, InsufficientDataError, RecordError
+from lab.errors import FlightLabError, InsufficientDataError, MissingChannelsError, RecordError
 from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
@@ -492,22 +492,33 @@ def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tupl
     rest by more than 5 σ and 2 % of its largest departure (σ at least the channel's smallest step
     when it steps in more than 5 % of its samples: a quantised channel's flicker). The time is the
     sample after the last such movement of any control that moves at all (largest departure over
-    :data:`MOVING_INPUT_RATIO` σ). None when no control moves, or one is still moving in the
-    record's last tenth (no free response after it: a sweep, a pilot on the controls)."""
+    :data:`MOVING_INPUT_RATIO` σ). A channel's missing (NaN) samples are left out. None when no
+    control moves, or one is still moving in the record's last tenth (no free response after it: a
+    sweep, a pilot on the controls): :func:`input_end_status` says which."""
+    status = input_end_status(record, mode, end_s=end_s)
+    return (status["t_s"], status["channel"]) if status["status"] == "detected" else None
+
+
+def input_end_status(record, mode: str, *, end_s: float | None = None) -> dict:
+    """:func:`detected_input_end` with the reason when it finds no end: ``{"status", "t_s",
+    "channel", "channels"}``, status ``detected``, ``still_moving`` (a control moves in the record's
+    last tenth), ``no_motion`` (the controls in the record do not move: a free response alone) or
+    ``no_control`` (no usable control channel of the mode: none in the record, or all NaN);
+    ``channels`` the controls looked at."""
     from lab.ident.output_error import input_noise_std
 
-    t = np.asarray(record.t_s, float)
-    keep = t <= float(end_s) if end_s is not None else np.ones(t.size, bool)
-    t = t[keep]
-    if t.size < 20:
-        return None
-    best = None
+    t_all = np.asarray(record.t_s, float)
+    keep = t_all <= float(end_s) if end_s is not None else np.ones(t_all.size, bool)
+    best, looked, moving_late = None, [], None
     for ch in MODE_INPUT_CHANNELS.get(mode, ()):
         if ch not in record:
             continue
-        u = np.asarray(record[ch], float)[keep]
-        if not np.all(np.isfinite(u)):
+        u_all = np.asarray(record[ch], float)
+        ok = keep & np.isfinite(u_all)
+        t, u = t_all[ok], u_all[ok]
+        if t.size < 20:
             continue
+        looked.append(ch)
         rest = float(np.median(u[-max(5, u.size // 4):]))
         dev = np.abs(u - rest)
         sd = float(input_noise_std(u)[0])
@@ -520,12 +531,18 @@ def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tupl
             continue
         moving = np.flatnonzero(dev > max(5.0 * sd, 0.02 * big))
         k = int(moving[-1])
-        if t[k] > t[0] + 0.9 * (t[-1] - t[0]):
-            return None
+        t0, t1 = float(t_all[keep][0]), float(t_all[keep][-1])
+        if t[k] > t0 + 0.9 * (t1 - t0):
+            moving_late = ch
+            continue
         t_end = float(t[min(k + 1, t.size - 1)])
         if best is None or t_end > best[0]:
             best = (t_end, ch)
-    return best
+    if moving_late is not None:
+        return {"status": "still_moving", "t_s": None, "channel": moving_late, "channels": looked}
+    if best is not None:
+        return {"status": "detected", "t_s": best[0], "channel": best[1], "channels": looked}
+    return {"status": "no_motion" if looked else "no_control", "t_s": None, "channel": None, "channels": looked}
 
 
 def _free_start(record) -> float:
@@ -604,7 +621,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     Raises
     ------
     lab.errors.InsufficientDataError, lab.errors.MissingChannelsError, lab.errors.RecordError
-        When no method can identify the mode from the record (the first method's reason).
+        When no method can identify the mode from the record (the first method's reason; the
+        error's ``failures`` attribute holds every method's).
     """
     if mode not in MODE_BANDS:
         raise FlightLabError(f"unknown mode {mode!r}; modes: {', '.join(MODE_BANDS)}")
@@ -631,16 +649,34 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             first_error = e
 
     modal_start = start_s
+    modal_refused = None
     if start_s is None and "modal" in methods and _input_window(record) is None:
-        detected = detected_input_end(record, mode, end_s=end_s)
-        if detected is not None:
-            t_end, ch = detected
+        status = input_end_status(record, mode, end_s=end_s)
+        controls = " or ".join(MODE_INPUT_CHANNELS.get(mode, ())) or "control"
+        if status["status"] == "detected":
+            t_end, ch = status["t_s"], status["channel"]
             modal_start = t_end
             out.notes.append(f"the record carries no input times: the modal method's free response starts at "
                              f"t = {t_end:.6g} s, where {ch} last moved (detected; give start_s / --start-s to "
                              "choose the segment)")
+        elif status["status"] == "still_moving":
+            modal_refused = InsufficientDataError(
+                f"the record carries no input times and {status['channel']} still moves in its last tenth: no free "
+                f"response to fit after the excitation. Give start_s / --start-s where the {mode}'s free response "
+                "starts (and end_s / --end-s before the next input)")
+        elif status["status"] == "no_control":
+            modal_refused = MissingChannelsError(
+                f"the record carries no input times and no usable {controls} channel (missing, or all NaN), so "
+                f"where the excitation ends cannot be found: give start_s / --start-s where the {mode}'s free "
+                "response starts", missing=MODE_INPUT_CHANNELS.get(mode, ()))
+        else:
+            out.notes.append(f"the record carries no input times and its {', '.join(status['channels'])} does not "
+                             "move: the modal method takes the whole record as the free response (give start_s / "
+                             "--start-s to choose the segment)")
     modal_est = None
-    if "modal" in methods:
+    if "modal" in methods and modal_refused is not None:
+        fail("modal", modal_refused)
+    elif "modal" in methods:
         try:
             modal_est = _modal(record, mode, modal_start, end_s, channels, out.turbulent)
             out.results["modal"] = modal_est
@@ -801,6 +837,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
 
     if not out.estimates:
         assert first_error is not None
+        # every method's reason travels with the first one's (typed) error
+        first_error.failures = dict(out.failures)
         raise first_error
     return out
 
