@@ -660,7 +660,7 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("--mode", required=True, help="mode(s), comma list: short_period, phugoid, dutch_roll, roll, spiral")
     idn.add_argument("--methods", help="comma list (default all that apply)")
     idn.add_argument("--column-map", help="column map TOML: which foreign column is which channel, in what unit")
-    idn.add_argument("--start-s", type=float, help="start of the free response to use [s]")
+    idn.add_argument("--start-s", type=float, help="start of the segment to use [s] (before the input: every method uses the segment; after it: the free response, for the modal method)")
     idn.add_argument("--end-s", type=float, help="end of the segment [s]")
     idn.add_argument("--resample-hz", type=float, help="resample the record to this rate first [Hz] (linear "
                      "interpolation): for a record whose sample interval varies (a logger's jitter)")

@@ -11,7 +11,7 @@ from lab.errors import FlightLabError, InsufficientDataError, MissingChannelsErr
 from lab.flight.excite import manoeuvre
 from lab.flight.fly import fly
 from lab.flight.trim import trim
-from lab.ident.pipeline import compare_with_truth, identify_mode, moving_inputs
+from lab.ident.pipeline import compare_with_truth, identify_mode, moving_inputs, record_operating_point
 from lab.records import ColumnMap, FlightRecord, write_foreign
 from lab.units import KT_TO_M_S
 
@@ -369,6 +369,41 @@ def test_a_foreign_record_s_gaps_in_the_control_do_not_hide_the_input(dutch_roll
     got = identify_mode(FlightRecord(free, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
     assert any("does not move" in n and "whole record" in n for n in got.notes)
     assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(ref.estimates["modal"]["wn_rad_s"], rel=0.02)
+
+
+def test_a_segment_that_holds_the_input_bounds_every_method(dutch_roll_flight):
+    """start_s before the input selects the segment for every method: equation error fits the
+    segment alone (the same numbers as the record cut there; it used to fit from the record's first
+    sample, through whatever was flown before) and the modal method fits the free response after
+    the input (it used to fit from start_s, through the doublet). The record before the segment
+    carries a rudder offset the aircraft never answered (a different manoeuvre, or a bad channel)."""
+    man, rec = dutch_roll_flight
+    t_in = man.inputs[0].signal.start_s
+    frame = rec.to_frame()
+    t = frame.index.to_numpy()
+    frame.loc[t < t_in - 0.5, "rudder_rad"] += 0.02
+    bare = FlightRecord(frame, {"aircraft": "c172p"})
+    op = record_operating_point(rec)
+    start = t_in - 0.4
+    got = identify_mode(bare, "dutch_roll", methods=["modal", "equation_error"], start_s=start, operating_point=op)
+    cut = identify_mode(bare.segment(start, float(t[-1])), "dutch_roll", methods=["equation_error"], operating_point=op)
+    assert got.estimates["equation_error"]["wn_rad_s"] == pytest.approx(cut.estimates["equation_error"]["wn_rad_s"],
+                                                                        rel=1e-9)
+    whole = identify_mode(bare, "dutch_roll", methods=["equation_error"], operating_point=op)
+    assert whole.estimates["equation_error"]["wn_rad_s"] != pytest.approx(got.estimates["equation_error"]["wn_rad_s"],
+                                                                          rel=1e-6)
+    clean = identify_mode(FlightRecord(rec.to_frame(), {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    assert got.segment["start_s"] == pytest.approx(clean.segment["start_s"], abs=1e-9)
+    assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(clean.estimates["modal"]["wn_rad_s"], rel=1e-9)
+    assert any("holds the input" in n for n in got.notes)
+    # a lab record (input times in its meta): the same rule
+    lab = identify_mode(rec, "dutch_roll", methods=["modal"], start_s=start)
+    assert lab.segment["start_s"] == pytest.approx(man.input_end_s, abs=0.02)
+    # start_s after the input: the free response alone for the modal method; the derivative
+    # methods still see the input, from the record's start (said in a note)
+    after = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error"], start_s=man.input_end_s + 0.5)
+    assert after.segment["start_s"] == pytest.approx(man.input_end_s + 0.5, abs=0.02)
+    assert "equation_error" in after.estimates and any("use the record from its start" in n for n in after.notes)
 
 
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):

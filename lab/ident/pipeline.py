@@ -587,11 +587,15 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     methods : sequence of str, optional
         Subset of :data:`METHODS`.
     start_s, end_s : float, optional
-        The free response used by the modal method [s], within the record's own time span
-        (:func:`check_segment`); by default from the input's end: the record's input times, else
-        where the mode's control last moved (:func:`detected_input_end`, said in the notes).
-        Equation and output error use the record up to ``end_s`` (the input included) — so pass
-        the whole manoeuvre, input and response.
+        The segment of the record to use [s], within the record's own time span
+        (:func:`check_segment`). When the mode's input is in it (the record's input times, else
+        where the mode's control moves, :func:`input_end_status`) every method uses the segment:
+        equation and output error all of it, the modal method the free response after the input.
+        When it is not (``start_s`` after the input: the free response alone) the modal method fits
+        from ``start_s`` and equation and output error use the record from its start up to
+        ``end_s`` (the input included), with a note. By default the modal method's free response
+        starts at the input's end (the record's input times, else where the mode's control last
+        moved, said in the notes).
     channels : list of str, optional
         Modal channels (default :data:`MODAL_CHANNELS`).
     turbulent : bool, optional
@@ -650,6 +654,33 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
 
     modal_start = start_s
     modal_refused = None
+    # a segment given: the methods that need the input use it from start_s when the input is in it
+    ee_from = None
+    if start_s is not None:
+        win = _input_window(record)
+        hi = float(end_s) if end_s is not None else math.inf
+        if win is not None:
+            if float(start_s) < win[1] <= hi:
+                modal_start, ee_from = float(win[1]), float(start_s)
+                out.notes.append(f"the segment from t = {float(start_s):.6g} s holds the input: the modal method's "
+                                 f"free response starts where it ends, t = {win[1]:.6g} s")
+        else:
+            seg = record.segment(float(start_s), float(end_s) if end_s is not None else float(record.t_s[-1]))
+            status = input_end_status(seg, mode)
+            if status["status"] == "detected":
+                modal_start, ee_from = status["t_s"], float(start_s)
+                out.notes.append(f"the segment from t = {float(start_s):.6g} s holds the input: the modal method's "
+                                 f"free response starts at t = {status['t_s']:.6g} s, where {status['channel']} last "
+                                 "moved (detected)")
+            elif status["status"] == "still_moving":
+                ee_from = float(start_s)
+                modal_refused = InsufficientDataError(
+                    f"{status['channel']} still moves in the last tenth of the segment from t = {float(start_s):.6g} s: "
+                    f"no free response to fit after the excitation. Give --start-s / start_s where the {mode}'s free "
+                    "response starts, or an --end-s / end_s after the input")
+    if ee_from is None and start_s is not None:
+        out.notes.append(f"the input is before t = {float(start_s):.6g} s (or not found): equation and output error "
+                         "use the record from its start, the input included")
     if start_s is None and "modal" in methods and _input_window(record) is None:
         status = input_end_status(record, mode, end_s=end_s)
         controls = " or ".join(MODE_INPUT_CHANNELS.get(mode, ())) or "control"
@@ -698,7 +729,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     rec_ee = record
     if end_s is not None or start_s is not None:
         t = record.t_s
-        lo = float(t[0])
+        lo = ee_from if ee_from is not None else float(t[0])
         hi = float(end_s) if end_s is not None else float(t[-1])
         rec_ee = record.segment(lo, hi)
 
