@@ -374,8 +374,10 @@ class FlightRecord:
         if missing:
             raise MissingChannelsError(
                 f"the record lacks channel(s) {', '.join(missing)}; it has: {', '.join(self.channels) or 'none'}. "
-                "Record them (add them to the flight's outputs), or, for foreign data, map them in the column map "
-                "(see docs/column-map.md)", missing=missing)
+                "For a measured table, map them in the column map (see docs/column-map.md)"
+                + ("; the body velocities u, v, w are made from V_tas_m_s, alpha_rad and beta_rad when the record "
+                   "has those" if any(c in ("u_m_s", "v_m_s", "w_m_s") for c in missing) else "")
+                + "; for a lab flight, record them (add them to the flight's outputs)", missing=missing)
 
     def validate(self) -> list[str]:
         """Problems that do not stop the record from being used: a list of messages (empty if none).

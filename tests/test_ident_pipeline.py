@@ -406,6 +406,31 @@ def test_a_segment_that_holds_the_input_bounds_every_method(dutch_roll_flight):
     assert "equation_error" in after.estimates and any("use the record from its start" in n for n in after.notes)
 
 
+def test_body_velocities_are_made_from_the_air_data(dutch_roll_flight):
+    """A flight-test record has the true airspeed and the vanes' α, β, not u, v, w: the derivative
+    methods make the air-relative body velocities from them (the same numbers as the simulator's
+    own u, v, w, which are air-relative: ω_n within 1e-6, the float noise of the round trip), and
+    say so; without β there is no v and the lateral model's error names it."""
+    from lab.ident.pipeline import with_body_velocities
+
+    _, rec = dutch_roll_flight
+    own = identify_mode(rec, "dutch_roll", methods=["equation_error"]).estimates["equation_error"]
+    bare = FlightRecord(rec.to_frame().drop(columns=["u_m_s", "v_m_s", "w_m_s"]), dict(rec.meta))
+    got = identify_mode(bare, "dutch_roll", methods=["equation_error"])
+    assert got.estimates["equation_error"]["wn_rad_s"] == pytest.approx(own["wn_rad_s"], rel=1e-6)
+    assert got.estimates["equation_error"]["zeta"] == pytest.approx(own["zeta"], abs=1e-6)
+    assert any("made from the air data" in n for n in got.notes)
+    made, note = with_body_velocities(bare)
+    for c in ("u_m_s", "v_m_s", "w_m_s"):
+        np.testing.assert_allclose(made[c], rec[c], atol=1e-9)
+    assert with_body_velocities(rec) == (rec, None)       # nothing missing: nothing made
+    no_beta = FlightRecord(bare.to_frame().drop(columns=["beta_rad"]), dict(rec.meta))
+    made, note = with_body_velocities(no_beta)
+    assert "v_m_s" not in made and "u_m_s" in made and "beta_rad" not in note
+    with pytest.raises(MissingChannelsError, match="v_m_s"):
+        identify_mode(no_beta, "dutch_roll", methods=["equation_error"])
+
+
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):
     """A mode no method can identify: the JSON error keeps the first method's type (not a bare
     FlightLabError) and the message lists each method's reason; an --out that is a file, or that

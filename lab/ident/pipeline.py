@@ -47,6 +47,7 @@ from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
            "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE",
+           "with_body_velocities",
            "PREFERENCE_BY_MODE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
@@ -169,6 +170,40 @@ def with_propeller_differential(record):
     frame = record.to_frame()
     frame["prop_speed_diff_rad_s"] = n0 - n1
     return type(record)(frame, record.meta)
+
+
+def with_body_velocities(record) -> tuple[object, str | None]:
+    """``record`` with the body-axis air-relative velocities made from the air data when it lacks
+    them, and a note saying so (None when nothing was made).
+
+    A flight-test record measures the true airspeed and the flow angles (a boom's vanes), not the
+    body velocities; the air-data form of equation and output error regresses on exactly these
+    air-relative velocities: ``u = V cos α cos β``, ``v = V sin β``, ``w = V sin α cos β``
+    (``V_tas_m_s``, ``alpha_rad``, ``beta_rad``; without ``beta_rad`` β = 0 for u and w, and no v).
+    Only missing channels are made, and only from finite data."""
+    if "V_tas_m_s" not in record:
+        return record, None
+    V = np.asarray(record["V_tas_m_s"], float)
+    a = np.asarray(record["alpha_rad"], float) if "alpha_rad" in record else None
+    b = np.asarray(record["beta_rad"], float) if "beta_rad" in record else None
+    made = {}
+    cb = np.cos(b) if b is not None else 1.0
+    if a is not None:
+        if "u_m_s" not in record:
+            made["u_m_s"] = V * np.cos(a) * cb
+        if "w_m_s" not in record:
+            made["w_m_s"] = V * np.sin(a) * cb
+    if b is not None and "v_m_s" not in record:
+        made["v_m_s"] = V * np.sin(b)
+    made = {k: v for k, v in made.items() if np.all(np.isfinite(v))}
+    if not made:
+        return record, None
+    frame = record.to_frame()
+    for k, v in made.items():
+        frame[k] = v
+    src = "V_tas_m_s, " + ", ".join(c for c in ("alpha_rad", "beta_rad") if c in record)
+    return type(record)(frame, record.meta), (f"{', '.join(made)} made from the air data ({src}): u = V cos α cos β, "
+                                               "v = V sin β, w = V sin α cos β")
 
 
 def _propeller_differential_moves(record) -> bool:
@@ -736,6 +771,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     ee = None
     if {"equation_error", "output_error", "instrumental_variable"} & set(methods):
         axes = AXES[mode]
+        rec_ee, made_note = with_body_velocities(rec_ee)
+        if made_note:
+            out.notes.append(made_note)
         if axes == "lateral":
             rec_ee = with_propeller_differential(rec_ee)
         inputs = moving_inputs(rec_ee, ("eta", "throttle") if axes == "longitudinal" else ("xi", "zeta"))
