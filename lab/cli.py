@@ -516,7 +516,7 @@ def cmd_identify(args) -> int:
         try:
             mi = identify_mode(record, mode, methods=methods, start_s=args.start_s, end_s=args.end_s,
                                turbulent=args.turbulent, operating_point=op or None,
-                               input_delays=args.input_delays)
+                               input_delays=args.input_delays, check_compatibility=args.compatibility_check)
             results.append(mi.to_dict())
         except FlightLabError as e:
             failures = getattr(e, "failures", None) or {"all": str(e)}
@@ -662,6 +662,9 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("--column-map", help="column map TOML: which foreign column is which channel, in what unit")
     idn.add_argument("--start-s", type=float, help="start of the segment to use [s] (before the input: every method uses the segment; after it: the free response, for the modal method)")
     idn.add_argument("--end-s", type=float, help="end of the segment [s]")
+    idn.add_argument("--no-compatibility-check", dest="compatibility_check", action="store_false",
+                     help="skip the data-compatibility check (signs and units against the kinematics) before the "
+                          "derivative methods")
     idn.add_argument("--resample-hz", type=float, help="resample the record to this rate first [Hz] (linear "
                      "interpolation): for a record whose sample interval varies (a logger's jitter)")
     idn.add_argument("--turbulent", action=argparse.BooleanOptionalAction, default=None,

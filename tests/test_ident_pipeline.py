@@ -431,6 +431,33 @@ def test_body_velocities_are_made_from_the_air_data(dutch_roll_flight):
         identify_mode(no_beta, "dutch_roll", methods=["equation_error"])
 
 
+def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll_flight):
+    """A column map's sign or unit mistake is caught before the derivative methods read it as wrong
+    derivatives with tight intervals (a flipped ay read the Dutch roll's ζ 0.088 against 0.183 in
+    review): ay flipped, p logged in deg/s but read as rad/s, az in g read as m/s². The modal
+    method, which a sign or a scale does not move, still runs; the check can be skipped."""
+    from lab.ident.compatibility import compatibility_problems
+
+    _, rec = dutch_roll_flight
+    assert compatibility_problems(rec, "lateral") == [] and compatibility_problems(rec, "longitudinal") == []
+    for col, factor, what in (("ay_m_s2", -1.0, "ay_m_s2 rises with v_m_s"),
+                              ("p_rad_s", math.degrees(1.0), "made from p_rad_s"),
+                              ("az_m_s2", 1.0 / 9.80665, "a load factor in g read as m/s²")):
+        frame = rec.to_frame()
+        frame[col] = frame[col] * factor
+        bad = FlightRecord(frame, dict(rec.meta))
+        axes = "longitudinal" if col == "az_m_s2" else "lateral"
+        assert any(what in p for p in compatibility_problems(bad, axes)), (col, compatibility_problems(bad, axes))
+    frame = rec.to_frame()
+    frame["ay_m_s2"] = -frame["ay_m_s2"]
+    bad = FlightRecord(frame, dict(rec.meta))
+    got = identify_mode(bad, "dutch_roll", methods=["modal", "equation_error", "output_error"])
+    assert set(got.estimates) == {"modal"}
+    assert "data-compatibility" in got.failures["equation_error"] and "sign looks flipped" in got.failures["output_error"]
+    assert "equation_error" in identify_mode(bad, "dutch_roll", methods=["equation_error"],
+                                             check_compatibility=False).estimates
+
+
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):
     """A mode no method can identify: the JSON error keeps the first method's type (not a bare
     FlightLabError) and the message lists each method's reason; an --out that is a file, or that

@@ -41,6 +41,7 @@ from lab.errors import FlightLabError, InsufficientDataError, MissingChannelsErr
 from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
+from lab.ident.compatibility import compatibility_problems
 from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal, identify_spiral_in_gusts
 from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_equation_error
 
@@ -610,7 +611,8 @@ def _spiral_bank_note(est) -> str | None:
 def identify_mode(record, mode: str, *, methods=None, start_s: float | None = None,
                   end_s: float | None = None, channels: list[str] | None = None,
                   seed: int | None = 0, turbulent: bool | None = None,
-                  operating_point: dict | None = None, input_delays: bool | None = None) -> ModeIdentification:
+                  operating_point: dict | None = None, input_delays: bool | None = None,
+                  check_compatibility: bool = True) -> ModeIdentification:
     """Identify ``mode`` from ``record`` by the methods that apply (default all of :data:`METHODS`).
 
     Parameters
@@ -650,6 +652,14 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         light) with its smooth channels shifted 33 ms against the controls read ζ +0.0132 ± 0.0063
         (intervals 20/30) plain and +0.0016 ± 0.0062 (25/30) with the delays; unskewed
         +0.0017 ± 0.0056 (26/30) and ± 0.0062 (25/30): a little precision for the skew.
+
+    check_compatibility : bool
+        Check the channels the derivative methods use against the rigid body's kinematics and the
+        aerodynamic forces' signs first (:func:`lab.ident.compatibility.compatibility_problems`: a
+        flipped axis, a rate in deg/s read as rad/s, a load factor read as m/s²); a record that
+        fails gets a :class:`~lab.errors.RecordError` for equation, instrumental-variable and
+        output error (the modal method, which a sign or scale does not move, still runs).
+        ``False`` skips the check.
 
     Returns
     -------
@@ -777,7 +787,16 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         if axes == "lateral":
             rec_ee = with_propeller_differential(rec_ee)
         inputs = moving_inputs(rec_ee, ("eta", "throttle") if axes == "longitudinal" else ("xi", "zeta"))
-        if not inputs:
+        problems = compatibility_problems(rec_ee, axes) if check_compatibility else []
+        if problems:
+            e = RecordError("the record fails the data-compatibility check, and the derivative methods would read "
+                            "it as wrong derivatives: " + "; ".join(problems)
+                            + ". Fix the column map (or give check_compatibility=False / --no-compatibility-check "
+                            "if the record is right)")
+            for m in ("equation_error", "instrumental_variable", "output_error"):
+                if m in methods:
+                    fail(m, e)
+        elif not inputs:
             e = InsufficientDataError(f"no {axes} control moves in the record: equation and output error need an "
                                       f"input ({'elevator' if axes == 'longitudinal' else 'aileron or rudder'})")
             for m in ("equation_error", "instrumental_variable", "output_error"):

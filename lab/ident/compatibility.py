@@ -1,0 +1,148 @@
+"""Data compatibility: do a record's channels agree with the rigid body's kinematics?
+
+A flight-test engineer checks a record before identifying from it (Klein & Morelli, *Aircraft
+System Identification*, ch. 10, "data compatibility"): the attitudes must integrate the body
+rates, the velocities the specific forces. Most failures are a column map's: a sign convention
+(an accelerometer whose axis points the other way), a unit (a rate gyro logged in deg/s read as
+rad/s, an accelerometer in g read as m/s²). The modal method does not care (a scale or sign does not
+move a root), but the derivative methods (equation, instrumental-variable and output error) read a
+wrong sign or scale as wrong derivatives, with tight intervals.
+
+:func:`compatibility_problems` makes three kinds of check, each only where the record has the
+channels and enough motion to tell:
+
+* the vertical specific force's mean (body z down: about −g cos θ cos φ in 1 g flight): positive
+  means the sign is flipped, about −1 means g read as m/s²;
+* the attitude rates against the body rates (Cook 2.14: θ̇ = q cos φ − r sin φ,
+  φ̇ = p + (q sin φ + r cos φ) tan θ): the slope of one on the other is 1 for a good record;
+* the specific forces' signs against the flow: lift grows with α and the side force opposes the
+  sideslip, so ``az_m_s2`` falls as ``w_m_s`` (or α) rises and ``ay_m_s2`` as ``v_m_s`` (or β)
+  does; a correlation above :data:`MIN_SIGN_CORRELATION` is a flipped axis. (The velocities'
+  rates against the forces are no check in turbulence: the gusts' rate is in the air-relative
+  velocity's, and a good record's lateral slope read −3.)
+
+Measured on the lab's records (light instrumentation and turbulence, c172p, pa28, jetstream):
+attitude-rate slopes 1.03-1.09 on 10 Hz records; az against w −0.72 to −0.82, ay against v
+−0.92 to −0.99. A flipped or deg/s-for-rad/s channel reads −1 or 0.018.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lab.units import G0_M_S2
+
+__all__ = ["compatibility_problems", "RATE_SLOPE_BAND", "MIN_CORRELATION", "MIN_SIGN_CORRELATION"]
+
+#: an attitude rate's slope on its kinematic body-rate combination outside this band is a problem
+RATE_SLOPE_BAND = (0.8, 1.25)
+#: the slope is judged only where the two correlate at least this well (enough motion to tell)
+MIN_CORRELATION = 0.7
+#: a specific force that correlates with its flow velocity above this has its sign flipped
+MIN_SIGN_CORRELATION = 0.5
+
+
+def _smooth_rate(t: np.ndarray, x: np.ndarray, window_s: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """The signal's mean and derivative over a centred window (a local straight line)."""
+    dt = float(np.median(np.diff(t)))
+    k = max(2, int(round(window_s / dt / 2)))
+    n = x.size
+    if n < 2 * k + 3:
+        return x, np.gradient(x, t)
+    kern = np.arange(-k, k + 1, dtype=float)
+    d = np.convolve(x, kern[::-1] / (np.sum(kern ** 2) * dt), mode="same")
+    m = np.convolve(x, np.ones(2 * k + 1) / (2 * k + 1), mode="same")
+    d[:k] = d[-k:] = np.nan
+    m[:k] = m[-k:] = np.nan
+    return m, d
+
+
+def _slope(y: np.ndarray, x: np.ndarray) -> tuple[float, float] | None:
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 20:
+        return None
+    x, y = x[ok] - x[ok].mean(), y[ok] - y[ok].mean()
+    sxx, syy = float(x @ x), float(y @ y)
+    if not (sxx > 0 and syy > 0):
+        return None
+    return float(x @ y) / sxx, float(x @ y) / math.sqrt(sxx * syy)
+
+
+def _scale_hint(slope: float, unit_of: str) -> str:
+    if slope < 0:
+        return "its sign looks flipped (check the axis convention in the column map)"
+    for factor, what in ((math.degrees(1.0), "in deg where rad is declared (or the other way round)"),
+                         (G0_M_S2, "in m/s² where g is declared (or the other way round)")):
+        if abs(math.log(abs(slope)) - math.log(factor)) < 0.25 or abs(math.log(abs(slope)) + math.log(factor)) < 0.25:
+            return f"its scale looks off by {factor:.3g}: {unit_of} {what}"
+    return "its sign or unit is not what the column map says"
+
+
+def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
+    """Problems with ``record``'s channels for the ``axes`` ("longitudinal" or "lateral") models;
+    an empty list when every check that can be made passes. Each message names the channel, what
+    was measured and what to check."""
+    t = np.asarray(record.t_s, float)
+    if t.size < 30:
+        return []
+
+    def ch(name):
+        if name not in record:
+            return None
+        x = np.asarray(record[name], float)
+        return x if np.all(np.isfinite(x)) else None
+
+    problems = []
+    az = ch("az_m_s2")
+    th, ph = ch("theta_rad"), ch("phi_rad")
+    cth = np.cos(th) if th is not None else 1.0
+    cph = np.cos(ph) if ph is not None else 1.0
+    if az is not None:
+        expect = float(np.mean(-G0_M_S2 * cth * cph))
+        mean = float(np.mean(az))
+        if mean > 0.5 * G0_M_S2:
+            problems.append(f"az_m_s2 averages {mean:+.3g} m/s², where 1 g flight with the body z axis down gives about "
+                            f"{expect:+.3g}: its sign looks flipped (check the axis convention in the column map)")
+        elif abs(mean - expect / G0_M_S2) < 0.3:
+            problems.append(f"az_m_s2 averages {mean:+.3g} m/s², where 1 g flight gives about {expect:+.3g}: it looks like "
+                            "a load factor in g read as m/s² (give its unit as g in the column map)")
+    p, q, r = ch("p_rad_s"), ch("q_rad_s"), ch("r_rad_s")
+    # the attitude rates on the body rates
+    pairs = []
+    if th is not None and q is not None:
+        kin = q * (np.cos(ph) if ph is not None else 1.0) - (r * np.sin(ph) if (r is not None and ph is not None) else 0.0)
+        pairs.append(("q_rad_s", "theta_rad", th, kin))
+    if axes == "lateral" and ph is not None and p is not None:
+        extra = 0.0
+        if th is not None and q is not None and r is not None:
+            extra = (q * np.sin(ph) + r * np.cos(ph)) * np.tan(th)
+        pairs.append(("p_rad_s", "phi_rad", ph, p + extra))
+    for rate, att, a, kin in pairs:
+        _, da = _smooth_rate(t, np.unwrap(a))
+        mk, _ = _smooth_rate(t, kin)
+        fit = _slope(da, mk)
+        if fit is None:
+            continue
+        slope, corr = fit
+        if abs(corr) >= MIN_CORRELATION and not (RATE_SLOPE_BAND[0] <= slope <= RATE_SLOPE_BAND[1]):
+            problems.append(f"d({att})/dt is {slope:.3g} times the body-rate kinematics (Cook 2.14) made from {rate} "
+                            f"(correlation {corr:+.2f}), where a good record gives 1: {rate} or {att}: "
+                            + _scale_hint(1.0 / slope if slope != 0 else -1.0, rate))
+    # the aerodynamic forces' signs: lift grows with α, the side force opposes the sideslip, so the
+    # body-axis specific forces fall as the air-relative w and v rise (gusts included: the vanes
+    # and the forces see the same air)
+    for f_name, x_name in (("az_m_s2", "w_m_s" if "w_m_s" in record else "alpha_rad"),
+                           ("ay_m_s2", "v_m_s" if "v_m_s" in record else "beta_rad")):
+        if (f_name == "ay_m_s2") != (axes == "lateral"):
+            continue
+        f, x = ch(f_name), ch(x_name)
+        if f is None or x is None or np.std(f) == 0 or np.std(x) == 0:
+            continue
+        corr = float(np.corrcoef(f, x)[0, 1])
+        if corr > MIN_SIGN_CORRELATION:
+            what = "lift" if f_name == "az_m_s2" else "side force"
+            problems.append(f"{f_name} rises with {x_name} (correlation {corr:+.2f}), where the {what} makes it fall "
+                            f"(body axes, z down; measured on the lab's records −0.5 to −0.99): its sign looks "
+                            "flipped (check the axis convention in the column map)")
+    return problems
