@@ -458,6 +458,30 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
                                              check_compatibility=False).estimates
 
 
+def test_a_turbulent_record_that_does_not_say_so_gets_a_hint(dutch_roll_flight, c172p):
+    """A foreign record has no sidecar to say it was flown in turbulence, and is taken as still
+    air, which picks the methods that do not treat the gusts (in review: output error read the
+    Dutch roll's ζ 0.313 against 0.183). The rates of the axis the manoeuvre does not excite say
+    so: a note. A still-air record, or one whose sidecar says, gets none. (The threshold's
+    margins, measured on 72 campaign records: still air at most 0.0038 rad/s, light turbulence at
+    least 0.015, against 0.007.)"""
+    from lab.flight.fly import Turbulence
+    from lab.ident.pipeline import turbulence_hint
+
+    man, rec = dutch_roll_flight
+    assert turbulence_hint(FlightRecord(rec.to_frame(), {}), "dutch_roll") is None
+    tr = trim(c172p, C172_COND)
+    gusty = fly(c172p, tr, man.inputs, man.duration_s, rate_hz=60, turbulence=Turbulence.level("light"), seed=4)
+    assert turbulence_hint(gusty, "dutch_roll") is None              # its sidecar says
+    bare = FlightRecord(gusty.to_frame(), {"aircraft": "c172p"})
+    hint = turbulence_hint(bare, "dutch_roll")
+    assert hint and "q_rad_s" in hint and "--turbulent" in hint
+    got = identify_mode(bare, "dutch_roll", methods=["modal"])
+    assert hint in got.notes and not got.turbulent
+    assert not any("does not say" in n for n in identify_mode(bare, "dutch_roll", methods=["modal"],
+                                                              turbulent=True).notes)
+
+
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):
     """A mode no method can identify: the JSON error keeps the first method's type (not a bare
     FlightLabError) and the message lists each method's reason; an --out that is a file, or that

@@ -329,6 +329,51 @@ def record_turbulent(record) -> bool:
     return bool(t) and str(t).lower() not in ("none", "off", "false", "0", "calm")
 
 
+#: Off-axis body-rate wander [rad/s] (0.5 s means, trend removed) past which a record that does not
+#: say it was flown in turbulence gets a note that it looks turbulent (and past 4 times its sensor
+#: noise), over the record's last quarter. Measured on the lab's campaign records: still air
+#: 0.0005-0.0038 rad/s (noise-free and light instrumentation, the pa28's short period and the
+#: jetstream's Dutch roll), light turbulence 0.015-0.054 (those and the c172p's phugoid, the
+#: jetstream's spiral: 65 of 65 records).
+TURBULENCE_HINT_RATE_RAD_S = 0.007
+
+
+def turbulence_hint(record, mode: str) -> str | None:
+    """A note when ``record`` does not say it was flown in turbulence but looks it: the rates of the
+    axis the manoeuvre does not excite (p and r for a longitudinal mode, q for a lateral one) wander
+    over the record's last quarter past :data:`TURBULENCE_HINT_RATE_RAD_S` and four times their
+    sensor noise; the decoupled axes stay quiet in still air once the input's coupling has gone. None otherwise (or when the record says)."""
+    from lab.ident.output_error import input_noise_std
+
+    if "turbulence" in (getattr(record, "meta", None) or {}):
+        return None
+    t = np.asarray(record.t_s, float)
+    if t.size < 40:
+        return None
+    k = max(1, int(round(0.5 / float(np.median(np.diff(t))))))
+    worst = None
+    for ch in (("p_rad_s", "r_rad_s") if AXES[mode] == "longitudinal" else ("q_rad_s",)):
+        if ch not in record:
+            continue
+        x = np.asarray(record[ch], float)[int(0.75 * t.size):]        # the last quarter: the input's coupling gone
+        if not np.all(np.isfinite(x)) or x.size < 4 * k:
+            continue
+        sm = np.convolve(x, np.ones(k) / k, mode="valid")
+        i = np.arange(sm.size, dtype=float)
+        wander = float(np.std(sm - np.polyval(np.polyfit(i, sm, 1), i)))
+        noise = float(input_noise_std(x)[0])
+        if wander > TURBULENCE_HINT_RATE_RAD_S and wander > 4.0 * noise and (worst is None or wander > worst[1]):
+            worst = (ch, wander, noise)
+    if worst is None:
+        return None
+    ch, wander, noise = worst
+    return (f"the record does not say whether it was flown in turbulence, and it looks it: {ch}, an axis the "
+            f"{mode} does not excite, wanders {wander:.3g} rad/s rms over the record's last quarter (0.5 s means; its "
+            f"sensor noise {noise:.2g}), where "
+            "still air leaves it under 0.004. It was taken as still air: if it was turbulent, give turbulent=True "
+            "(--turbulent), which chooses the methods that treat the gusts")
+
+
 # ------------------------------------------------------------------------------------------------
 def summary_of(mode: str, ident, method: str) -> dict:
     """The common summary of an :class:`~lab.ident.equation_error.IdentifiedMode` (equation or
@@ -685,6 +730,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     # the given values over the record's own trim (its sidecar's), key by key
     op = {**(record_operating_point(record) or {}), **(operating_point or {})} or None
     out = ModeIdentification(mode, turbulent=record_turbulent(record) if turbulent is None else bool(turbulent))
+    if turbulent is None and not out.turbulent:
+        hint = turbulence_hint(record, mode)
+        if hint:
+            out.notes.append(hint)
     if out.turbulent:
         out.notes.append("flown in turbulence: the reported estimate is the first of "
                          + ", ".join(TURBULENT_PREFERENCE_BY_MODE.get(mode, TURBULENT_PREFERENCE))
