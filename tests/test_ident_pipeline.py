@@ -154,8 +154,10 @@ def test_records_that_cannot_support_the_mode(dutch_roll_flight, tmp_path, capsy
         assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error", "--out", str(out),
                      "--trim-tas-kt", repr(kt), "--trim-alpha-deg", repr(math.degrees(op["alpha_rad"])),
                      "--trim-theta-deg", repr(math.degrees(op["theta_rad"]))]) == 0
-        given = json.loads((out / "identify.json").read_text())["modes"][0]["identified"]
-        assert (given["wn_rad_s"] == pytest.approx(own["wn_rad_s"], rel=1e-9)) is same
+        given = json.loads((out / "identify.json").read_text())["modes"][0]
+        assert (given["identified"]["wn_rad_s"] == pytest.approx(own["wn_rad_s"], rel=1e-9)) is same
+        # a trim speed 10 % off the record's own gets a note (a KCAS given for the TAS?); the record's none
+        assert any("the trim true airspeed given" in n for n in given["notes"]) is not same
 
 
 def test_the_reported_estimate_passes_over_output_error_that_identified_nothing():
@@ -480,6 +482,34 @@ def test_a_turbulent_record_that_does_not_say_so_gets_a_hint(dutch_roll_flight, 
     assert hint in got.notes and not got.turbulent
     assert not any("does not say" in n for n in identify_mode(bare, "dutch_roll", methods=["modal"],
                                                               turbulent=True).notes)
+
+
+def test_a_record_shorter_than_the_mode_s_period_cannot_support_it(c172p):
+    """The phugoid asked of a short-period record (12 s): output error used to report a 25 s
+    oscillation, ω_n 0.249 [0.18, 0.30], from it. Now a derivative method whose oscillation is longer
+    than the record used is refused for it, and the command line exits 2."""
+    tr = trim(c172p, C172_COND)
+    man = manoeuvre("short_period", "light")
+    rec = fly(c172p, tr, man.inputs, 12.0, rate_hz=60)
+    with pytest.raises(InsufficientDataError, match="shorter than one period"):
+        identify_mode(rec, "phugoid", methods=["equation_error", "output_error"])
+    assert "output_error" in identify_mode(rec, "short_period", methods=["output_error"]).estimates   # its own mode
+
+
+def test_methods_that_disagree_get_a_note():
+    """Two estimates further apart than DISAGREEMENT_Z standard errors of their difference: a note
+    naming both (in review a segment that held an unrelated held input read output error 5.45 rad/s
+    beside the modal method's 7.19, silently); estimates within it, or without standard errors, none."""
+    from lab.ident.pipeline import DISAGREEMENT_Z, disagreement_note
+
+    est = {"modal": {"wn_rad_s": 7.19, "wn_se": 0.05, "zeta": 0.61, "zeta_se": 0.01},
+           "output_error": {"wn_rad_s": 5.45, "wn_se": 0.3, "zeta": 0.88, "zeta_se": 0.1}}
+    note = disagreement_note("short_period", est)
+    assert note and "modal reads wn_rad_s 7.19" in note and "output error 5.45" in note
+    near = {"modal": {"wn_rad_s": 7.19, "wn_se": 0.1}, "output_error": {"wn_rad_s": 7.19 + 0.9 * DISAGREEMENT_Z * 0.1 * 2 ** 0.5,
+                                                                       "wn_se": 0.1}}
+    assert disagreement_note("short_period", near) is None
+    assert disagreement_note("roll", {"modal": {"time_constant_s": 0.1}, "output_error": {"time_constant_s": 0.5}}) is None
 
 
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):

@@ -42,6 +42,7 @@ from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
 from lab.ident.compatibility import compatibility_problems
+from lab.units import KT_TO_M_S
 from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal, identify_spiral_in_gusts
 from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_equation_error
 
@@ -730,6 +731,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     # the given values over the record's own trim (its sidecar's), key by key
     op = {**(record_operating_point(record) or {}), **(operating_point or {})} or None
     out = ModeIdentification(mode, turbulent=record_turbulent(record) if turbulent is None else bool(turbulent))
+    tas_note = _trim_speed_note(record, operating_point)
+    if tas_note:
+        out.notes.append(tas_note)
     if turbulent is None and not out.turbulent:
         hint = turbulence_hint(record, mode)
         if hint:
@@ -806,6 +810,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             modal_est = _modal(record, mode, modal_start, end_s, channels, out.turbulent)
             out.results["modal"] = modal_est
             est = modal_est.to_dict()["identified"]
+            # the standard errors beside the intervals, as the other methods give them
+            for k, v in (("wn_se", modal_est.wn_se), ("zeta_se", modal_est.zeta_se),
+                         ("time_constant_se", modal_est.time_constant_se), ("eigenvalue_se", modal_est.eigenvalue_se)):
+                if v is not None and (k in ("wn_se", "zeta_se")) == (mode in OSCILLATORY_MODES):
+                    est[k] = float(v)
             if mode in ("roll", "spiral"):
                 est.setdefault("eigenvalue_1_s", modal_est.eigenvalue_1_s)
                 est.setdefault("time_constant_s", modal_est.time_constant_s)
@@ -972,12 +981,93 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 except FlightLabError as e:
                     fail("frequency", e)
 
+    # a derivative method's oscillation longer than the record it came from: not the mode
+    if mode in OSCILLATORY_MODES and rec_ee is not None:
+        span = float(rec_ee.t_s[-1] - rec_ee.t_s[0])
+        for m in ("equation_error", "instrumental_variable", "output_error"):
+            est = out.estimates.get(m)
+            if not est or not est.get("wn_rad_s") or est.get("zeta") is None or not abs(est["zeta"]) < 1:
+                continue
+            period = 2 * math.pi / (est["wn_rad_s"] * math.sqrt(1 - est["zeta"] ** 2))
+            if span < period:
+                del out.estimates[m]
+                fail(m, InsufficientDataError(
+                    f"the record used ({span:.3g} s) is shorter than one period ({period:.3g} s) of the {mode} the "
+                    f"{m.replace('_', ' ')} model reads (ω_n {est['wn_rad_s']:.3g} rad/s): it cannot support the "
+                    f"{mode}. Fly or select a record of several periods (is it the mode the record was flown for?)"))
+    # (in still air: in turbulence the methods part by design, least squares and output error biased
+    # by the gusts, the modal fit taking them for noise)
+    note = None if out.turbulent else disagreement_note(mode, out.estimates)
+    if note:
+        out.notes.append(note)
     if not out.estimates:
         assert first_error is not None
         # every method's reason travels with the first one's (typed) error
         first_error.failures = dict(out.failures)
         raise first_error
     return out
+
+
+#: A given trim true airspeed this far (relative) from the record's own before the input gets a note.
+TRIM_SPEED_NOTE_FRACTION = 0.05
+
+
+def _trim_speed_note(record, operating_point) -> str | None:
+    """A note when the trim true airspeed given differs from the record's measured one (its median
+    before the input, or over the record) by more than :data:`TRIM_SPEED_NOTE_FRACTION`: a
+    calibrated airspeed given for the true one, a knot for a metre per second. The air-data
+    equation error's known terms and speed reference are taken from it (in review a KCAS given as
+    --trim-tas-kt moved the estimates 6 %)."""
+    if not operating_point or operating_point.get("V_tas_m_s") is None or "V_tas_m_s" not in record:
+        return None
+    V = np.asarray(record["V_tas_m_s"], float)
+    t = np.asarray(record.t_s, float)
+    win = _input_window(record)
+    pre = V[(t < win[0]) & np.isfinite(V)] if win is not None else V[np.isfinite(V)]
+    if pre.size < 3:
+        pre = V[np.isfinite(V)]
+    if pre.size == 0:
+        return None
+    measured, given = float(np.median(pre)), float(operating_point["V_tas_m_s"])
+    if abs(given / measured - 1.0) <= TRIM_SPEED_NOTE_FRACTION:
+        return None
+    return (f"the trim true airspeed given, {given:.4g} m/s ({given / KT_TO_M_S:.4g} kt), is "
+            f"{100 * (given / measured - 1):+.0f} % from the record's own {measured:.4g} m/s ({measured / KT_TO_M_S:.4g} kt; "
+            "V_tas_m_s' median" + (" before the input" if win is not None else "") + "): the air-data equation error "
+            "takes its known terms and speed reference from the given one. A calibrated airspeed given for the true "
+            "one?")
+
+
+#: Two methods' estimates further apart than this many standard errors of their difference get a
+#: note (:func:`disagreement_note`).
+DISAGREEMENT_Z = 4.0
+
+
+def disagreement_note(mode: str, estimates: dict) -> str | None:
+    """A note when two methods' estimates of the mode differ by more than :data:`DISAGREEMENT_Z`
+    standard errors of their difference (each method's own standard error; a method without one is
+    not compared): a segment that holds more than the manoeuvre, a record too noisy for one of
+    them, or a model that does not fit. None when they agree."""
+    keys = ("wn_rad_s", "zeta") if mode in OSCILLATORY_MODES else ("time_constant_s",) if mode == "roll" else ("eigenvalue_1_s",)
+    se_keys = {"wn_rad_s": "wn_se", "zeta": "zeta_se", "time_constant_s": "time_constant_se", "eigenvalue_1_s": "eigenvalue_se"}
+    worst = None
+    names = [m for m in estimates if isinstance(estimates[m], dict)]
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            for k in keys:
+                xa, xb = estimates[a].get(k), estimates[b].get(k)
+                sa, sb = estimates[a].get(se_keys[k]), estimates[b].get(se_keys[k])
+                if None in (xa, xb, sa, sb) or not (np.isfinite(sa) and np.isfinite(sb)) or sa + sb <= 0:
+                    continue
+                z = abs(xa - xb) / math.hypot(sa, sb)
+                if z > DISAGREEMENT_Z and (worst is None or z > worst[0]):
+                    worst = (z, a, b, k, xa, xb)
+    if worst is None:
+        return None
+    z, a, b, k, xa, xb = worst
+    return (f"the methods disagree: {a.replace('_', ' ')} reads {k} {xa:.4g} and {b.replace('_', ' ')} {xb:.4g}, "
+            f"{z:.1f} standard errors apart. Check the segment (one manoeuvre, its free response), the record's "
+            "noise and whether it was flown in turbulence before trusting either")
 
 
 def _peak_rad_s(fr, min_coherence: float = 0.6) -> float | None:
