@@ -8,6 +8,7 @@ import copy
 import dataclasses
 import json
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -268,3 +269,22 @@ def test_the_summary_says_what_the_intervals_hold(report):
     out, _ = report
     md = (out / "report.md").read_text(encoding="utf-8")
     assert "The 95 % intervals are statistical" in md and "not the model-structure error" in md
+
+
+def test_the_flown_records_are_written_and_read_back(outcome, report, capsys):
+    """The report's records/ holds each flight (and sweep) with its sidecar; `flightlab identify`
+    reads one back to the campaign's estimate exactly (CSV floats round-trip; same record, same
+    fit: rel 1e-9)."""
+    from lab.cli import main
+
+    out, files = report
+    assert set(files["records"]) == {"short_period", "short_period-sweep", "roll", "roll-sweep"}
+    for p in files["records"].values():
+        assert Path(p).exists() and Path(p + ".json").exists()
+    assert "`records/`" in (out / "report.md").read_text(encoding="utf-8")
+    assert main(["identify", files["records"]["short_period"], "--mode", "short_period", "--methods", "modal",
+                 "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)["modes"][0]["identified"]
+    want = outcome.test("short_period").identification.estimates["modal"]
+    assert got["wn_rad_s"] == pytest.approx(want["wn_rad_s"], rel=1e-9)
+    assert got["zeta"] == pytest.approx(want["zeta"], abs=1e-9)

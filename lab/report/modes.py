@@ -1164,7 +1164,9 @@ def modes_markdown(outcome, *, title: str | None = None, figures: Mapping | None
         L += ["## Notes", ""] + [f"- {_cell(n)}" for n in outcome.notes] + [""]
     tm = outcome.timing_s or {}
     L += ["## Files", "", "`results.json` holds every number of this report (`outcome.to_dict()`); the figures are "
-          "PNG beside this file." + (f" Test flown and identified in {float(tm['total']):.1f} s."
+          "PNG beside this file; `records/` holds each flight's record (`<mode>.csv`, a sweep's `<mode>-sweep.csv`, "
+          "each with its `.json` sidecar), which `flightlab identify records/<mode>.csv --mode <mode>` reads "
+          "back." + (f" Test flown and identified in {float(tm['total']):.1f} s."
                                      if _float(tm.get("total")) is not None else ""), ""]
     return "\n".join(L)
 
@@ -1180,15 +1182,16 @@ def modes_results(outcome) -> dict:
 def write_modes_report(outcome, out_dir, *, title: str | None = None) -> dict:
     """Write the mode-identification report of ``outcome`` into ``out_dir`` (created).
 
-    Files: ``report.md`` (the flight-test report), ``results.json`` (:func:`modes_results`), and
-    the figures of :func:`figure_files` (``pole_map.png``, ``<mode>_time_history.png``,
-    ``<mode>_bode.png``). Every file is written atomically.
+    Files: ``report.md`` (the flight-test report), ``results.json`` (:func:`modes_results`), the
+    figures of :func:`figure_files` (``pole_map.png``, ``<mode>_time_history.png``,
+    ``<mode>_bode.png``) and the flown records (:func:`write_mode_records`, in ``records/``). Every
+    file is written atomically.
 
     Returns
     -------
     dict
-        ``{"markdown": path, "results": path, "figures": {key: path}, "skipped": {key: why}}``
-        (paths as strings).
+        ``{"markdown": path, "results": path, "figures": {key: path}, "skipped": {key: why},
+        "records": {name: path}}`` (paths as strings).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -1196,6 +1199,23 @@ def write_modes_report(outcome, out_dir, *, title: str | None = None) -> dict:
     results_path = out / "results.json"
     atomic_write_text(results_path, json.dumps(modes_results(outcome), indent=2, allow_nan=False,
                                                ensure_ascii=False) + "\n")
+    records = write_mode_records(outcome, out / "records")
     md_path = out / "report.md"
     atomic_write_text(md_path, modes_markdown(outcome, title=title, figures=figures, skipped=skipped))
-    return {"markdown": str(md_path), "results": str(results_path), "figures": figures, "skipped": skipped}
+    return {"markdown": str(md_path), "results": str(results_path), "figures": figures, "skipped": skipped,
+            "records": records}
+
+
+def write_mode_records(outcome, out_dir) -> dict:
+    """Each mode test's flown record (and its sweep's) as ``<mode>.csv`` / ``<mode>-sweep.csv``
+    with its sidecar (:meth:`lab.records.FlightRecord.save`): the data behind the report, which
+    ``flightlab identify`` reads back. Returns ``{name: path}``."""
+    out = Path(out_dir)
+    paths = {}
+    for t in outcome.tests:
+        for name, rec in ((t.mode, getattr(t, "record", None)), (f"{t.mode}-sweep", getattr(t, "sweep_record", None))):
+            if rec is None or not hasattr(rec, "save"):
+                continue
+            out.mkdir(parents=True, exist_ok=True)
+            paths[name] = str(rec.save(out / f"{name}.csv"))
+    return paths
