@@ -512,6 +512,27 @@ def test_methods_that_disagree_get_a_note():
     assert disagreement_note("roll", {"modal": {"time_constant_s": 0.1}, "output_error": {"time_constant_s": 0.5}}) is None
 
 
+def test_whole_millisecond_time_stamps_are_a_uniform_record(dutch_roll_flight):
+    """A 60 Hz logger stamping whole milliseconds writes intervals of 16 and 17 ms: equation error
+    took that for jitter and refused the record. The stamps fit a uniform grid within their
+    resolution, so the record is read at the grid's interval (the same estimate as the exact
+    stamps': ω_n within 1e-4, the stamps' rounding moving the trim window by a sample at most);
+    real jitter is still refused."""
+    from lab.ident.equation_error import quantised_uniform_dt
+
+    _, rec = dutch_roll_flight
+    frame = rec.to_frame()
+    t = frame.index.to_numpy()
+    ms = frame.copy()
+    ms.index = pd.Index(np.round(t * 1000.0) / 1000.0, name="t_s")
+    assert quantised_uniform_dt(ms.index.to_numpy()) == pytest.approx(1 / 60, rel=1e-6)
+    want = identify_mode(rec, "dutch_roll", methods=["equation_error"]).estimates["equation_error"]
+    got = identify_mode(FlightRecord(ms, dict(rec.meta)), "dutch_roll", methods=["equation_error"])
+    assert got.estimates["equation_error"]["wn_rad_s"] == pytest.approx(want["wn_rad_s"], rel=1e-4)
+    jitter = t + 0.3 * (t[1] - t[0]) * np.random.default_rng(1).uniform(-1, 1, t.size)
+    assert quantised_uniform_dt(np.sort(jitter)) is None
+
+
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):
     """A mode no method can identify: the JSON error keeps the first method's type (not a bare
     FlightLabError) and the message lists each method's reason; an --out that is a file, or that

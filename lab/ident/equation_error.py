@@ -417,12 +417,37 @@ def _resolve_channels(names: Sequence[str], table: Mapping[str, str], extra: Map
     return out
 
 
+def quantised_uniform_dt(t: np.ndarray) -> float | None:
+    """The sample interval [s] of a uniformly sampled record whose time stamps were rounded (a
+    60 Hz logger stamping whole milliseconds writes intervals of 16 and 17 ms): the least-squares
+    slope of t on the sample number, when every stamp is within 0.75 of the stamps' resolution
+    (the step between the distinct intervals, at most a tenth of the interval; at most three
+    distinct intervals) of that grid. None for a record that is not so (gaps, jitter)."""
+    if t.size < 3:
+        return None
+    d = np.diff(t)
+    uniq = np.unique(np.round(d, 12))
+    if not 2 <= uniq.size <= 3:
+        return None
+    res = float(np.min(np.diff(uniq)))
+    k = np.arange(t.size, dtype=float)
+    slope, icpt = np.polyfit(k, t, 1)
+    if not (slope > 0 and res <= 0.1 * slope):
+        return None
+    if np.max(np.abs(t - (icpt + slope * k))) > 0.75 * res:
+        return None
+    return float(slope)
+
+
 def _uniform_dt(t: np.ndarray, what: str) -> float:
     if t.size < 2:
         raise InsufficientDataError(f"{what} needs a record of several samples; it has {t.size}")
     d = np.diff(t)
     dt = float(np.median(d))
     if np.max(np.abs(d - dt)) > 0.01 * dt:
+        q = quantised_uniform_dt(t)
+        if q is not None:
+            return q
         raise RecordError(f"{what} needs uniformly sampled data; the sample interval varies from "
                           f"{d.min():.6g} s to {d.max():.6g} s. Resample the record first "
                           f"(record.resample(rate_hz); flightlab identify --resample-hz)")

@@ -522,6 +522,11 @@ def _uniform_dt(t: np.ndarray) -> float:
     d = np.diff(t)
     dt = float(np.median(d))
     if np.max(np.abs(d - dt)) > _DT_TOL * dt:
+        from lab.ident.equation_error import quantised_uniform_dt
+
+        q = quantised_uniform_dt(t)
+        if q is not None:          # a uniform record with rounded time stamps
+            return q
         i = int(np.argmax(np.abs(d - dt)))
         raise RecordError(
             f"spectral estimates need uniformly sampled data; the sample interval varies from {d.min():.6g} s "
