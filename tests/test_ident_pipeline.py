@@ -533,6 +533,21 @@ def test_whole_millisecond_time_stamps_are_a_uniform_record(dutch_roll_flight):
     assert quantised_uniform_dt(np.sort(jitter)) is None
 
 
+def test_a_record_the_modal_method_finds_too_noisy_warns_the_derivative_methods(dutch_roll_flight):
+    """Sensor noise three times each lateral channel's own spread: the modal method refuses the
+    record (signal-to-noise 1.2 against 3), least squares still reports (ω_n 1.8 against 2.4: noise
+    in its regressors biases it low, past its interval) and now carries a note saying why not to
+    trust it."""
+    _, rec = dutch_roll_flight
+    frame = rec.to_frame()
+    rng = np.random.default_rng(0)
+    for c in ("p_rad_s", "r_rad_s", "phi_rad", "beta_rad", "v_m_s", "ay_m_s2"):
+        frame[c] = frame[c] + 3.0 * np.std(frame[c]) * rng.standard_normal(len(frame))
+    got = identify_mode(FlightRecord(frame, dict(rec.meta)), "dutch_roll", methods=["modal", "equation_error"])
+    assert "too noisy" in got.failures["modal"] and "equation_error" in got.estimates
+    assert any("found the record too noisy" in n and "biases least squares" in n for n in got.notes)
+
+
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):
     """A mode no method can identify: the JSON error keeps the first method's type (not a bare
     FlightLabError) and the message lists each method's reason; an --out that is a file, or that

@@ -995,6 +995,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     f"the record used ({span:.3g} s) is shorter than one period ({period:.3g} s) of the {mode} the "
                     f"{m.replace('_', ' ')} model reads (ω_n {est['wn_rad_s']:.3g} rad/s): it cannot support the "
                     f"{mode}. Fly or select a record of several periods (is it the mode the record was flown for?)"))
+    if "too noisy" in out.failures.get("modal", "") and out.estimates:
+        out.notes.append("the modal method found the record too noisy for the " + mode + "; the derivative methods' "
+                         "estimates from it are reported, but noise in their regressors biases least squares towards "
+                         "smaller derivatives, past what their intervals hold: a cleaner record (a larger input, "
+                         "calmer air, filtered sensors) is the remedy")
     # (in still air: in turbulence the methods part by design, least squares and output error biased
     # by the gusts, the modal fit taking them for noise)
     note = None if out.turbulent else disagreement_note(mode, out.estimates)
