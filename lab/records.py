@@ -854,6 +854,27 @@ def _time_of(frame, path, cmap, *, column=None, unit=None, rate=None) -> np.ndar
     return cmap.start_s + np.arange(len(frame)) / rate
 
 
+#: Loggers' missing-value markers: a column that holds one of these exactly, in some samples but not
+#: all, is taken for a logger's gap, not a measurement.
+SENTINEL_VALUES = (-999.0, -9999.0, -99999.0, 9999.0, 99999.0, -999.9, -9.99e9)
+
+
+def _check_sentinels(raw: np.ndarray, name: str, column: str, cmap) -> None:
+    """One clear error when a foreign column holds a logger's missing-value marker
+    (:data:`SENTINEL_VALUES`) in some of its samples: read as a number it is a spike the fits take
+    for data (in review, -999 in an accelerometer column leaked overflow warnings and a misleading
+    output-error reason)."""
+    x = np.asarray(raw, float)
+    finite = np.isfinite(x)
+    for v in SENTINEL_VALUES:
+        hits = int(np.sum(x[finite] == v))
+        if 0 < hits < int(finite.sum()):
+            raise ColumnMapError(
+                f"column {column!r} (for {name}) holds {v:g} in {hits} of {x.size} samples: a logger's missing-value "
+                f"marker? Declare it in the column map's [source] (na_values = [{v:g}]) so those samples read as "
+                f"missing{cmap._where()}")
+
+
 def read_foreign(path: str | os.PathLike, column_map, *, require: Iterable[str] = ()) -> FlightRecord:
     """Read a foreign flight-test log into a :class:`FlightRecord`, converting to SI on the way in.
 
@@ -922,6 +943,7 @@ def read_foreign(path: str | os.PathLike, column_map, *, require: Iterable[str] 
             raw_ch = _column(frame, m.column, what, p, cmap)
             order = np.argsort(t_ch, kind="stable")
             raw = np.interp(t, t_ch[order], raw_ch[order], left=np.nan, right=np.nan)
+        _check_sentinels(raw, name, m.column, cmap)
         cols[name] = m.to_si(raw)
     frame = pd.DataFrame(cols, index=pd.Index(t, name="t_s"))
     meta = {**copy.deepcopy(cmap.meta), "source": str(path), "column_map": cmap.origin}

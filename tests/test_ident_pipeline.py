@@ -367,6 +367,12 @@ def test_a_foreign_record_s_gaps_in_the_control_do_not_hide_the_input(dutch_roll
     dead["aileron_rad"] = np.nan
     with pytest.raises(MissingChannelsError, match="no usable rudder_rad or aileron_rad channel"):
         identify_mode(FlightRecord(dead, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    # the rudder still, the elevator moving: another mode's manoeuvre, not a free response
+    other = frame.copy()
+    other["elevator_rad"] = other["rudder_rad"]
+    other["rudder_rad"] = other["rudder_rad"].iloc[0]
+    with pytest.raises(InsufficientDataError, match="elevator_rad moves but not its rudder_rad"):
+        identify_mode(FlightRecord(other, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
     free = frame[frame.index >= man.input_end_s + 0.5].copy()
     got = identify_mode(FlightRecord(free, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
     assert any("does not move" in n and "whole record" in n for n in got.notes)

@@ -381,3 +381,21 @@ def test_bad_column_map_numbers_and_bad_files_give_typed_errors(tmp_path):
     FlightRecord.sidecar_path(p).write_text("[1, 2]")
     with pytest.raises(RecordError, match="not a flightlab record sidecar"):
         FlightRecord.load(p)
+
+
+def test_a_logger_s_missing_value_marker_is_one_clear_error(tmp_path):
+    """-999 in some samples of a column is a logger's gap, not a measurement: read as a number it
+    is a spike the fits take for data. One ColumnMapError naming the column and the fix; declared
+    as na_values, the samples read as missing (NaN)."""
+    t = np.arange(50) * 0.1
+    az = np.full(50, -1.0)
+    az[[7, 30]] = -999.0
+    pd.DataFrame({"TIME": t, "NZ": az}).to_csv(tmp_path / "log.csv", index=False)
+    cmap = {"time": {"column": "TIME", "unit": "s"}, "channels": {"az_m_s2": {"column": "NZ", "unit": "g"}}}
+    with pytest.raises(ColumnMapError, match=r"column 'NZ' \(for az_m_s2\) holds -999 in 2 of 50 samples.*na_values"):
+        read_foreign(tmp_path / "log.csv", cmap)
+    rec = read_foreign(tmp_path / "log.csv", {**cmap, "source": {"na_values": ["-999"]}})
+    assert np.isnan(rec["az_m_s2"][[7, 30]]).all() and rec["az_m_s2"][0] == pytest.approx(-G0_M_S2)
+    everywhere = np.full(50, -999.0)          # a column that is all the marker is left to other checks
+    pd.DataFrame({"TIME": t, "NZ": everywhere}).to_csv(tmp_path / "flat.csv", index=False)
+    read_foreign(tmp_path / "flat.csv", cmap)

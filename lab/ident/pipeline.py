@@ -799,9 +799,21 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 f"where the excitation ends cannot be found: give start_s / --start-s where the {mode}'s free "
                 "response starts", missing=MODE_INPUT_CHANNELS.get(mode, ()))
         else:
-            out.notes.append(f"the record carries no input times and its {', '.join(status['channels'])} does not "
-                             "move: the modal method takes the whole record as the free response (give start_s / "
-                             "--start-s to choose the segment)")
+            # another axis's control moving instead: the record is another mode's manoeuvre
+            others = sorted({c for m, chs in MODE_INPUT_CHANNELS.items() if AXES[m] != AXES[mode] for c in chs})
+            moved = [c for c in others if c in record
+                     and input_end_status(record, next(m for m, chs in MODE_INPUT_CHANNELS.items() if c in chs
+                                                       and AXES[m] != AXES[mode]), end_s=end_s)["status"]
+                     in ("detected", "still_moving")]
+            if moved:
+                modal_refused = InsufficientDataError(
+                    f"the record's {', '.join(moved)} moves but not its {', '.join(status['channels'])}: it is a "
+                    f"{'longitudinal' if AXES[mode] == 'lateral' else 'lateral'} manoeuvre, not a {mode} record. Ask "
+                    f"for the mode it excites, or give start_s / --start-s for a {mode} free response in it")
+            else:
+                out.notes.append(f"the record carries no input times and its {', '.join(status['channels'])} does "
+                                 "not move: the modal method takes the whole record as the free response (give "
+                                 "start_s / --start-s to choose the segment)")
     modal_est = None
     if "modal" in methods and modal_refused is not None:
         fail("modal", modal_refused)
