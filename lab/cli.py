@@ -443,6 +443,30 @@ def _write_modes(outcome, out: Path) -> dict:
     return {k: (str(v) if isinstance(v, Path) else v) for k, v in write_modes_report(outcome, out).items()}
 
 
+#: What the numbers of ``flightlab identify --json`` are: units by key (the key's suffix says it
+#: too) and the uncertainty fields, for a reader who has only the JSON.
+IDENTIFY_CONVENTIONS = {
+    "units": {"wn_rad_s": "rad/s", "wd_rad_s": "rad/s", "zeta": "1 (damping ratio)",
+              "time_constant_s": "s", "eigenvalue_1_s": "1/s (positive: divergent)", "duration_s": "s",
+              "sample_rate_hz": "Hz"},
+    "ci95": "central 95 % confidence interval [low, high] of the quantity it is named after",
+    "se": "standard error of the quantity (wn_se, zeta_se, time_constant_se, eigenvalue_se), its unit",
+    "identified": "the reported estimate: the first method of the mode's preference that worked "
+                  "(still air, or turbulence when the record says so or --turbulent)",
+    "uncertainty_budget": {
+        "eigenvalue": "the identified root [re, im], 1/s",
+        "condition": "the root's condition number (1: insensitive; large: the first-order budget is rough)",
+        "linearised_se": "first-order standard error of the quantity from the parameters' covariance, its unit",
+        "correlation_factor": "sqrt(sum of alone^2) / linearised_se: well above 1 when correlated errors cancel",
+        "terms": {"derivative": "Cook's concise derivative (x_u, m_q ...)", "value": "its estimate, SI",
+                  "se": "its standard error, SI", "sensitivity": "d quantity / d derivative",
+                  "explained": "fraction of the quantity's variance that knowing the derivative exactly would "
+                               "remove (ranked by it; correlated derivatives' fractions overlap)",
+                  "alone": "|sensitivity| x se: the quantity's se were this the only uncertain derivative",
+                  "share": "additive share of the variance (sums to 1; correlated terms cancel)"}},
+}
+
+
 def _same_kind(e: FlightLabError, message: str) -> FlightLabError:
     """A new error of ``e``'s type (a MissingChannelsError stays one, with its channels) saying
     ``message``; a FlightLabError when the type cannot be made from a message."""
@@ -524,8 +548,8 @@ def cmd_identify(args) -> int:
                 why = "; ".join(f"{m}: {w}" for m, w in failures.items()) if len(failures) > 1 else str(e)
                 raise _same_kind(e, f"cannot identify the {mode} from {path.name}: {why}") from e
             results.append({"name": mode, "identified": None, "failures": failures})
-    d = {"record": str(path), "duration_s": record.duration_s, "sample_rate_hz": record.sample_rate_hz,
-         "modes": results}
+    d = {"record": str(path), "duration_s": record.duration_s, "sample_rate_hz": round(record.sample_rate_hz, 9),
+         "modes": results, "conventions": IDENTIFY_CONVENTIONS}
     if args.out:
         from .io import atomic_write_text
 

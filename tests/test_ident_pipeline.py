@@ -566,6 +566,12 @@ def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flig
     out = capsys.readouterr()
     err = json.loads(out.out)["error"]
     assert err["type"] == "MissingChannelsError", err
+    # a result says what its numbers are
+    assert main(["identify", str(rec.save(tmp_path / "ok.csv")), "--mode", "dutch_roll", "--methods", "modal",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["conventions"]["units"]["wn_rad_s"] == "rad/s" and "95 %" in doc["conventions"]["ci95"]
+    assert doc["sample_rate_hz"] == 60.0
     assert "equation_error:" in err["message"] and "output_error:" in err["message"]
     full = rec.save(tmp_path / "full.csv")
     afile = tmp_path / "afile.txt"
