@@ -925,6 +925,15 @@ def read_foreign(path: str | os.PathLike, column_map, *, require: Iterable[str] 
 
     main_frame = table(main)
     t = _time_of(main_frame, main, cmap, column=cmap.time_column, unit=cmap.time_unit, rate=cmap.sample_rate_hz)
+    if cmap.time_column is not None and t.size > 1 and np.all(np.isfinite(t)) and not np.all(np.diff(t) > 0):
+        bad = int(np.flatnonzero(np.diff(t) <= 0)[0])
+        same = t[bad + 1] == t[bad]
+        raise RecordError(
+            f"the time column {cmap.time_column!r} of {main.name} must increase from sample to sample; data row "
+            f"{bad + 2} (counting the first row after the header as 1) {'repeats' if same else 'goes back from'} "
+            f"data row {bad + 1}'s time ({float(t[bad + 1] / _time_factor(cmap.time_unit, '')):g} after "
+            f"{float(t[bad] / _time_factor(cmap.time_unit, '')):g} {cmap.time_unit}). "
+            + ("Drop the duplicated samples" if same else "Sort the table by time") + f" first{cmap._where()}")
     cols: dict[str, np.ndarray] = {}
     for name, m in cmap.channels.items():
         what = f"for {name}"

@@ -399,3 +399,15 @@ def test_a_logger_s_missing_value_marker_is_one_clear_error(tmp_path):
     everywhere = np.full(50, -999.0)          # a column that is all the marker is left to other checks
     pd.DataFrame({"TIME": t, "NZ": everywhere}).to_csv(tmp_path / "flat.csv", index=False)
     read_foreign(tmp_path / "flat.csv", cmap)
+
+
+def test_a_repeated_time_stamp_names_the_user_s_column_and_row(tmp_path):
+    """A logger that wrote one sample twice: the error names the table's own time column and the
+    data row (the first after the header being 1), not the lab's t_s and a zero-based index."""
+    t = np.arange(20) * 0.1
+    t[12] = t[11]
+    pd.DataFrame({"Time": t * 1000.0, "Q": np.zeros(20)}).to_csv(tmp_path / "dup.csv", index=False)
+    cmap = {"time": {"column": "Time", "unit": "ms"}, "channels": {"q_rad_s": {"column": "Q", "unit": "deg/s"}}}
+    with pytest.raises(RecordError, match=r"time column 'Time' of dup.csv .* data row 13 .*repeats data row 12's "
+                                          r"time \(1100 after 1100 ms\)\. Drop the duplicated samples"):
+        read_foreign(tmp_path / "dup.csv", cmap)
