@@ -350,7 +350,7 @@ def test_read_foreign_data_errors(tmp_path):
     with pytest.raises(ColumnMapError, match="column 'Q' \\(for q_rad_s\\) in text.csv is not numeric: row 1 holds 'high'"):
         read_foreign(tmp_path / "text.csv", _map())
     (tmp_path / "dup.csv").write_text("T,Q\n0,1\n1,2\n1,3\n")
-    with pytest.raises(RecordError, match="strictly increasing; row 2"):
+    with pytest.raises(RecordError, match="time column 'T' of dup.csv must increase from sample to sample; data row 3"):
         read_foreign(tmp_path / "dup.csv", _map())
     with pytest.raises(MissingChannelsError, match="lacks channel\\(s\\) q_rad_s"):
         write_foreign(FlightRecord.from_arrays([0.0, 1.0], h_m=[0, 1]), tmp_path / "o.csv", _map())
