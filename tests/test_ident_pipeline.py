@@ -450,7 +450,8 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
     assert compatibility_problems(rec, "lateral") == [] and compatibility_problems(rec, "longitudinal") == []
     for col, factor, what in (("ay_m_s2", -1.0, "ay_m_s2 rises with v_m_s"),
                               ("p_rad_s", math.degrees(1.0), "made from p_rad_s"),
-                              ("az_m_s2", 1.0 / 9.80665, "a load factor in g read as m/s²")):
+                              ("az_m_s2", 1.0 / 9.80665, "a load factor in g read as m/s²"),
+                              ("az_m_s2", 9.80665, "m/s² read as g")):
         frame = rec.to_frame()
         frame[col] = frame[col] * factor
         bad = FlightRecord(frame, dict(rec.meta))

@@ -12,7 +12,7 @@ wrong sign or scale as wrong derivatives, with tight intervals.
 channels and enough motion to tell:
 
 * the vertical specific force's mean (body z down: about −g cos θ cos φ in 1 g flight): positive
-  means the sign is flipped, about −1 means g read as m/s²;
+  means the sign is flipped, about −1 means g read as m/s², below −3 g m/s² read as g;
 * the attitude rates against the body rates (Cook 2.14: θ̇ = q cos φ − r sin φ,
   φ̇ = p + (q sin φ + r cos φ) tan θ): the slope of one on the other is 1 for a good record;
 * the specific forces' signs against the flow: lift grows with α and the side force opposes the
@@ -104,6 +104,9 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         if mean > 0.5 * G0_M_S2:
             problems.append(f"az_m_s2 averages {mean:+.3g} m/s², where 1 g flight with the body z axis down gives about "
                             f"{expect:+.3g}: its sign looks flipped (check the axis convention in the column map)")
+        elif mean < -3.0 * G0_M_S2:
+            problems.append(f"az_m_s2 averages {mean:+.3g} m/s², where 1 g flight gives about {expect:+.3g}: it looks like "
+                            "m/s² read as g (give its unit as m/s2 in the column map)")
         elif abs(mean - expect / G0_M_S2) < 0.3:
             problems.append(f"az_m_s2 averages {mean:+.3g} m/s², where 1 g flight gives about {expect:+.3g}: it looks like "
                             "a load factor in g read as m/s² (give its unit as g in the column map)")
