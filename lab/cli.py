@@ -516,6 +516,11 @@ def cmd_identify(args) -> int:
         except RecordError as e:
             raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
                               "column names or units") from e
+    filled = {}
+    if args.fill_gaps_s is not None:
+        if not (math.isfinite(args.fill_gaps_s) and args.fill_gaps_s > 0):
+            raise FlightLabError(f"--fill-gaps-s must be a positive time [s], got {args.fill_gaps_s!r}")
+        record, filled = record.fill_gaps(args.fill_gaps_s)
     if args.resample_hz is not None:
         if not (math.isfinite(args.resample_hz) and args.resample_hz > 0):
             raise FlightLabError(f"--resample-hz must be a positive rate [Hz], got {args.resample_hz!r}")
@@ -550,6 +555,8 @@ def cmd_identify(args) -> int:
             results.append({"name": mode, "identified": None, "failures": failures})
     d = {"record": str(path), "duration_s": record.duration_s, "sample_rate_hz": round(record.sample_rate_hz, 9),
          "modes": results, "conventions": IDENTIFY_CONVENTIONS}
+    if args.fill_gaps_s is not None:
+        d["gaps_filled"] = {"max_gap_s": args.fill_gaps_s, "samples": filled}
     if args.out:
         from .io import atomic_write_text
 
@@ -574,6 +581,9 @@ def cmd_identify(args) -> int:
             print(f"{'':>14}{meth} gave nothing: {why}")
         for note in m.get("notes") or ():
             print(f"{'':>14}note: {note}")
+    if filled:
+        print("gaps bridged by linear interpolation (--fill-gaps-s): "
+              + ", ".join(f"{c} {n} sample{'s' if n != 1 else ''}" for c, n in filled.items()))
     if results:
         print("(intervals: 95 % confidence)")
     return 0
@@ -686,6 +696,8 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("--column-map", help="column map TOML: which foreign column is which channel, in what unit")
     idn.add_argument("--start-s", type=float, help="start of the segment to use [s] (before the input: every method uses the segment; after it: the free response, for the modal method)")
     idn.add_argument("--end-s", type=float, help="end of the segment [s]")
+    idn.add_argument("--fill-gaps-s", type=float, metavar="S",
+                     help="bridge missing (NaN) samples by linear interpolation where the gap is at most S seconds")
     idn.add_argument("--no-compatibility-check", dest="compatibility_check", action="store_false",
                      help="skip the data-compatibility check (signs and units against the kinematics) before the "
                           "derivative methods")

@@ -423,6 +423,34 @@ class FlightRecord:
                               f"[{t[0] if len(t) else 'nan'}, {t[-1] if len(t) else 'nan'}] s")
         return self._derived(self._data.loc[mask], segment_s=[float(start_s), float(end_s)])
 
+    def fill_gaps(self, max_gap_s: float) -> tuple[FlightRecord, dict[str, int]]:
+        """The record with its short gaps bridged: in every numeric channel, each run of missing
+        (NaN) samples between two finite ones at most ``max_gap_s`` [s] apart is linearly
+        interpolated. Gaps at the record's ends and longer ones are left missing. Returns the
+        record and ``{channel: samples filled}`` (the channels with any)."""
+        if not (isinstance(max_gap_s, (int, float)) and math.isfinite(max_gap_s) and max_gap_s > 0):
+            raise RecordError(f"max_gap_s must be a positive time [s], got {max_gap_s!r}")
+        t = self._data.index.to_numpy(dtype=float)
+        frame = self._data.copy()
+        filled = {}
+        for col in frame.columns:
+            if not pd.api.types.is_numeric_dtype(frame[col]):
+                continue
+            x = frame[col].to_numpy(dtype=float).copy()
+            ok = np.isfinite(x)
+            if ok.all() or ok.sum() < 2:
+                continue
+            good = np.flatnonzero(ok)
+            n = 0
+            for a, b in zip(good[:-1], good[1:]):
+                if b - a > 1 and t[b] - t[a] <= max_gap_s:
+                    x[a + 1:b] = np.interp(t[a + 1:b], [t[a], t[b]], [x[a], x[b]])
+                    n += b - a - 1
+            if n:
+                frame[col] = x
+                filled[col] = n
+        return FlightRecord(frame, copy.deepcopy(self.meta)), filled
+
     def resample(self, rate_hz: float, method: str = "linear") -> FlightRecord:
         """The record sampled at ``rate_hz`` [Hz] from its first sample to its last.
 

@@ -555,6 +555,31 @@ def test_a_record_the_modal_method_finds_too_noisy_warns_the_derivative_methods(
     assert any("found the record too noisy" in n and "biases least squares" in n for n in got.notes)
 
 
+def test_short_gaps_are_bridged_on_request(dutch_roll_flight, tmp_path, capsys):
+    """NaN samples in a state channel stop the derivative methods (one clear error that names
+    --fill-gaps-s); --fill-gaps-s bridges gaps up to S seconds by linear interpolation and says how
+    many samples it filled. Three missing yaw-rate samples at 60 Hz: the estimate moves by less than
+    0.2 % (a smooth signal over 67 ms); a gap longer than S is left, and still refused."""
+    _, rec = dutch_roll_flight
+    frame = rec.to_frame()
+    k = len(frame) // 3
+    frame.iloc[k:k + 3, frame.columns.get_loc("r_rad_s")] = np.nan
+    gappy = FlightRecord(frame, dict(rec.meta))
+    filled, n = gappy.fill_gaps(0.1)
+    assert n == {"r_rad_s": 3} and np.all(np.isfinite(filled["r_rad_s"]))
+    assert gappy.fill_gaps(0.05)[1] == {}                 # 4 intervals of 1/60 s: a 0.067 s gap
+    path = gappy.save(tmp_path / "gappy.csv")
+    args = ["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error", "--json"]
+    assert main(args) == 2
+    assert "--fill-gaps-s" in json.loads(capsys.readouterr().out)["error"]["message"]
+    assert main(args + ["--fill-gaps-s", "0.1"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["gaps_filled"] == {"max_gap_s": 0.1, "samples": {"r_rad_s": 3}}
+    want = identify_mode(rec, "dutch_roll", methods=["equation_error"]).estimates["equation_error"]
+    assert doc["modes"][0]["identified"]["wn_rad_s"] == pytest.approx(want["wn_rad_s"], rel=0.002)
+    assert main(args + ["--fill-gaps-s", "-1"]) == 2
+
+
 def test_identify_keeps_the_error_type_and_every_method_s_reason(dutch_roll_flight, tmp_path, capsys):
     """A mode no method can identify: the JSON error keeps the first method's type (not a bare
     FlightLabError) and the message lists each method's reason; an --out that is a file, or that

@@ -1222,7 +1222,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     for arr, chs in ((X, x_ch), (U, u_ch), (Dm, d_ch)):
         bad = [c for j, c in enumerate(chs) if not np.all(np.isfinite(arr[:, j]))]
         if bad:
-            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them "
+            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples (flightlab identify --fill-gaps-s S bridges short gaps); drop or fill them "
                               "(or take a segment without them) before identification")
     for j, s in enumerate(states):
         if s in _ANGLES_TO_UNWRAP:

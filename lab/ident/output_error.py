@@ -324,7 +324,7 @@ def _prepare(record, model: LinearModel, outputs, channels, trim, trim_window_s,
     for arr, chs in ((Y, y_ch), (U, u_ch)):
         bad = [c for j, c in enumerate(chs) if not np.all(np.isfinite(arr[:, j]))]
         if bad:
-            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them first")
+            raise RecordError(f"channel(s) {', '.join(bad)} hold NaN or infinite samples; drop or fill them first (flightlab identify --fill-gaps-s S bridges short gaps)")
     for j, o in enumerate(outputs):
         if o == "psi":
             Y[:, j] = np.unwrap(Y[:, j])
