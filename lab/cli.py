@@ -521,9 +521,16 @@ def cmd_identify(args) -> int:
         if not (math.isfinite(args.fill_gaps_s) and args.fill_gaps_s > 0):
             raise FlightLabError(f"--fill-gaps-s must be a positive time [s], got {args.fill_gaps_s!r}")
         record, filled = record.fill_gaps(args.fill_gaps_s)
+    top_notes = []
     if args.resample_hz is not None:
         if not (math.isfinite(args.resample_hz) and args.resample_hz > 0):
             raise FlightLabError(f"--resample-hz must be a positive rate [Hz], got {args.resample_hz!r}")
+        native = record.sample_rate_hz
+        if math.isfinite(native) and args.resample_hz > 1.05 * native:
+            top_notes.append(f"--resample-hz {args.resample_hz:g} is above the record's own {native:.4g} Hz: the "
+                             "interpolated samples make its noise look smaller than it is (a control's noise then "
+                             "reads as movement, and the input-noise terms of the covariance read low). Resample at "
+                             "the record's own rate to remove jitter")
         record = record.resample(args.resample_hz)
     from .ident.pipeline import check_segment
     try:
@@ -557,6 +564,8 @@ def cmd_identify(args) -> int:
          "modes": results, "conventions": IDENTIFY_CONVENTIONS}
     if args.fill_gaps_s is not None:
         d["gaps_filled"] = {"max_gap_s": args.fill_gaps_s, "samples": filled}
+    if top_notes:
+        d["notes"] = top_notes
     if args.out:
         from .io import atomic_write_text
 
@@ -581,6 +590,8 @@ def cmd_identify(args) -> int:
             print(f"{'':>14}{meth} gave nothing: {why}")
         for note in m.get("notes") or ():
             print(f"{'':>14}note: {note}")
+    for note in top_notes:
+        print(f"note: {note}")
     if filled:
         print("gaps bridged by linear interpolation (--fill-gaps-s): "
               + ", ".join(f"{c} {n} sample{'s' if n != 1 else ''}" for c, n in filled.items()))

@@ -328,6 +328,9 @@ def test_a_jittered_record_is_resampled_on_the_command_line(dutch_roll_flight, t
     assert got["zeta"] == pytest.approx(ref["zeta"], abs=0.01)
     assert main(args + ["--resample-hz", "-1"]) == 2
     assert "--resample-hz must be a positive rate" in capsys.readouterr().err
+    # above the record's own rate: said (interpolation hides the noise), not refused
+    assert main(args + ["--resample-hz", "120"]) == 0
+    assert "above the record's own" in json.loads(capsys.readouterr().out)["notes"][0]
 
 
 def test_with_json_an_error_is_one_json_object_too(dutch_roll_flight, tmp_path, capsys):
