@@ -596,7 +596,11 @@ def cmd_identify(args) -> int:
         print("gaps bridged by linear interpolation (--fill-gaps-s): "
               + ", ".join(f"{c} {n} sample{'s' if n != 1 else ''}" for c, n in filled.items()))
     if results:
-        print("(intervals: 95 % confidence)")
+        print("(intervals: 95 % confidence"
+              + ("; \"uncertainty from\": the share of the quantity's variance that knowing each derivative exactly "
+                 "would remove, so correlated derivatives' shares overlap" if any(
+                     (est.get("uncertainty_budget") if isinstance(est, dict) else None)
+                     for m in results for est in (m.get("methods") or {}).values()) else "") + ")")
     return 0
 
 
