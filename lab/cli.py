@@ -504,10 +504,10 @@ def cmd_identify(args) -> int:
 
     modes = _csv_list(args.mode, MODES, "mode(s)")
     methods = _csv_list(args.methods, METHODS, "method(s)")
-    out_dir = _writable_dir(args.out, "--out") if args.out else None
     path = Path(args.record)
     if not path.exists():
         raise FlightLabError(f"record {path} does not exist")
+    out_dir = _writable_dir(args.out, "--out") if args.out else None
     if args.column_map:
         record = read_foreign(path, args.column_map)
     else:

@@ -897,6 +897,13 @@ def _check_sentinels(raw: np.ndarray, name: str, column: str, cmap) -> None:
     for v in SENTINEL_VALUES:
         hits = int(np.sum(x[finite] == v))
         if 0 < hits < int(finite.sum()):
+            # a marker stands far outside the column's other values; a whole-foot altitude near 10 000 ft
+            # holds 9999 as data
+            other = x[finite & (x != v)]
+            med = float(np.median(other))
+            mad = float(np.median(np.abs(other - med)))
+            if abs(v - med) <= 10.0 * max(mad, 1e-3 * max(abs(med), 1.0)):
+                continue
             raise ColumnMapError(
                 f"column {column!r} (for {name}) holds {v:g} in {hits} of {x.size} samples: a logger's missing-value "
                 f"marker? Declare it in the column map's [source] (na_values = [{v:g}]) so those samples read as "

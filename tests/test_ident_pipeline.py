@@ -370,12 +370,17 @@ def test_a_foreign_record_s_gaps_in_the_control_do_not_hide_the_input(dutch_roll
     dead["aileron_rad"] = np.nan
     with pytest.raises(MissingChannelsError, match="no usable rudder_rad or aileron_rad channel"):
         identify_mode(FlightRecord(dead, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
-    # the rudder still, the elevator moving: another mode's manoeuvre, not a free response
+    # the rudder still, the elevator making a 2-degree doublet: another axis's manoeuvre, said (a
+    # yaw damper's or a wing leveller's few tenths of a degree are not: OTHER_AXIS_INPUT_RAD)
     other = frame.copy()
     other["elevator_rad"] = other["rudder_rad"]
     other["rudder_rad"] = other["rudder_rad"].iloc[0]
-    with pytest.raises(InsufficientDataError, match="elevator_rad moves but not its rudder_rad"):
-        identify_mode(FlightRecord(other, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    got = identify_mode(FlightRecord(other, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    assert any("elevator_rad (up to 2 deg) moves but not its rudder_rad" in n for n in got.notes), got.notes
+    small = other.copy()
+    small["elevator_rad"] = 0.1 * small["elevator_rad"]
+    got = identify_mode(FlightRecord(small, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
+    assert not any("moves but not" in n for n in got.notes)
     free = frame[frame.index >= man.input_end_s + 0.5].copy()
     got = identify_mode(FlightRecord(free, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
     assert any("does not move" in n and "whole record" in n for n in got.notes)
@@ -410,6 +415,10 @@ def test_a_segment_that_holds_the_input_bounds_every_method(dutch_roll_flight):
     # a lab record (input times in its meta): the same rule
     lab = identify_mode(rec, "dutch_roll", methods=["modal"], start_s=start)
     assert lab.segment["start_s"] == pytest.approx(man.input_end_s, abs=0.02)
+    # start_s inside the input: not a segment that holds it; the derivative methods keep the record
+    # from its start (a sliver of the input made their regressors collinear in review)
+    inside = identify_mode(rec, "dutch_roll", methods=["equation_error"], start_s=man.input_end_s - 0.1)
+    assert "equation_error" in inside.estimates and any("inside the input" in n for n in inside.notes)
     # start_s after the input: the free response alone for the modal method; the derivative
     # methods still see the input, from the record's start (said in a note)
     after = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error"], start_s=man.input_end_s + 0.5)
@@ -465,7 +474,7 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
     bad = FlightRecord(frame, dict(rec.meta))
     got = identify_mode(bad, "dutch_roll", methods=["modal", "equation_error", "output_error"])
     assert set(got.estimates) == {"modal"}
-    assert "data-compatibility" in got.failures["equation_error"] and "sign looks flipped" in got.failures["output_error"]
+    assert "data-compatibility" in got.failures["equation_error"] and "looks flipped" in got.failures["output_error"]
     assert "equation_error" in identify_mode(bad, "dutch_roll", methods=["equation_error"],
                                              check_compatibility=False).estimates
 
@@ -520,6 +529,10 @@ def test_methods_that_disagree_get_a_note():
                                                                        "wn_se": 0.1}}
     assert disagreement_note("short_period", near) is None
     assert disagreement_note("roll", {"modal": {"time_constant_s": 0.1}, "output_error": {"time_constant_s": 0.5}}) is None
+    # a noise-free flight's methods read 1 % apart with standard errors of a tenth of that: 14 of them,
+    # but under DISAGREEMENT_FLOOR, so no note (review: the note told users to distrust good results)
+    close = {"equation_error": {"wn_rad_s": 7.170, "wn_se": 0.0047}, "output_error": {"wn_rad_s": 7.252, "wn_se": 0.0035}}
+    assert disagreement_note("short_period", close) is None
 
 
 def test_whole_millisecond_time_stamps_are_a_uniform_record(dutch_roll_flight):

@@ -396,6 +396,13 @@ def test_a_logger_s_missing_value_marker_is_one_clear_error(tmp_path):
         read_foreign(tmp_path / "log.csv", cmap)
     rec = read_foreign(tmp_path / "log.csv", {**cmap, "source": {"na_values": ["-999"]}})
     assert np.isnan(rec["az_m_s2"][[7, 30]]).all() and rec["az_m_s2"][0] == pytest.approx(-G0_M_S2)
+    # a marker value among the column's own values is data: a whole-foot altitude about 10 000 ft
+    h = 10000.0 + np.round(20 * np.sin(np.arange(50) / 5.0))
+    h[[3, 9]] = 9999.0
+    pd.DataFrame({"TIME": t, "ALT": h}).to_csv(tmp_path / "alt.csv", index=False)
+    alt = read_foreign(tmp_path / "alt.csv", {"time": {"column": "TIME", "unit": "s"},
+                                              "channels": {"h_m": {"column": "ALT", "unit": "ft"}}})
+    assert alt["h_m"][3] == pytest.approx(9999.0 * FT_TO_M)
     everywhere = np.full(50, -999.0)          # a column that is all the marker is left to other checks
     pd.DataFrame({"TIME": t, "NZ": everywhere}).to_csv(tmp_path / "flat.csv", index=False)
     read_foreign(tmp_path / "flat.csv", cmap)

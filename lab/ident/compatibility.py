@@ -41,6 +41,11 @@ RATE_SLOPE_BAND = (0.8, 1.25)
 MIN_CORRELATION = 0.7
 #: a specific force that correlates with its flow velocity above this has its sign flipped
 MIN_SIGN_CORRELATION = 0.5
+#: ... judged only where the flow velocity's fast part moves past this many times its sensor noise
+SIGN_MOTION_FACTOR = 3.0
+#: ... and is at least this share of its whole motion (a phugoid's free response, whose lift follows
+#: the speed and not the angle, leaves a fast part of a few per cent: no judgement)
+SIGN_FAST_SHARE = 0.25
 
 
 def _smooth_rate(t: np.ndarray, x: np.ndarray, window_s: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
@@ -56,6 +61,24 @@ def _smooth_rate(t: np.ndarray, x: np.ndarray, window_s: float = 0.5) -> tuple[n
     d[:k] = d[-k:] = np.nan
     m[:k] = m[-k:] = np.nan
     return m, d
+
+
+def _high_pass(t: np.ndarray, x: np.ndarray, window_s: float = 5.0) -> np.ndarray | None:
+    """``x`` less its centred running mean over ``window_s`` (the record's ends dropped); None when
+    the record is shorter than two windows."""
+    dt = float(np.median(np.diff(t)))
+    k = max(3, int(round(window_s / dt)) | 1)
+    if x.size < 2 * k:
+        return None
+    m = np.convolve(x, np.ones(k) / k, mode="valid")
+    h = k // 2
+    return x[h:x.size - h] - m
+
+
+def _white_noise(x: np.ndarray) -> float:
+    """The white-noise sd of ``x`` from its second differences (1.4826 MAD / √6)."""
+    d2 = np.diff(x, n=2)
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0)) if d2.size else 0.0
 
 
 def _slope(y: np.ndarray, x: np.ndarray) -> tuple[float, float] | None:
@@ -140,12 +163,21 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         if (f_name == "ay_m_s2") != (axes == "lateral"):
             continue
         f, x = ch(f_name), ch(x_name)
-        if f is None or x is None or np.std(f) == 0 or np.std(x) == 0:
+        if f is None or x is None:
             continue
-        corr = float(np.corrcoef(f, x)[0, 1])
+        # the flow's fast part (5 s running means removed): the phugoid moves w and the lift together
+        # through the speed, not the angle of attack, and its slow correlation has either sign
+        fh, xh = _high_pass(t, f), _high_pass(t, x)
+        if (fh is None or not np.std(xh) > SIGN_MOTION_FACTOR * _white_noise(x) or np.std(fh) == 0
+                or not np.std(xh) > SIGN_FAST_SHARE * np.std(x)):
+            continue
+        corr = float(np.corrcoef(fh, xh)[0, 1])
         if corr > MIN_SIGN_CORRELATION:
             what = "lift" if f_name == "az_m_s2" else "side force"
-            problems.append(f"{f_name} rises with {x_name} (correlation {corr:+.2f}), where the {what} makes it fall "
-                            f"(body axes, z down; measured on the lab's records −0.5 to −0.99): its sign looks "
-                            "flipped (check the axis convention in the column map)")
+            vane = {"w_m_s": "alpha_rad", "v_m_s": "beta_rad"}.get(x_name)
+            made = f" (or of the {vane} vane it was made from)" if vane and vane in record else ""
+            problems.append(f"{f_name} rises with {x_name} (correlation {corr:+.2f} of their parts faster than 5 s), "
+                            f"where the {what} makes it fall (body axes, z down; measured on the lab's records −0.5 "
+                            f"to −0.99): the sign of {f_name} or of {x_name}{made} looks flipped (check the axis "
+                            "conventions in the column map)")
     return problems

@@ -426,7 +426,8 @@ def quantised_uniform_dt(t: np.ndarray) -> float | None:
     if t.size < 3:
         return None
     d = np.diff(t)
-    uniq = np.unique(np.round(d, 12))
+    # to the microsecond: stamps on an absolute clock (1.7e9 s) carry float noise of 1e-7 s
+    uniq = np.unique(np.round(d, 6))
     if not 2 <= uniq.size <= 3:
         return None
     res = float(np.min(np.diff(uniq)))

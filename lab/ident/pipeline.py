@@ -581,19 +581,21 @@ def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tupl
     return (status["t_s"], status["channel"]) if status["status"] == "detected" else None
 
 
-def input_end_status(record, mode: str, *, end_s: float | None = None) -> dict:
+def input_end_status(record, mode: str, *, end_s: float | None = None, only: str | None = None) -> dict:
     """:func:`detected_input_end` with the reason when it finds no end: ``{"status", "t_s",
     "channel", "channels"}``, status ``detected``, ``still_moving`` (a control moves in the record's
     last tenth), ``no_motion`` (the controls in the record do not move: a free response alone) or
     ``no_control`` (no usable control channel of the mode: none in the record, or all NaN);
-    ``channels`` the controls looked at."""
+    ``channels`` the controls looked at; ``t_first_s`` where a control first moves and
+    ``departure`` its largest departure from rest (the channel's unit), when one moves. ``only``:
+    look at that channel alone."""
     from lab.ident.output_error import input_noise_std
 
     t_all = np.asarray(record.t_s, float)
     keep = t_all <= float(end_s) if end_s is not None else np.ones(t_all.size, bool)
-    best, looked, moving_late = None, [], None
+    best, looked, moving_late, first, departure = None, [], None, None, 0.0
     for ch in MODE_INPUT_CHANNELS.get(mode, ()):
-        if ch not in record:
+        if ch not in record or (only is not None and ch != only):
             continue
         u_all = np.asarray(record[ch], float)
         ok = keep & np.isfinite(u_all)
@@ -612,6 +614,8 @@ def input_end_status(record, mode: str, *, end_s: float | None = None) -> dict:
         if not big > MOVING_INPUT_RATIO * max(sd, 1e-12):
             continue
         moving = np.flatnonzero(dev > max(5.0 * sd, 0.02 * big))
+        first = float(t[moving[0]]) if first is None else min(first, float(t[moving[0]]))
+        departure = max(departure, big)
         k = int(moving[-1])
         t0, t1 = float(t_all[keep][0]), float(t_all[keep][-1])
         if t[k] > t0 + 0.9 * (t1 - t0):
@@ -620,11 +624,36 @@ def input_end_status(record, mode: str, *, end_s: float | None = None) -> dict:
         t_end = float(t[min(k + 1, t.size - 1)])
         if best is None or t_end > best[0]:
             best = (t_end, ch)
+    extra = {"t_first_s": first, "departure": departure}
     if moving_late is not None:
-        return {"status": "still_moving", "t_s": None, "channel": moving_late, "channels": looked}
+        return {"status": "still_moving", "t_s": None, "channel": moving_late, "channels": looked, **extra}
     if best is not None:
-        return {"status": "detected", "t_s": best[0], "channel": best[1], "channels": looked}
-    return {"status": "no_motion" if looked else "no_control", "t_s": None, "channel": None, "channels": looked}
+        return {"status": "detected", "t_s": best[0], "channel": best[1], "channels": looked, **extra}
+    return {"status": "no_motion" if looked else "no_control", "t_s": None, "channel": None, "channels": looked,
+            **extra}
+
+
+#: Another axis's control departing more than this from its rest [rad] makes a manoeuvre of the
+#: record (:func:`_other_axis_inputs`): a pilot's doublet is 2-5 deg; a yaw damper's or a wing
+#: leveller's wander in light turbulence a few tenths.
+OTHER_AXIS_INPUT_RAD = math.radians(1.0)
+
+
+def _other_axis_inputs(record, mode: str, end_s: float | None) -> list[tuple[str, float]]:
+    """The other axis's controls that move in the record as a pilot's input does, each on its own
+    (:func:`input_end_status` of that channel alone, and a departure past
+    :data:`OTHER_AXIS_INPUT_RAD`): ``[(channel, largest departure [rad])]``."""
+    out = []
+    for m, chs in MODE_INPUT_CHANNELS.items():
+        if AXES[m] == AXES[mode]:
+            continue
+        for c in chs:
+            if c not in record or any(c == o for o, _ in out):
+                continue
+            st = input_end_status(record, m, end_s=end_s, only=c)
+            if st["status"] in ("detected", "still_moving") and st.get("departure", 0.0) > OTHER_AXIS_INPUT_RAD:
+                out.append((c, float(st["departure"])))
+    return out
 
 
 def _free_start(record) -> float:
@@ -752,33 +781,48 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
 
     modal_start = start_s
     modal_refused = None
-    # a segment given: the methods that need the input use it from start_s when the input is in it
+    # a segment given: the methods that need the input use it from start_s when the whole input is
+    # in it (start_s before the input starts); start_s inside the input or after it keeps the record
+    # from its start for them
     ee_from = None
     if start_s is not None:
-        win = _input_window(record)
+        t0 = float(start_s)
         hi = float(end_s) if end_s is not None else math.inf
+        win = _input_window(record)
+        where = None                     # why the segment does not hold the input, for the note
         if win is not None:
-            if float(start_s) < win[1] <= hi:
-                modal_start, ee_from = float(win[1]), float(start_s)
-                out.notes.append(f"the segment from t = {float(start_s):.6g} s holds the input: the modal method's "
-                                 f"free response starts where it ends, t = {win[1]:.6g} s")
+            if t0 <= win[0] and win[1] <= hi:
+                modal_start, ee_from = float(win[1]), t0
+                out.notes.append(f"the segment from t = {t0:.6g} s holds the input: the modal method's free "
+                                 f"response starts where it ends, t = {win[1]:.6g} s")
+            elif win[0] < t0 < win[1]:
+                where = f"t = {t0:.6g} s is inside the input ({win[0]:.6g}-{win[1]:.6g} s)"
+            elif win[0] > hi or win[1] > hi:
+                where = f"the input ({win[0]:.6g}-{win[1]:.6g} s) is not within the segment"
+            else:
+                where = f"the input ({win[0]:.6g}-{win[1]:.6g} s) is before t = {t0:.6g} s"
         else:
-            seg = record.segment(float(start_s), float(end_s) if end_s is not None else float(record.t_s[-1]))
+            seg = record.segment(t0, float(end_s) if end_s is not None else float(record.t_s[-1]))
             status = input_end_status(seg, mode)
-            if status["status"] == "detected":
-                modal_start, ee_from = status["t_s"], float(start_s)
-                out.notes.append(f"the segment from t = {float(start_s):.6g} s holds the input: the modal method's "
-                                 f"free response starts at t = {status['t_s']:.6g} s, where {status['channel']} last "
+            at_rest = status.get("t_first_s") is not None and status["t_first_s"] > float(seg.t_s[0]) + 3 * (
+                float(seg.t_s[1] - seg.t_s[0]) if seg.t_s.size > 1 else 0.0)
+            if status["status"] == "detected" and at_rest:
+                modal_start, ee_from = status["t_s"], t0
+                out.notes.append(f"the segment from t = {t0:.6g} s holds the input: the modal method's free "
+                                 f"response starts at t = {status['t_s']:.6g} s, where {status['channel']} last "
                                  "moved (detected)")
             elif status["status"] == "still_moving":
-                ee_from = float(start_s)
-                modal_refused = InsufficientDataError(
-                    f"{status['channel']} still moves in the last tenth of the segment from t = {float(start_s):.6g} s: "
-                    f"no free response to fit after the excitation. Give --start-s / start_s where the {mode}'s free "
-                    "response starts, or an --end-s / end_s after the input")
-    if ee_from is None and start_s is not None:
-        out.notes.append(f"the input is before t = {float(start_s):.6g} s (or not found): equation and output error "
-                         "use the record from its start, the input included")
+                out.notes.append(f"{status['channel']} still moves in the segment's last tenth (a control system, or "
+                                 f"a pilot on the controls): the modal method fits from t = {t0:.6g} s as asked, "
+                                 "through whatever the control does there")
+                where = "the control moves to the segment's end"
+            elif status["status"] == "detected":
+                where = f"t = {t0:.6g} s is inside the input ({status['channel']} moves from the segment's start)"
+            else:
+                where = f"no input moves after t = {t0:.6g} s"
+        if where is not None:
+            out.notes.append(f"{where}: equation and output error use the record from its start"
+                             + (f" to t = {hi:.6g} s" if math.isfinite(hi) else "") + ", the input included")
     if start_s is None and "modal" in methods and _input_window(record) is None:
         status = input_end_status(record, mode, end_s=end_s)
         controls = " or ".join(MODE_INPUT_CHANNELS.get(mode, ())) or "control"
@@ -799,21 +843,16 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 f"where the excitation ends cannot be found: give start_s / --start-s where the {mode}'s free "
                 "response starts", missing=MODE_INPUT_CHANNELS.get(mode, ()))
         else:
-            # another axis's control moving instead: the record is another mode's manoeuvre
-            others = sorted({c for m, chs in MODE_INPUT_CHANNELS.items() if AXES[m] != AXES[mode] for c in chs})
-            moved = [c for c in others if c in record
-                     and input_end_status(record, next(m for m, chs in MODE_INPUT_CHANNELS.items() if c in chs
-                                                       and AXES[m] != AXES[mode]), end_s=end_s)["status"]
-                     in ("detected", "still_moving")]
-            if moved:
-                modal_refused = InsufficientDataError(
-                    f"the record's {', '.join(moved)} moves but not its {', '.join(status['channels'])}: it is a "
-                    f"{'longitudinal' if AXES[mode] == 'lateral' else 'lateral'} manoeuvre, not a {mode} record. Ask "
-                    f"for the mode it excites, or give start_s / --start-s for a {mode} free response in it")
-            else:
-                out.notes.append(f"the record carries no input times and its {', '.join(status['channels'])} does "
-                                 "not move: the modal method takes the whole record as the free response (give "
-                                 "start_s / --start-s to choose the segment)")
+            out.notes.append(f"the record carries no input times and its {', '.join(status['channels'])} does "
+                             "not move: the modal method takes the whole record as the free response (give "
+                             "start_s / --start-s to choose the segment)")
+            # another axis's control making a manoeuvre of it instead: the fit may be that axis's mode
+            big = _other_axis_inputs(record, mode, end_s)
+            if big:
+                out.notes.append(f"the record's {', '.join(f'{c} (up to {math.degrees(d):.2g} deg)' for c, d in big)} "
+                                 f"moves but not its {', '.join(status['channels'])}: a "
+                                 f"{'longitudinal' if AXES[mode] == 'lateral' else 'lateral'} manoeuvre? The {mode} "
+                                 "read from it may be that axis's mode")
     modal_est = None
     if "modal" in methods and modal_refused is not None:
         fail("modal", modal_refused)
@@ -857,7 +896,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         if axes == "lateral":
             rec_ee = with_propeller_differential(rec_ee)
         inputs = moving_inputs(rec_ee, ("eta", "throttle") if axes == "longitudinal" else ("xi", "zeta"))
-        problems = compatibility_problems(rec_ee, axes) if check_compatibility else []
+        problems = compatibility_problems(rec_ee, axes) if (check_compatibility and inputs) else []
         if problems:
             e = RecordError("the record fails the data-compatibility check, and the derivative methods would read "
                             "it as wrong derivatives: " + "; ".join(problems)
@@ -1046,7 +1085,7 @@ def _trim_speed_note(record, operating_point) -> str | None:
     if pre.size == 0:
         return None
     measured, given = float(np.median(pre)), float(operating_point["V_tas_m_s"])
-    if abs(given / measured - 1.0) <= TRIM_SPEED_NOTE_FRACTION:
+    if not (math.isfinite(measured) and measured > 0) or abs(given / measured - 1.0) <= TRIM_SPEED_NOTE_FRACTION:
         return None
     return (f"the trim true airspeed given, {given:.4g} m/s ({given / KT_TO_M_S:.4g} kt), is "
             f"{100 * (given / measured - 1):+.0f} % from the record's own {measured:.4g} m/s ({measured / KT_TO_M_S:.4g} kt; "
@@ -1055,15 +1094,19 @@ def _trim_speed_note(record, operating_point) -> str | None:
             "one?")
 
 
-#: Two methods' estimates further apart than this many standard errors of their difference get a
-#: note (:func:`disagreement_note`).
+#: Two methods' estimates further apart than this many standard errors of their difference, and
+#: than :data:`DISAGREEMENT_FLOOR`, get a note (:func:`disagreement_note`).
 DISAGREEMENT_Z = 4.0
+#: The smallest difference worth a note, per quantity (relative for ω_n and T): the methods read a
+#: noise-free flight 0.5-1 % apart (a 3-2-1-1's amplitude, the models' structure), where their
+#: standard errors are a tenth of that.
+DISAGREEMENT_FLOOR = {"wn_rad_s": 0.03, "zeta": 0.03, "time_constant_s": 0.05, "eigenvalue_1_s": 0.01}
 
 
 def disagreement_note(mode: str, estimates: dict) -> str | None:
     """A note when two methods' estimates of the mode differ by more than :data:`DISAGREEMENT_Z`
     standard errors of their difference (each method's own standard error; a method without one is
-    not compared): a segment that holds more than the manoeuvre, a record too noisy for one of
+    not compared) and by more than :data:`DISAGREEMENT_FLOOR`: a segment that holds more than the manoeuvre, a record too noisy for one of
     them, or a model that does not fit. None when they agree."""
     keys = ("wn_rad_s", "zeta") if mode in OSCILLATORY_MODES else ("time_constant_s",) if mode == "roll" else ("eigenvalue_1_s",)
     se_keys = {"wn_rad_s": "wn_se", "zeta": "zeta_se", "time_constant_s": "time_constant_se", "eigenvalue_1_s": "eigenvalue_se"}
@@ -1077,7 +1120,8 @@ def disagreement_note(mode: str, estimates: dict) -> str | None:
                 if None in (xa, xb, sa, sb) or not (np.isfinite(sa) and np.isfinite(sb)) or sa + sb <= 0:
                     continue
                 z = abs(xa - xb) / math.hypot(sa, sb)
-                if z > DISAGREEMENT_Z and (worst is None or z > worst[0]):
+                diff = abs(xa - xb) / max(abs(xa), abs(xb), 1e-300) if k in ("wn_rad_s", "time_constant_s") else abs(xa - xb)
+                if z > DISAGREEMENT_Z and diff > DISAGREEMENT_FLOOR[k] and (worst is None or z > worst[0]):
                     worst = (z, a, b, k, xa, xb)
     if worst is None:
         return None
