@@ -36,6 +36,7 @@ import difflib
 import json
 import math
 import os
+import re
 import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -817,10 +818,41 @@ def _positive_float(value, what: str, where: str) -> float:
     return finite_number(value, what, ColumnMapError, where, positive=True)
 
 
+#: The time unit of a column of clock times (``12:34:56.789``: hours, minutes, seconds since
+#: midnight; a record that passes midnight continues past 24 h).
+CLOCK_TIME_UNIT = "hh:mm:ss"
+_CLOCK = re.compile(r"^\s*(\d{1,2}):(\d{2}):(\d{2}(?:\.\d*)?)\s*$")
+
+
+def _clock_seconds(values, name: str, path: Path, cmap) -> np.ndarray:
+    """Seconds since midnight of a column of ``hh:mm:ss[.fff]`` strings (a midnight passed adds a day)."""
+    out = np.empty(len(values))
+    for i, v in enumerate(values):
+        m = _CLOCK.match(str(v))
+        if not m:
+            raise ColumnMapError(f"time column {name!r} in {path.name} is declared {CLOCK_TIME_UNIT!r}, but row {i} "
+                                 f"holds {v!r} (expected hh:mm:ss or hh:mm:ss.fff){cmap._where()}")
+        out[i] = 3600.0 * int(m.group(1)) + 60.0 * int(m.group(2)) + float(m.group(3))
+    day = np.concatenate([[0.0], np.cumsum(np.diff(out) < -43200.0)]) * 86400.0
+    return out + day
+
+
+def _clock_strings(t: np.ndarray) -> list[str]:
+    """``hh:mm:ss.ffffff`` of seconds since midnight (the inverse of :func:`_clock_seconds`)."""
+    out = []
+    for x in np.asarray(t, float):
+        h, rem = divmod(float(x), 3600.0)
+        m, sec = divmod(rem, 60.0)
+        out.append(f"{int(h):02d}:{int(m):02d}:{sec:09.6f}")
+    return out
+
+
 def _time_factor(unit: str, where: str) -> float:
+    if unit == CLOCK_TIME_UNIT:
+        return 1.0
     if UNIT_DIMENSIONS.get(unit) != "time":
         units = [u for u, d in UNIT_DIMENSIONS.items() if d == "time"]
-        raise ColumnMapError(f"unknown time unit {unit!r} {where}; time units: {', '.join(units)}")
+        raise ColumnMapError(f"unknown time unit {unit!r} {where}; time units: {', '.join(units + [CLOCK_TIME_UNIT])}")
     return UNIT_FACTORS[unit]
 
 
@@ -875,7 +907,17 @@ def _column(frame: pd.DataFrame, name: str, what: str, path: Path, cmap: ColumnM
 def _time_of(frame, path, cmap, *, column=None, unit=None, rate=None) -> np.ndarray:
     """Time [s] of a file: from its time column, or from a sample rate."""
     if column is not None:
-        return _column(frame, column, "time", path, cmap) * _time_factor(unit or cmap.time_unit, "")
+        unit = unit or cmap.time_unit
+        if unit == CLOCK_TIME_UNIT:
+            if column not in frame.columns:
+                _column(frame, column, "time", path, cmap)          # its error: not in the file
+            return _clock_seconds(frame[column].tolist(), column, path, cmap)
+        if column in frame.columns and not pd.api.types.is_numeric_dtype(frame[column]) and frame[column].notna().any() \
+                and _CLOCK.match(str(frame[column].dropna().iloc[0])):
+            raise ColumnMapError(f"time column {column!r} in {path.name} holds clock times "
+                                 f"({frame[column].dropna().iloc[0]!r}): declare its unit as {CLOCK_TIME_UNIT!r} in the "
+                                 f"column map's [time]{cmap._where()}")
+        return _column(frame, column, "time", path, cmap) * _time_factor(unit, "")
     if rate is None:
         raise ColumnMapError(f"{path.name} has no time column and no sample rate: give the channel a time_column or "
                              f"sample_rate_hz{cmap._where()}")
@@ -967,7 +1009,8 @@ def read_foreign(path: str | os.PathLike, column_map, *, require: Iterable[str] 
             f"the time column {cmap.time_column!r} of {main.name} must increase from sample to sample; data row "
             f"{bad + 2} (counting the first row after the header as 1) {'repeats' if same else 'goes back from'} "
             f"data row {bad + 1}'s time ({float(t[bad + 1] / _time_factor(cmap.time_unit, '')):g} after "
-            f"{float(t[bad] / _time_factor(cmap.time_unit, '')):g} {cmap.time_unit}). "
+            f"{float(t[bad] / _time_factor(cmap.time_unit, '')):g} "
+            f"{'s' if cmap.time_unit == CLOCK_TIME_UNIT else cmap.time_unit}). "
             + ("Drop the duplicated samples" if same else "Sort the table by time") + f" first{cmap._where()}")
     cols: dict[str, np.ndarray] = {}
     for name, m in cmap.channels.items():
@@ -1045,7 +1088,8 @@ def write_foreign(record: FlightRecord, path: str | os.PathLike, column_map) -> 
 
     files: dict[Path, dict[str, np.ndarray]] = {main: {}}
     if cmap.time_column is not None:
-        files[main][cmap.time_column] = t / _time_factor(cmap.time_unit, "")
+        files[main][cmap.time_column] = (_clock_strings(t) if cmap.time_unit == CLOCK_TIME_UNIT
+                                         else t / _time_factor(cmap.time_unit, ""))
     else:
         check_rate(cmap.sample_rate_hz, main.name)
     for name, m in cmap.channels.items():
@@ -1053,7 +1097,8 @@ def write_foreign(record: FlightRecord, path: str | os.PathLike, column_map) -> 
         if p not in files:
             files[p] = {}
             if m.time_column is not None:
-                files[p][m.time_column] = t / _time_factor(m.time_unit or cmap.time_unit, "")
+                unit = m.time_unit or cmap.time_unit
+                files[p][m.time_column] = _clock_strings(t) if unit == CLOCK_TIME_UNIT else t / _time_factor(unit, "")
             elif cmap.time_column is not None:
                 files[p][cmap.time_column] = t / _time_factor(m.time_unit or cmap.time_unit, "")
             else:

@@ -418,3 +418,21 @@ def test_a_repeated_time_stamp_names_the_user_s_column_and_row(tmp_path):
     with pytest.raises(RecordError, match=r"time column 'Time' of dup.csv .* data row 13 .*repeats data row 12's "
                                           r"time \(1100 after 1100 ms\)\. Drop the duplicated samples"):
         read_foreign(tmp_path / "dup.csv", cmap)
+
+
+def test_clock_time_stamps(tmp_path):
+    """A logger's hh:mm:ss.fff time column: declared as unit "hh:mm:ss" it reads as seconds since
+    midnight (a midnight passed adds a day), and writes back the same way; undeclared, one clear
+    error naming the unit to give."""
+    clock = ["23:59:59.800", "23:59:59.900", "00:00:00.000", "00:00:00.100"]
+    pd.DataFrame({"UTC": clock, "Q": [0.0, 1.0, 2.0, 3.0]}).to_csv(tmp_path / "clock.csv", index=False)
+    cmap = {"time": {"column": "UTC", "unit": "hh:mm:ss"}, "channels": {"q_rad_s": {"column": "Q", "unit": "deg/s"}}}
+    rec = read_foreign(tmp_path / "clock.csv", cmap)
+    np.testing.assert_allclose(rec.t_s, 86399.8 + 0.1 * np.arange(4), atol=1e-9)
+    write_foreign(rec, tmp_path / "again.csv", cmap)
+    np.testing.assert_allclose(read_foreign(tmp_path / "again.csv", cmap).t_s, rec.t_s, atol=1e-6)
+    with pytest.raises(ColumnMapError, match="holds clock times .* declare its unit as 'hh:mm:ss'"):
+        read_foreign(tmp_path / "clock.csv", {**cmap, "time": {"column": "UTC", "unit": "s"}})
+    pd.DataFrame({"UTC": ["10:00:00", "ten past"], "Q": [0.0, 1.0]}).to_csv(tmp_path / "bad.csv", index=False)
+    with pytest.raises(ColumnMapError, match="row 1 holds 'ten past'"):
+        read_foreign(tmp_path / "bad.csv", cmap)
