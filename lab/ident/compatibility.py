@@ -17,13 +17,17 @@ channels and enough motion to tell:
   φ̇ = p + (q sin φ + r cos φ) tan θ): the slope of one on the other is 1 for a good record;
 * the specific forces' signs against the flow: lift grows with α and the side force opposes the
   sideslip, so ``az_m_s2`` falls as ``w_m_s`` (or α) rises and ``ay_m_s2`` as ``v_m_s`` (or β)
-  does; a correlation above :data:`MIN_SIGN_CORRELATION` is a flipped axis. (The velocities'
-  rates against the forces are no check in turbulence: the gusts' rate is in the air-relative
+  does; a correlation of their parts faster than 5 s above :data:`MIN_SIGN_CORRELATION` is a
+  flipped axis, judged where that fast part moves (:data:`SIGN_MOTION_FACTOR`,
+  :data:`SIGN_FAST_SHARE`: a phugoid's lift follows the speed, not α). (The velocities' rates
+  against the forces are no check in turbulence: the gusts' rate is in the air-relative
   velocity's, and a good record's lateral slope read −3.)
 
-Measured on the lab's records (light instrumentation and turbulence, c172p, pa28, jetstream):
-attitude-rate slopes 1.03-1.09 on 10 Hz records; az against w −0.72 to −0.82, ay against v
-−0.92 to −0.99. A flipped or deg/s-for-rad/s channel reads −1 or 0.018.
+Measured on the lab's campaign records (72: light instrumentation with and without turbulence,
+noise-free; c172p, pa28, jetstream): attitude-rate slopes 1.03-1.09 on 10 Hz records; where the
+sign is judged, az against w −0.89 to −1.00 (42 records), ay against v −0.92 to −0.99 (69). No
+good record is flagged (144 checks); a flipped fast part is caught in every excited axis. A
+flipped or deg/s-for-rad/s channel reads −1 or 0.018.
 """
 from __future__ import annotations
 
@@ -177,7 +181,7 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
             vane = {"w_m_s": "alpha_rad", "v_m_s": "beta_rad"}.get(x_name)
             made = f" (or of the {vane} vane it was made from)" if vane and vane in record else ""
             problems.append(f"{f_name} rises with {x_name} (correlation {corr:+.2f} of their parts faster than 5 s), "
-                            f"where the {what} makes it fall (body axes, z down; measured on the lab's records −0.5 "
-                            f"to −0.99): the sign of {f_name} or of {x_name}{made} looks flipped (check the axis "
+                            f"where the {what} makes it fall (body axes, z down; measured on the lab's records −0.89 "
+                            f"to −1.00): the sign of {f_name} or of {x_name}{made} looks flipped (check the axis "
                             "conventions in the column map)")
     return problems
