@@ -155,6 +155,8 @@ def cmd_fly(args) -> int:
     from .sensors import MeasurementModel
     from .signals import parse_input_spec
 
+    _writable_dir(args.out, "--out")            # before the flight, not after it
+
     inputs = [Input(*parse_input_spec(s)) for s in (args.input or [])]
     holds = []
     for h in (args.hold or "").split(","):
@@ -247,6 +249,8 @@ def cmd_static(args) -> int:
     from .static.campaign import StaticPlan
     from .static.pipeline import reduce_data, run_static, write_outcome
 
+    if args.out:
+        _writable_dir(args.out, "--out")        # before the test points are flown
     if args.data:
         if not args.aircraft_geometry:
             raise FlightLabError("--data needs --aircraft-geometry GEOM.toml (wing area, chord, elevator, gearing)")
@@ -299,7 +303,7 @@ def cmd_replay(args) -> int:
 
     from .static.example import EXAMPLE_PLAN
 
-    out = Path(args.out)
+    out = _writable_dir(args.out, "--out")      # before the flights
     plan = replace(EXAMPLE_PLAN, tab_variant=True, seed=args.seed)  # the example data set's settings
     outcome = run_static(plan, progress=_counter_bar("flying the Jetstream test points"), compare_glide=True)
     written = write_outcome(outcome, out / "static",
@@ -407,6 +411,8 @@ def cmd_modes(args) -> int:
 
     if args.speed_kcas is None:
         raise FlightLabError("flightlab modes needs --speed-kcas (calibrated airspeed of the test point, kt)")
+    if args.out:
+        _writable_dir(args.out, "--out")        # before the flights
     plan = ModesPlan(args.aircraft, args.altitude_ft * U.FT_TO_M, args.speed_kcas * U.KT_TO_M_S,
                      modes=_csv_list(args.modes, MODES, "mode(s)"), noise=args.noise, seed=args.seed,
                      methods=_csv_list(args.methods, METHODS, "method(s)"), sweeps=not args.no_sweeps,
@@ -756,6 +762,11 @@ def main(argv=None) -> int:
         return 2
     except BrokenPipeError:
         return 0
+    except OSError as exc:        # a file the lab could not read or write: one line, not a traceback
+        err = FlightLabError(f"{exc.filename or 'a file'}: {exc.strerror or exc}. Check the path and its permissions")
+        print(f"flightlab: error: {err}", file=sys.stderr)
+        _json_error(args, err, 2)
+        return 2
 
 
 def _json_error(args, exc: Exception, code: int) -> None:

@@ -639,3 +639,15 @@ def test_a_spiral_read_from_a_large_bank_gets_a_note():
         assert bool(notes) is noted, (bank_deg, out.notes)
         assert out.estimates["modal"]["eigenvalue_1_s"] == pytest.approx(-0.02, rel=1e-3)
     assert f"{math.degrees(SPIRAL_SMALL_BANK_RAD):.0f}°" in notes[0] and "12°" in notes[0]
+
+
+def test_an_output_directory_that_is_a_file_is_refused_before_the_flights(tmp_path, capsys):
+    """--out given as a file: one clear error before any flight (it was a traceback after the
+    flights, their work lost); and any file the lab cannot write is one line, exit 2."""
+    afile = tmp_path / "afile.txt"
+    afile.write_text("x")
+    for argv in (["fly", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100", "--out", str(afile)],
+                 ["modes", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100", "--out", str(afile)],
+                 ["replay", "--out", str(afile)]):
+        assert main(argv) == 2, argv
+        assert "is a file, not a directory" in capsys.readouterr().err

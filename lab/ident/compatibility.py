@@ -79,12 +79,6 @@ def _high_pass(t: np.ndarray, x: np.ndarray, window_s: float = 5.0) -> np.ndarra
     return x[h:x.size - h] - m
 
 
-def _white_noise(x: np.ndarray) -> float:
-    """The white-noise sd of ``x`` from its second differences (1.4826 MAD / √6)."""
-    d2 = np.diff(x, n=2)
-    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0)) if d2.size else 0.0
-
-
 def _slope(y: np.ndarray, x: np.ndarray) -> tuple[float, float] | None:
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 20:
@@ -110,6 +104,8 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
     """Problems with ``record``'s channels for the ``axes`` ("longitudinal" or "lateral") models;
     an empty list when every check that can be made passes. Each message names the channel, what
     was measured and what to check."""
+    from lab.ident.output_error import input_noise_std      # the sensors' white noise, as the methods read it
+
     t = np.asarray(record.t_s, float)
     if t.size < 30:
         return []
@@ -172,7 +168,7 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         # the flow's fast part (5 s running means removed): the phugoid moves w and the lift together
         # through the speed, not the angle of attack, and its slow correlation has either sign
         fh, xh = _high_pass(t, f), _high_pass(t, x)
-        if (fh is None or not np.std(xh) > SIGN_MOTION_FACTOR * _white_noise(x) or np.std(fh) == 0
+        if (fh is None or not np.std(xh) > SIGN_MOTION_FACTOR * float(input_noise_std(x)[0]) or np.std(fh) == 0
                 or not np.std(xh) > SIGN_FAST_SHARE * np.std(x)):
             continue
         corr = float(np.corrcoef(fh, xh)[0, 1])

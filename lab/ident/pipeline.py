@@ -343,7 +343,8 @@ def turbulence_hint(record, mode: str) -> str | None:
     """A note when ``record`` does not say it was flown in turbulence but looks it: the rates of the
     axis the manoeuvre does not excite (p and r for a longitudinal mode, q for a lateral one) wander
     over the record's last quarter past :data:`TURBULENCE_HINT_RATE_RAD_S` and four times their
-    sensor noise; the decoupled axes stay quiet in still air once the input's coupling has gone. None otherwise (or when the record says)."""
+    sensor noise; the decoupled axes stay quiet in still air once the input's coupling has gone.
+    None otherwise (or when the record says)."""
     from lab.ident.output_error import input_noise_std
 
     if "turbulence" in (getattr(record, "meta", None) or {}):
@@ -700,12 +701,13 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         Subset of :data:`METHODS`.
     start_s, end_s : float, optional
         The segment of the record to use [s], within the record's own time span
-        (:func:`check_segment`). When the mode's input is in it (the record's input times, else
-        where the mode's control moves, :func:`input_end_status`) every method uses the segment:
-        equation and output error all of it, the modal method the free response after the input.
-        When it is not (``start_s`` after the input: the free response alone) the modal method fits
-        from ``start_s`` and equation and output error use the record from its start up to
-        ``end_s`` (the input included), with a note. By default the modal method's free response
+        (:func:`check_segment`). When the mode's whole input is in it (``start_s`` before the input
+        starts: the record's input times, else where the mode's control moves, at rest at the
+        segment's start, :func:`input_end_status`) every method uses the segment: equation and
+        output error all of it, the modal method the free response after the input. When it is not
+        (``start_s`` inside the input or after it) the modal method fits from ``start_s`` and
+        equation and output error use the record from its start up to ``end_s`` (the input
+        included), with a note saying which. By default the modal method's free response
         starts at the input's end (the record's input times, else where the mode's control last
         moved, said in the notes).
     channels : list of str, optional
@@ -1033,7 +1035,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fail("frequency", e)
 
     # a derivative method's oscillation longer than the record it came from: not the mode
-    if mode in OSCILLATORY_MODES and rec_ee is not None:
+    if mode in OSCILLATORY_MODES:
         span = float(rec_ee.t_s[-1] - rec_ee.t_s[0])
         for m in ("equation_error", "instrumental_variable", "output_error"):
             est = out.estimates.get(m)
@@ -1106,8 +1108,9 @@ DISAGREEMENT_FLOOR = {"wn_rad_s": 0.03, "zeta": 0.03, "time_constant_s": 0.05, "
 def disagreement_note(mode: str, estimates: dict) -> str | None:
     """A note when two methods' estimates of the mode differ by more than :data:`DISAGREEMENT_Z`
     standard errors of their difference (each method's own standard error; a method without one is
-    not compared) and by more than :data:`DISAGREEMENT_FLOOR`: a segment that holds more than the manoeuvre, a record too noisy for one of
-    them, or a model that does not fit. None when they agree."""
+    not compared) and by more than :data:`DISAGREEMENT_FLOOR`: a segment that holds more than the
+    manoeuvre, a record too noisy for one of them, or a model that does not fit. None when they
+    agree."""
     keys = ("wn_rad_s", "zeta") if mode in OSCILLATORY_MODES else ("time_constant_s",) if mode == "roll" else ("eigenvalue_1_s",)
     se_keys = {"wn_rad_s": "wn_se", "zeta": "zeta_se", "time_constant_s": "time_constant_se", "eigenvalue_1_s": "eigenvalue_se"}
     worst = None
