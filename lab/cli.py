@@ -474,14 +474,15 @@ IDENTIFY_CONVENTIONS = {
 
 
 def _same_kind(e: FlightLabError, message: str) -> FlightLabError:
-    """A new error of ``e``'s type (a MissingChannelsError stays one, with its channels) saying
-    ``message``; a FlightLabError when the type cannot be made from a message."""
+    """A new error of ``e``'s type saying ``message``, with every attribute ``e`` carries (a
+    MissingChannelsError's channels, a TrimError's condition and residuals, the methods' failures);
+    a FlightLabError when the type cannot be made from a message."""
     try:
         new = type(e)(message, missing=e.missing) if isinstance(e, MissingChannelsError) else type(e)(message)
     except TypeError:
         new = FlightLabError(message)
-    if hasattr(e, "failures"):
-        new.failures = e.failures
+    for k, v in vars(e).items():
+        setattr(new, k, v)
     return new
 
 

@@ -38,7 +38,7 @@ import math
 import os
 import re
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -376,9 +376,19 @@ class FlightRecord:
             raise MissingChannelsError(
                 f"the record lacks channel(s) {', '.join(missing)}; it has: {', '.join(self.channels) or 'none'}. "
                 "For a measured table, map them in the column map (see docs/column-map.md)"
-                + ("; the body velocities u, v, w are made from V_tas_m_s, alpha_rad and beta_rad when the record "
-                   "has those" if any(c in ("u_m_s", "v_m_s", "w_m_s") for c in missing) else "")
+                + self._body_velocity_hint(missing)
                 + "; for a lab flight, record them (add them to the flight's outputs)", missing=missing)
+
+    def _body_velocity_hint(self, missing: Sequence[str]) -> str:
+        """For missing u, v, w: what the air data they are made from lacks (identify makes them from it)."""
+        if not any(c in ("u_m_s", "v_m_s", "w_m_s") for c in missing):
+            return ""
+        lacking = [c for c in ("V_tas_m_s", "alpha_rad", "beta_rad") if c not in self]
+        if lacking:
+            return ("; the body velocities u, v, w can be made from V_tas_m_s, alpha_rad and beta_rad, but the "
+                    f"record lacks {', '.join(lacking)} too")
+        return ("; the record has V_tas_m_s, alpha_rad and beta_rad: make u, v, w from them "
+                "(lab.ident.pipeline.with_body_velocities; flightlab identify does it itself)")
 
     def validate(self) -> list[str]:
         """Problems that do not stop the record from being used: a list of messages (empty if none).

@@ -651,3 +651,18 @@ def test_an_output_directory_that_is_a_file_is_refused_before_the_flights(tmp_pa
                  ["replay", "--out", str(afile)]):
         assert main(argv) == 2, argv
         assert "is a file, not a directory" in capsys.readouterr().err
+
+
+def test_the_cli_restated_error_keeps_the_type_and_what_it_carries():
+    """identify restates a method's error with the record's name: the type and its attributes stay."""
+    from lab.cli import _same_kind
+    from lab.errors import MissingChannelsError, TrimError
+
+    e = TrimError("no trim", condition={"V_cas_m_s": 40.0}, residuals={"udot": 0.3}, reason="below stall")
+    new = _same_kind(e, "cannot identify: no trim")
+    assert type(new) is TrimError and str(new) == "cannot identify: no trim"
+    assert new.condition == {"V_cas_m_s": 40.0} and new.residuals == {"udot": 0.3} and new.reason == "below stall"
+    m = MissingChannelsError("lacks q", missing=["q_rad_s"])
+    m.failures = {"modal": "no q"}
+    new = _same_kind(m, "cannot identify the short_period: lacks q")
+    assert isinstance(new, MissingChannelsError) and new.missing == ("q_rad_s",) and new.failures == {"modal": "no q"}

@@ -113,6 +113,20 @@ def test_require_message():
         rec["beta_rad"]
 
 
+def test_missing_body_velocities_say_what_air_data_would_make_them():
+    """The hint names the air-data channels the record lacks, or says how to make u, v, w from them."""
+    rec = FlightRecord.from_arrays([0.0, 1.0], V_tas_m_s=[50.0, 50.0], alpha_rad=[0.05, 0.05])
+    with pytest.raises(MissingChannelsError, match="the record lacks beta_rad too"):
+        rec.require("u_m_s", "w_m_s")
+    full = FlightRecord.from_arrays([0.0, 1.0], V_tas_m_s=[50.0, 50.0], alpha_rad=[0.05, 0.05], beta_rad=[0.0, 0.0])
+    with pytest.raises(MissingChannelsError, match="with_body_velocities") as exc:
+        full.require("u_m_s")
+    assert "lacks beta_rad" not in str(exc.value)
+    with pytest.raises(MissingChannelsError) as exc:
+        full.require("q_rad_s")
+    assert "body velocities" not in str(exc.value)
+
+
 def test_segment_and_resample():
     rec = _record()
     seg = rec.segment(1.0, 2.0)

@@ -441,17 +441,23 @@ def quantised_uniform_dt(t: np.ndarray) -> float | None:
 
 
 def _uniform_dt(t: np.ndarray, what: str) -> float:
+    """The record's sample interval [s]; one RecordError naming the worst step when it is not uniform.
+
+    Within 1 % of the median step, or a uniform record with rounded time stamps
+    (:func:`quantised_uniform_dt`). The one check for every method that needs uniform samples.
+    """
     if t.size < 2:
         raise InsufficientDataError(f"{what} needs a record of several samples; it has {t.size}")
     d = np.diff(t)
     dt = float(np.median(d))
     if np.max(np.abs(d - dt)) > 0.01 * dt:
         q = quantised_uniform_dt(t)
-        if q is not None:
+        if q is not None:          # a uniform record with rounded time stamps
             return q
+        i = int(np.argmax(np.abs(d - dt)))
         raise RecordError(f"{what} needs uniformly sampled data; the sample interval varies from "
-                          f"{d.min():.6g} s to {d.max():.6g} s. Resample the record first "
-                          f"(record.resample(rate_hz); flightlab identify --resample-hz)")
+                          f"{d.min():.6g} s to {d.max():.6g} s (median {dt:.6g} s; worst at t = {t[i]:.6g} s). "
+                          "Resample the record first (record.resample(rate_hz); flightlab identify --resample-hz)")
     return dt
 
 

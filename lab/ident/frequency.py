@@ -173,8 +173,6 @@ USABLE_COHERENCE = 0.6
 PHASE_WEIGHT = 0.01745
 #: Numerical floor of the relative random error (noise-free records have γ² = 1).
 _MIN_REL_ERROR = 1e-4
-#: Uniform-sampling tolerance on the sample interval (relative).
-_DT_TOL = 0.01
 
 _DB_PER_NEPER = 20.0 / math.log(10.0)
 _DEG_PER_RAD = 180.0 / math.pi
@@ -519,20 +517,9 @@ def _gather(data, channels: Sequence[str]):
 
 
 def _uniform_dt(t: np.ndarray) -> float:
-    d = np.diff(t)
-    dt = float(np.median(d))
-    if np.max(np.abs(d - dt)) > _DT_TOL * dt:
-        from lab.ident.equation_error import quantised_uniform_dt
+    from lab.ident.equation_error import _uniform_dt as uniform_dt
 
-        q = quantised_uniform_dt(t)
-        if q is not None:          # a uniform record with rounded time stamps
-            return q
-        i = int(np.argmax(np.abs(d - dt)))
-        raise RecordError(
-            f"spectral estimates need uniformly sampled data; the sample interval varies from {d.min():.6g} s "
-            f"to {d.max():.6g} s (median {dt:.6g} s; worst at t = {t[i]:.6g} s). Resample the record first "
-            "(record.resample(rate_hz); flightlab identify --resample-hz)")
-    return dt
+    return uniform_dt(t, "the spectral estimate")
 
 
 def _signal_band(sig) -> tuple[float, float] | None:
