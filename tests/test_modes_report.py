@@ -288,3 +288,18 @@ def test_the_flown_records_are_written_and_read_back(outcome, report, capsys):
     want = outcome.test("short_period").identification.estimates["modal"]
     assert got["wn_rad_s"] == pytest.approx(want["wn_rad_s"], rel=1e-9)
     assert got["zeta"] == pytest.approx(want["zeta"], abs=1e-9)
+
+
+def test_pole_map_limits_are_set_by_the_roots_not_by_one_very_wide_interval():
+    """A sweep's ±70 1/s interval must not squash roots at -4 and -5 into a corner: the limits reach
+    past the roots by at most 0.6 of their own span (plus padding), and say that they clip."""
+    from lab.report.modes import _limits
+
+    pts = [{"lam": complex(-4.0, 6.0), "box": ((-4.5, -3.5), (5.5, 6.5))},
+           {"lam": complex(-5.0, 6.2), "box": ((-87.0, 58.0), (0.1, 12.2))},
+           {"lam": complex(-4.3, 5.6), "box": None}]
+    lo, hi, clipped = _limits(pts, "re", min_span=1e-3)
+    assert clipped and -10.0 < lo < -5.0 and 0.0 < hi < 5.0
+    narrow = [pts[0], pts[2]]
+    lo, hi, clipped = _limits(narrow, "re", min_span=1e-3)
+    assert not clipped and lo <= -4.5 and hi >= 0.0

@@ -530,6 +530,22 @@ def _span(values, pad_frac=0.12, min_span=1e-3, include_zero=True):
     return lo - pad_frac * span, hi + pad_frac * span
 
 
+def _limits(pts, part: str, *, min_span: float, reach: float = 0.6, include_zero: bool = True, pad_frac=0.12):
+    """Axis limits for the roots' ``part`` ("re" or "im"): the roots (and zero) padded, widened to
+    the intervals only up to ``reach`` times the roots' own span on each side, so that one very
+    wide interval does not squash every root into a corner. Returns (lo, hi, clipped): ``clipped``
+    when an interval runs past the limits."""
+    vals = [p["lam"].real if part == "re" else p["lam"].imag for p in pts]
+    lo, hi = _span(vals, pad_frac=pad_frac, min_span=min_span, include_zero=include_zero)
+    ends = [v for v in _box_extents(pts, part) if math.isfinite(v)]
+    if not ends:
+        return lo, hi, False
+    span = hi - lo
+    lo2, hi2 = max(min(min(ends), lo), lo - reach * span), min(max(max(ends), hi), hi + reach * span)
+    lo2, hi2 = _span([lo2, hi2], pad_frac=0.03, min_span=min_span, include_zero=False)
+    return lo2, hi2, min(ends) < lo2 or max(ends) > hi2
+
+
 def _box_extents(pts, part: str):
     out = []
     for p in pts:
@@ -557,23 +573,29 @@ def plot_pole_map(outcome, path, *, title: str | None = None) -> Path:
         for j, (name, modes, slow) in enumerate(zooms):
             pts = _pole_points(outcome.tests, modes)
             ax = fig.add_subplot(nrow, ncol, j + 1)
-            xl = _span(_box_extents(pts, "re"))
-            yl = _span(_box_extents(pts, "im"), min_span=0.5)
+            *xl, x_clip = _limits(pts, "re", min_span=1e-3)
+            *yl, y_clip = _limits(pts, "im", min_span=0.5)
             has_real = any(p["lam"].imag == 0.0 for p in pts)
             yl = (min(yl[0], -(0.14 if has_real else 0.05) * (yl[1] - yl[0])), yl[1])
             _draw_poles(ax, pts, xlim=xl, ylim=yl)
+            if x_clip or y_clip:
+                ax.text(0.98, 0.02, "an interval running off the panel is wider than drawn", transform=ax.transAxes,
+                        fontsize=10, color="0.3", va="bottom", ha="right")
             ax.set_title(f"{name}: all roots")
             if slow and has_zoom:
                 zp = [p for p in pts if p["mode"] in slow]
                 axz = fig.add_subplot(nrow, ncol, ncol + j + 1)
                 if zp:
-                    zx = _span(_box_extents(zp, "re"), pad_frac=0.3, min_span=0.004, include_zero=False)
-                    zy = _span(_box_extents(zp, "im"), pad_frac=0.3, min_span=0.004, include_zero=False)
+                    *zx, zx_clip = _limits(zp, "re", min_span=0.004, include_zero=False, pad_frac=0.3)
+                    *zy, zy_clip = _limits(zp, "im", min_span=0.004, include_zero=False, pad_frac=0.3)
                     if all(p["lam"].imag == 0 for p in zp):   # real roots: a band about the axis
                         h = 0.35 * (zx[1] - zx[0])
                         zy = (-h, h)
                     _draw_poles(axz, [p for p in pts if zx[0] <= p["lam"].real <= zx[1]
                                       and zy[0] <= p["lam"].imag <= zy[1]], xlim=zx, ylim=zy)
+                    if zx_clip or (zy_clip and not all(p["lam"].imag == 0 for p in zp)):
+                        axz.text(0.98, 0.02, "an interval running off the panel is wider than drawn",
+                                 transform=axz.transAxes, fontsize=10, color="0.3", va="bottom", ha="right")
                     axz.set_title(f"Zoom: {', '.join(MODE_TITLES[m].lower() for m in slow)} (near the origin)")
                 else:
                     axz.set_axis_off()
