@@ -223,6 +223,28 @@ def test_equation_error_model_simulated_from_the_inputs(outcome):
     assert _ee_series(ee, mt.record, "no_such_channel") is None
 
 
+
+def test_equation_error_model_restarted_from_the_measured_state(outcome):
+    """In turbulence the model is re-started from the measured state (every ``restart_s`` and at
+    each segment start): the pieces start where the record is, are NaN at each re-start, and
+    follow the flown pitch rate at least as well as the one simulation from the inputs alone."""
+    from lab.report.modes import _ee_series, restart_interval_s
+
+    mt = next(m for m in outcome.tests if m.mode == "short_period")
+    ee = mt.identification.results["equation_error"]
+    restart = restart_interval_s("short_period", ee)
+    assert restart == pytest.approx(2.0)       # half the ~0.9 s period, floored at 2 s
+    t, y, r = _ee_series(ee, mt.record, "q_rad_s", restart, starts_s=[2.9])
+    q = np.asarray(mt.record["q_rad_s"], float)
+    gaps = np.flatnonzero(np.isnan(y))
+    k29 = int(np.searchsorted(t, 2.9))
+    assert 0 in gaps and k29 in gaps and int(round(restart / (t[1] - t[0]))) in gaps
+    assert len(gaps) < 0.02 * t.size
+    ok = np.isfinite(y)
+    _, _, r_inputs = _ee_series(ee, mt.record, "q_rad_s")
+    assert np.sqrt(np.mean(r[ok] ** 2)) <= 1.05 * np.sqrt(np.mean(r_inputs ** 2))
+    assert restart_interval_s("short_period", object()) is None
+
 def test_turbulent_time_history_draws_the_reported_model():
     """In turbulence the time history draws the reported equation-error-type model: the
     phugoid's least squares, the others' instrumental variables; instrumental variables when

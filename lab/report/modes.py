@@ -298,31 +298,75 @@ def _oe_series(oe, channel: str):
     return None
 
 
-def _ee_series(res, rec, channel: str):
+#: In turbulence a derivative model simulated from the inputs alone wanders away from the record
+#: (the gusts drive the aircraft, not the inputs), so it is re-started from the measured state
+#: every this many of the mode's characteristic times (the period, or the time constant of a real
+#: root; at least 2 s, at most 20 s).
+RESTART_PERIODS = 0.5
+RESTART_LIMITS_S = (2.0, 20.0)
+
+
+def restart_interval_s(mode: str, res) -> float | None:
+    """The re-start interval [s] for ``mode`` from the identified root (None when there is none)."""
+    try:
+        from lab.ident.equation_error import find_mode
+
+        lam = complex(find_mode(res.modes, mode).eigenvalue)
+    except Exception:       # noqa: BLE001 - a result without the mode draws inputs only
+        return None
+    if not (math.isfinite(lam.real) and math.isfinite(lam.imag)) or lam == 0:
+        return None
+    char = 2 * math.pi / abs(lam.imag) if lam.imag else 1.0 / abs(lam.real)
+    lo, hi = RESTART_LIMITS_S
+    return float(min(max(RESTART_PERIODS * char, lo), hi))
+
+
+def _ee_series(res, rec, channel: str, restart_s: float | None = None, starts_s=()):
     """(t, model, residual) of an equation-error / instrumental-variable model simulated from the
-    record's inputs alone (zero initial perturbation), for the state ``channel``; None when the
-    result lacks what that needs or the simulation diverges."""
+    record's inputs for the state ``channel``: from a zero initial perturbation, or (``restart_s``)
+    re-started from the measured state every ``restart_s`` seconds and at each of ``starts_s``
+    (the modal segments' starts; a NaN at each re-start, so the pieces are drawn apart). None when the result lacks what that
+    needs or the simulation diverges."""
     from lab.ident.output_error import discretise, simulate_discrete
 
     try:
         states, inputs = list(res.states), list(res.inputs)
         chans, trim = dict(res.channels), dict(res.trim)
         A, B = np.asarray(res.model.A, float), np.asarray(res.model.B, float)
-        i = [chans.get(st, st) for st in states].index(channel)
+        state_ch = [chans.get(st, st) for st in states]
+        i = state_ch.index(channel)
         t = np.asarray(rec.t_s, float)
         U = np.column_stack([np.asarray(rec[chans[u]], float) - float(trim[chans[u]]) for u in inputs])
         y_meas = np.asarray(rec[channel], float)
         ref = float(trim[channel])
+        Xm = (np.column_stack([np.asarray(rec[c], float) - float(trim[c]) for c in state_ch])
+              if restart_s is not None else None)
     except (AttributeError, TypeError, ValueError, KeyError, IndexError):
-        return None
+        if restart_s is None:
+            return None
+        return _ee_series(res, rec, channel)       # a state not recorded: from the inputs alone
     if t.size < 2:
         return None
     with np.errstate(all="ignore"):
         Phi, G0, G1 = discretise(A, B, float(t[1] - t[0]), "zoh")
-        X = simulate_discrete(Phi, G0, G1, U, np.zeros(A.shape[0]))
-    y = ref + X[:, i]
-    span = float(np.ptp(y_meas)) or 1.0
-    if not np.all(np.isfinite(y)) or np.max(np.abs(y - ref)) > 20 * span:
+        if Xm is None:
+            y = ref + simulate_discrete(Phi, G0, G1, U, np.zeros(A.shape[0]))[:, i]
+        else:
+            n = max(int(round(restart_s / float(t[1] - t[0]))), 2)
+            marks = sorted({int(k) for k in np.searchsorted(t, [float(x) for x in starts_s]) if 0 < k < t.size - 1}
+                           | {0})
+            ks = []
+            for a, b in zip(marks, marks[1:] + [t.size]):
+                ks += list(range(a, b, n))
+            y = np.full(t.size, np.nan)
+            for k0, k1 in zip(ks, ks[1:] + [t.size]):
+                x0 = Xm[k0]
+                if not np.all(np.isfinite(x0)):
+                    continue
+                y[k0 + 1:k1] = ref + simulate_discrete(Phi, G0, G1, U[k0:k1], x0)[1:, i]
+    span = float(np.ptp(y_meas[np.isfinite(y_meas)])) if np.any(np.isfinite(y_meas)) else 1.0
+    finite = np.isfinite(y)
+    if not np.any(finite) or (Xm is None and not np.all(finite)) or np.max(np.abs(y[finite] - ref)) > 20 * (span or 1.0):
         return None                                   # an unstable estimate diverges: nothing to draw
     return t, y, y_meas - y
 
@@ -346,8 +390,10 @@ def _turbulent_model(mt) -> str | None:
 def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     """One mode's record: input, measured characteristic channels with the modal fit and the
     output-error model response overlaid (modal segment shaded), and the residuals below. In
-    turbulence the reported equation-error-type model (:func:`_turbulent_model`), simulated from
-    the inputs alone, is drawn instead of output error's."""
+    turbulence the reported equation-error-type model (:func:`_turbulent_model`) is drawn instead
+    of output error's, re-started from the measured state at each segment start and every
+    :func:`restart_interval_s` (half the mode's period or time constant, 2-20 s): from the inputs
+    alone it would drift with the gusts' part of the response."""
     rec = mt.record
     if rec is None:
         raise ValueError(f"the {mt.mode} has no record to draw")
@@ -358,7 +404,20 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     ee_res = _result(ident, ee_key) if ee_key else None
     if ee_res is not None:
         what = _EE_MODEL_NAMES[ee_key]
-        series, model_label, model_resid = (lambda ch: _ee_series(ee_res, rec, ch)), f"{what} model (inputs only)", what
+        restart = restart_interval_s(mt.mode, ee_res)
+        try:
+            chans_ee = dict(ee_res.channels)
+            if not all(chans_ee.get(st, st) in rec for st in ee_res.states):
+                restart = None                        # a state not recorded: the inputs alone
+        except (AttributeError, TypeError, ValueError):
+            restart = None
+        seg0 = (ident.segment if ident is not None else None) or {}
+        starts = ([a for a, _ in (seg0.get("windows_s") or [])]
+                  or ([seg0["start_s"]] if seg0.get("start_s") is not None else []))
+        series = lambda ch: _ee_series(ee_res, rec, ch, restart, starts)      # noqa: E731
+        model_label = (f"{what} model (from the measured state every {restart:.2g} s)" if restart
+                       else f"{what} model (inputs only)")
+        model_resid = what
     else:
         series, model_label, model_resid = (lambda ch: _oe_series(oe, ch) if oe is not None else None), \
             "output-error model" + ("" if getattr(oe, "converged", True) else " (NOT converged)"), "output error"
@@ -419,7 +478,8 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             if s is not None:
                 ax.plot(s[0], s[1] * sc, color="#1f77b4", lw=1.6, alpha=0.9, label=model_label)
             ax.set_ylabel(f"{label}\n[{unit}]")
-            ax.legend(loc="best", framealpha=0.9, ncol=2 if len(ax.get_lines()) > 3 else 1)
+            many = len(ax.get_lines()) > 3
+            ax.legend(loc="best", framealpha=0.9, ncol=2 if many else 1, fontsize=10.5 if many else None)
         if has_resid:
             ax = new_ax()
             label, sc, unit = _display(char)
@@ -432,7 +492,7 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             if s is not None:
                 r = s[2] * sc
                 ax.plot(s[0], r, color="#1f77b4", lw=1.2, alpha=0.85,
-                        label=f"{model_resid} (rms {np.sqrt(np.mean(r * r)):.3g} {unit})")
+                        label=f"{model_resid} (rms {np.sqrt(np.nanmean(r * r)):.3g} {unit})")
             ax.axhline(0.0, color="k", lw=0.8)
             ax.set_ylabel(f"residual {_SYMBOL.get(char, label)}\n[{unit}]")
             ax.legend(loc="best", framealpha=0.9, ncol=2)
@@ -991,8 +1051,9 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
     if notes:
         L += ["Notes:", ""] + [f"- {_cell(n)}" for n in notes] + [""]
     ee_key = _turbulent_model(mt)
-    fitted = (f"the {_EE_MODEL_NAMES[ee_key]} model simulated from the inputs alone (the gusts' part of the "
-              "response is in its residual)" if ee_key else "the output-error model")
+    fitted = (f"the {_EE_MODEL_NAMES[ee_key]} model simulated from the measured inputs, re-started from the "
+              "measured state every half period or time constant (2-20 s) and at each segment start, so that the "
+              "gusts' part of the response moves it only within each piece" if ee_key else "the output-error model")
     th_cap = (f"{name}: input, measured response with the modal fit and {fitted}, and residuals "
               "(angles and rates in degrees; the modal segment shaded)." if ident is not None else
               f"{name}: input and measured response (angles and rates in degrees); no fit: the identification failed.")
