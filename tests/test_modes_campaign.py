@@ -241,3 +241,30 @@ def test_a_control_system_counts_on_its_own_axis_only():
     elevator = {**quiet, "elevator": {"active": True}}
     assert "the elevator moves without a pilot input" in truth_mismatch_expected("phugoid", elevator)
     assert truth_mismatch_expected("roll", elevator) is None
+
+
+def test_truth_at_the_speed_the_record_flew():
+    """The truth interpolated to the record's mean airspeed over the segment: exact for a
+    quadratic through the neighbourhood's three points, clipped at its edges, and a note only when
+    the change exceeds a fifth of the curvature limit (λ: 0.001 1/s)."""
+    import numpy as np
+
+    from lab.modes.campaign import truth_at_record_speed
+    from lab.records import FlightRecord
+
+    row = {"V_cas_m_s": [80.0, 82.5, 85.0], "eigenvalue_1_s": [0.0032, 0.0017, 0.0004],
+           "curvature": {"eigenvalue_1_s": 0.0}}
+    t = np.arange(0.0, 100.0, 0.5)
+    v = np.where(t < 50.0, 82.5, 84.5)      # trim speed, then 2 m/s fast in the segment
+    rec = FlightRecord.from_arrays(t, V_cas_m_s=v)
+    c = np.polyfit(row["V_cas_m_s"], row["eigenvalue_1_s"], 2)
+    got = truth_at_record_speed(row, rec, {"start_s": 50.0, "end_s": 99.5})
+    assert got["V_cas_m_s"] == pytest.approx(84.5) and got["departure"] == pytest.approx(2.0 / 82.5)
+    assert got["eigenvalue_1_s"] == pytest.approx(np.polyval(c, 84.5), abs=1e-12)
+    assert "the truth there reads eigenvalue_1_s" in got["note"] and "the judged truth is the trim's" in got["note"]
+    whole = truth_at_record_speed(row, rec)              # no segment: the whole record, 83.5 m/s
+    assert whole["V_cas_m_s"] == pytest.approx(83.5) and whole["note"] is None       # change -0.0006 < 0.001
+    fast = truth_at_record_speed(row, FlightRecord.from_arrays(t, V_cas_m_s=np.full(t.size, 90.0)))
+    assert fast["eigenvalue_1_s"] == pytest.approx(0.0004) and "(the neighbourhood's edge)" in fast["note"]
+    assert truth_at_record_speed({"note": "no neighbourhood"}, rec) is None
+    assert truth_at_record_speed(row, FlightRecord.from_arrays(t, q_rad_s=np.zeros(t.size))) is None

@@ -47,7 +47,7 @@ from ..ident.pipeline import METHODS, compare_with_truth, identify_mode, primary
 from ..sensors import MeasurementModel
 
 __all__ = ["NOISE_LEVELS", "ModesPlan", "ModeTest", "ModesOutcome", "run_modes", "control_activity",
-           "truth_neighbourhood", "neighbourhood_note", "truth_mismatch_expected", "MODE_SURFACES", "TRUTH_NEIGHBOURHOOD_SPEED", "TRUTH_CURVATURE_LIMITS",
+           "truth_neighbourhood", "neighbourhood_note", "truth_at_record_speed", "RECORD_SPEED_NOTE_FRACTION", "truth_mismatch_expected", "MODE_SURFACES", "TRUTH_NEIGHBOURHOOD_SPEED", "TRUTH_CURVATURE_LIMITS",
            "mode_truth_dict", "RECORD_RATE_HZ", "MODE_SIM_RATE_HZ"]
 
 #: noise level -> (measurement preset, turbulence level or None). ``calm`` is light
@@ -327,6 +327,63 @@ def neighbourhood_note(row: dict) -> str | None:
             "truth is one local slope (of a tabulated model's facets, for one): part of an error here is the truth's")
 
 
+#: :func:`truth_at_record_speed` says so when the truth interpolated to the record's mean airspeed
+#: departs from the truth at the trim by more than this fraction of :data:`TRUTH_CURVATURE_LIMITS`
+#: (ω_n 0.2 %, ζ 0.002, T 0.5 %, λ 0.001 1/s).
+RECORD_SPEED_NOTE_FRACTION = 0.2
+
+
+def truth_at_record_speed(row: dict, record, segment: dict | None = None) -> dict | None:
+    """The truth interpolated to the mean calibrated airspeed the record flew, from the
+    neighbourhood row (:func:`truth_neighbourhood`: the truth at the trim and 3 % either side).
+
+    A record flown in turbulence, or in the banks of a spiral test with the controls fixed, does
+    not hold the trim's speed: the jetstream's spiral records average 3 % fast (they descend in
+    each bank), and its spiral root moves −0.00058 1/s per m/s. The identification reads the
+    aircraft at the speed it flew; the truth stays the trim's (what is judged), and this says how
+    far apart the two are. Quadratic through the three points (linear within ±3 % but for a
+    facet), not extrapolated beyond them.
+
+    Returns ``{"V_cas_m_s": mean, "departure": fraction of the trim's, quantity: value, ...,
+    "note": sentence or None}`` or None (no neighbourhood, no airspeed in the record).
+    """
+    if not isinstance(row, dict) or "V_cas_m_s" not in row or record is None or "V_cas_m_s" not in record:
+        return None
+    t = np.asarray(record.t_s, float)
+    v = np.asarray(record["V_cas_m_s"], float)
+    windows = (segment or {}).get("windows_s") or (
+        [(segment["start_s"], segment["end_s"])] if (segment or {}).get("start_s") is not None
+        and (segment or {}).get("end_s") is not None else [(t[0], t[-1])])
+    sel = np.zeros(t.size, bool)
+    for a, b in windows:
+        sel |= (t >= float(a)) & (t <= float(b))
+    sel &= np.isfinite(v)
+    if not np.any(sel):
+        return None
+    speeds = [float(x) for x in row["V_cas_m_s"]]
+    V = float(np.mean(v[sel]))
+    Vc = min(max(V, speeds[0]), speeds[2])
+    out = {"V_cas_m_s": V, "departure": V / speeds[1] - 1.0}
+    parts = []
+    for q in row.get("curvature", {}):
+        vals = row.get(q)
+        if not vals or len(vals) != 3:
+            continue
+        val = float(np.polyval(np.polyfit(speeds, [float(x) for x in vals], 2), Vc))
+        out[q] = val
+        kind, limit = TRUTH_CURVATURE_LIMITS[q]
+        d = val - float(vals[1])
+        big = abs(d / float(vals[1]) if kind == "relative" else d) > RECORD_SPEED_NOTE_FRACTION * limit
+        if big:
+            parts.append(f"{q} {val:.4g} against {float(vals[1]):.4g}"
+                         + (f" ({100 * d / float(vals[1]):+.2f} %)" if kind == "relative" else f" ({d:+.3g})"))
+    clipped = " (the neighbourhood's edge)" if Vc != V else ""
+    out["note"] = (f"the record flew at {V / U.KT_TO_M_S:.4g} KCAS on average, {100 * out['departure']:+.1f} % from the "
+                   f"trim; the truth there{clipped} reads " + "; ".join(parts) + ". The identification reads the "
+                   "aircraft at the speed it flew, the judged truth is the trim's") if parts else None
+    return out
+
+
 def truth_mismatch_expected(mode: str, activity: dict, declared_damper: bool = False) -> str | None:
     """Why the truth may not hold what ``mode``'s record shows, or None.
 
@@ -512,6 +569,11 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
         except FlightLabError as e:
             mt.failure = str(e)
         mt.timing_s["identify"] = time.perf_counter() - t1
+        if mt.truth and isinstance(neighbourhood.get(mode), dict):
+            at_speed = truth_at_record_speed(neighbourhood[mode], rec,
+                                             mt.identification.segment if mt.identification is not None else None)
+            if at_speed is not None:
+                mt.truth["at_record_speed"] = at_speed
         if plan.sweeps and "frequency" in plan.methods and mode in SWEEP_MODES:
             t2 = time.perf_counter()
             sw = sweep(mode, cls)

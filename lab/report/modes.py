@@ -999,6 +999,9 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
     nb_note = ((mt.truth or {}).get("neighbourhood") or {}).get("note")
     if nb_note:
         L += [f"> **⚠ Truth sensitive to the operating point.** {_cell(nb_note[0].upper() + nb_note[1:])}", ""]
+    sp_note = ((mt.truth or {}).get("at_record_speed") or {}).get("note")
+    if sp_note:
+        L += [f"> **Truth at the speed flown.** {_cell(sp_note[0].upper() + sp_note[1:])}", ""]
     L += [f"- **Manoeuvre flown:** {_cell(_manoeuvre_text(mt.manoeuvre))}"]
     if mt.sweep_manoeuvre:
         L.append(f"- **Frequency sweep:** {_cell(_manoeuvre_text(mt.sweep_manoeuvre))}")
