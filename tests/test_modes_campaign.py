@@ -268,3 +268,18 @@ def test_truth_at_the_speed_the_record_flew():
     assert fast["eigenvalue_1_s"] == pytest.approx(0.0004) and "(the neighbourhood's edge)" in fast["note"]
     assert truth_at_record_speed({"note": "no neighbourhood"}, rec) is None
     assert truth_at_record_speed(row, FlightRecord.from_arrays(t, q_rad_s=np.zeros(t.size))) is None
+
+
+def test_a_modes_flights_do_not_depend_on_the_other_modes_flown():
+    """Each mode's noise and gust streams come from its place in MODES, not in the plan: the roll
+    flown alone with seed 11 is the roll of a run that also flies the short period (the same
+    record to the last sample: the same JSBSim flight from the same seeds)."""
+    import numpy as np
+
+    plan = dict(noise="light", seed=11, sweeps=False, methods=("modal",))
+    alone = run_modes(ModesPlan("c172p", 4000 * U.FT_TO_M, 100 * U.KT_TO_M_S, modes=("roll",), **plan))
+    both = run_modes(ModesPlan("c172p", 4000 * U.FT_TO_M, 100 * U.KT_TO_M_S, modes=("short_period", "roll"), **plan))
+    a = alone.tests[0].record
+    b = next(mt for mt in both.tests if mt.mode == "roll").record
+    for ch in ("p_rad_s", "phi_rad", "aileron_rad"):
+        np.testing.assert_array_equal(np.asarray(a[ch]), np.asarray(b[ch]))

@@ -533,9 +533,12 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
                                       **({"note": neighbourhood["note"]} if "note" in neighbourhood else {})}}
     declared_damper = bool(getattr(ac, "yaw_damper", False))
     preset, turbulence = NOISE_LEVELS[plan.noise]
-    seeds = np.random.SeedSequence(plan.seed).spawn(2 * len(plan.modes))
+    # one pair of streams per mode of MODES, by the mode's place there, not in the plan: a mode's
+    # flights with a seed are the same whichever other modes are flown with it
+    seeds = np.random.SeedSequence(plan.seed).spawn(2 * len(MODES))
     tests = []
-    for k, mode in enumerate(plan.modes):
+    for mode in plan.modes:
+        k = MODES.index(mode)
         say(f"{mode}: flying")
         t0 = time.perf_counter()
         # in turbulence the fast modes are flown with the richer turbulence variants (lab.flight.excite)
