@@ -240,6 +240,8 @@ def test_equation_error_model_restarted_from_the_measured_state(outcome):
     k29 = int(np.searchsorted(t, 2.9))
     assert 0 in gaps and k29 in gaps and int(round(restart / (t[1] - t[0]))) in gaps
     assert len(gaps) < 0.02 * t.size
+    after = gaps[gaps + 1 < t.size] + 1          # the first sample of each piece: one step from the measured state
+    assert np.max(np.abs(y[after] - q[after])) < 0.02 * np.ptp(q)
     ok = np.isfinite(y)
     _, _, r_inputs = _ee_series(ee, mt.record, "q_rad_s")
     assert np.sqrt(np.mean(r[ok] ** 2)) <= 1.05 * np.sqrt(np.mean(r_inputs ** 2))

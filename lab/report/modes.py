@@ -325,8 +325,8 @@ def _ee_series(res, rec, channel: str, restart_s: float | None = None, starts_s=
     """(t, model, residual) of an equation-error / instrumental-variable model simulated from the
     record's inputs for the state ``channel``: from a zero initial perturbation, or (``restart_s``)
     re-started from the measured state every ``restart_s`` seconds and at each of ``starts_s``
-    (the modal segments' starts; a NaN at each re-start, so the pieces are drawn apart). None when the result lacks what that
-    needs or the simulation diverges."""
+    (the modal segments' starts; a NaN at each re-start, so the pieces are drawn apart). None
+    when the result lacks what that needs or the simulation diverges."""
     from lab.ident.output_error import discretise, simulate_discrete
 
     try:
@@ -366,7 +366,8 @@ def _ee_series(res, rec, channel: str, restart_s: float | None = None, starts_s=
                 y[k0 + 1:k1] = ref + simulate_discrete(Phi, G0, G1, U[k0:k1], x0)[1:, i]
     span = float(np.ptp(y_meas[np.isfinite(y_meas)])) if np.any(np.isfinite(y_meas)) else 1.0
     finite = np.isfinite(y)
-    if not np.any(finite) or (Xm is None and not np.all(finite)) or np.max(np.abs(y[finite] - ref)) > 20 * (span or 1.0):
+    if (not np.any(finite) or (Xm is None and not np.all(finite))
+            or np.max(np.abs(y[finite] - ref)) > 20 * (span or 1.0)):
         return None                                   # an unstable estimate diverges: nothing to draw
     return t, y, y_meas - y
 
