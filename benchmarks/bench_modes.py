@@ -22,6 +22,11 @@ decoupled). Reported per aircraft × mode × method × noise level:
   give ``z_spread`` near 1 (a bias shows in ``z_mean``); at 1.3 the scatter is 30 % wider than the
   intervals claim;
 * ``failures``: seeds where the method gave no estimate;
+* ``at_record_speed`` (not judged): the same estimates against the truth at the mean airspeed each
+  record flew (``truth.at_record_speed``, interpolated through the truth's ±3 % neighbourhood):
+  bias, spread, worst and coverage per quantity, and the joint coverage. A record does not hold
+  the trim's speed (the c172p's phugoid records fly 0.6 % slow, the jetstream's spiral records
+  3 % fast), and the judged truth is the trim's;
 * ``per_seed``: every seed's errors and z-scores (aircraft, noise, seed, mode, method), for
   statistics over any subset of the seeds (``--first-seed`` flies a set of seeds elsewhere than
   1000; ``--merge-into`` replaces a saved file's levels, it does not add seeds to them).
@@ -164,6 +169,24 @@ def per_seed(runs: list) -> list:
     return out
 
 
+def error_at_record_speed(mode: str, estimate: dict, truth: dict) -> dict | None:
+    """The estimate's error against the truth at the speed the record flew
+    (``truth["at_record_speed"]``, :func:`lab.modes.campaign.truth_at_record_speed`): per quantity
+    (ω_n and T relative, ζ and λ absolute) and whether its interval holds that truth; None without
+    it. A diagnostic beside the judged error, which is against the trim's truth."""
+    at = (truth or {}).get("at_record_speed") or {}
+    out = {}
+    for q in (("wn", "zeta") if mode not in ("roll", "spiral") else ((("roll",) if mode == "roll" else ("spiral",)))):
+        ek, ck, tk = _Z_KEYS[q]
+        x, ci, tx = estimate.get(ek), estimate.get(ck), at.get(tk)
+        if x is None or tx is None:
+            continue
+        err = float(x) / float(tx) - 1.0 if q in ("wn", "roll") else float(x) - float(tx)
+        held = bool(ci and ci[0] is not None and ci[1] is not None and float(ci[0]) <= float(tx) <= float(ci[1]))
+        out[q] = {"error": err, "covered": held}
+    return out or None
+
+
 def summarise(runs: list) -> list:
     rows = {}
     for run in runs:
@@ -186,6 +209,9 @@ def summarise(runs: list) -> list:
                 for q, c in mt.pop("covered_each").items():
                     r.setdefault("covered_each", {}).setdefault(q, []).append(c)
                 r["values"].append(mt)
+                at = error_at_record_speed(m["name"], entry.get("estimate") or {}, m.get("truth") or {})
+                if at:
+                    r.setdefault("at_speed", []).append(at)
                 for q, z in z_scores(m["name"], entry.get("estimate") or {}, m.get("truth") or {}).items():
                     r["z"].setdefault(q, []).append(z)
             for meth in m.get("failures") or {}:
@@ -211,6 +237,17 @@ def summarise(runs: list) -> list:
         res.update(stats=stats, coverage=cov, n=len(r["values"]))
         if r["covered"]:
             res["coverage_ci95"] = coverage_interval(int(sum(r["covered"])), len(r["covered"]))
+        if r.get("at_speed"):
+            # not judged: the same estimates against the truth at the speed each record flew
+            sp = {}
+            for q in ("wn", "zeta", "roll", "spiral"):
+                v = [a[q]["error"] for a in r["at_speed"] if q in a]
+                if v:
+                    sp[q] = {"bias": float(np.mean(v)), "spread": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
+                             "max_abs": float(np.max(np.abs(v))), "n": len(v),
+                             "coverage": float(np.mean([a[q]["covered"] for a in r["at_speed"] if q in a]))}
+            both = [all(x["covered"] for x in a.values()) for a in r["at_speed"]]
+            res["at_record_speed"] = {"stats": sp, "coverage": float(np.mean(both)), "n": len(both)}
         _judge(res)
         out.append(res)
     return sorted(out, key=lambda x: (x["aircraft"], list(CASES[x["aircraft"]][2] + ("dutch_roll", "roll", "spiral")).index(x["mode"]),
@@ -289,8 +326,14 @@ def _fmt(res: dict) -> str:
     cov = "" if res["coverage"] is None else f" cover {res['coverage']:.2f}"
     verdict = {True: " pass", False: " FAIL"}.get(res.get("pass"), "")
     nj = "" if res["judged"] else f" [not judged: {res['why_not_judged'][:60]}]"
+    sp = res.get("at_record_speed")
+    at = ""
+    if sp and sp["stats"]:
+        at = " | at the speed flown: " + "; ".join(
+            f"{q} {(100 if q in ('wn', 'roll') else 1) * v['bias']:+.3g}{'%' if q in ('wn', 'roll') else ''}"
+            for q, v in sp["stats"].items()) + f" cover {sp['coverage']:.2f}"
     return (f"{res['aircraft']:>9} {res['mode']:>12} {res['noise']:>8} {res['method']:>14}: " + "; ".join(parts)
-            + cov + (f" failures {res['failures']}" if res["failures"] else "") + verdict + nj)
+            + cov + (f" failures {res['failures']}" if res["failures"] else "") + verdict + nj + at)
 
 
 def main(argv=None) -> int:

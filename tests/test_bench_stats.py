@@ -89,3 +89,29 @@ def test_mode_records_study_summary():
     assert iv["wn_rel_error"]["sd"] == pytest.approx(np.std([0.01, -0.03], ddof=1))
     assert iv["wn_rel_error"]["worst"] == pytest.approx(0.03)
     assert iv["z_wn"]["mean"] == pytest.approx(-1.0) and iv["z_wn"]["spread"] == pytest.approx(np.std([1.0, -3.0], ddof=1))
+
+
+def test_errors_against_the_truth_at_the_speed_flown():
+    """The diagnostic beside the judged error: the same estimate against truth.at_record_speed
+    (relative for ω_n and T, absolute for ζ and λ), with its own coverage; absent without it."""
+    est = {"wn_rad_s": 0.2436, "wn_ci95": [0.2411, 0.2462], "zeta": 0.103, "zeta_ci95": [0.098, 0.109]}
+    truth = {"wn_rad_s": 0.2426, "zeta": 0.112,
+             "at_record_speed": {"V_cas_m_s": 51.1, "wn_rad_s": 0.2436, "zeta": 0.110}}
+    at = bench.error_at_record_speed("phugoid", est, truth)
+    assert at["wn"] == {"error": pytest.approx(0.0), "covered": True}
+    assert at["zeta"]["error"] == pytest.approx(-0.007) and at["zeta"]["covered"] is False
+    sp = bench.error_at_record_speed("spiral", {"eigenvalue_1_s": -0.0019, "eigenvalue_ci95": [-0.0146, 0.0109]},
+                                     {"eigenvalue_1_s": 0.0017, "at_record_speed": {"eigenvalue_1_s": 0.0002}})
+    assert sp["spiral"]["error"] == pytest.approx(-0.0021) and sp["spiral"]["covered"]
+    assert bench.error_at_record_speed("roll", {"time_constant_s": 0.14}, {"time_constant_s": 0.145}) is None
+
+    def run(seed):
+        err = {"wn_rel_error": 0.0041, "zeta_error": -0.009, "wn_covered": True, "zeta_covered": False}
+        return {"aircraft": "c172p", "noise": "light", "seed": seed, "modes": [
+            {"name": "phugoid", "truth": truth, "methods": [{"method": "equation_error", "estimate": est,
+                                                            "error": err}]}]}
+    (row,) = bench.summarise([run(0), run(1)])
+    assert row["coverage"] == 0.0                       # judged: against the trim's truth, ζ missed
+    assert row["at_record_speed"]["coverage"] == 0.0 and row["at_record_speed"]["n"] == 2
+    assert row["at_record_speed"]["stats"]["wn"]["coverage"] == 1.0
+    assert row["at_record_speed"]["stats"]["zeta"]["bias"] == pytest.approx(-0.007)
