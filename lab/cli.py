@@ -502,6 +502,37 @@ def _writable_dir(value: str, flag: str) -> Path:
     return d
 
 
+def _identify_figures(identified, record, path: Path, out_dir: Path) -> list[str]:
+    """``flightlab identify --out``: per identified mode its time history with the fits overlaid
+    (``<mode>_time_history.png``), and the pole map of every method's roots (``pole_map.png``);
+    the file names written (listed in identify.json). A figure that cannot be drawn is said on
+    stderr, and the rest, and identify.json, are still written."""
+    from types import SimpleNamespace
+
+    from .modes.campaign import MODE_SURFACES, ModeTest
+    from .report.modes import plot_pole_map, plot_time_history
+
+    def drawn(mode):        # the mode's axis's controls the record holds, drawn as its inputs
+        return {"description": f"record {path.name}",
+                "inputs": [{"channel": c} for c in MODE_SURFACES.get(mode, ()) if f"{c}_rad" in record]}
+
+    tests = [ModeTest(mode, drawn(mode), record, mi) for mode, mi in identified]
+    written = []
+    jobs = [(f"{mt.mode}_time_history.png",
+             lambda mt=mt: plot_time_history(mt, out_dir / f"{mt.mode}_time_history.png")) for mt in tests]
+    if tests:
+        jobs.append(("pole_map.png", lambda: plot_pole_map(
+            SimpleNamespace(tests=tests), out_dir / "pole_map.png",
+            title=f"Roots identified from {path.name} (Im λ ≥ 0), 95 % intervals")))
+    for name, draw in jobs:
+        try:
+            draw()
+            written.append(name)
+        except (ValueError, OSError, FlightLabError) as e:
+            print(f"flightlab identify: {name} not drawn: {e}", file=sys.stderr)
+    return written
+
+
 def cmd_identify(args) -> int:
     from .flight.excite import MODES
     from .ident.equation_error import operating_point_value_ok
@@ -554,13 +585,14 @@ def cmd_identify(args) -> int:
                                      + ("a positive true airspeed [kt]" if key == "V_tas_m_s" else
                                         "an angle within ±90° [deg]"))
             op[key] = val * scale
-    results = []
+    results, identified = [], []
     for mode in modes:
         try:
             mi = identify_mode(record, mode, methods=methods, start_s=args.start_s, end_s=args.end_s,
                                turbulent=args.turbulent, operating_point=op or None,
                                input_delays=args.input_delays, check_compatibility=args.compatibility_check)
             results.append(mi.to_dict())
+            identified.append((mode, mi))
         except FlightLabError as e:
             failures = getattr(e, "failures", None) or {"all": str(e)}
             if len(modes) == 1:
@@ -576,6 +608,7 @@ def cmd_identify(args) -> int:
     if args.out:
         from .io import atomic_write_text
 
+        d["figures"] = _identify_figures(identified, record, path, out_dir)
         try:
             atomic_write_text(out_dir / "identify.json", json.dumps(d, indent=2, default=_json_default))
         except OSError as e:
@@ -739,7 +772,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "samples before the input show it (a stabilised trim point; in turbulence a second of "
                          "samples carries the gust): the air-data equation error's reference (default: the record's "
                          "sidecar trim, else the pre-input means)")
-    idn.add_argument("--out", help="also write identify.json here")
+    idn.add_argument("--out", help="also write identify.json here, with each mode's time history (the fits overlaid) "
+                                  "and the pole map as PNGs")
     idn.add_argument("--json", action="store_true", help="print one JSON object")
     idn.set_defaults(func=cmd_identify)
     return p

@@ -113,6 +113,11 @@ def test_identify_a_foreign_csv_that_starts_mid_manoeuvre(dutch_roll_flight, tmp
                  "--start-s", str(man.input_end_s), "--end-s", str(rec.t_s[-1]), "--methods", "modal", "--out", str(out)])
     assert code == 0
     d = json.loads((out / "identify.json").read_text())
+    # the user's record gets the figures a flight-test engineer reads first: its time history with
+    # the fit overlaid, and the pole map (no truth: nothing to compare with)
+    assert d["figures"] == ["dutch_roll_time_history.png", "pole_map.png"]
+    for name in d["figures"]:
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and (out / name).stat().st_size > 20_000
     (m,) = d["modes"]
     est = m["identified"]
     # offset and drift are fitted with the modes, so the root matches the clean record's: 0.5 % / 0.005
