@@ -446,3 +446,39 @@ def test_phugoid_model_holds_the_height():
                                              rel=1e-9, abs=1e-12)
     assert with_h.A[1, 0] == pytest.approx(Zu_true, rel=0.015)
     assert abs(without.A[1, 0] / Zu_true - 1) > 0.04
+
+
+def test_a_row_only_regressor_takes_a_lagging_thrust(f104):
+    """``row_regressors={"u": ("theta",)}``: θ regressed in the axial-force row alone. The record's
+    aerodynamic X force carries a term in θ (what a thrust lagging the speed looks like in a
+    phugoid, −0.13 m/s² per rad: the pa28's truncated truth reads A[u,θ] −9.675 against −g): the
+    plain fit cannot take it and misses the row; with the row-only regressor the whole model is
+    exact (the noise-free band of the accelerometer form, 0.3 % of each row's scale), and the
+    other rows are the plain fit's to rounding (each row is its own least squares on the shared
+    regressors). The parameter is the u row's only; errors for rows and regressors it cannot take."""
+    st, inp, A, B, C = f104
+    A = A.copy()
+    iu, ith = st.index("u"), st.index("theta")
+    A[iu, ith] += 0.13                     # an aerodynamic force in theta: A - C carries it
+    model = (st, inp, A, B, C)
+    rec, _ = _fly(model, LON, duration_s=60.0)
+    kw = dict(states=st, inputs=inp, translational="accelerometer", n_samples=200)
+    plain = equation_error(rec, **kw)
+    row = equation_error(rec, **kw, row_regressors={"u": ("theta",)})
+    T = np.hstack([A, B])
+    scale = np.max(np.abs(T), axis=1, keepdims=True)
+    assert np.max(np.abs(np.hstack([row.A, row.B]) - T) / scale) < 3e-3
+    assert np.max(np.abs(np.hstack([plain.A, plain.B]) - T)[iu] / scale[iu]) > 3e-3
+    others = [i for i in range(len(st)) if i != iu]
+    np.testing.assert_allclose(row.A[others], plain.A[others], rtol=1e-9, atol=1e-12)
+    names = list(row.parameter_names)
+    assert names.count("A[u,theta]") == 1 and not any(n.startswith("A[w,theta]") or n.startswith("A[q,theta]")
+                                                       for n in names)
+    assert len(names) == len(plain.parameter_names) + 1 == row.covariance.shape[0] == np.size(row.parameters)
+    assert row.estimated_A[iu, ith] and not row.estimated_A[st.index("w"), ith] and row.A_se[iu, ith] > 0
+    iv = equation_error(rec, **kw, row_regressors={"u": ("theta",)}, instruments="simulated")
+    assert abs(iv.A[iu, ith] - A[iu, ith]) < 3e-3 * scale[iu, 0]
+    with pytest.raises(RecordError, match="not an estimated row"):
+        equation_error(rec, **kw, row_regressors={"theta": ("u",)})
+    with pytest.raises(RecordError, match="do not already share"):
+        equation_error(rec, **kw, row_regressors={"u": ("w",)})

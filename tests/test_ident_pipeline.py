@@ -671,3 +671,35 @@ def test_the_cli_restated_error_keeps_the_type_and_what_it_carries():
     m.failures = {"modal": "no q"}
     new = _same_kind(m, "cannot identify the short_period: lacks q")
     assert isinstance(new, MissingChannelsError) and new.missing == ("q_rad_s",) and new.failures == {"modal": "no q"}
+
+
+def test_the_phugoid_axial_row_regresses_theta_when_the_record_shows_it():
+    """In turbulence the phugoid's least squares regresses θ in the axial-force row when its
+    coefficient passes the entry test (|t| >= 2) and says so either way; the model then holds the
+    parameter A[u,theta] or not, as the note says. The pa28 (piston engine: its thrust lags the
+    speed), light turbulence, the campaign's record of seed 1000 (its t measured 3.6)."""
+    import numpy as np
+
+    from lab import units as U
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.excite import aircraft_class, manoeuvre
+    from lab.flight.trim import FlightCondition, trim
+    from lab.ident.pipeline import PHUGOID_ROW_REGRESSOR_T
+    from lab.modes.campaign import MODE_SIM_RATE_HZ, NOISE_LEVELS, RECORD_RATE_HZ, _fly
+
+    ac = Aircraft.load("pa28")
+    ac.set_sim_rate(MODE_SIM_RATE_HZ)
+    cond = FlightCondition(4000 * U.FT_TO_M, V_cas_m_s=90 * U.KT_TO_M_S)
+    trim(ac, cond)
+    man = manoeuvre("phugoid", aircraft_class(ac.mass_properties().mass_kg), turbulent=True)
+    preset, turb = NOISE_LEVELS["light"]
+    seq = np.random.SeedSequence(1000).spawn(10)[2]
+    rec = _fly(ac, cond, man, RECORD_RATE_HZ["phugoid"], preset, turb, seq)
+    ident = identify_mode(rec, "phugoid", methods=["equation_error"])
+    res = ident.results["equation_error"]
+    taken = [n for n in ident.notes if "axial-force row also regresses theta in the u row" in n]
+    left = [n for n in ident.notes if "the axial row regresses no attitude" in n]
+    assert len(taken) + len(left) == 1
+    assert ("A[u,theta]" in res.parameter_names) == bool(taken)
+    k = list(res.parameter_names).index("A[u,theta]")
+    assert abs(res.parameters[k]) / np.sqrt(res.covariance[k, k]) >= PHUGOID_ROW_REGRESSOR_T

@@ -1005,7 +1005,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                    speed_scaling: bool | None = None, operating_point: Mapping[str, float] | None = None,
                    trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
                    channels: Mapping[str, str] | None = None, disturbances: Sequence[str] | None = None,
-                   max_condition: float = 1e3,
+                   max_condition: float = 1e3, row_regressors: Mapping[str, Sequence[str]] | None = None,
                    n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
                    name: str | None = None) -> EquationErrorResult:
     """Identify the concise derivatives of a decoupled model by equation error (least squares).
@@ -1135,6 +1135,14 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         Trim values given per channel name (override the averages), e.g. ``{"theta_rad": 0.05}``.
     channels : dict, optional
         Extra model-name -> channel mapping, e.g. ``{"eta": "elevator_cmd_rad"}``.
+    row_regressors : mapping of state -> sequence of states, optional
+        Further states regressed in one estimated row only, beside the regressors every row shares
+        (their coefficients are added to that row of A). The use: ``{"u": ("theta",)}`` in the
+        accelerometer form, whose force rows leave the attitudes out (gravity is known): a
+        propeller's thrust lags the speed (the engine's own states, which the model does not
+        have), and a lagging force is in phase with u̇, which in the phugoid is −g θ; θ in the
+        axial row takes it (see :data:`lab.ident.pipeline.PHUGOID_ROW_REGRESSORS`). Each named row
+        must be estimated, and each regressor a state no row shares.
     max_condition : float
         Largest acceptable condition number of the column-normalised regressor matrix.
     n_samples, confidence, seed
@@ -1256,6 +1264,21 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
     reg_cols = list(range(n)) if accel is None else accel["regressor_states"]
     own_cols = [c for c, j in enumerate(reg_cols) if states[j] in iv_own_instruments]   # regressors instrumenting themselves
+    # regressors of one row only, after the shared ones: extra_cols their states, row_active per
+    # estimated row which of them it regresses
+    row_regressors = {str(k): tuple(str(x) for x in v) for k, v in (row_regressors or {}).items()}
+    extra_cols: list[int] = []
+    for row_state, extra in row_regressors.items():
+        if row_state not in states or states.index(row_state) not in est_rows:
+            raise RecordError(f"row_regressors names the row {row_state!r}, which is not an estimated row of the model "
+                              f"({', '.join(states[i] for i in est_rows)})")
+        for x in extra:
+            if x not in states or states.index(x) in reg_cols:
+                raise RecordError(f"row_regressors gives the {row_state} row {x!r}: it must be a state of the model "
+                                  f"that the rows do not already share (shared: {', '.join(states[j] for j in reg_cols)})")
+            if states.index(x) not in extra_cols:
+                extra_cols.append(states.index(x))
+    ne = len(extra_cols)
     # regressors: the perturbations, or with speed scaling the aerodynamic ones scaled by V/V_e
     dXr, dUr, dDr = dX, dU, dD
     if speed_scaling is None:
@@ -1303,7 +1326,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     nr = len(reg_cols)
     delay_idx = [inputs.index(x) for x in input_delays]
     mr = len(delay_idx)
-    k_par = nr + m + md + mr + 1
+    k_par = nr + m + md + mr + 1 + ne          # per row: shared regressors, bias, then the row-only ones
+    nb = nr + m + md + mr                        # the bias's place in a row's parameters
+    #: per estimated row, which of its k_par parameters it estimates (the row-only ones of other rows are 0)
+    active = {i: np.array([True] * (nb + 1) + [states[j] in row_regressors.get(states[i], ()) for j in extra_cols])
+              for i in est_rows}
+    k_row = {i: int(np.sum(a)) for i, a in active.items()}
     N = t.size
 
     # ---- derivatives and regressors
@@ -1366,14 +1394,17 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
 
     # an input's delay, to first order: the rate of its own regressor (the filter's derivative)
     Rr = np.gradient(Ur[:, delay_idx], dt, axis=0) if mr else np.zeros((Ur.shape[0], 0))
-    reg_names = [*(states[j] for j in reg_cols), *inputs, *disturbances, *(f"d{x}/dt" for x in input_delays), "bias"]
-    Z = np.hstack([Xr[:, reg_cols], Ur, Dr, Rr, np.ones((Xr.shape[0], 1))])
+    reg_names = [*(states[j] for j in reg_cols), *inputs, *disturbances, *(f"d{x}/dt" for x in input_delays), "bias",
+                 *(states[j] for j in extra_cols)]
+    Z = np.hstack([Xr[:, reg_cols], Ur, Dr, Rr, np.ones((Xr.shape[0], 1)), Xr[:, extra_cols]])
     Nu = Z.shape[0]
     norms = np.linalg.norm(Z, axis=0)
-    scale_ref = np.max(norms[:-1]) if norms[:-1].size else 1.0
+    scale_ref = np.max(norms[:nb]) if nb else 1.0
     reg_ch = [x_ch[j] for j in reg_cols] + u_ch + d_ch
     trim_ref = {**trim_vals, **{c: 0.0 for c in d_ch}}
-    dead = [reg_names[j] for j in range(nr + m + md) if norms[j] <= 1e-12 * max(scale_ref, 1e-300)
+    checked = list(range(nr + m + md)) + list(range(nb + 1, k_par))
+    reg_ch = reg_ch + [None] * (mr + 1) + [x_ch[j] for j in extra_cols]
+    dead = [reg_names[j] for j in checked if norms[j] <= 1e-12 * max(scale_ref, 1e-300)
             or np.ptp(Z[:, j]) <= 1e-12 * max(abs(trim_ref[reg_ch[j]]), 1.0)]
     if dead:
         raise InsufficientDataError(
@@ -1432,7 +1463,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                            "over the record; the least-squares estimate is kept")
             else:
                 Ws = sim[:, reg_cols] if ar is None else _conv_valid(sim[:, reg_cols], ar)
-                Wz = np.hstack([Ws, exog]) / norms
+                We = sim[:, extra_cols] if ar is None else _conv_valid(sim[:, extra_cols], ar)
+                Wz = np.hstack([Ws, exog, We]) / norms
                 Wz[:, own_cols] = Zn[:, own_cols]
                 if np.linalg.matrix_rank(Wz.T @ Zn) < k_par:
                     iv_note = "instrumental variables skipped: the simulated instruments are rank deficient"
@@ -1445,7 +1477,13 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                                           "rows is kept")
             else:
                 Wn = Wz
-        ZtZ_inv = np.linalg.inv(Wn.T @ Zn)
+        WtZ = Wn.T @ Zn
+        ZtZ_inv = {}                              # per row: its (WᵀZ)⁻¹ on its own columns, zero elsewhere
+        for i in est_rows:
+            K = np.zeros((k_par, k_par))
+            a_ = active[i]
+            K[np.ix_(a_, a_)] = np.linalg.inv(WtZ[np.ix_(a_, a_)])
+            ZtZ_inv[i] = K
         A = np.zeros((n, n))
         B = np.zeros((n, m))
         Dg = np.zeros((n, md))
@@ -1457,16 +1495,17 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                 A[i, j] = c
         for i in est_rows:
             y = Xd[:, i] if accel is None or i not in accel["force_rows"] else Fr[:, accel["force_rows"][i]]
-            th_n = ZtZ_inv @ (Wn.T @ y)
+            th_n = ZtZ_inv[i] @ (Wn.T @ y)
             th = th_n / norms
             v = y - Z @ th
             theta_rows.append(th)
             resid.append(v)
             A[i, reg_cols] = th[:nr]
+            A[i, extra_cols] += th[nb + 1:]
             B[i] = th[nr:nr + m]
             Dg[i] = th[nr + m:nr + m + md]
             Rg[i] = th[nr + m + md:nr + m + md + mr]
-            bias[i] = th[-1]
+            bias[i] = th[nb]
             ss = float(np.sum((y - y.mean()) ** 2))
             r2[states[i]] = 1.0 - float(v @ v) / ss if ss > 0 else float("nan")
             white[states[i]] = whiteness(v)
@@ -1479,8 +1518,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
 
     # ---- covariance: coloured-residual sandwich over all estimated rows (Morelli & Klein 5.73);
     # for instrumental variables (WᵀZ)⁻¹ [Σ w_i R_vv w_jᵀ] (ZᵀW)⁻¹
-    dof = Nu / max(Nu - k_par, 1)
-    G = (ZtZ_inv @ (Wn.T @ Wn) @ ZtZ_inv.T) / np.outer(norms, norms)   # white covariance / σ², original scaling
+    dof = Nu / max(Nu - max(k_row.values(), default=k_par), 1)
+    WtW = Wn.T @ Wn
     E_res = np.column_stack(resid) if resid else np.zeros((Nu, 0))
     max_lag = _lag_window(E_res, minimum=win if smoothing == "savgol" else 1, lobes=COVARIANCE_LOBES,
                           longest=COVARIANCE_LONGEST_LAG) if resid else 0
@@ -1489,15 +1528,16 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     Ginv_blk = np.zeros((P, P))
     for b in range(len(est_rows)):
         sl = slice(b * k_par, (b + 1) * k_par)
-        Ginv_blk[sl, sl] = ZtZ_inv
+        Ginv_blk[sl, sl] = ZtZ_inv[est_rows[b]]
     cov_n = Ginv_blk @ middle_n @ Ginv_blk.T
     D = np.concatenate([1.0 / norms for _ in est_rows])
     cov = cov_n * np.outer(D, D)
     colour = {}
     for b, i in enumerate(est_rows):
         v = resid[b]
-        s2 = float(v @ v) / max(Nu - k_par, 1)
-        white_se = np.sqrt(s2 * np.diag(G))
+        s2 = float(v @ v) / max(Nu - k_row[i], 1)
+        K = ZtZ_inv[i]
+        white_se = np.sqrt(s2 * np.diag(K @ WtW @ K.T) / norms ** 2)     # white covariance, original scaling
         sl = slice(b * k_par, (b + 1) * k_par)
         corr_se = np.sqrt(np.clip(np.diag(cov[sl, sl]), 0, None))
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -1511,12 +1551,13 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     for b, i in enumerate(est_rows):
         sl = se[b * k_par:(b + 1) * k_par]
         A_se[i, reg_cols] = sl[:nr]
+        A_se[i, extra_cols] = np.where(active[i][nb + 1:], sl[nb + 1:], A_se[i, extra_cols])
         B_se[i] = sl[nr:nr + m]
         D_se[i] = sl[nr + m:nr + m + md]
-        bias_se[i] = sl[-1]
+        bias_se[i] = sl[nb]
         par_names += [f"A[{states[i]},{states[j]}]" for j in reg_cols] + [f"B[{states[i]},{u}]" for u in inputs] \
             + [f"D[{states[i]},{d}]" for d in disturbances] + [f"B[{states[i]},d{x}/dt]" for x in input_delays] \
-            + [f"bias[{states[i]}]"]
+            + [f"bias[{states[i]}]"] + [f"A[{states[i]},{states[j]}]" for j in extra_cols]
     # the delays: tau = -c / b per row and input (first order), its standard error by the delta method
     input_delay_s, timed = {}, {}
     for b, i in enumerate(est_rows):
@@ -1549,9 +1590,13 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         input_delay_s, timed, late = ({k: (v[0] + _input_alignment_s, v[1]) for k, v in d.items()}
                                       for d in (input_delay_s, timed, late))
     params = np.concatenate(theta_rows) if theta_rows else np.zeros(0)
+    # the parameters estimated (a row-only regressor of another row is not one of its parameters)
+    keep = np.concatenate([active[i] for i in est_rows]) if est_rows else np.zeros(0, bool)
     est_A = np.zeros((n, n), bool)
     est_B = np.zeros((n, m), bool)
     est_A[np.ix_(est_rows, reg_cols)] = True
+    for i in est_rows:
+        est_A[i, [j for j, a_ in zip(extra_cols, active[i][nb + 1:]) if a_]] = True
     est_B[est_rows] = True
     if accel is not None:
         # the known kinematic and gravity terms of the translational rows (added to the estimates)
@@ -1569,11 +1614,18 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     cov_dof = lag_window_dof(Nu, max_lag, COVARIANCE_TAPER) if resid else None
     cov_b = bandwidth_fraction(Nu, max_lag) if resid else None
     crit = critical_value(cov_b, confidence, COVARIANCE_TAPER) if resid else None
-    draws = _draws(params, cov, int(n_samples), seed) if params.size else np.zeros((0, 0))
+    draws = np.zeros((int(n_samples) if params.size else 0, params.size))
+    if params.size:
+        draws[:, keep] = _draws(params[keep], cov[np.ix_(keep, keep)], int(n_samples), seed)
     A_samples = np.repeat(A[None], draws.shape[0], axis=0)
     for b, i in enumerate(est_rows):
         A_samples[:, i, reg_cols] = draws[:, b * k_par: b * k_par + nr] + (
             0.0 if accel is None else accel["coupling"][i, reg_cols])
+        if ne:
+            A_samples[:, i, extra_cols] = draws[:, b * k_par + nb + 1:(b + 1) * k_par] + (
+                0.0 if accel is None else accel["coupling"][i, extra_cols])
+    params, cov = params[keep], cov[np.ix_(keep, keep)]
+    par_names = [nm for nm, k_ in zip(par_names, keep) if k_]
     modes = modes_with_intervals(model, A_samples, confidence=confidence, critical_value=crit)
 
     notes = []

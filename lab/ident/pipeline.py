@@ -49,7 +49,7 @@ from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
            "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE",
-           "with_body_velocities",
+           "with_body_velocities", "PHUGOID_ROW_REGRESSORS", "PHUGOID_ROW_REGRESSOR_T",
            "PREFERENCE_BY_MODE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
@@ -81,6 +81,21 @@ EE_STATES = {"longitudinal": ["u", "w", "q", "theta"], "lateral": ["v", "p", "r"
 #: there output error (the reported method) starts from this model, and with the height it was
 #: ill-conditioned (Fisher condition 5e17; c172p, light instrumentation: ω_n +5 %, ζ +0.08).
 PHUGOID_STATES = ["u", "w", "q", "theta", "h"]
+
+
+#: The phugoid's row-only regressors in the accelerometer form (:func:`lab.ident.equation_error.equation_error`'s
+#: ``row_regressors``): θ in the axial-force row. A propeller's thrust lags the speed through the
+#: engine's own states (propeller speed, manifold pressure), which the model does not hold; a
+#: lagging force is in phase with u̇, −g θ in the phugoid, and the force rows regress no attitude.
+#: Light turbulence, the campaign's records, seeds 1000-1029, least squares: the pa28's phugoid
+#: ω_n +0.62 ± 0.61 % without it, the c172p's +0.76 ± 1.08 %, the jetstream's +0.59 ± 0.91 %
+#: (docs/modes.md, "The phugoid's bias, looked for once more").
+PHUGOID_ROW_REGRESSORS = {"u": ("theta",)}
+#: ... kept when its coefficient's |t| (the coloured-residual standard error's) reaches this
+#: (stepwise regression's entry test, F_in = 4; Klein & Morelli, *Aircraft System Identification*,
+#: 5.4): the same records' mean t 2.7 on the pa28, 2.3 on the c172p, 1.0 on the jetstream, whose
+#: governed turboprop lags little and whose phugoid the term only widens.
+PHUGOID_ROW_REGRESSOR_T = 2.0
 
 
 def ee_states(mode: str, form: str, record, turbulent: bool = False) -> list[str]:
@@ -917,6 +932,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             form = translational_form(rec_ee, axes)
             ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee, out.turbulent), inputs=inputs,
                          translational=form, seed=seed, operating_point=op if form == "accelerometer" else None)
+            if mode == "phugoid" and form == "accelerometer" and all(
+                    r in ee_kw["states"] and all(x in ee_kw["states"] for x in v) for r, v in PHUGOID_ROW_REGRESSORS.items()):
+                ee_kw["row_regressors"] = PHUGOID_ROW_REGRESSORS
             if "dn" in ee_kw["states"]:
                 out.notes.append("the lateral model holds the twin's differential propeller speed dn (engine 0 minus "
                                  "engine 1, rad/s) as a state: its yaw couples with the propellers' speeds")
@@ -939,6 +957,31 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
                     except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
                         pass
+            if "row_regressors" in ee_kw:
+                # a row-only regressor stays when the record shows it (its t-statistic, the
+                # coloured-residual standard error's, past PHUGOID_ROW_REGRESSOR_T): stepwise
+                # regression's entry test, so that an engine that does not lag keeps the plain model
+                try:
+                    trial = equation_error(rec_ee, **ee_kw, window_s=window, n_samples=10)
+                    names = list(trial.parameter_names)
+                    cov = np.asarray(trial.covariance, float)
+                    weak, strong = [], []
+                    for r, xs in ee_kw["row_regressors"].items():
+                        for x in xs:
+                            k = names.index(f"A[{r},{x}]")
+                            tval = float(trial.parameters[k]) / math.sqrt(max(float(cov[k, k]), 1e-300))
+                            (strong if abs(tval) >= PHUGOID_ROW_REGRESSOR_T else weak).append(f"{x} in the {r} row (t = {tval:+.2g})")
+                    if weak:
+                        del ee_kw["row_regressors"]
+                        out.notes.append("the axial row regresses no attitude: " + ", ".join(weak) + " is under the "
+                                         f"entry test (|t| >= {PHUGOID_ROW_REGRESSOR_T:g}); a propeller that lags the "
+                                         "speed would show there")
+                    else:
+                        out.notes.append("the axial-force row also regresses " + ", ".join(strong) + ": the thrust "
+                                         "lags the speed (the engine's own states, which the model does not hold), "
+                                         "a force in phase with du/dt")
+                except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
+                    del ee_kw["row_regressors"]
             try:
                 ee = equation_error(rec_ee, **ee_kw, window_s=window)
                 out.results["equation_error"] = ee
