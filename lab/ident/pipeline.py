@@ -932,7 +932,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             form = translational_form(rec_ee, axes)
             ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee, out.turbulent), inputs=inputs,
                          translational=form, seed=seed, operating_point=op if form == "accelerometer" else None)
-            if mode == "phugoid" and form == "accelerometer" and all(
+            # (with the height state only: without it the density gradient's part lands in the other
+            # derivatives, and θ in the axial row takes some of it: still air, light instrumentation,
+            # c172p seeds 1000-1009, ω_n −1.02 ± 0.36 % with it against −0.26 ± 0.40 % without)
+            if mode == "phugoid" and form == "accelerometer" and "h" in ee_kw["states"] and all(
                     r in ee_kw["states"] and all(x in ee_kw["states"] for x in v) for r, v in PHUGOID_ROW_REGRESSORS.items()):
                 ee_kw["row_regressors"] = PHUGOID_ROW_REGRESSORS
             if "dn" in ee_kw["states"]:
