@@ -334,8 +334,8 @@ RECORD_SPEED_NOTE_FRACTION = 0.2
 
 
 def truth_at_record_speed(row: dict, record, segment: dict | None = None) -> dict | None:
-    """The truth interpolated to the mean calibrated airspeed the record flew, from the
-    neighbourhood row (:func:`truth_neighbourhood`: the truth at the trim and 3 % either side).
+    """The truth interpolated to the mean calibrated airspeed the record flew (over ``segment``'s
+    windows, or the whole record), from the neighbourhood row (:func:`truth_neighbourhood`: the truth at the trim and 3 % either side).
 
     A record flown in turbulence, or in the banks of a spiral test with the controls fixed, does
     not hold the trim's speed: the jetstream's spiral records average 3 % fast (they descend in
@@ -573,8 +573,11 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             mt.failure = str(e)
         mt.timing_s["identify"] = time.perf_counter() - t1
         if mt.truth and isinstance(neighbourhood.get(mode), dict):
-            at_speed = truth_at_record_speed(neighbourhood[mode], rec,
-                                             mt.identification.segment if mt.identification is not None else None)
+            # over the whole record: what the derivative methods (reported in turbulence) fit; the
+            # modal segment of a short-period record is its last seconds, after the inputs have
+            # moved the speed (pa28, light: the segment's mean put the truth 0.4 % off, the record's
+            # intervals held that in 3 of 30 against 27 of the trim's)
+            at_speed = truth_at_record_speed(neighbourhood[mode], rec)
             if at_speed is not None:
                 mt.truth["at_record_speed"] = at_speed
         if plan.sweeps and "frequency" in plan.methods and mode in SWEEP_MODES:
