@@ -26,7 +26,9 @@ decoupled). Reported per aircraft × mode × method × noise level:
   record flew (``truth.at_record_speed``, interpolated through the truth's ±3 % neighbourhood):
   bias, spread, worst and coverage per quantity, and the joint coverage. A record does not hold
   the trim's speed (the c172p's phugoid records fly 0.6 % slow, the jetstream's spiral records
-  3 % fast), and the judged truth is the trim's;
+  3 % fast), and the judged truth is the trim's. It is the comparison for the free-response
+  methods (modal, the spiral's autoregression); least squares and IV in the air-data form scale
+  their regressors by the speed and read the trim speed's derivatives;
 * ``per_seed``: every seed's errors and z-scores (aircraft, noise, seed, mode, method), for
   statistics over any subset of the seeds (``--first-seed`` flies a set of seeds elsewhere than
   1000; ``--merge-into`` replaces a saved file's levels, it does not add seeds to them).

@@ -261,7 +261,7 @@ def test_truth_at_the_speed_the_record_flew():
     got = truth_at_record_speed(row, rec, {"start_s": 50.0, "end_s": 99.5})
     assert got["V_cas_m_s"] == pytest.approx(84.5) and got["departure"] == pytest.approx(2.0 / 82.5)
     assert got["eigenvalue_1_s"] == pytest.approx(np.polyval(c, 84.5), abs=1e-12)
-    assert "the truth there reads eigenvalue_1_s" in got["note"] and "the judged truth is the trim's" in got["note"]
+    assert "the truth there reads eigenvalue_1_s" in got["note"] and "The judged truth is the trim's" in got["note"] and "free-response" in got["note"]
     whole = truth_at_record_speed(row, rec)              # no segment: the whole record, 83.5 m/s
     assert whole["V_cas_m_s"] == pytest.approx(83.5) and whole["note"] is None       # change -0.0006 < 0.001
     fast = truth_at_record_speed(row, FlightRecord.from_arrays(t, V_cas_m_s=np.full(t.size, 90.0)))

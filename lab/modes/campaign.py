@@ -339,9 +339,11 @@ def truth_at_record_speed(row: dict, record, segment: dict | None = None) -> dic
 
     A record flown in turbulence, or in the banks of a spiral test with the controls fixed, does
     not hold the trim's speed: the jetstream's spiral records average 3 % fast (they descend in
-    each bank), and its spiral root moves −0.00058 1/s per m/s. The identification reads the
-    aircraft at the speed it flew; the truth stays the trim's (what is judged), and this says how
-    far apart the two are. Quadratic through the three points (linear within ±3 % but for a
+    each bank), and its spiral root moves −0.00058 1/s per m/s. A free-response method (the modal
+    fits, the spiral's autoregression) reads the aircraft at the speed it flew; least squares and
+    IV in the air-data form scale their regressors by the speed's drift and read the trim speed's
+    derivatives. The truth stays the trim's (what is judged), and this says how far the speed
+    flown moves it. Quadratic through the three points (linear within ±3 % but for a
     facet), not extrapolated beyond them.
 
     Returns ``{"V_cas_m_s": mean, "departure": fraction of the trim's, quantity: value, ...,
@@ -379,8 +381,9 @@ def truth_at_record_speed(row: dict, record, segment: dict | None = None) -> dic
                          + (f" ({100 * d / float(vals[1]):+.2f} %)" if kind == "relative" else f" ({d:+.3g})"))
     clipped = " (the neighbourhood's edge)" if Vc != V else ""
     out["note"] = (f"the record flew at {V / U.KT_TO_M_S:.4g} KCAS on average, {100 * out['departure']:+.1f} % from the "
-                   f"trim; the truth there{clipped} reads " + "; ".join(parts) + ". The identification reads the "
-                   "aircraft at the speed it flew, the judged truth is the trim's") if parts else None
+                   f"trim; the truth there{clipped} reads " + "; ".join(parts) + ". A free-response estimate (modal) reads the aircraft "
+                   "at the speed it flew; least squares and IV in the air-data form, whose regressors are scaled by "
+                   "the speed, the trim's. The judged truth is the trim's") if parts else None
     return out
 
 
