@@ -482,3 +482,5 @@ def test_a_row_only_regressor_takes_a_lagging_thrust(f104):
         equation_error(rec, **kw, row_regressors={"theta": ("u",)})
     with pytest.raises(RecordError, match="do not already share"):
         equation_error(rec, **kw, row_regressors={"u": ("w",)})
+    with pytest.raises(RecordError, match="mapping of row state"):
+        equation_error(rec, **kw, row_regressors={"u": "theta"})

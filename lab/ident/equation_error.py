@@ -1266,6 +1266,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     own_cols = [c for c, j in enumerate(reg_cols) if states[j] in iv_own_instruments]   # regressors instrumenting themselves
     # regressors of one row only, after the shared ones: extra_cols their states, row_active per
     # estimated row which of them it regresses
+    if row_regressors is not None and not (isinstance(row_regressors, Mapping) and all(
+            isinstance(v, (list, tuple)) for v in row_regressors.values())):
+        raise RecordError(f"row_regressors is a mapping of row state -> sequence of states, e.g. "
+                          f"{{'u': ('theta',)}}; got {row_regressors!r}")
     row_regressors = {str(k): tuple(str(x) for x in v) for k, v in (row_regressors or {}).items()}
     extra_cols: list[int] = []
     for row_state, extra in row_regressors.items():

@@ -960,12 +960,13 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
                     except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
                         pass
+            ee_taken = None
             if "row_regressors" in ee_kw:
                 # a row-only regressor stays when the record shows it (its t-statistic, the
                 # coloured-residual standard error's, past PHUGOID_ROW_REGRESSOR_T): stepwise
                 # regression's entry test, so that an engine that does not lag keeps the plain model
                 try:
-                    trial = equation_error(rec_ee, **ee_kw, window_s=window, n_samples=10)
+                    trial = equation_error(rec_ee, **ee_kw, window_s=window)
                     names = list(trial.parameter_names)
                     cov = np.asarray(trial.covariance, float)
                     weak, strong = [], []
@@ -983,10 +984,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         out.notes.append("the axial-force row also regresses " + ", ".join(strong) + ": the thrust "
                                          "lags the speed (the engine's own states, which the model does not hold), "
                                          "a force in phase with du/dt")
+                        ee_taken = trial          # the fit itself: not made twice
                 except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
                     del ee_kw["row_regressors"]
             try:
-                ee = equation_error(rec_ee, **ee_kw, window_s=window)
+                ee = ee_taken if ee_taken is not None else equation_error(rec_ee, **ee_kw, window_s=window)
                 out.results["equation_error"] = ee
                 if "equation_error" in methods:
                     out.estimates["equation_error"] = _with_budget(summary_of(

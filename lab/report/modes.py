@@ -308,11 +308,11 @@ RESTART_LIMITS_S = (2.0, 20.0)
 
 def restart_interval_s(mode: str, res) -> float | None:
     """The re-start interval [s] for ``mode`` from the identified root (None when there is none)."""
-    try:
-        from lab.ident.equation_error import find_mode
+    from lab.ident.equation_error import find_mode
 
+    try:
         lam = complex(find_mode(res.modes, mode).eigenvalue)
-    except Exception:       # noqa: BLE001 - a result without the mode draws inputs only
+    except (AttributeError, KeyError, TypeError, ValueError):      # no such mode: the inputs alone
         return None
     if not (math.isfinite(lam.real) and math.isfinite(lam.imag)) or lam == 0:
         return None
