@@ -585,6 +585,8 @@ def cmd_identify(args) -> int:
                                      + ("a positive true airspeed [kt]" if key == "V_tas_m_s" else
                                         "an angle within ±90° [deg]"))
             op[key] = val * scale
+    if args.trim_rates_zero:
+        op.update(p_rad_s=0.0, q_rad_s=0.0, r_rad_s=0.0)
     results, identified = [], []
     for mode in modes:
         try:
@@ -772,6 +774,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "samples before the input show it (a stabilised trim point; in turbulence a second of "
                          "samples carries the gust): the air-data equation error's reference (default: the record's "
                          "sidecar trim, else the pre-input means)")
+    idn.add_argument("--trim-rates-zero", action="store_true",
+                     help="the test point was trimmed in steady straight flight: its body rates p, q, r are zero (the "
+                          "speed-scaled regressors' references; default: the record's sidecar trim, else the pre-input "
+                          "means, which in turbulence carry that second's gust)")
     idn.add_argument("--out", help="also write identify.json here, with each mode's time history (the fits overlaid) "
                                   "and the pole map as PNGs")
     idn.add_argument("--json", action="store_true", help="print one JSON object")

@@ -371,10 +371,13 @@ def test_operating_point_is_the_speed_reference_and_the_known_terms(c172p_trimme
     man = manoeuvre("short_period", "light")
     rec = fly(ac, tr, man.inputs, 8.0, rate_hz=60)
     op = record_operating_point(rec)
-    assert op == pytest.approx({k: tr.state[k] for k in ("V_tas_m_s", "alpha_rad", "theta_rad")}, rel=1e-12)
+    assert op == pytest.approx({k: tr.state[k] for k in ("V_tas_m_s", "alpha_rad", "theta_rad", "p_rad_s", "q_rad_s",
+                                                         "r_rad_s")}, rel=1e-12)
     V, a = op["V_tas_m_s"], op["alpha_rad"]
+    # (w's reference held, so that it does not move with the operating point's speed: the identity
+    # is the scaling's alone)
     kw = dict(axes="longitudinal", states=["u", "w", "q", "theta"], inputs=["eta"], window_s=0.25,
-              n_samples=10, translational="accelerometer")
+              n_samples=10, translational="accelerometer", trim={"w_m_s": V * math.sin(a)})
     at_trim = equation_error(rec, **kw, operating_point=op)
     above = equation_error(rec, **kw, operating_point={**op, "V_tas_m_s": 1.05 * V})
     assert at_trim.settings["speed_scaling"]
@@ -399,12 +402,46 @@ def test_operating_point_is_the_speed_reference_and_the_known_terms(c172p_trimme
     moved.meta["trim"]["V_tas_m_s"] = 1.05 * V
     ident = identify_mode(moved, "short_period", methods=["equation_error"])
     used = ident.results["equation_error"].settings["operating_point"]
-    assert used == {"V_tas_m_s": 1.05 * V, "alpha_rad": a, "theta_rad": op["theta_rad"]}
+    assert used == {"V_tas_m_s": 1.05 * V, "alpha_rad": a, "theta_rad": op["theta_rad"], "p_rad_s": 0.0,
+                    "q_rad_s": 0.0, "r_rad_s": 0.0}
     assert any(f"V_e = {1.05 * V:.4g} m/s" in n for n in ident.results["equation_error"].notes)
     given = identify_mode(moved, "short_period", methods=["equation_error"], operating_point={"alpha_rad": 0.01})
     assert given.results["equation_error"].settings["operating_point"] == {**used, "alpha_rad": 0.01}
     with pytest.raises(RecordError, match="operating_point"):
         identify_mode(rec, "short_period", methods=["modal", "equation_error"], operating_point={"theta_rad": 2.0})
+
+
+def test_operating_point_sets_the_speed_scaled_regressors_references(c172p_trimmed):
+    """The air-data form takes the references of w (V sin α_e) and of the body rates from the
+    operating point, because a reference off by δ puts δ (ρV/ρ_e V_e − 1), a copy of the speed's
+    drift, into the regression: on a noise-free doublet a pitch-rate reference 0.01 rad/s off
+    moves each row's u column by +A[row,q] δ / V_e (within 15 %: the speed scale is a 2 s running
+    mean and holds the density, so the copy is not exactly u / V_e), and the trim's references
+    are the operating point's. ``trim`` given by name overrides the operating point; a rate past
+    1 rad/s is refused."""
+    from lab.flight.excite import manoeuvre
+    from lab.flight.fly import fly
+    from lab.ident.pipeline import record_operating_point
+
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, manoeuvre("phugoid", "light").inputs, 40.0, rate_hz=20)
+    op = record_operating_point(rec)
+    kw = dict(axes="longitudinal", states=["u", "w", "q", "theta"], inputs=["eta"], window_s=1.0,
+              n_samples=10, translational="accelerometer", operating_point=op)
+    at_op = equation_error(rec, **kw)
+    assert at_op.trim["q_rad_s"] == 0.0
+    assert at_op.trim["w_m_s"] == pytest.approx(op["V_tas_m_s"] * math.sin(op["alpha_rad"]), rel=1e-12)
+    assert "w_m_s, q_rad_s from the operating point" in at_op.settings["trim"]
+    delta = 0.01
+    off = equation_error(rec, **kw, trim={"q_rad_s": delta})
+    assert off.trim["q_rad_s"] == delta and "q_rad_s from the operating point" not in off.settings["trim"]
+    p0 = dict(zip(at_op.parameter_names, at_op.parameters))
+    p1 = dict(zip(off.parameter_names, off.parameters))
+    for row in ("w", "q"):
+        predicted = p0[f"A[{row},q]"] * delta / op["V_tas_m_s"]
+        assert p1[f"A[{row},u]"] - p0[f"A[{row},u]"] == pytest.approx(predicted, rel=0.15)
+    with pytest.raises(RecordError, match=r"operating_point\['q_rad_s'\] must be a body rate within"):
+        equation_error(rec, **{**kw, "operating_point": {**op, "q_rad_s": 2.0}})
 
 
 def test_phugoid_model_holds_the_height():

@@ -673,18 +673,19 @@ def test_the_cli_restated_error_keeps_the_type_and_what_it_carries():
     assert isinstance(new, MissingChannelsError) and new.missing == ("q_rad_s",) and new.failures == {"modal": "no q"}
 
 
-def test_the_phugoid_axial_row_regresses_theta_when_the_record_shows_it():
-    """In turbulence the phugoid's least squares regresses θ in the axial-force row when its
-    coefficient passes the entry test (|t| >= 2) and says so either way; the model then holds the
-    parameter A[u,theta] or not, as the note says. The pa28 (piston engine: its thrust lags the
-    speed), light turbulence, the campaign's record of seed 1000 (its t measured 3.6)."""
+def test_the_turbulent_phugoid_axial_row_regresses_theta():
+    """In turbulence the phugoid's least squares (the model with the height state) regresses θ in
+    the axial-force row, and the note gives its coefficient and t. The pa28 (piston engine: its
+    thrust lags the speed, which the truth's truncated engine states fold into A[u,theta] −9.675
+    against −g cos θ_e −9.806), light turbulence, the campaign's record of seed 1000: the
+    coefficient is positive (the total less negative than −g) with t ≥ 2 (measured +0.189,
+    t 3.6). The trim's rates and w are the references of the speed-scaled regressors."""
     import numpy as np
 
     from lab import units as U
     from lab.flight.aircraft import Aircraft
     from lab.flight.excite import aircraft_class, manoeuvre
     from lab.flight.trim import FlightCondition, trim
-    from lab.ident.pipeline import PHUGOID_ROW_REGRESSOR_T
     from lab.modes.campaign import MODE_SIM_RATE_HZ, NOISE_LEVELS, RECORD_RATE_HZ, _fly
 
     ac = Aircraft.load("pa28")
@@ -698,8 +699,9 @@ def test_the_phugoid_axial_row_regresses_theta_when_the_record_shows_it():
     ident = identify_mode(rec, "phugoid", methods=["equation_error"])
     res = ident.results["equation_error"]
     taken = [n for n in ident.notes if "axial-force row also regresses theta in the u row" in n]
-    left = [n for n in ident.notes if "the axial row regresses no attitude" in n]
-    assert len(taken) + len(left) == 1
-    assert ("A[u,theta]" in res.parameter_names) == bool(taken)
+    assert len(taken) == 1 and "h" in res.states
     k = list(res.parameter_names).index("A[u,theta]")
-    assert abs(res.parameters[k]) / np.sqrt(res.covariance[k, k]) >= PHUGOID_ROW_REGRESSOR_T
+    t = res.parameters[k] / np.sqrt(res.covariance[k, k])
+    assert res.parameters[k] > 0 and t >= 2.0
+    assert f"t = {t:+.2g}" in taken[0]
+    assert res.trim["q_rad_s"] == 0.0 and "w_m_s, q_rad_s from the operating point" in res.settings["trim"]

@@ -868,14 +868,35 @@ _ATTITUDE_STATES = ("theta", "phi", "psi")
 
 
 #: The keys of an operating point (:func:`equation_error`'s ``operating_point``).
-OPERATING_POINT_KEYS = ("V_tas_m_s", "alpha_rad", "theta_rad")
+OPERATING_POINT_KEYS = ("V_tas_m_s", "alpha_rad", "theta_rad", "p_rad_s", "q_rad_s", "r_rad_s")
+#: the operating point's body rates at trim (0 in steady straight flight) [rad/s]
+OPERATING_POINT_RATES = ("p_rad_s", "q_rad_s", "r_rad_s")
+#: largest body rate an operating point takes [rad/s]: a steady test point's (a 2 g level turn
+#: at 50 m/s pitches at 0.34 rad/s)
+OPERATING_POINT_MAX_RATE_RAD_S = 1.0
 _SURFACE_INPUTS = ("eta", "xi", "zeta")
 
 
 def operating_point_value_ok(key: str, value: float) -> bool:
     """Whether ``value`` can be the operating point's ``key``: a finite positive true airspeed
-    [m/s], or a finite angle within ±90° [rad]."""
-    return math.isfinite(value) and (value > 0 if key == "V_tas_m_s" else abs(value) < math.pi / 2)
+    [m/s], a finite angle within ±90° [rad], or a finite body rate within
+    ±:data:`OPERATING_POINT_MAX_RATE_RAD_S` [rad/s]."""
+    if not math.isfinite(value):
+        return False
+    if key == "V_tas_m_s":
+        return value > 0
+    if key in OPERATING_POINT_RATES:
+        return abs(value) <= OPERATING_POINT_MAX_RATE_RAD_S
+    return abs(value) < math.pi / 2
+
+
+def operating_point_value_wanted(key: str) -> str:
+    """What :func:`operating_point_value_ok` accepts for ``key``, for an error message."""
+    if key == "V_tas_m_s":
+        return "a positive true airspeed [m/s]"
+    if key in OPERATING_POINT_RATES:
+        return f"a body rate within ±{OPERATING_POINT_MAX_RATE_RAD_S:g} rad/s (0 in steady straight flight)"
+    return "an angle within ±90° [rad]"
 
 
 def _running_mean(x: np.ndarray, half: int) -> np.ndarray:
@@ -910,9 +931,7 @@ def check_operating_point(op: Mapping[str, float] | None) -> dict:
         except (TypeError, ValueError):
             v = float("nan")
         if not operating_point_value_ok(k, v):
-            raise RecordError(f"operating_point[{k!r}] must be "
-                              + ("a positive true airspeed [m/s]" if k == "V_tas_m_s" else "an angle within ±90° [rad]")
-                              + f", got {op.get(k)!r}")
+            raise RecordError(f"operating_point[{k!r}] must be {operating_point_value_wanted(k)}, got {op.get(k)!r}")
         out[k] = v
     return out
 
@@ -1077,9 +1096,12 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         before the input show it: ``V_tas_m_s`` [m/s], ``alpha_rad``, ``theta_rad`` (each
         optional). The air-data form takes its known kinematic and gravity terms from it
         (U_e = V cos α_e, W_e = V sin α_e, θ_e) and the speed scaling its V_e
-        (:func:`lab.ident.pipeline.identify_mode` passes a lab record's trim). Default: the means
-        before the input, which in turbulence carry the gust of that second: σ_w 2.2 m/s puts a
-        1 s mean of α 2° off. Over 20 c172p short periods in light turbulence the
+        (:func:`lab.ident.pipeline.identify_mode` passes a lab record's trim), and the body rates
+        at trim ``p_rad_s``, ``q_rad_s``, ``r_rad_s`` (0 in steady straight flight). It also sets
+        the trim references (the perturbations' zero) of ``w`` (V sin α_e) and of the rates, the
+        regressors the speed scaling multiplies, unless ``trim`` names their channels. Default:
+        the means before the input, which in turbulence carry the gust of that second: σ_w
+        2.2 m/s puts a 1 s mean of α 2° off. Over 20 c172p short periods in light turbulence the
         instrumental-variable ω_n read −0.02 ± 1.13 % with V_e from the pre-input mean,
         +0.07 ± 1.04 % with the trim's speed as V_e and +0.15 ± 1.00 % with the whole trim
         (intervals holding the truth 17, 19 and 18 times).
@@ -1260,6 +1282,26 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     if translational == "accelerometer":
         accel = _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows, op)
         fixed_rows = accel["fixed_rows"]
+        # the references of the regressors the speed scaling multiplies, from the operating point
+        # when it gives them: a reference off by δ puts δ·(ρV/ρ_e V_e − 1), a copy of the speed's
+        # drift, into the regression, and the quiet second before the input carries that second's
+        # gust (c172p phugoid, light turbulence, seeds 1000-1029: ω_n ± 1.14 % with the quiet
+        # window's q and w, ± 0.92 % with q = 0 and w = V sin α of the trim)
+        given = set(trim or ())
+        from_op = {}
+        if op.get("V_tas_m_s") is not None or op.get("alpha_rad") is not None:
+            from_op["w"] = accel["trim"]["W_e_m_s"]
+        for rate in OPERATING_POINT_RATES:
+            if op.get(rate) is not None:
+                from_op[rate.split("_")[0]] = op[rate]
+        moved = []
+        for j, s_ in enumerate(states):
+            if s_ in from_op and x_ch[j] not in given:
+                trim_vals[x_ch[j]] = float(from_op[s_])
+                dX[:, j] = X[:, j] - trim_vals[x_ch[j]]
+                moved.append(x_ch[j])
+        if moved:
+            trim_note += f"; {', '.join(moved)} from the operating point"
     est_rows = [i for i in range(n) if i not in fixed_rows]
     #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
     reg_cols = list(range(n)) if accel is None else accel["regressor_states"]

@@ -49,7 +49,7 @@ from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
            "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE",
-           "with_body_velocities", "PHUGOID_ROW_REGRESSORS", "PHUGOID_ROW_REGRESSOR_T",
+           "with_body_velocities", "PHUGOID_ROW_REGRESSORS",
            "PREFERENCE_BY_MODE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
@@ -84,18 +84,16 @@ PHUGOID_STATES = ["u", "w", "q", "theta", "h"]
 
 
 #: The phugoid's row-only regressors in the accelerometer form (:func:`lab.ident.equation_error.equation_error`'s
-#: ``row_regressors``): θ in the axial-force row. A propeller's thrust lags the speed through the
-#: engine's own states (propeller speed, manifold pressure), which the model does not hold; a
-#: lagging force is in phase with u̇, −g θ in the phugoid, and the force rows regress no attitude.
-#: Light turbulence, the campaign's records, seeds 1000-1029, least squares: the pa28's phugoid
-#: ω_n +0.62 ± 0.61 % without it, the c172p's +0.76 ± 1.08 %, the jetstream's +0.59 ± 0.91 %
-#: (docs/modes.md, "The phugoid's bias, looked for once more").
+#: ``row_regressors``): θ in the axial-force row, for the turbulent phugoid (the model with the
+#: height state). A propeller's thrust lags the speed through the engine's own states (propeller
+#: speed, manifold pressure), which the model does not hold; a lagging force is in phase with u̇,
+#: −g θ in the phugoid, and the force rows regress no attitude. Light turbulence, the campaign's
+#: records, seeds 1000-1029, least squares: the pa28's phugoid ω_n +0.62 ± 0.61 % without it, the
+#: c172p's +0.76 ± 1.08 %, the jetstream's +0.59 ± 0.91 % (docs/modes.md, "The phugoid's bias,
+#: looked for once more"). Always regressed: an entry test (|t| >= 2) left it out in the records
+#: where it was weak, and those read the ω_n about one standard error high (c172p: z-mean +1.10 in
+#: the 14 records without it, +0.05 in the 16 with it), the pretest's bias.
 PHUGOID_ROW_REGRESSORS = {"u": ("theta",)}
-#: ... kept when its coefficient's |t| (the coloured-residual standard error's) reaches this
-#: (stepwise regression's entry test, F_in = 4; Klein & Morelli, *Aircraft System Identification*,
-#: 5.4): the same records' mean t 2.7 on the pa28, 2.3 on the c172p, 1.0 on the jetstream, whose
-#: governed turboprop lags little and whose phugoid the term only widens.
-PHUGOID_ROW_REGRESSOR_T = 2.0
 
 
 def ee_states(mode: str, form: str, record, turbulent: bool = False) -> list[str]:
@@ -731,8 +729,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         The record was flown in turbulence: the reported estimate is then chosen by
         :data:`TURBULENT_PREFERENCE`. Default: what the record's meta says (:func:`record_turbulent`).
     operating_point : dict, optional
-        The test point's trim (``V_tas_m_s``, ``alpha_rad``, ``theta_rad``): the air-data equation
-        error's known terms and speed reference (``operating_point`` of
+        The test point's trim (``V_tas_m_s``, ``alpha_rad``, ``theta_rad``, and the body rates
+        ``p_rad_s``, ``q_rad_s``, ``r_rad_s``, 0 in steady straight flight): the air-data equation
+        error's known terms, speed reference and the references of the speed-scaled regressors (``operating_point`` of
         :func:`~lab.ident.equation_error.equation_error`), key by key over the record's trim
         (:func:`record_operating_point`); a key neither gives comes from the means before the input.
     input_delays : bool, optional
@@ -960,36 +959,29 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         window = _ee_window(mode, _named(pre, mode).eigenvalue, rec_ee)
                     except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
                         pass
-            ee_taken = None
-            if "row_regressors" in ee_kw:
-                # a row-only regressor stays when the record shows it (its t-statistic, the
-                # coloured-residual standard error's, past PHUGOID_ROW_REGRESSOR_T): stepwise
-                # regression's entry test, so that an engine that does not lag keeps the plain model
-                try:
-                    trial = equation_error(rec_ee, **ee_kw, window_s=window)
-                    names = list(trial.parameter_names)
-                    cov = np.asarray(trial.covariance, float)
-                    weak, strong = [], []
+            try:
+                if "row_regressors" in ee_kw:
+                    try:
+                        ee = equation_error(rec_ee, **ee_kw, window_s=window)
+                    except (FlightLabError, np.linalg.LinAlgError) as e:
+                        # (θ too collinear with the shared regressors in this record, say): the plain model
+                        del ee_kw["row_regressors"]
+                        out.notes.append(f"the axial-force row regresses no attitude: with theta in it the fit failed ({e})")
+                        ee = None
+                if ee is None:
+                    ee = equation_error(rec_ee, **ee_kw, window_s=window)
+                out.results["equation_error"] = ee
+                if "row_regressors" in ee_kw:
+                    names, cov = list(ee.parameter_names), np.asarray(ee.covariance, float)
+                    shown = []
                     for r, xs in ee_kw["row_regressors"].items():
                         for x in xs:
                             k = names.index(f"A[{r},{x}]")
-                            tval = float(trial.parameters[k]) / math.sqrt(max(float(cov[k, k]), 1e-300))
-                            (strong if abs(tval) >= PHUGOID_ROW_REGRESSOR_T else weak).append(f"{x} in the {r} row (t = {tval:+.2g})")
-                    if weak:
-                        del ee_kw["row_regressors"]
-                        out.notes.append("the axial row regresses no attitude: " + ", ".join(weak) + " is under the "
-                                         f"entry test (|t| >= {PHUGOID_ROW_REGRESSOR_T:g}); a propeller that lags the "
-                                         "speed would show there")
-                    else:
-                        out.notes.append("the axial-force row also regresses " + ", ".join(strong) + ": the thrust "
-                                         "lags the speed (the engine's own states, which the model does not hold), "
-                                         "a force in phase with du/dt")
-                        ee_taken = trial          # the fit itself: not made twice
-                except (FlightLabError, np.linalg.LinAlgError, ValueError, KeyError):
-                    del ee_kw["row_regressors"]
-            try:
-                ee = ee_taken if ee_taken is not None else equation_error(rec_ee, **ee_kw, window_s=window)
-                out.results["equation_error"] = ee
+                            tval = float(ee.parameters[k]) / math.sqrt(max(float(cov[k, k]), 1e-300))
+                            shown.append(f"{x} in the {r} row ({float(ee.parameters[k]):+.4g}, t = {tval:+.2g})")
+                    out.notes.append("the axial-force row also regresses " + ", ".join(shown) + ": a thrust that "
+                                     "lags the speed (the engine's own states, which the model does not hold) is a "
+                                     "force in phase with du/dt")
                 if "equation_error" in methods:
                     out.estimates["equation_error"] = _with_budget(summary_of(
                         mode, _named(ee, mode), "equation error "
