@@ -165,6 +165,29 @@ def test_records_that_cannot_support_the_mode(dutch_roll_flight, tmp_path, capsy
         assert any("the trim true airspeed given" in n for n in given["notes"]) is not same
 
 
+def test_identify_trim_rates_zero_reaches_the_operating_point(dutch_roll_flight, tmp_path, monkeypatch):
+    """``flightlab identify --trim-rates-zero``: the test point was steady straight flight, so the
+    operating point's body rates (the speed-scaled regressors' references) are zero, beside the
+    other trim flags; without it none are given."""
+    import lab.ident.pipeline as pipeline
+
+    _, rec = dutch_roll_flight
+    path = rec.save(tmp_path / "dr.csv")
+    seen = []
+    real = pipeline.identify_mode
+
+    def spy(*a, **k):
+        seen.append(k.get("operating_point"))
+        return real(*a, **k)
+
+    monkeypatch.setattr(pipeline, "identify_mode", spy)
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error", "--trim-rates-zero",
+                 "--trim-theta-deg", "1.5"]) == 0
+    assert seen[-1] == {"theta_rad": pytest.approx(math.radians(1.5)), "p_rad_s": 0.0, "q_rad_s": 0.0, "r_rad_s": 0.0}
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error"]) == 0
+    assert seen[-1] is None
+
+
 def test_the_reported_estimate_passes_over_output_error_that_identified_nothing():
     from lab.ident.pipeline import primary_method
 
