@@ -728,3 +728,22 @@ def test_the_turbulent_phugoid_axial_row_regresses_theta():
     assert res.parameters[k] > 0 and t >= 2.0
     assert f"t = {t:+.2g}" in taken[0]
     assert res.trim["q_rad_s"] == 0.0 and "w_m_s, q_rad_s from the operating point" in res.settings["trim"]
+    # a record where the fit with θ in the row fails (collinear, say) keeps the plain model, said
+    import lab.ident.pipeline as pipeline
+    from lab.errors import InsufficientDataError
+
+    real = pipeline.equation_error
+
+    def refuse_row_regressors(*a, **k):
+        if k.get("row_regressors"):
+            raise InsufficientDataError("regressors collinear (test)")
+        return real(*a, **k)
+
+    pipeline.equation_error = refuse_row_regressors
+    try:
+        plain = identify_mode(rec, "phugoid", methods=["equation_error"])
+    finally:
+        pipeline.equation_error = real
+    assert "A[u,theta]" not in plain.results["equation_error"].parameter_names
+    assert any("with theta in it the fit failed (regressors collinear (test))" in n for n in plain.notes)
+    assert "equation_error" in plain.estimates
