@@ -775,9 +775,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "samples carries the gust): the air-data equation error's reference (default: the record's "
                          "sidecar trim, else the pre-input means)")
     idn.add_argument("--trim-rates-zero", action="store_true",
-                     help="the test point was trimmed in steady straight flight: its body rates p, q, r are zero (the "
-                          "speed-scaled regressors' references; default: the record's sidecar trim, else the pre-input "
-                          "means, which in turbulence carry that second's gust)")
+                     help="the test point was trimmed in steady straight flight: its body rates p, q, r are zero (with "
+                          "each gyro's offset read from the attitudes, the rates' references in the air-data equation "
+                          "error; default: the record's sidecar trim, else the pre-input means, which in turbulence "
+                          "carry that second's gust)")
     idn.add_argument("--out", help="also write identify.json here, with each mode's time history (the fits overlaid) "
                                   "and the pole map as PNGs")
     idn.add_argument("--json", action="store_true", help="print one JSON object")

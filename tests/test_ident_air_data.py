@@ -411,14 +411,15 @@ def test_operating_point_is_the_speed_reference_and_the_known_terms(c172p_trimme
         identify_mode(rec, "short_period", methods=["modal", "equation_error"], operating_point={"theta_rad": 2.0})
 
 
-def test_operating_point_sets_the_speed_scaled_regressors_references(c172p_trimmed):
-    """The air-data form takes the references of w (V sin α_e) and of the body rates from the
-    operating point, because a reference off by δ puts δ (ρV/ρ_e V_e − 1), a copy of the speed's
-    drift, into the regression: on a noise-free doublet a pitch-rate reference 0.01 rad/s off
-    moves each row's u column by +A[row,q] δ / V_e (within 15 %: the speed scale is a 2 s running
-    mean and holds the density, so the copy is not exactly u / V_e), and the trim's references
-    are the operating point's. ``trim`` given by name overrides the operating point; a rate past
-    1 rad/s is refused."""
+def test_operating_point_sets_the_pitch_rate_reference(c172p_trimmed):
+    """The air-data form takes the pitch rate's trim reference from the operating point's rate
+    plus the gyro's offset the attitudes show over the record, because a reference off by δ puts
+    δ (ρV/ρ_e V_e − 1), a copy of the speed's drift, into the regression: on a noise-free 40 s
+    phugoid record a reference 0.01 rad/s off moves each row's u column by +A[row,q] δ / V_e
+    (within 15 %: the speed scale is a 2 s running mean and holds the density, so the copy is not
+    exactly u / V_e). A gyro offset of 0.001 rad/s is read back to 1e-6 rad/s and leaves every
+    estimate as it was (1e-9 relative); w keeps the quiet window's reference (a vane's offset is
+    in it). ``trim`` given by name overrides the operating point; a rate past 1 rad/s is refused."""
     from lab.flight.excite import manoeuvre
     from lab.flight.fly import fly
     from lab.ident.pipeline import record_operating_point
@@ -426,15 +427,24 @@ def test_operating_point_sets_the_speed_scaled_regressors_references(c172p_trimm
     ac, tr = c172p_trimmed
     rec = fly(ac, tr, manoeuvre("phugoid", "light").inputs, 40.0, rate_hz=20)
     op = record_operating_point(rec)
+    assert op["q_rad_s"] == 0.0
     kw = dict(axes="longitudinal", states=["u", "w", "q", "theta"], inputs=["eta"], window_s=1.0,
               n_samples=10, translational="accelerometer", operating_point=op)
     at_op = equation_error(rec, **kw)
-    assert at_op.trim["q_rad_s"] == 0.0
-    assert at_op.trim["w_m_s"] == pytest.approx(op["V_tas_m_s"] * math.sin(op["alpha_rad"]), rel=1e-12)
-    assert "w_m_s, q_rad_s from the operating point" in at_op.settings["trim"]
+    # noise-free, the gyro's offset from the Euler rates is the Earth's rotation at most (7.3e-5 rad/s)
+    assert abs(at_op.trim["q_rad_s"]) < 1e-4
+    assert "q_rad_s" in at_op.settings["trim"] and "gyro" in at_op.settings["trim"]
+    assert "w_m_s" not in at_op.settings["trim"].split(";", 1)[1]
+    # a gyro offset: read back, and the estimates do not move
+    frame = rec.to_frame().copy()
+    frame["q_rad_s"] += 0.001
+    biased = equation_error(type(rec)(frame, meta=rec.meta), **kw)
+    assert biased.trim["q_rad_s"] - at_op.trim["q_rad_s"] == pytest.approx(0.001, abs=1e-6)
+    np.testing.assert_allclose(biased.parameters, at_op.parameters, rtol=1e-9, atol=1e-12)
+    # a reference off by δ: the u columns take A[row,q] δ / V_e
     delta = 0.01
-    off = equation_error(rec, **kw, trim={"q_rad_s": delta})
-    assert off.trim["q_rad_s"] == delta and "q_rad_s from the operating point" not in off.settings["trim"]
+    off = equation_error(rec, **kw, trim={"q_rad_s": at_op.trim["q_rad_s"] + delta})
+    assert "gyro" not in off.settings["trim"]
     p0 = dict(zip(at_op.parameter_names, at_op.parameters))
     p1 = dict(zip(off.parameter_names, off.parameters))
     for row in ("w", "q"):

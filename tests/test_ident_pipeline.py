@@ -702,7 +702,7 @@ def test_the_turbulent_phugoid_axial_row_regresses_theta():
     thrust lags the speed, which the truth's truncated engine states fold into A[u,theta] −9.675
     against −g cos θ_e −9.806), light turbulence, the campaign's record of seed 1000: the
     coefficient is positive (the total less negative than −g) with t ≥ 2 (measured +0.189,
-    t 3.6). The trim's rates and w are the references of the speed-scaled regressors."""
+    t 3.6). The trim's pitch rate (with the gyro's offset) is q's reference."""
     import numpy as np
 
     from lab import units as U
@@ -727,7 +727,7 @@ def test_the_turbulent_phugoid_axial_row_regresses_theta():
     t = res.parameters[k] / np.sqrt(res.covariance[k, k])
     assert res.parameters[k] > 0 and t >= 2.0
     assert f"t = {t:+.2g}" in taken[0]
-    assert res.trim["q_rad_s"] == 0.0 and "w_m_s, q_rad_s from the operating point" in res.settings["trim"]
+    assert abs(res.trim["q_rad_s"]) < 1e-3 and "gyro offset" in res.settings["trim"]
     # a record where the fit with θ in the row fails (collinear, say) keeps the plain model, said
     import lab.ident.pipeline as pipeline
     from lab.errors import InsufficientDataError

@@ -1012,6 +1012,43 @@ def _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows, op=No
                 trim={"U_e_m_s": U_e, "W_e_m_s": W_e, "theta_e_rad": th_e})
 
 
+def _gyro_offsets(record, t: np.ndarray, channel_of: Mapping[str, str]) -> dict:
+    """Each rate gyro's offset [rad/s] as the attitudes show it over the record: the record's mean
+    of the Euler-angle rate the body rates imply (Cook 2.14) against the attitude's change over it.
+    Keys ``p``, ``q``, ``r`` where the record has the rate and the attitude it integrates to
+    (``phi``, ``theta``, ``psi``; a missing bank is taken level, a missing other rate zero)."""
+    def ch(name, default):
+        c = channel_of.get(name, default)
+        return np.asarray(record[c], float) if c in record else None
+
+    p, q, r = ch("p", "p_rad_s"), ch("q", "q_rad_s"), ch("r", "r_rad_s")
+    phi, th, psi = ch("phi", "phi_rad"), ch("theta", "theta_rad"), ch("psi", "psi_rad")
+    n = t.size
+    k = max(1, min(n // 10, int(round(0.5 / max(float(np.median(np.diff(t))), 1e-9)))))
+    span = float(t[-k:].mean() - t[:k].mean())
+    if span <= 0:
+        return {}
+
+    def rate_of(x):
+        x = np.unwrap(x)
+        return float(x[-k:].mean() - x[:k].mean()) / span
+
+    zero = np.zeros(n)
+    sphi, cphi = (np.sin(phi), np.cos(phi)) if phi is not None else (zero, zero + 1.0)
+    out = {}
+    if q is not None and th is not None:
+        out["q"] = (float(np.mean(q * cphi - (r if r is not None else zero) * sphi)) - rate_of(th)) / float(np.mean(cphi))
+    if p is not None and phi is not None and th is not None:
+        tt = np.tan(th)
+        out["p"] = float(np.mean(p + ((q if q is not None else zero) * sphi + (r if r is not None else zero) * cphi) * tt)) \
+            - rate_of(phi)
+    if r is not None and psi is not None and th is not None:
+        ct = np.cos(th)
+        out["r"] = (float(np.mean(((q if q is not None else zero) * sphi + r * cphi) / ct)) - rate_of(psi)) \
+            / float(np.mean(cphi / ct))
+    return out
+
+
 def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] | None = None,
                    inputs: Sequence[str] | None = None, smoothing: str = "savgol", window_s: float = 1.0,
                    polyorder: int = 3, regressor_filter: str | None = None, input_hold: str = "zoh",
@@ -1097,9 +1134,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         optional). The air-data form takes its known kinematic and gravity terms from it
         (U_e = V cos α_e, W_e = V sin α_e, θ_e) and the speed scaling its V_e
         (:func:`lab.ident.pipeline.identify_mode` passes a lab record's trim), and the body rates
-        at trim ``p_rad_s``, ``q_rad_s``, ``r_rad_s`` (0 in steady straight flight). It also sets
-        the trim references (the perturbations' zero) of ``w`` (V sin α_e) and of the rates, the
-        regressors the speed scaling multiplies, unless ``trim`` names their channels. Default:
+        at trim ``p_rad_s``, ``q_rad_s``, ``r_rad_s`` (0 in steady straight flight). A rate given
+        sets that rate's trim reference (the perturbations' zero; the speed scaling multiplies it),
+        plus the gyro's offset the attitudes show over the record, unless ``trim`` names its
+        channel. Default:
         the means before the input, which in turbulence carry the gust of that second: σ_w
         2.2 m/s puts a 1 s mean of α 2° off. Over 20 c172p short periods in light turbulence the
         instrumental-variable ω_n read −0.02 ± 1.13 % with V_e from the pre-input mean,
@@ -1282,26 +1320,25 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     if translational == "accelerometer":
         accel = _accelerometer_form(record, t, U, states, x_ch, trim_vals, fixed_rows, op)
         fixed_rows = accel["fixed_rows"]
-        # the references of the regressors the speed scaling multiplies, from the operating point
-        # when it gives them: a reference off by δ puts δ·(ρV/ρ_e V_e − 1), a copy of the speed's
-        # drift, into the regression, and the quiet second before the input carries that second's
-        # gust (c172p phugoid, light turbulence, seeds 1000-1029: ω_n ± 1.14 % with the quiet
-        # window's q and w, ± 0.92 % with q = 0 and w = V sin α of the trim)
+        # the body rates' references (regressors the speed scaling multiplies) from the operating
+        # point's rates when it gives them, plus each gyro's offset as the attitudes show it: a
+        # reference off by δ puts δ·(ρV/ρ_e V_e − 1), a copy of the speed's drift, into the
+        # regression, and the quiet second before the input carries that second's gust (c172p
+        # phugoid, light turbulence, seeds 1000-1029: ω_n ± 1.14 % with the quiet window's q,
+        # ± 0.92 % with the trim's). Not w's: V sin α_e would miss a vane's offset (0.003 rad, the
+        # "moderate" instrumentation's, is 0.16 m/s at 55 m/s, and 2 % of Z_u through the product)
         given = set(trim or ())
-        from_op = {}
-        if op.get("V_tas_m_s") is not None or op.get("alpha_rad") is not None:
-            from_op["w"] = accel["trim"]["W_e_m_s"]
-        for rate in OPERATING_POINT_RATES:
-            if op.get(rate) is not None:
-                from_op[rate.split("_")[0]] = op[rate]
+        offsets = _gyro_offsets(record, t, {s_: x_ch[j] for j, s_ in enumerate(states)})
         moved = []
         for j, s_ in enumerate(states):
-            if s_ in from_op and x_ch[j] not in given:
-                trim_vals[x_ch[j]] = float(from_op[s_])
+            rate = f"{s_}_rad_s"
+            if rate in OPERATING_POINT_RATES and op.get(rate) is not None and x_ch[j] not in given and s_ in offsets:
+                trim_vals[x_ch[j]] = float(op[rate]) + offsets[s_]
                 dX[:, j] = X[:, j] - trim_vals[x_ch[j]]
-                moved.append(x_ch[j])
+                moved.append(f"{x_ch[j]} {trim_vals[x_ch[j]]:+.3g} (the gyro's offset {offsets[s_]:+.2g})")
         if moved:
-            trim_note += f"; {', '.join(moved)} from the operating point"
+            trim_note += "; from the operating point's rate and the gyro offset the attitudes show over the record: " \
+                + ", ".join(moved)
     est_rows = [i for i in range(n) if i not in fixed_rows]
     #: columns of A estimated in every estimated row (the accelerometer form leaves the attitudes out)
     reg_cols = list(range(n)) if accel is None else accel["regressor_states"]

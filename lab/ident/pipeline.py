@@ -731,7 +731,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     operating_point : dict, optional
         The test point's trim (``V_tas_m_s``, ``alpha_rad``, ``theta_rad``, and the body rates
         ``p_rad_s``, ``q_rad_s``, ``r_rad_s``, 0 in steady straight flight): the air-data equation
-        error's known terms, speed reference and the references of the speed-scaled regressors (``operating_point`` of
+        error's known terms, speed reference and the body rates' references (``operating_point`` of
         :func:`~lab.ident.equation_error.equation_error`), key by key over the record's trim
         (:func:`record_operating_point`); a key neither gives comes from the means before the input.
     input_delays : bool, optional
