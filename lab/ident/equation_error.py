@@ -1326,7 +1326,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         # regression, and the quiet second before the input carries that second's gust (c172p
         # phugoid, light turbulence, seeds 1000-1029: ω_n ± 1.14 % with the quiet window's q,
         # ± 0.92 % with the trim's). Not w's: V sin α_e would miss a vane's offset (0.003 rad, the
-        # "moderate" instrumentation's, is 0.16 m/s at 55 m/s, and 2 % of Z_u through the product)
+        # "moderate" instrumentation's, is 0.16 m/s at 55 m/s; through the product 2.5 % of the
+        # c172p's Z_u and 6.5 % of its M_u)
         given = set(trim or ())
         offsets = _gyro_offsets(record, t, {s_: x_ch[j] for j, s_ in enumerate(states)})
         moved = []
