@@ -1329,7 +1329,8 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         # "moderate" instrumentation's, is 0.16 m/s at 55 m/s; through the product 2.5 % of the
         # c172p's Z_u and 6.5 % of its M_u)
         given = set(trim or ())
-        offsets = _gyro_offsets(record, t, {s_: x_ch[j] for j, s_ in enumerate(states)})
+        offsets = (_gyro_offsets(record, t, {s_: x_ch[j] for j, s_ in enumerate(states)})
+                   if any(op.get(r_) is not None for r_ in OPERATING_POINT_RATES) else {})
         moved = []
         for j, s_ in enumerate(states):
             rate = f"{s_}_rad_s"
