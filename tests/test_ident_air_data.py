@@ -531,3 +531,21 @@ def test_a_row_only_regressor_takes_a_lagging_thrust(f104):
         equation_error(rec, **kw, row_regressors={"u": ("w",)})
     with pytest.raises(RecordError, match="mapping of row state"):
         equation_error(rec, **kw, row_regressors={"u": "theta"})
+
+
+def test_gyro_offsets_skip_an_attitude_with_gaps():
+    """An attitude channel with a gap gives no gyro offset (the rate keeps the quiet window's
+    reference) rather than a NaN reference; a clean one reads a constant offset back exactly
+    (1e-12: the estimate is linear in the rate)."""
+    from lab.ident.equation_error import _gyro_offsets
+    from lab.records import FlightRecord
+
+    t = np.arange(0.0, 60.0, 0.1)
+    th = 0.05 * np.sin(0.2 * t)
+    rec = FlightRecord.from_arrays(t, theta_rad=th, q_rad_s=0.01 * np.cos(0.2 * t) + 0.002)
+    got = _gyro_offsets(rec, t, {})
+    assert got["q"] == pytest.approx(0.002 + (np.mean(0.01 * np.cos(0.2 * t)) - (th[-5:].mean() - th[:5].mean())
+                                             / (t[-5:].mean() - t[:5].mean())), abs=1e-12)
+    th_gap = th.copy()
+    th_gap[100] = np.nan
+    assert _gyro_offsets(FlightRecord.from_arrays(t, theta_rad=th_gap, q_rad_s=np.zeros_like(t)), t, {}) == {}

@@ -1035,18 +1035,17 @@ def _gyro_offsets(record, t: np.ndarray, channel_of: Mapping[str, str]) -> dict:
 
     zero = np.zeros(n)
     sphi, cphi = (np.sin(phi), np.cos(phi)) if phi is not None else (zero, zero + 1.0)
+    qz, rz = (q if q is not None else zero), (r if r is not None else zero)
     out = {}
     if q is not None and th is not None:
-        out["q"] = (float(np.mean(q * cphi - (r if r is not None else zero) * sphi)) - rate_of(th)) / float(np.mean(cphi))
+        out["q"] = (float(np.mean(q * cphi - rz * sphi)) - rate_of(th)) / float(np.mean(cphi))
     if p is not None and phi is not None and th is not None:
-        tt = np.tan(th)
-        out["p"] = float(np.mean(p + ((q if q is not None else zero) * sphi + (r if r is not None else zero) * cphi) * tt)) \
-            - rate_of(phi)
+        out["p"] = float(np.mean(p + (qz * sphi + rz * cphi) * np.tan(th))) - rate_of(phi)
     if r is not None and psi is not None and th is not None:
         ct = np.cos(th)
-        out["r"] = (float(np.mean(((q if q is not None else zero) * sphi + r * cphi) / ct)) - rate_of(psi)) \
-            / float(np.mean(cphi / ct))
-    return out
+        out["r"] = (float(np.mean((qz * sphi + r * cphi) / ct)) - rate_of(psi)) / float(np.mean(cphi / ct))
+    # (an attitude channel with gaps gives no offset, and its rate keeps the quiet window's reference)
+    return {k: v for k, v in out.items() if math.isfinite(v)}
 
 
 def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] | None = None,
