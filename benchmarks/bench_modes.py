@@ -74,7 +74,7 @@ from lab.io import atomic_write_text
 #: aircraft -> (altitude [ft], KCAS, modes judged)
 CASES = {
     "c172p": (4000.0, 100.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
-    "pa28": (4000.0, 90.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
+    "pa28": (4000.0, 83.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
     "jetstream": (10000.0, 160.0, ("short_period", "phugoid", "dutch_roll", "roll", "spiral")),
     "737": (30000.0, 280.0, ("short_period", "phugoid")),
 }
@@ -92,10 +92,9 @@ TIME_TARGET_S = 60.0
 
 def _one(job):
     """One run (worker process): returns the outcome dict with its timing, or the error."""
-    aircraft, noise, seed = job
+    aircraft, noise, seed, alt, kcas = job
     from lab.modes import ModesPlan, run_modes
 
-    alt, kcas, _ = CASES[aircraft]
     t0 = time.perf_counter()
     try:
         out = run_modes(ModesPlan(aircraft, alt * U.FT_TO_M, kcas * U.KT_TO_M_S, noise=noise, seed=seed))
@@ -349,7 +348,19 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "modes.json"))
     ap.add_argument("--merge-into", metavar="FILE", help="also merge this run's noisy levels into a saved results file")
     ap.add_argument("--rejudge", metavar="FILE", help="re-apply the targets to a saved results file and print it")
+    ap.add_argument("--test-point", action="append", default=[], metavar="AC=FT,KCAS",
+                    help="fly AC at FT feet and KCAS knots instead of its CASES point (repeatable)")
     args = ap.parse_args(argv)
+    points = {a: CASES[a][:2] for a in CASES}
+    for spec in args.test_point:
+        try:
+            name, rest = spec.split("=")
+            ft, kt = (float(x) for x in rest.split(","))
+        except ValueError:
+            ap.error(f"--test-point {spec!r}: expected AC=FT,KCAS, e.g. pa28=4000,83")
+        if name not in CASES:
+            ap.error(f"--test-point {spec!r}: no benchmark case {name!r} (cases: {', '.join(CASES)})")
+        points[name] = (ft, kt)
     if args.rejudge:
         result = rejudge(Path(args.rejudge))
         for r in result["rows"]:
@@ -364,13 +375,13 @@ def main(argv=None) -> int:
 
     # timing: one serial noise-free five-mode run of the c172p (the target), measured first
     t0 = time.perf_counter()
-    timing_run = _one(("c172p", "none", 0))
+    timing_run = _one(("c172p", "none", 0, *points["c172p"]))
     five_mode_s = time.perf_counter() - t0
 
-    jobs = [(a, "none", 0) for a in aircraft if not (a == "c172p" and "none" in levels)] if "none" in levels else []
+    jobs = [(a, "none", 0, *points[a]) for a in aircraft if not (a == "c172p" and "none" in levels)] if "none" in levels else []
     for lvl in levels:
         if lvl != "none":
-            jobs += [(a, lvl, args.first_seed + k) for a in aircraft for k in range(repeats)]
+            jobs += [(a, lvl, args.first_seed + k, *points[a]) for a in aircraft for k in range(repeats)]
     t1 = time.perf_counter()
     runs = [timing_run] if "c172p" in aircraft and "none" in levels else []
     partial = Path(args.out).with_suffix(".partial.json")
@@ -386,7 +397,7 @@ def main(argv=None) -> int:
     errors = [{k: r[k] for k in ("aircraft", "noise", "seed", "error")} for r in runs if "error" in r]
     judged = [r for r in rows if "pass" in r]
     verdicts = mode_verdicts(rows)
-    result = {"cases": {a: CASES[a][:2] for a in aircraft}, "repeats": repeats, "first_seed": args.first_seed,
+    result = {"cases": {a: points[a] for a in aircraft}, "repeats": repeats, "first_seed": args.first_seed,
               "noise_levels": levels,
               "workers": args.workers, "cpu_count": os.cpu_count(),
               "timing": {"five_mode_run_s": five_mode_s, "target_s": TIME_TARGET_S, "pass": five_mode_s < TIME_TARGET_S,

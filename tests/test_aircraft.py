@@ -125,3 +125,39 @@ if __name__ == "__main__":
     assert len(dirs) == 2 and dirs[0] != dirs[1]
     assert all(d.startswith(str(tmp_path)) for d in dirs)
     assert not any(os.path.exists(d) for d in dirs), f"left behind: {[d for d in dirs if os.path.exists(d)]}"
+
+
+def test_alpha_breakpoints_of_one_and_two_dimensional_tables():
+    """Row breakpoints of every α-indexed table (1-D, a 2-D table's rows but not its column
+    header, degrees converted), none of a table indexed by something else."""
+    import math
+    import xml.etree.ElementTree as ET
+
+    from lab.flight.aircraft import alpha_breakpoints_rad
+
+    aero = ET.fromstring("""<aerodynamics><axis name="LIFT"><function name="a"><table>
+        <independentVar>aero/alpha-rad</independentVar>
+        <tableData> -0.1 -0.5
+                     0.0  0.2
+                     0.1  0.9 </tableData></table></function>
+      <function name="b"><table>
+        <independentVar lookup="row">aero/alpha-deg</independentVar>
+        <independentVar lookup="column">fcs/flap-pos-deg</independentVar>
+        <tableData>      0.0  30.0
+                     5.0  0.1  0.2
+                    10.0  0.3  0.4 </tableData></table></function>
+      <function name="c"><table>
+        <independentVar lookup="row">aero/beta-rad</independentVar>
+        <tableData> -0.3 1.0
+                     0.3 2.0 </tableData></table></function></axis></aerodynamics>""")
+    got = alpha_breakpoints_rad(aero)
+    assert got == pytest.approx((-0.1, 0.0, 5 * math.pi / 180, 0.1, 10 * math.pi / 180))
+    assert alpha_breakpoints_rad(None) == ()
+
+
+def test_the_pa28s_tables_break_every_two_degrees():
+    """The stock pa28's lift and drag tables are tabulated at α steps of 0.035 rad; 0 is one (the
+    facet its 90 KCAS trim sits next to: docs/modes.md)."""
+    bp = Aircraft.load("pa28").alpha_breakpoints_rad
+    assert 0.0 in bp and 0.035 in bp and -0.035 in bp
+    assert all(round(b - a, 3) in (0.035, 0.034) for a, b in zip(bp, bp[1:]))

@@ -46,6 +46,9 @@ def test_modes_command_json_shape(tmp_path, capsys):
     assert roll["truth"]["time_constant_s"] > 0
     assert "eigenvalue_1_s" in spiral["identified"] and "eigenvalue_ci95" in spiral["identified"]
     assert spiral["truth"]["eigenvalue_1_s"] < 0          # the c172p's spiral is stable at this condition
+    # the trim's facet of the α tables (the c172p's 100 KCAS trim, α +0.0067 rad, is between 0 and 1 deg)
+    assert spiral["truth"]["facet"]["facet_rad"] == [0.0, 0.0175]
+    assert 0.0 <= spiral["truth"]["facet"]["fraction_off"] <= 1.0
     assert (tmp_path / "r" / "results.json").exists()
     # bad input: one clear line and exit code 2
     assert main(["modes", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100",
@@ -283,3 +286,27 @@ def test_a_modes_flights_do_not_depend_on_the_other_modes_flown():
     b = next(mt for mt in both.tests if mt.mode == "roll").record
     for ch in ("p_rad_s", "phi_rad", "aileron_rad"):
         np.testing.assert_array_equal(np.asarray(a[ch]), np.asarray(b[ch]))
+
+
+def test_record_facet_counts_the_samples_off_the_trims_facet():
+    """The trim's facet is the breakpoints either side of its α; a record's samples beyond them
+    are counted (here a sine of 0.02 rad about −0.005 rad, breakpoints at 0 and −0.035: the
+    fraction above 0 is asin(0.25)'s share, 41.96 %, to the sampling's 0.5 %)."""
+    import numpy as np
+
+    from lab.modes.campaign import alpha_facet, record_facet
+    from lab.records import FlightRecord
+
+    bp = (-0.07, -0.035, 0.0, 0.035)
+    assert alpha_facet(bp, -0.005) == (-0.035, 0.0)
+    assert alpha_facet(bp, 0.0) == (0.0, 0.035)           # on a breakpoint: the facet above it
+    assert alpha_facet(bp, 0.05) == (0.035, None) and alpha_facet(bp, -0.1) == (None, -0.07)
+    t = np.arange(0.0, 100.0, 0.01)
+    rec = FlightRecord.from_arrays(t, alpha_rad=-0.005 + 0.02 * np.sin(2 * np.pi * 0.1 * t))
+    got = record_facet(bp, -0.005, rec)
+    expect = 0.5 - np.arcsin(0.25) / np.pi
+    assert got["facet_rad"] == [-0.035, 0.0]
+    assert got["fraction_off"] == pytest.approx(expect, abs=0.005)
+    assert got["alpha_rms_rad"] == pytest.approx(0.02 / np.sqrt(2), rel=1e-3)
+    assert record_facet((), -0.005, rec) is None
+    assert record_facet(bp, -0.005, FlightRecord.from_arrays(t, q_rad_s=np.zeros(t.size))) is None

@@ -100,8 +100,11 @@ def test_markdown_has_each_mode_with_its_truth(outcome, report):
     for text in ("4000 ft", "100.0 KCAS", "KTAS", "kg", "aircraft class", "noise level", "seed",
                  "as JSBSim flies it", "FGLinearization (continuous)", "## Summary of the modes", "### Short period", "### Roll subsidence",
                  "| method | quantity | estimate", "ω_n [rad/s]", "ζ [-]", "T_R [s]", "Manoeuvre flown",
-                 "Segment used", "![Pole map](pole_map.png)", "(short_period_time_history.png)"):
+                 "Segment used", "![Pole map](pole_map.png)", "(short_period_time_history.png)",
+                 "aerodynamic tables' facet at the trim | α from 0.000 deg to 1.003 deg", "α off the trim's table facet:"):
         assert text in md, text
+    off = outcome.test("roll").truth["facet"]["fraction_off"]
+    assert f"α off the trim's table facet:** {100 * off:.0f} % of the record" in md
     sp, roll = outcome.test("short_period").truth, outcome.test("roll").truth
     for v in (sp["wn_rad_s"], sp["zeta"], roll["time_constant_s"]):
         assert f"{v:.4g}" in md

@@ -206,6 +206,42 @@ class _MassItem:
         return (f"propulsion/tank[{self.index}]/contents-lbs", f"propulsion/tank[{self.index}]/x-position")
 
 
+#: the angle-of-attack properties whose table breakpoints :func:`alpha_breakpoints_rad` collects,
+#: and their unit's factor to radians
+_ALPHA_VARS = {"aero/alpha-rad": 1.0, "aero/alpha-deg": math.pi / 180.0}
+
+
+def alpha_breakpoints_rad(aerodynamics: ET.Element | None) -> tuple[float, ...]:
+    """The angles of attack [rad] at which the tables of an ``<aerodynamics>`` element break.
+
+    Every ``<table>`` whose row variable (its only ``<independentVar>``, or the one with
+    ``lookup="row"``) is ``aero/alpha-rad`` or ``aero/alpha-deg`` is linearly interpolated between
+    its rows, so the aircraft's derivatives are constant between two breakpoints (one *facet*) and
+    jump at each: a linearisation is the slope of the facet it is taken on. Sorted, unique (to
+    1e-9 rad); ``()`` when no table is indexed by α.
+    """
+    if aerodynamics is None:
+        return ()
+    points: set[float] = set()
+    for table in aerodynamics.iter("table"):
+        ivs = table.findall("independentVar")
+        row = next((iv for iv in ivs if iv.get("lookup", "row") == "row"), None)
+        name = (row.text or "").strip() if row is not None else ""
+        if name not in _ALPHA_VARS:
+            continue
+        factor = _ALPHA_VARS[name]
+        for data in table.findall("tableData"):
+            lines = [ln.split() for ln in (data.text or "").strip().splitlines() if ln.split()]
+            if len(ivs) > 1 and lines:
+                lines = lines[1:]          # a 2-D (or 3-D) table's first line holds the column breakpoints
+            for ln in lines:
+                try:
+                    points.add(round(float(ln[0]) * factor, 9))
+                except ValueError:
+                    continue
+    return tuple(sorted(points))
+
+
 def _parse_xml(xml_path: Path) -> dict:
     """What the lab needs from an aircraft XML that JSBSim does not expose as properties."""
     tree = ET.parse(xml_path)
@@ -245,6 +281,7 @@ def _parse_xml(xml_path: Path) -> dict:
                       for c in root.iter("contact"))
     return {"x_extent_m": (min(xs), max(xs)) if xs else (0.0, 0.0), "pointmasses": pointmasses,
             "retractable_gear": retractable,
+            "alpha_breakpoints_rad": alpha_breakpoints_rad(root.find("aerodynamics")),
             "tanks": tanks, "tank_drain_x_m": drains, "engines": engines}
 
 
@@ -389,6 +426,11 @@ class Aircraft:
     def retractable_gear(self) -> bool:
         """Whether any landing-gear contact is retractable (fixed gear stays down whatever is asked)."""
         return self._xml["retractable_gear"]
+
+    @property
+    def alpha_breakpoints_rad(self) -> tuple[float, ...]:
+        """The angles of attack [rad] where the aerodynamic tables break (:func:`alpha_breakpoints_rad`)."""
+        return self._xml["alpha_breakpoints_rad"]
 
     @property
     def has_stick_force(self) -> bool:

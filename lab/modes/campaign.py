@@ -387,6 +387,43 @@ def truth_at_record_speed(row: dict, record, segment: dict | None = None) -> dic
     return out
 
 
+def alpha_facet(breakpoints_rad, alpha_rad: float) -> tuple[float | None, float | None]:
+    """The facet of the aerodynamic tables holding ``alpha_rad``: the breakpoints either side
+    (``None`` beyond the first or last; :func:`lab.flight.aircraft.alpha_breakpoints_rad`)."""
+    bp = sorted(float(b) for b in breakpoints_rad)
+    lo = max((b for b in bp if b <= alpha_rad), default=None)
+    hi = min((b for b in bp if b > alpha_rad), default=None)
+    return lo, hi
+
+
+def record_facet(breakpoints_rad, alpha_trim_rad: float, record) -> dict | None:
+    """How much of a record's angle of attack left the trim's facet of the tables.
+
+    A tabulated aircraft's derivatives are constant between two α breakpoints and jump at each;
+    the truth (a linearisation at the trim) is the slope of the trim's facet, and an
+    identification fits the facets the record flew through. The pa28 at 90 KCAS, 4000 ft trims at
+    α −0.0048 rad, 0.0048 below a breakpoint of every α table (its lift slope 5.74 below, 5.91
+    above, its induced drag's 0.29 and 0.40), and its phugoid records in light turbulence spent
+    31 % of their samples above it; the truth's phugoid ζ reads 0.1097 at 90 and 0.1041 at 88 KCAS,
+    across the break. Returns ``{"alpha_trim_rad", "facet_rad": [lo, hi], "fraction_off": f,
+    "alpha_rms_rad"}`` (the record's ``alpha_rad`` about the trim), or None (no α channel, no
+    breakpoints)."""
+    if record is None or "alpha_rad" not in record or not breakpoints_rad or not math.isfinite(alpha_trim_rad):
+        return None
+    a = np.asarray(record["alpha_rad"], float)
+    a = a[np.isfinite(a)]
+    if a.size == 0:
+        return None
+    lo, hi = alpha_facet(breakpoints_rad, alpha_trim_rad)
+    off = np.zeros(a.size, bool)
+    if lo is not None:
+        off |= a < lo
+    if hi is not None:
+        off |= a > hi
+    return {"alpha_trim_rad": float(alpha_trim_rad), "facet_rad": [lo, hi], "fraction_off": float(np.mean(off)),
+            "alpha_rms_rad": float(np.sqrt(np.mean((a - alpha_trim_rad) ** 2)))}
+
+
 def truth_mismatch_expected(mode: str, activity: dict, declared_damper: bool = False) -> str | None:
     """Why the truth may not hold what ``mode``'s record shows, or None.
 
@@ -521,6 +558,8 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     mp = ac.mass_properties()
     cls = aircraft_class(mp.mass_kg)
     condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag,
+                 "alpha_facet_rad": list(alpha_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan))))
+                 if ac.alpha_breakpoints_rad else None,
                  "sim_rate_hz": ac.sim_rate_hz}
     truth_source = {"source": ("the aircraft as JSBSim flies it at the same trim: discrete step map of short "
                                "perturbation flights at the simulation time step, decoupled (lab.flight.linearise); "
@@ -583,6 +622,10 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             at_speed = truth_at_record_speed(neighbourhood[mode], rec)
             if at_speed is not None:
                 mt.truth["at_record_speed"] = at_speed
+        if mt.truth:
+            facet = record_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan)), rec)
+            if facet is not None:
+                mt.truth["facet"] = facet
         if plan.sweeps and "frequency" in plan.methods and mode in SWEEP_MODES:
             t2 = time.perf_counter()
             sw = sweep(mode, cls)
