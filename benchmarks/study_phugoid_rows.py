@@ -41,7 +41,9 @@ from lab.ident.pipeline import identify_mode
 from lab.io import atomic_write_text
 from lab.modes.campaign import MODE_SIM_RATE_HZ, NOISE_LEVELS, RECORD_RATE_HZ, _fly
 
-CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
+#: the benchmark's test points (benchmarks/bench_modes.py CASES); the pa28 moved from 90 to 83 KCAS (its trim α
+#: mid-facet: docs/modes.md, "The pa28's test point"): the pa28 numbers documented before that are at 90
+CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 83.0), "jetstream": (10000.0, 160.0)}
 ROWS = {"u": [0], "w": [1], "q": [2], "u,w": [0, 1], "theta,h": [3, 4]}
 
 

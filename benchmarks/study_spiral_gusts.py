@@ -36,7 +36,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
+#: the benchmark's test points (benchmarks/bench_modes.py CASES); the pa28 moved from 90 to 83 KCAS (its trim α
+#: mid-facet: docs/modes.md, "The pa28's test point"): the pa28 numbers documented before that are at 90
+CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 83.0), "jetstream": (10000.0, 160.0)}
 ESTIMATORS = ("free_response", "process_noise", "process_noise_true_roll_gust")
 _STATE: dict = {}
 

@@ -39,7 +39,9 @@ from lab.io import atomic_write_text
 from lab.modes.campaign import MODE_SIM_RATE_HZ, RECORD_RATE_HZ, _divisor_rate, mode_truth_dict
 from lab.sensors import MeasurementModel
 
-CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 90.0), "jetstream": (10000.0, 160.0)}
+#: the benchmark's test points (benchmarks/bench_modes.py CASES); the pa28 moved from 90 to 83 KCAS (its trim α
+#: mid-facet: docs/modes.md, "The pa28's test point"): the pa28 numbers documented before that are at 90
+CONDITIONS = {"c172p": (4000.0, 100.0), "pa28": (4000.0, 83.0), "jetstream": (10000.0, 160.0)}
 WINDOWS_S = {"short_period": 0.25, "phugoid": 0.5}   # the pipeline's in turbulence (lab.ident.pipeline._ee_window)
 ESTIMATORS = ("ee_derivative", "ee_air_data", "iv_air_data", "output_error")
 FILTER_ERROR = ("fe_diagonal", "fe_correlated")
