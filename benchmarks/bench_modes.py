@@ -285,6 +285,12 @@ def merge_levels(into: Path, new: dict) -> dict:
     """Replace the rows of ``new``'s noisy levels in the saved results ``into`` (the other levels kept),
     re-judge and rewrite it atomically: a re-run of some levels updates a campaign without re-flying it all."""
     old = json.loads(Path(into).read_text())
+    moved = {a: (old["cases"][a], pt) for a, pt in new.get("cases", {}).items()
+             if a in old.get("cases", {}) and [float(x) for x in old["cases"][a]] != [float(x) for x in pt]}
+    if moved:
+        raise SystemExit(f"--merge-into {into}: this run flew " + "; ".join(
+            f"{a} at {pt[0]:g} ft, {pt[1]:g} KCAS, the saved file at {was[0]:g} ft, {was[1]:g} KCAS"
+            for a, (was, pt) in moved.items()) + ": their rows would be mixed. Write a new file (--out) instead")
     levels = [lvl for lvl in new["noise_levels"] if lvl != "none"]
     old["rows"] = [r for r in old["rows"] if r["noise"] not in levels] + [r for r in new["rows"] if r["noise"] in levels]
     old["noise_levels"] = [lvl for lvl in ("none", "calm", "light", "moderate")
@@ -354,10 +360,12 @@ def main(argv=None) -> int:
     points = {a: CASES[a][:2] for a in CASES}
     for spec in args.test_point:
         try:
-            name, rest = spec.split("=")
+            name, rest = (x.strip() for x in spec.split("="))
             ft, kt = (float(x) for x in rest.split(","))
         except ValueError:
             ap.error(f"--test-point {spec!r}: expected AC=FT,KCAS, e.g. pa28=4000,83")
+        if not (np.isfinite(ft) and ft >= 0 and np.isfinite(kt) and kt > 0):
+            ap.error(f"--test-point {spec!r}: the altitude must be a finite height >= 0 ft and the speed > 0 KCAS")
         if name not in CASES:
             ap.error(f"--test-point {spec!r}: no benchmark case {name!r} (cases: {', '.join(CASES)})")
         points[name] = (ft, kt)

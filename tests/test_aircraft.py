@@ -127,9 +127,11 @@ if __name__ == "__main__":
     assert not any(os.path.exists(d) for d in dirs), f"left behind: {[d for d in dirs if os.path.exists(d)]}"
 
 
-def test_alpha_breakpoints_of_one_and_two_dimensional_tables():
-    """Row breakpoints of every α-indexed table (1-D, a 2-D table's rows but not its column
-    header, degrees converted), none of a table indexed by something else."""
+def test_alpha_breakpoints_of_one_two_and_three_dimensional_tables():
+    """Every α-indexed table's breakpoints: a 1-D table's rows, a 2-D table's rows (not its
+    column header) with α in degrees and the column listed first, α as a 2-D table's column (the
+    header), α as a 3-D table's breakPoint; names padded with spaces; breakpoints equal to 1e-6 rad
+    are one; nothing from a table indexed by something else, or by an α offset by an incidence."""
     import math
     import xml.etree.ElementTree as ET
 
@@ -141,17 +143,35 @@ def test_alpha_breakpoints_of_one_and_two_dimensional_tables():
                      0.0  0.2
                      0.1  0.9 </tableData></table></function>
       <function name="b"><table>
-        <independentVar lookup="row">aero/alpha-deg</independentVar>
         <independentVar lookup="column">fcs/flap-pos-deg</independentVar>
+        <independentVar lookup="row"> aero/alpha-deg </independentVar>
         <tableData>      0.0  30.0
                      5.0  0.1  0.2
                     10.0  0.3  0.4 </tableData></table></function>
       <function name="c"><table>
+        <independentVar lookup="row">aero/mach</independentVar>
+        <independentVar lookup="column">aero/alpha-rad</independentVar>
+        <tableData>      0.2  0.3000004
+                     0.1  0.1  0.2
+                     0.5  0.3  0.4 </tableData></table></function>
+      <function name="d"><table>
+        <independentVar lookup="row">aero/mach</independentVar>
+        <independentVar lookup="column">fcs/flap-pos-deg</independentVar>
+        <independentVar lookup="table">aero/alpha-rad</independentVar>
+        <tableData breakPoint="-0.05">   0.0  30.0
+                     0.1  0.1  0.2 </tableData>
+        <tableData breakPoint="0.3">   0.0  30.0
+                     0.1  0.1  0.2 </tableData></table></function>
+      <function name="e"><table>
         <independentVar lookup="row">aero/beta-rad</independentVar>
         <tableData> -0.3 1.0
-                     0.3 2.0 </tableData></table></function></axis></aerodynamics>""")
+                     0.3 2.0 </tableData></table></function>
+      <function name="f"><table>
+        <independentVar>aero/alpha-wing-rad</independentVar>
+        <tableData> -0.7 1.0
+                     0.7 2.0 </tableData></table></function></axis></aerodynamics>""")
     got = alpha_breakpoints_rad(aero)
-    assert got == pytest.approx((-0.1, 0.0, 5 * math.pi / 180, 0.1, 10 * math.pi / 180))
+    assert got == pytest.approx((-0.1, -0.05, 0.0, 5 * math.pi / 180, 0.1, 10 * math.pi / 180, 0.2, 0.3), abs=1e-9)
     assert alpha_breakpoints_rad(None) == ()
 
 

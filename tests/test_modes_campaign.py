@@ -46,9 +46,14 @@ def test_modes_command_json_shape(tmp_path, capsys):
     assert roll["truth"]["time_constant_s"] > 0
     assert "eigenvalue_1_s" in spiral["identified"] and "eigenvalue_ci95" in spiral["identified"]
     assert spiral["truth"]["eigenvalue_1_s"] < 0          # the c172p's spiral is stable at this condition
-    # the trim's facet of the α tables (the c172p's 100 KCAS trim, α +0.0067 rad, is between 0 and 1 deg)
-    assert spiral["truth"]["facet"]["facet_rad"] == [0.0, 0.0175]
-    assert 0.0 <= spiral["truth"]["facet"]["fraction_off"] <= 1.0
+    # the trim's facet of the α tables (the c172p's 100 KCAS trim, α +0.0067 rad, is between 0 and
+    # 1 deg); noise-free the roll's and the spiral's α stay within 0.0067 of the trim's but for the
+    # pulse's transient, so a few per cent at most are off
+    for m in (roll, spiral):
+        f = m["truth"]["facet"]
+        assert f["facet_rad"] == [0.0, 0.0175] and f["on_breakpoint"] is False
+        assert f["alpha_trim_rad"] == pytest.approx(0.0067, abs=0.0005)
+        assert 0.0 < f["alpha_rms_rad"] < 0.005 and f["fraction_off"] < 0.05
     assert (tmp_path / "r" / "results.json").exists()
     # bad input: one clear line and exit code 2
     assert main(["modes", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100",
@@ -289,24 +294,68 @@ def test_a_modes_flights_do_not_depend_on_the_other_modes_flown():
 
 
 def test_record_facet_counts_the_samples_off_the_trims_facet():
-    """The trim's facet is the breakpoints either side of its α; a record's samples beyond them
-    are counted (here a sine of 0.02 rad about −0.005 rad, breakpoints at 0 and −0.035: the
+    """The trim's facet is the breakpoints either side of its α; the samples of the α flown beyond
+    them are counted (here a sine of 0.02 rad about −0.005 rad, breakpoints at 0 and −0.035: the
     fraction above 0 is asin(0.25)'s share, 41.96 %, to the sampling's 0.5 %)."""
+    import math
+
     import numpy as np
 
     from lab.modes.campaign import alpha_facet, record_facet
-    from lab.records import FlightRecord
 
     bp = (-0.07, -0.035, 0.0, 0.035)
     assert alpha_facet(bp, -0.005) == (-0.035, 0.0)
-    assert alpha_facet(bp, 0.0) == (0.0, 0.035)           # on a breakpoint: the facet above it
+    assert alpha_facet(bp, 0.0) == (0.0, 0.035) == alpha_facet(bp, -1e-7)   # on a breakpoint: the facet above
     assert alpha_facet(bp, 0.05) == (0.035, None) and alpha_facet(bp, -0.1) == (None, -0.07)
+    assert alpha_facet(bp, math.nan) is None
     t = np.arange(0.0, 100.0, 0.01)
-    rec = FlightRecord.from_arrays(t, alpha_rad=-0.005 + 0.02 * np.sin(2 * np.pi * 0.1 * t))
-    got = record_facet(bp, -0.005, rec)
+    alpha = -0.005 + 0.02 * np.sin(2 * np.pi * 0.1 * t)
+    got = record_facet(bp, -0.005, alpha)
     expect = 0.5 - np.arcsin(0.25) / np.pi
-    assert got["facet_rad"] == [-0.035, 0.0]
+    assert got["facet_rad"] == [-0.035, 0.0] and got["on_breakpoint"] is False
     assert got["fraction_off"] == pytest.approx(expect, abs=0.005)
     assert got["alpha_rms_rad"] == pytest.approx(0.02 / np.sqrt(2), rel=1e-3)
-    assert record_facet((), -0.005, rec) is None
-    assert record_facet(bp, -0.005, FlightRecord.from_arrays(t, q_rad_s=np.zeros(t.size))) is None
+    on = record_facet(bp, 0.0, alpha + 0.005)             # the same sine about a breakpoint: half below it
+    assert on["on_breakpoint"] is True and on["fraction_off"] == pytest.approx(0.5, abs=0.005)
+    assert record_facet((), -0.005, alpha) is None and record_facet(bp, -0.005, None) is None
+    assert record_facet(bp, math.nan, alpha) is None
+    json.dumps(got)
+
+
+def test_the_facet_is_the_alpha_flown_not_the_vanes():
+    """The share off the facet is of the α the aircraft flew, the record before the instruments.
+    The campaign's measured record is the one the instruments give when applied in flight (their
+    own seed), and at the moderate level the vane's noise and 0.003 rad bias put more samples off
+    (the pa28 at 90 KCAS, trimmed 0.0048 rad below a breakpoint; an 8 s doublet record)."""
+    import numpy as np
+
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.fly import Turbulence, fly
+    from lab.flight.trim import FlightCondition, trim
+    from lab.modes.campaign import MODE_SIM_RATE_HZ, NOISE_LEVELS, _fly, record_facet
+    from lab.sensors import MeasurementModel
+    from lab.signals import Doublet
+
+    ac = Aircraft.load("pa28")
+    ac.set_sim_rate(MODE_SIM_RATE_HZ)
+    cond = FlightCondition(4000 * U.FT_TO_M, V_cas_m_s=90 * U.KT_TO_M_S)
+
+    class Man:
+        inputs = [("elevator", Doublet(0.02, start_s=1.0, width_s=1.0))]
+        duration_s = 8.0
+        holds = ()
+
+    preset, turb = NOISE_LEVELS["moderate"]
+    seq = np.random.SeedSequence(5)
+    rec, alpha = _fly(ac, cond, Man, 60.0, preset, turb, seq, true_alpha=True)
+    seed = int(seq.generate_state(1)[0])
+    tr = trim(ac, cond)
+    inflight = fly(ac, tr, Man.inputs, Man.duration_s, rate_hz=60.0, turbulence=Turbulence.level(turb),
+                   measurement=MeasurementModel.preset(preset, seed=seed), seed=seed, freeze_fuel=True)
+    np.testing.assert_array_equal(np.asarray(rec["alpha_rad"]), np.asarray(inflight["alpha_rad"]))
+    vane = np.asarray(rec["alpha_rad"])
+    assert not np.allclose(vane, alpha, atol=1e-4)
+    bp, a_e = ac.alpha_breakpoints_rad, float(tr.state["alpha_rad"])
+    flown, measured = record_facet(bp, a_e, alpha), record_facet(bp, a_e, vane)
+    assert flown["facet_rad"] == [-0.035, 0.0]
+    assert measured["fraction_off"] > flown["fraction_off"] > 0.05

@@ -104,7 +104,7 @@ def test_markdown_has_each_mode_with_its_truth(outcome, report):
                  "aerodynamic tables' facet at the trim | α from 0.000 deg to 1.003 deg", "α off the trim's table facet:"):
         assert text in md, text
     off = outcome.test("roll").truth["facet"]["fraction_off"]
-    assert f"α off the trim's table facet:** {100 * off:.0f} % of the record" in md
+    assert f"α off the trim's table facet:** {100 * off:.0f} % of the record as flown" in md
     sp, roll = outcome.test("short_period").truth, outcome.test("roll").truth
     for v in (sp["wn_rad_s"], sp["zeta"], roll["time_constant_s"]):
         assert f"{v:.4g}" in md
@@ -330,3 +330,16 @@ def test_pole_map_limits_are_set_by_the_roots_not_by_one_very_wide_interval():
     narrow = [pts[0], pts[2]]
     lo, hi, clipped = _limits(narrow, "re", min_span=1e-3)
     assert not clipped and lo <= -4.5 and hi >= 0.0
+
+
+def test_the_trims_facet_at_the_ends_of_the_tables(outcome):
+    """A trim below the first α breakpoint or above the last says so; a trim without a facet
+    (no α tables) prints no facet row."""
+    from lab.report.modes import modes_markdown
+
+    def md(facet):
+        return modes_markdown(dataclasses.replace(outcome, condition={**outcome.condition, "alpha_facet_rad": facet}))
+
+    assert "α below the first breakpoint, 0.000 deg" in md([None, 0.0])
+    assert "α above the last breakpoint, 20.054 deg" in md([0.35, None])
+    assert "facet at the trim" not in md(None) and "facet at the trim" not in md([None, None])

@@ -207,39 +207,70 @@ class _MassItem:
 
 
 #: the angle-of-attack properties whose table breakpoints :func:`alpha_breakpoints_rad` collects,
-#: and their unit's factor to radians
+#: and their unit's factor to radians (an α offset by an incidence, such as ``aero/alpha-wing-rad``,
+#: is not one of them: its breakpoints are not the aircraft's α)
 _ALPHA_VARS = {"aero/alpha-rad": 1.0, "aero/alpha-deg": math.pi / 180.0}
+#: breakpoints closer than this [rad] are one (tables that tabulate the same degrees to different
+#: digits, 0.0872664 and 0.087266463 rad): a facet narrower is no facet
+ALPHA_BREAKPOINT_MERGE_RAD = 1e-6
+
+
+def _numbers(tokens) -> list[float]:
+    out = []
+    for tok in tokens:
+        try:
+            out.append(float(tok))
+        except ValueError:
+            pass
+    return out
 
 
 def alpha_breakpoints_rad(aerodynamics: ET.Element | None) -> tuple[float, ...]:
     """The angles of attack [rad] at which the tables of an ``<aerodynamics>`` element break.
 
-    Every ``<table>`` whose row variable (its only ``<independentVar>``, or the one with
-    ``lookup="row"``) is ``aero/alpha-rad`` or ``aero/alpha-deg`` is linearly interpolated between
-    its rows, so the aircraft's derivatives are constant between two breakpoints (one *facet*) and
-    jump at each: a linearisation is the slope of the facet it is taken on. Sorted, unique (to
-    1e-9 rad); ``()`` when no table is indexed by α.
+    Every ``<table>`` with ``aero/alpha-rad`` or ``aero/alpha-deg`` as one of its independent
+    variables (row, column, or a 3-D table's ``breakPoint`` lookup) is linearly interpolated
+    between its breakpoints, so the aircraft's derivatives are constant between two of them (one
+    *facet*) and jump at each: a linearisation is the slope of the facet it is taken on. Sorted,
+    those closer than :data:`ALPHA_BREAKPOINT_MERGE_RAD` merged; ``()`` when no table is indexed by
+    α (or the aerodynamics are in another file, which is not read).
     """
     if aerodynamics is None:
         return ()
-    points: set[float] = set()
+    points: list[float] = []
     for table in aerodynamics.iter("table"):
         ivs = table.findall("independentVar")
-        row = next((iv for iv in ivs if iv.get("lookup", "row") == "row"), None)
-        name = (row.text or "").strip() if row is not None else ""
-        if name not in _ALPHA_VARS:
+        datas = table.findall("tableData")
+        if not datas:
             continue
-        factor = _ALPHA_VARS[name]
-        for data in table.findall("tableData"):
-            lines = [ln.split() for ln in (data.text or "").strip().splitlines() if ln.split()]
-            if len(ivs) > 1 and lines:
-                lines = lines[1:]          # a 2-D (or 3-D) table's first line holds the column breakpoints
-            for ln in lines:
-                try:
-                    points.add(round(float(ln[0]) * factor, 9))
-                except ValueError:
-                    continue
-    return tuple(sorted(points))
+        lookups = {}
+        for iv in ivs:
+            default = "row"
+            lookups[iv.get("lookup", default).strip()] = (iv.text or "").strip()
+        for lookup, name in lookups.items():
+            if name not in _ALPHA_VARS:
+                continue
+            factor = _ALPHA_VARS[name]
+            if lookup == "table":
+                vals = _numbers(d.get("breakPoint", "") for d in datas)
+            else:
+                vals = []
+                for data in datas:
+                    lines = [ln.split() for ln in (data.text or "").strip().splitlines() if ln.split()]
+                    if not lines:
+                        continue
+                    if lookup == "column":
+                        vals += _numbers(lines[0])
+                    elif len(ivs) > 1:      # a 2-D (or 3-D) table: its first line holds the column breakpoints
+                        vals += _numbers(ln[0] for ln in lines[1:])
+                    else:
+                        vals += _numbers(ln[0] for ln in lines)
+            points += [v * factor for v in vals]
+    out: list[float] = []
+    for b in sorted(points):
+        if not out or b - out[-1] > ALPHA_BREAKPOINT_MERGE_RAD:
+            out.append(b)
+    return tuple(out)
 
 
 def _parse_xml(xml_path: Path) -> dict:

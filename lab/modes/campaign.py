@@ -37,7 +37,7 @@ import numpy as np
 
 from .. import units as U
 from ..errors import FlightConditionError, FlightLabError
-from ..flight.aircraft import Aircraft, check_sim_rate_hz
+from ..flight.aircraft import ALPHA_BREAKPOINT_MERGE_RAD, Aircraft, check_sim_rate_hz
 from ..flight.excite import MODES, SWEEP_MODES, aircraft_class, manoeuvre, sweep
 from ..flight.fly import Turbulence, fly
 from ..flight.linearise import linearise
@@ -387,41 +387,52 @@ def truth_at_record_speed(row: dict, record, segment: dict | None = None) -> dic
     return out
 
 
-def alpha_facet(breakpoints_rad, alpha_rad: float) -> tuple[float | None, float | None]:
+def alpha_facet(breakpoints_rad, alpha_rad: float) -> tuple[float | None, float | None] | None:
     """The facet of the aerodynamic tables holding ``alpha_rad``: the breakpoints either side
-    (``None`` beyond the first or last; :func:`lab.flight.aircraft.alpha_breakpoints_rad`)."""
+    (``None`` beyond the first or last; :func:`lab.flight.aircraft.alpha_breakpoints_rad`). On a
+    breakpoint (within :data:`lab.flight.aircraft.ALPHA_BREAKPOINT_MERGE_RAD`) the facet above it.
+    None for a non-finite α."""
+    if alpha_rad is None or not math.isfinite(alpha_rad):
+        return None
     bp = sorted(float(b) for b in breakpoints_rad)
-    lo = max((b for b in bp if b <= alpha_rad), default=None)
-    hi = min((b for b in bp if b > alpha_rad), default=None)
+    lo = max((b for b in bp if b <= alpha_rad + ALPHA_BREAKPOINT_MERGE_RAD), default=None)
+    hi = min((b for b in bp if b > alpha_rad + ALPHA_BREAKPOINT_MERGE_RAD), default=None)
     return lo, hi
 
 
-def record_facet(breakpoints_rad, alpha_trim_rad: float, record) -> dict | None:
-    """How much of a record's angle of attack left the trim's facet of the tables.
+def record_facet(breakpoints_rad, alpha_trim_rad: float, alpha_flown_rad) -> dict | None:
+    """How much of the angle of attack a record flew left the trim's facet of the tables.
 
     A tabulated aircraft's derivatives are constant between two α breakpoints and jump at each;
     the truth (a linearisation at the trim) is the slope of the trim's facet, and an
     identification fits the facets the record flew through. The pa28 at 90 KCAS, 4000 ft trims at
     α −0.0048 rad, 0.0048 below a breakpoint of every α table (its lift slope 5.74 below, 5.91
     above, its induced drag's 0.29 and 0.40), and its phugoid records in light turbulence spent
-    31 % of their samples above it; the truth's phugoid ζ reads 0.1097 at 90 and 0.1041 at 88 KCAS,
-    across the break. Returns ``{"alpha_trim_rad", "facet_rad": [lo, hi], "fraction_off": f,
-    "alpha_rms_rad"}`` (the record's ``alpha_rad`` about the trim), or None (no α channel, no
-    breakpoints)."""
-    if record is None or "alpha_rad" not in record or not breakpoints_rad or not math.isfinite(alpha_trim_rad):
+    a third of their samples above it; the truth's phugoid ζ reads 0.1097 at 90 and 0.1041 at 88
+    KCAS, across the break.
+
+    ``alpha_flown_rad``: the α the aircraft flew (the record before the instrumentation's noise,
+    lag and bias: what the tables saw), an array. Returns ``{"alpha_trim_rad", "facet_rad": [lo,
+    hi], "on_breakpoint": bool, "fraction_off": f, "alpha_rms_rad"}`` (rms about the trim), or
+    None (no α, no breakpoints, a non-finite trim α). ``on_breakpoint``: the trim is on a
+    breakpoint, where the truth itself mixes the two facets' slopes.
+    """
+    facet = alpha_facet(breakpoints_rad or (), alpha_trim_rad)
+    if alpha_flown_rad is None or not breakpoints_rad or facet is None:
         return None
-    a = np.asarray(record["alpha_rad"], float)
+    a = np.asarray(alpha_flown_rad, float)
     a = a[np.isfinite(a)]
     if a.size == 0:
         return None
-    lo, hi = alpha_facet(breakpoints_rad, alpha_trim_rad)
+    lo, hi = facet
     off = np.zeros(a.size, bool)
     if lo is not None:
         off |= a < lo
     if hi is not None:
         off |= a > hi
-    return {"alpha_trim_rad": float(alpha_trim_rad), "facet_rad": [lo, hi], "fraction_off": float(np.mean(off)),
-            "alpha_rms_rad": float(np.sqrt(np.mean((a - alpha_trim_rad) ** 2)))}
+    on_bp = lo is not None and abs(alpha_trim_rad - lo) <= ALPHA_BREAKPOINT_MERGE_RAD
+    return {"alpha_trim_rad": float(alpha_trim_rad), "facet_rad": [lo, hi], "on_breakpoint": bool(on_bp),
+            "fraction_off": float(np.mean(off)), "alpha_rms_rad": float(np.sqrt(np.mean((a - alpha_trim_rad) ** 2)))}
 
 
 def truth_mismatch_expected(mode: str, activity: dict, declared_damper: bool = False) -> str | None:
@@ -558,8 +569,8 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     mp = ac.mass_properties()
     cls = aircraft_class(mp.mass_kg)
     condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag,
-                 "alpha_facet_rad": list(alpha_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan))))
-                 if ac.alpha_breakpoints_rad else None,
+                 "alpha_facet_rad": _facet_list(alpha_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan)))
+                                                if ac.alpha_breakpoints_rad else None),
                  "sim_rate_hz": ac.sim_rate_hz}
     truth_source = {"source": ("the aircraft as JSBSim flies it at the same trim: discrete step map of short "
                                "perturbation flights at the simulation time step, decoupled (lab.flight.linearise); "
@@ -599,7 +610,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
         if mt.truth and isinstance(neighbourhood.get(mode), dict):
             mt.truth["neighbourhood"] = {**neighbourhood[mode], "note": neighbourhood_note(neighbourhood[mode])}
         try:
-            rec = _fly(ac, cond, man, RECORD_RATE_HZ[mode], preset, turbulence, seeds[2 * k])
+            rec, alpha_flown = _fly(ac, cond, man, RECORD_RATE_HZ[mode], preset, turbulence, seeds[2 * k], true_alpha=True)
         except FlightLabError as e:
             mt.failure = f"the {mode} flight failed: {e}"
             tests.append(mt)
@@ -623,7 +634,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             if at_speed is not None:
                 mt.truth["at_record_speed"] = at_speed
         if mt.truth:
-            facet = record_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan)), rec)
+            facet = record_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan)), alpha_flown)
             if facet is not None:
                 mt.truth["facet"] = facet
         if plan.sweeps and "frequency" in plan.methods and mode in SWEEP_MODES:
@@ -657,6 +668,10 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     return out
 
 
+def _facet_list(facet):
+    return list(facet) if facet is not None else None
+
+
 def _design_modes(ac, tr) -> tuple[dict, str | None]:
     """The modes of the aircraft's design linear model at the trim (lab design aircraft only:
     :func:`lab.aircraft_design.linear.design_linear_models_at_trim`), by mode name; ``{}`` for an
@@ -676,14 +691,22 @@ def _design_modes(ac, tr) -> tuple[dict, str | None]:
                  "continuous, propellers settled)")
 
 
-def _fly(ac, cond, man, rate_hz, preset, turbulence, seed_seq):
+def _fly(ac, cond, man, rate_hz, preset, turbulence, seed_seq, *, true_alpha: bool = False):
+    """The measured record of ``man`` flown from a fresh trim; with ``true_alpha`` also the α the
+    aircraft flew (the record before the instrumentation: the facet its tables saw), ``(record,
+    alpha_rad)``. The measurement is applied after the flight with its own seed, so the measured
+    record is the same either way (the holds read the aircraft's state, not the instruments)."""
     seed = int(seed_seq.generate_state(1)[0])
     tr = trim(ac, cond)
     rate = _divisor_rate(ac, rate_hz)
     turb = Turbulence.level(turbulence) if turbulence else None
     meas = MeasurementModel.preset(preset, seed=seed) if preset else None
-    return fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate, turbulence=turb, measurement=meas, seed=seed,
-               freeze_fuel=True, holds=man.holds)
+    rec = fly(ac, tr, man.inputs, man.duration_s, rate_hz=rate, turbulence=turb, measurement=None, seed=seed,
+              freeze_fuel=True, holds=man.holds)
+    alpha = np.asarray(rec["alpha_rad"], float).copy() if true_alpha and "alpha_rad" in rec else None
+    if meas is not None:
+        rec = meas.apply(rec)
+    return (rec, alpha) if true_alpha else rec
 
 
 def _divisor_rate(ac, rate: float) -> float:

@@ -1016,9 +1016,11 @@ def _mode_section(mt, figures: Mapping, skipped: Mapping, rel_dir: str, h: str) 
         L.append(f"- **Identified by:** {_METHOD_NAMES.get(prim, prim)} (the preferred method that worked)")
     facet = (mt.truth or {}).get("facet") or {}
     if _float(facet.get("fraction_off")) is not None:
-        L.append(f"- **α off the trim's table facet:** {100 * float(facet['fraction_off']):.0f} % of the record "
-                 f"(α rms about the trim {float(facet.get('alpha_rms_rad') or 0) * _DEG:.2f} deg); what is off it "
-                 "flew other slopes than the truth's")
+        rms = _float(facet.get("alpha_rms_rad"))
+        L.append(f"- **α off the trim's table facet:** {100 * float(facet['fraction_off']):.0f} % of the record as "
+                 f"flown (α rms about the trim {_f(rms * _DEG if rms is not None else None, '.2f')} deg); what is off "
+                 "it flew other slopes than the truth's"
+                 + ("; the trim is on a breakpoint, where the truth itself mixes two facets" if facet.get("on_breakpoint") else ""))
     active = [s for s, a in (mt.control_activity or {}).items() if isinstance(a, Mapping) and a.get("active")]
     if active:
         L.append("- **Surfaces moving without a pilot input:** " + ", ".join(
@@ -1211,10 +1213,13 @@ def _condition_rows(outcome) -> list[str]:
         if _float(c.get(k)) is not None:
             rows.append((lab, f"{float(c[k]) * _DEG:.3f} {unit}"))
     facet = c.get("alpha_facet_rad")
-    if isinstance(facet, (list, tuple)) and len(facet) == 2:
-        ends = [f"{float(b) * _DEG:.3f} deg" if _float(b) is not None else "—" for b in facet]
-        rows.append(("aerodynamic tables' facet at the trim", f"α from {ends[0]} to {ends[1]} (the tables' breakpoints "
-                     "either side: the derivatives are the facet's slope, the truth is linearised on it)"))
+    if isinstance(facet, (list, tuple)) and len(facet) == 2 and any(_float(b) is not None for b in facet):
+        lo, hi = (_float(b) for b in facet)
+        where = (f"α from {lo * _DEG:.3f} deg to {hi * _DEG:.3f} deg" if lo is not None and hi is not None else
+                 f"α below the first breakpoint, {hi * _DEG:.3f} deg" if lo is None else
+                 f"α above the last breakpoint, {lo * _DEG:.3f} deg")
+        rows.append(("aerodynamic tables' facet at the trim", f"{where} (the tables' α breakpoints either side: the "
+                     "derivatives are the facet's slope, the truth is linearised on it)"))
     if _float(c.get("throttle")) is not None:
         rows.append(("trim throttle", f"{float(c['throttle']):.3f} (0–1)"))
     if _float(c.get("lift_to_drag")) is not None:
