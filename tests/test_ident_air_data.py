@@ -535,17 +535,25 @@ def test_a_row_only_regressor_takes_a_lagging_thrust(f104):
 
 def test_gyro_offsets_skip_an_attitude_with_gaps():
     """An attitude channel with a gap gives no gyro offset (the rate keeps the quiet window's
-    reference) rather than a NaN reference; a clean one reads a constant offset back exactly
-    (1e-12: the estimate is linear in the rate)."""
+    reference) rather than a NaN reference; a clean one reads a constant offset back to the
+    trapezoids' error (1e-6 rad/s), also when the record ends mid-manoeuvre: the Euler rate is
+    averaged with the weights the attitude's end-window means give its steps (a uniform mean of
+    the rate read this record's pitch, ending at 0.15 rad/s, 0.0058 rad/s off)."""
     from lab.ident.equation_error import _gyro_offsets
     from lab.records import FlightRecord
 
     t = np.arange(0.0, 60.0, 0.1)
     th = 0.05 * np.sin(0.2 * t)
     rec = FlightRecord.from_arrays(t, theta_rad=th, q_rad_s=0.01 * np.cos(0.2 * t) + 0.002)
-    got = _gyro_offsets(rec, t, {})
-    assert got["q"] == pytest.approx(0.002 + (np.mean(0.01 * np.cos(0.2 * t)) - (th[-5:].mean() - th[:5].mean())
-                                             / (t[-5:].mean() - t[:5].mean())), abs=1e-12)
+    assert _gyro_offsets(rec, t, {})["q"] == pytest.approx(0.002, abs=1e-6)
+    t2 = np.arange(0.0, 13.0, 1 / 60)
+    th2 = 0.3 * np.sin(0.5 * t2)                       # ends with the attitude still moving
+    q2 = 0.15 * np.cos(0.5 * t2)
+    rec2 = FlightRecord.from_arrays(t2, theta_rad=th2, q_rad_s=q2 + 0.002)
+    assert _gyro_offsets(rec2, t2, {})["q"] == pytest.approx(0.002, abs=1e-6)
+    k = 30
+    uniform = np.mean(q2) - (th2[-k:].mean() - th2[:k].mean()) / (t2[-k:].mean() - t2[:k].mean())
+    assert abs(uniform) > 1e-3                         # what the uniform mean would have read as an offset
     th_gap = th.copy()
     th_gap[100] = np.nan
     assert _gyro_offsets(FlightRecord.from_arrays(t, theta_rad=th_gap, q_rad_s=np.zeros_like(t)), t, {}) == {}

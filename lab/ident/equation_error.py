@@ -1024,26 +1024,39 @@ def _gyro_offsets(record, t: np.ndarray, channel_of: Mapping[str, str]) -> dict:
     p, q, r = ch("p", "p_rad_s"), ch("q", "q_rad_s"), ch("r", "r_rad_s")
     phi, th, psi = ch("phi", "phi_rad"), ch("theta", "theta_rad"), ch("psi", "psi_rad")
     n = t.size
+    if n < 3:
+        return {}
     k = max(1, min(n // 10, int(round(0.5 / max(float(np.median(np.diff(t))), 1e-9)))))
-    span = float(t[-k:].mean() - t[:k].mean())
+    # The attitude's change is read between its means over the first and the last k samples (the
+    # attitude's noise averaged), which is the sum of its steps weighted by c_j: 0 → 1 across the
+    # first window, 1 between, 1 → 0 across the last. The Euler-angle rates are averaged with
+    # the same weights (trapezoids between samples): a noise-free record then reads no offset
+    # whatever its rates at the ends (the uniform mean read the jetstream's roll record, ending
+    # mid-roll, +0.0017 rad/s on p and +0.0011 on r).
+    j = np.arange(n - 1)
+    c = (np.minimum(k, n - 1 - j) - np.maximum(0, k - 1 - j)) / k
+    cdt = c * np.diff(t)
+    span = float(np.sum(cdt))
     if span <= 0:
         return {}
 
+    def mean_w(y):
+        return float(np.sum(cdt * 0.5 * (y[1:] + y[:-1]))) / span
+
     def rate_of(x):
-        x = np.unwrap(x)
-        return float(x[-k:].mean() - x[:k].mean()) / span
+        return float(np.sum(c * np.diff(np.unwrap(x)))) / span
 
     zero = np.zeros(n)
     sphi, cphi = (np.sin(phi), np.cos(phi)) if phi is not None else (zero, zero + 1.0)
     qz, rz = (q if q is not None else zero), (r if r is not None else zero)
     out = {}
     if q is not None and th is not None:
-        out["q"] = (float(np.mean(q * cphi - rz * sphi)) - rate_of(th)) / float(np.mean(cphi))
+        out["q"] = (mean_w(q * cphi - rz * sphi) - rate_of(th)) / mean_w(cphi)
     if p is not None and phi is not None and th is not None:
-        out["p"] = float(np.mean(p + (qz * sphi + rz * cphi) * np.tan(th))) - rate_of(phi)
+        out["p"] = mean_w(p + (qz * sphi + rz * cphi) * np.tan(th)) - rate_of(phi)
     if r is not None and psi is not None and th is not None:
         ct = np.cos(th)
-        out["r"] = (float(np.mean((qz * sphi + r * cphi) / ct)) - rate_of(psi)) / float(np.mean(cphi / ct))
+        out["r"] = (mean_w((qz * sphi + r * cphi) / ct) - rate_of(psi)) / mean_w(cphi / ct)
     # (an attitude channel with gaps gives no offset, and its rate keeps the quiet window's reference)
     return {k: v for k, v in out.items() if math.isfinite(v)}
 
