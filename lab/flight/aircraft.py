@@ -243,10 +243,7 @@ def alpha_breakpoints_rad(aerodynamics: ET.Element | None) -> tuple[float, ...]:
         datas = table.findall("tableData")
         if not datas:
             continue
-        lookups = {}
-        for iv in ivs:
-            default = "row"
-            lookups[iv.get("lookup", default).strip()] = (iv.text or "").strip()
+        lookups = {iv.get("lookup", "row").strip(): (iv.text or "").strip() for iv in ivs}
         for lookup, name in lookups.items():
             if name not in _ALPHA_VARS:
                 continue
