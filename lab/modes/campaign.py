@@ -568,9 +568,10 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     trim(ac, cond)                      # back at the test point
     mp = ac.mass_properties()
     cls = aircraft_class(mp.mass_kg)
+    alpha_trim_rad = float(tr.state.get("alpha_rad", math.nan))
+    trim_facet = alpha_facet(ac.alpha_breakpoints_rad, alpha_trim_rad) if ac.alpha_breakpoints_rad else None
     condition = {**tr.to_dict(), "mass_kg": mp.mass_kg, "aircraft_class": cls, "lift_to_drag": lift_to_drag,
-                 "alpha_facet_rad": _facet_list(alpha_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan)))
-                                                if ac.alpha_breakpoints_rad else None),
+                 "alpha_facet_rad": list(trim_facet) if trim_facet is not None else None,
                  "sim_rate_hz": ac.sim_rate_hz}
     truth_source = {"source": ("the aircraft as JSBSim flies it at the same trim: discrete step map of short "
                                "perturbation flights at the simulation time step, decoupled (lab.flight.linearise); "
@@ -634,7 +635,7 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
             if at_speed is not None:
                 mt.truth["at_record_speed"] = at_speed
         if mt.truth:
-            facet = record_facet(ac.alpha_breakpoints_rad, float(tr.state.get("alpha_rad", math.nan)), alpha_flown)
+            facet = record_facet(ac.alpha_breakpoints_rad, alpha_trim_rad, alpha_flown)
             if facet is not None:
                 mt.truth["facet"] = facet
         if plan.sweeps and "frequency" in plan.methods and mode in SWEEP_MODES:
@@ -666,10 +667,6 @@ def run_modes(plan: ModesPlan, *, progress=None) -> ModesOutcome:
     out = ModesOutcome(plan, condition, truth_source, tests, control_system,
                        timing_s={"total": time.perf_counter() - t_start, "linearise": lin_s})
     return out
-
-
-def _facet_list(facet):
-    return list(facet) if facet is not None else None
 
 
 def _design_modes(ac, tr) -> tuple[dict, str | None]:
