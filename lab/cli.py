@@ -1,7 +1,8 @@
 """The ``flightlab`` command: argument parsing, progress display and exit codes — nothing else.
 
 Every subcommand is a thin layer over the public Python API; the library below never prints.
-Exit codes: 0 success, 2 bad input (a clear error message on stderr), 3 trim failure.
+Exit codes: 0 success, 2 bad input (a clear error message on stderr), 3 trim failure, 4 ``identify``
+asked for several modes and some were not identified (the others are printed; each failure says why).
 """
 from __future__ import annotations
 
@@ -533,6 +534,11 @@ def _identify_figures(identified, record, path: Path, out_dir: Path) -> list[str
     return written
 
 
+#: The sample intervals [s] `flightlab identify` takes a record at: a data system's 10 kHz to 0.5 Hz
+#: (a time column in the wrong unit reads a 60 Hz log at 0.06 Hz or 60 kHz).
+IDENTIFY_SAMPLE_INTERVAL_S = (1e-4, 2.0)
+
+
 def cmd_identify(args) -> int:
     from .flight.excite import MODES
     from .ident.equation_error import operating_point_value_ok
@@ -554,6 +560,14 @@ def cmd_identify(args) -> int:
         except RecordError as e:
             raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
                               "column names or units") from e
+    dt_s = 1.0 / record.sample_rate_hz if record.sample_rate_hz > 0 else math.inf
+    if not IDENTIFY_SAMPLE_INTERVAL_S[0] <= dt_s <= IDENTIFY_SAMPLE_INTERVAL_S[1]:
+        raise RecordError(f"{path.name} is sampled every {dt_s:.3g} s ({record.sample_rate_hz:.3g} Hz), outside the "
+                          f"{IDENTIFY_SAMPLE_INTERVAL_S[0]:g}-{IDENTIFY_SAMPLE_INTERVAL_S[1]:g} s a flight-test record "
+                          "is sampled at: is the time's unit right (a time in ms read as s, or s as ms)? Check the "
+                          "column map's [time] unit")
+    if args.surface_sampling is not None:
+        record = type(record)(record.to_frame(), {**record.meta, "surface_sampling": args.surface_sampling.replace("-", "_")})
     filled = {}
     if args.fill_gaps_s is not None:
         if not (math.isfinite(args.fill_gaps_s) and args.fill_gaps_s > 0):
@@ -601,7 +615,7 @@ def cmd_identify(args) -> int:
                 why = "; ".join(f"{m}: {w}" for m, w in failures.items()) if len(failures) > 1 else str(e)
                 raise _same_kind(e, f"cannot identify the {mode} from {path.name}: {why}") from e
             results.append({"name": mode, "identified": None, "failures": failures})
-    d = {"record": str(path), "duration_s": record.duration_s, "sample_rate_hz": round(record.sample_rate_hz, 9),
+    d = {"record": str(path), "duration_s": round(record.duration_s, 9), "sample_rate_hz": round(record.sample_rate_hz, 9),
          "modes": results, "conventions": IDENTIFY_CONVENTIONS}
     if args.fill_gaps_s is not None:
         d["gaps_filled"] = {"max_gap_s": args.fill_gaps_s, "samples": filled}
@@ -616,9 +630,11 @@ def cmd_identify(args) -> int:
         except OSError as e:
             raise FlightLabError(f"could not write {out_dir / 'identify.json'}: {e.strerror or e}. Give --out a "
                                  "directory you can write to") from None
+    # several modes asked, some not identified: the others are printed, and a script can tell
+    status = 4 if any(m.get("identified") is None for m in results) else 0
     if args.json:
         _print_json(d)
-        return 0
+        return status
     for m in results:
         print(f"{m['name']:>12}: {_estimate_text(m['name'], m.get('identified'))}"
               + (f" ({m['identified']['method']})" if m.get("identified") else ""))
@@ -643,7 +659,7 @@ def cmd_identify(args) -> int:
                  "would remove, so correlated derivatives' shares overlap" if any(
                      (est.get("uncertainty_budget") if isinstance(est, dict) else None)
                      for m in results for est in (m.get("methods") or {}).values()) else "") + ")")
-    return 0
+    return status
 
 
 # --------------------------------------------------------------------------- parser
@@ -764,6 +780,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the record was flown in turbulence: report instrumental variables first (the air-data "
                           "equation error for the phugoid, the modal fit for the spiral; default: what the record's "
                           "sidecar says)")
+    idn.add_argument("--surface-sampling", choices=("interval-mean", "point"), default=None,
+                     help="what the record's surface positions are: point samples (a data system's; read linear "
+                          "between samples) or interval means (the lab's own records; held over the interval). "
+                          "Default: the record's sidecar, else point")
     idn.add_argument("--input-delays", action=argparse.BooleanOptionalAction, default=None,
                      help="estimate the controls' delays against the sensors in instrumental variables, and align "
                           "the channels when a delay is past 0.05 of a sample (for a record whose channels are skewed; "

@@ -727,7 +727,8 @@ class ColumnMap:
             with open(path, "rb") as fh:
                 data = tomllib.load(fh)
         except FileNotFoundError:
-            raise ColumnMapError(f"no column map at {path}") from None
+            raise ColumnMapError(f"no column map at {path}: give the path of the map's TOML file (its format: "
+                                 "docs/column-map.md; an example ships as lab/data/column_maps/example_foreign.toml)") from None
         except tomllib.TOMLDecodeError as exc:
             raise ColumnMapError(f"column map {path} is not valid TOML: {exc}") from None
         return cls.from_dict(data, origin=str(path))
@@ -894,7 +895,13 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
         try:
             frame = pd.read_csv(path, **kwargs)
         except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as exc:
-            raise ColumnMapError(f"cannot read {path} as CSV with {kwargs}: {exc}{cmap._where()}") from None
+            hint = ""
+            if isinstance(exc, pd.errors.ParserError) and "skiprows" not in src and "comment" not in src:
+                hint = (" (lines before the header, a title or an export note, read as the header make this: "
+                        "skip them with [source] skiprows = N, or comment = \"#\" for commented ones)")
+            elif isinstance(exc, UnicodeDecodeError) and "encoding" not in src:
+                hint = " (give the file's encoding: [source] encoding = \"latin-1\", say)"
+            raise ColumnMapError(f"cannot read {path} as CSV with {kwargs}: {str(exc).strip()}{hint}{cmap._where()}") from None
     frame.columns = [str(c).strip() for c in frame.columns]
     return frame
 
@@ -903,6 +910,11 @@ def _column(frame: pd.DataFrame, name: str, what: str, path: Path, cmap: ColumnM
     if name not in frame.columns:
         close = _close_matches(name, frame.columns)
         hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        if len(frame.columns) == 1:
+            sep = next((c for c in (";", "\t", "|", ",", " ") if c in str(frame.columns[0])), None)
+            if sep is not None:
+                hint += (f" (the file read as one column: its separator looks like {sep!r}; give [source] "
+                         f"delimiter = {sep!r})")
         raise ColumnMapError(f"column {name!r} ({what}) is not in {path.name}{hint}; its columns are: "
                              f"{', '.join(frame.columns)}{cmap._where()}")
     values = pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)

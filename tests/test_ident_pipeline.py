@@ -148,6 +148,17 @@ def test_records_that_cannot_support_the_mode(dutch_roll_flight, tmp_path, capsy
     assert "does not exist" in capsys.readouterr().err
     assert main(["identify", str(path), "--mode", "dutch_roll", "--trim-tas-kt", "-5"]) == 2
     assert "--trim-tas-kt -5.0 is not a test-point trim" in capsys.readouterr().err
+    # a rudder doublet logged without input times is a lateral manoeuvre: no short period is read
+    # from it (review: the modal fit gave 1.19 rad/s, ζ 0.61, against the c172p's 7.15 rad/s)
+    bare = FlightRecord(rec.to_frame(), {"aircraft": "c172p"})
+    with pytest.raises(InsufficientDataError, match="lateral manoeuvre"):
+        identify_mode(bare, "short_period", methods=["modal"])
+    # asked with the Dutch roll: that one is printed, the short period's failure said, exit code 4
+    bare_path = bare.save(tmp_path / "dr_bare.csv")
+    assert main(["identify", str(bare_path), "--mode", "dutch_roll,short_period", "--methods", "modal", "--json"]) == 4
+    got = {m["name"]: m for m in json.loads(capsys.readouterr().out)["modes"]}
+    assert got["dutch_roll"]["identified"]["wn_rad_s"] > 0 and got["short_period"]["identified"] is None
+    assert "lateral manoeuvre" in got["short_period"]["failures"]["modal"]
     # a stabilised trim point given on the command line reaches the air-data equation error: the
     # record's own trim (its sidecar's, the default) gives the default estimate, another speed not
     from lab.ident.pipeline import record_operating_point
@@ -398,20 +409,22 @@ def test_a_foreign_record_s_gaps_in_the_control_do_not_hide_the_input(dutch_roll
     dead["aileron_rad"] = np.nan
     with pytest.raises(MissingChannelsError, match="no usable rudder_rad or aileron_rad channel"):
         identify_mode(FlightRecord(dead, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
-    # the rudder still, the elevator making a 2-degree doublet: another axis's manoeuvre, said (a
-    # yaw damper's or a wing leveller's few tenths of a degree are not: OTHER_AXIS_INPUT_RAD)
+    # the rudder still, the elevator making a 2-degree doublet: another axis's manoeuvre, refused
+    # (a yaw damper's or a wing leveller's few tenths of a degree are not: OTHER_AXIS_INPUT_RAD)
     other = frame.copy()
     other["elevator_rad"] = other["rudder_rad"]
     other["rudder_rad"] = other["rudder_rad"].iloc[0]
-    got = identify_mode(FlightRecord(other, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
-    assert any("elevator_rad (up to 2 deg) moves but not its rudder_rad" in n for n in got.notes), got.notes
+    other["aileron_rad"] = other["aileron_rad"].iloc[0]
+    with pytest.raises(InsufficientDataError, match=r"rudder_rad, aileron_rad do not move and its elevator_rad "
+                                                    r"\(up to 2 deg\) does: a longitudinal manoeuvre"):
+        identify_mode(FlightRecord(other, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
     small = other.copy()
     small["elevator_rad"] = 0.1 * small["elevator_rad"]
     got = identify_mode(FlightRecord(small, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
-    assert not any("moves but not" in n for n in got.notes)
+    assert any("do not move" in n for n in got.notes)
     free = frame[frame.index >= man.input_end_s + 0.5].copy()
     got = identify_mode(FlightRecord(free, {"aircraft": "c172p"}), "dutch_roll", methods=["modal"])
-    assert any("does not move" in n and "whole record" in n for n in got.notes)
+    assert any("do not move" in n and "whole record" in n for n in got.notes)
     assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(ref.estimates["modal"]["wn_rad_s"], rel=0.02)
 
 
@@ -477,6 +490,31 @@ def test_body_velocities_are_made_from_the_air_data(dutch_roll_flight):
     assert "v_m_s" not in made and "u_m_s" in made and "beta_rad" not in note
     with pytest.raises(MissingChannelsError, match="v_m_s"):
         identify_mode(no_beta, "dutch_roll", methods=["equation_error"])
+
+
+def test_nan_air_data_carries_into_the_made_velocities_and_the_failure_says_so(dutch_roll_flight):
+    """A vane that drops three samples: u, v, w are still made (NaN where β is NaN), the note names
+    the source channel and its count, and the derivative methods fail on the NaN with the hint to
+    bridge it, not with "the record lacks v_m_s" (which contradicted the note, in review); bridged
+    (``fill_gaps``), the same record identifies the Dutch roll."""
+    from lab.ident.pipeline import with_body_velocities
+
+    _, rec = dutch_roll_flight
+    frame = rec.to_frame().drop(columns=["u_m_s", "v_m_s", "w_m_s"])
+    frame.loc[frame.index[[200, 201, 450]], "beta_rad"] = np.nan
+    holed = FlightRecord(frame, dict(rec.meta))
+    made, note = with_body_velocities(holed)
+    assert int(np.sum(np.isnan(np.asarray(made["v_m_s"], float)))) == 3
+    assert int(np.sum(np.isnan(np.asarray(made["u_m_s"], float)))) == 3
+    assert "beta_rad (3)" in note and "--fill-gaps-s" in note
+    got = identify_mode(holed, "dutch_roll", methods=["modal", "equation_error"])
+    why = got.failures["equation_error"]
+    assert "NaN" in why and "--fill-gaps-s" in why and "lacks" not in why
+    assert "modal" in got.estimates                    # the modal method drops the three samples
+    bridged, filled = holed.fill_gaps(0.1)
+    assert filled == {"beta_rad": 3}
+    ok = identify_mode(bridged, "dutch_roll", methods=["equation_error"])
+    assert "equation_error" in ok.estimates
 
 
 def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll_flight):
@@ -747,3 +785,85 @@ def test_the_turbulent_phugoid_axial_row_regresses_theta():
     assert "A[u,theta]" not in plain.results["equation_error"].parameter_names
     assert any("with theta in it the fit failed (regressors collinear (test))" in n for n in plain.notes)
     assert "equation_error" in plain.estimates
+
+
+def test_a_table_s_surfaces_are_point_samples_read_linear_between_them():
+    """A lab record's surfaces are interval means (held over the row), a data system's are point
+    samples: the derivative methods read a table's linear between samples. The c172p's 2° doublet
+    of instantaneous steps, flown noise-free at 120 Hz and taken every fourth row at each of the four
+    phases (a 30 Hz point-sampled table): output error's mean ω_n over the phases is within 0.5 %
+    of the record flown at 30 Hz read as interval means (measured −0.04 %; with the hold +0.85 %, and
+    +2.8 % with light instrumentation: half a sample late on average), and the hold's mean error
+    is at least 0.5 % above it (so the test fails if the table is read with the hold)."""
+    from lab.flight.aircraft import Aircraft
+    from lab.errors import RecordError
+    from lab.flight.fly import Input
+    from lab.ident.pipeline import record_surface_hold
+    from lab.signals import Doublet
+
+    ac = Aircraft.load("c172p")
+    doublet = [Input("elevator", Doublet(math.radians(2.0), start_s=2.0, width_s=0.5))]
+    rec = fly(ac, trim(ac, C172_COND), doublet, 10.0, rate_hz=120)
+    flown = fly(ac, trim(ac, C172_COND), doublet, 10.0, rate_hz=30)
+    assert record_surface_hold(flown) == ("zoh", "interval_mean")
+    assert record_surface_hold(FlightRecord(flown.to_frame(), {})) == ("linear", "point")
+    assert record_surface_hold(FlightRecord(flown.to_frame(), {"surface_sampling": "point"}))[0] == "linear"
+    with pytest.raises(RecordError, match="interval means or point samples"):
+        record_surface_hold(FlightRecord(flown.to_frame(), {"surface_sampling": "mean"}))
+    ref = identify_mode(flown, "short_period", methods=["output_error"]).estimates["output_error"]["wn_rad_s"]
+    err = {}
+    for how in ("point", "interval_mean"):
+        wn = [identify_mode(FlightRecord(rec.to_frame().iloc[k::4], {"surface_sampling": how}), "short_period",
+                            methods=["output_error"]).estimates["output_error"]["wn_rad_s"] for k in range(4)]
+        err[how] = float(np.mean(wn)) / ref - 1.0
+    assert abs(err["point"]) < 0.005, err
+    assert err["interval_mean"] > err["point"] + 0.005, err
+    got = identify_mode(FlightRecord(rec.to_frame().iloc[::4], {}), "short_period", methods=["output_error"])
+    assert any("point samples, linear between samples" in n for n in got.notes)
+    # a map that left the pitch rate out: the modal method fits α alone, and says so
+    no_q = identify_mode(FlightRecord(rec.to_frame().drop(columns=["q_rad_s"]), dict(rec.meta)), "short_period",
+                         methods=["modal"])
+    assert any(n.startswith("q_rad_s not in the record: the modal method fits alpha_rad alone") for n in no_q.notes)
+
+
+def test_a_data_system_s_table_its_map_slips_and_its_load_factors(dutch_roll_flight, tmp_path, capsys):
+    """What review found on a logger's table (semicolons, two export lines above the header, time in
+    ms): each slip of the map is one error that names the fix (pandas' "Expected 1 fields in line 3"
+    alone did not; a time in ms read as s made a 0.06 Hz record); load factors without the
+    accelerometers give the specific forces (az = −g0 nz), so the air-data form runs."""
+    from lab.ident.pipeline import with_specific_forces
+    from lab.units import G0_M_S2
+
+    man, rec = dutch_roll_flight
+    made, note = with_specific_forces(FlightRecord(rec.to_frame().drop(columns=["ax_m_s2", "ay_m_s2", "az_m_s2"]),
+                                                   dict(rec.meta)))
+    for n, a, sign in (("nx", "ax_m_s2", 1.0), ("ny", "ay_m_s2", 1.0), ("nz", "az_m_s2", -1.0)):
+        np.testing.assert_allclose(made[a], sign * G0_M_S2 * np.asarray(rec[n], float))
+    assert "az = −g0 nz" in note and with_specific_forces(rec) == (rec, None)
+    f = rec.to_frame()
+    t = f.index.to_numpy()
+    table = pd.DataFrame({"Time_ms": np.round((t + 3725.0) * 1000.0).astype(np.int64),
+                          "R": np.degrees(f["r_rad_s"]), "P": np.degrees(f["p_rad_s"]), "PHI": np.degrees(f["phi_rad"]),
+                          "BETA": np.degrees(f["beta_rad"]), "RUD": np.degrees(f["rudder_rad"])})
+    path = tmp_path / "fti.csv"
+    with open(path, "w") as fh:
+        fh.write("# FTI export\n# flight 42\n")
+        table.to_csv(fh, sep=";", index=False)
+    chans = ('[channels]\nr_rad_s = { column = "R", unit = "deg/s" }\np_rad_s = { column = "P", unit = "deg/s" }\n'
+             'phi_rad = { column = "PHI", unit = "deg" }\nbeta_rad = { column = "BETA", unit = "deg" }\n'
+             'rudder_rad = { column = "RUD", unit = "deg" }\n')
+    cases = {"noskip": ('[time]\ncolumn = "Time_ms"\nunit = "ms"\n[source]\ndelimiter = ";"\n', "skiprows"),
+             "nodelim": ('[time]\ncolumn = "Time_ms"\nunit = "ms"\n[source]\nskiprows = 2\n', "delimiter = ';'"),
+             "seconds": ('[time]\ncolumn = "Time_ms"\nunit = "s"\n[source]\ndelimiter = ";"\nskiprows = 2\n',
+                         "is the time's unit right")}
+    for name, (head, fix) in cases.items():
+        m = tmp_path / f"{name}.toml"
+        m.write_text(head + chans)
+        assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "modal", "--column-map", str(m)]) == 2
+        err = capsys.readouterr().err
+        assert fix in err and "Traceback" not in err, (name, err)
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--column-map", str(tmp_path / "absent.toml")]) == 2
+    assert "docs/column-map.md" in capsys.readouterr().err
+    good = tmp_path / "good.toml"
+    good.write_text(cases["seconds"][0].replace('unit = "s"', 'unit = "ms"') + chans)
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "modal", "--column-map", str(good)]) == 0

@@ -551,7 +551,7 @@ def _meta(ac, tr, ins, duration_s, dt, every, seed, turbulence, holds, freeze_fu
         "condition": tr.condition.to_dict(), "condition_text": tr.condition.describe(),
         "weight_N": tr.weight_N, "cg_h": tr.cg_h, "h_reference": ac.geometry.h_reference,
         "trim": tr.to_dict(), "seed": int(seed), "inputs": [dict(channel=i.channel, **i.signal.describe()) for i in ins],
-        "duration_s": duration_s, "sim_dt_s": dt, "record_dt_s": dt * every,
+        "duration_s": duration_s, "sim_dt_s": dt, "record_dt_s": dt * every, "surface_sampling": "interval_mean",
         "turbulence": turbulence.describe() if turbulence else None,
         "holds": [type(h).__name__ for h in holds], "fuel_frozen": bool(freeze_fuel),
         "geometry": {"S_m2": ac.geometry.S_m2, "b_m": ac.geometry.b_m, "cbar_m": ac.geometry.cbar_m},

@@ -201,6 +201,10 @@ class ModalEstimate:
     y, y_fit, y_mode : dict of ndarray
         Per channel: measured, fitted (all terms), and the identified mode's component, in the
         channel's units (trim offset added back to ``y`` and ``y_fit``).
+    y_baseline : dict of ndarray
+        Per channel: what the mode's component rides on, in the channel's units: the pre-input
+        window's mean plus the fitted offset (and trend) when the record has no such window
+        (``y_mode + y_baseline`` is the mode alone, on the record's own level).
     """
 
     mode: str
@@ -228,6 +232,7 @@ class ModalEstimate:
     y: dict = field(repr=False)
     y_fit: dict = field(repr=False)
     y_mode: dict = field(repr=False)
+    y_baseline: dict = field(default_factory=dict, repr=False)
 
     @property
     def oscillatory(self) -> bool:
@@ -1086,6 +1091,8 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
     # -- diagnostics and curves
     Phi = _basis(fit.theta, fit.kinds, tau, n_poly)
     Yfit = Phi @ fit.coef
+    # the fitted offset (and trend): the basis' last n_poly columns
+    base = Phi[:, Phi.shape[1] - n_poly:] @ fit.coef[fit.coef.shape[0] - n_poly:] if n_poly else np.zeros_like(Yfit)
     Yw_res = fit.resid * w
     raw_tau = [max(_window(_acov(fit.resid[:, c]))[1], 1.0) for c in range(C)]
     tss = np.sum((spread * w) ** 2)
@@ -1139,6 +1146,7 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         y={c: Y[:, j] + trim[j] for j, c in enumerate(channels)},
         y_fit={c: Yfit[:, j] + trim[j] for j, c in enumerate(channels)},
         y_mode={c: comp[:, j] for j, c in enumerate(channels)},
+        y_baseline={c: base[:, j] + trim[j] for j, c in enumerate(channels)},
         **est)
 
 
@@ -1438,4 +1446,5 @@ def identify_spiral_in_gusts(record_or_arrays, *, start_s: float | None = None, 
         wn_ci95=None, zeta_ci95=None, wd_ci95=None,
         time_constant_ci95=(float(T_ci[0]), float(T_ci[1])), eigenvalue_ci95=(float(lam_ci[0]), float(lam_ci[1])),
         method=method, channels=(channel,), characteristic_channel=channel, diagnostics=diagnostics,
-        t_s=tk, y={channel: xk + ref}, y_fit={channel: pred + ref}, y_mode={channel: free})
+        t_s=tk, y={channel: xk + ref}, y_fit={channel: pred + ref}, y_mode={channel: free},
+        y_baseline={channel: np.full_like(free, ref)})

@@ -42,14 +42,14 @@ from lab.ident.budget import budget_of
 from lab.ident.equation_error import (INPUT_CHANNELS, OPERATING_POINT_KEYS, check_operating_point, equation_error,
                                      operating_point_value_ok)
 from lab.ident.compatibility import compatibility_problems
-from lab.units import KT_TO_M_S
+from lab.units import G0_M_S2, KT_TO_M_S
 from lab.ident.modal import MODE_BANDS, OSCILLATORY_MODES, identify_modal, identify_spiral_in_gusts
 from lab.ident.output_error import FISHER_SINGULAR_CONDITION, output_error_from_equation_error
 
 __all__ = ["METHODS", "MODAL_CHANNELS", "FREQUENCY_FORMS", "ModeIdentification", "identify_mode",
            "summary_of", "compare_with_truth", "primary_estimate", "primary_method", "moving_inputs",
            "translational_form", "record_turbulent", "record_operating_point", "ee_states", "PREFERENCE",
-           "with_body_velocities", "PHUGOID_ROW_REGRESSORS",
+           "with_body_velocities", "with_specific_forces", "record_surface_hold", "SURFACE_HOLDS", "PHUGOID_ROW_REGRESSORS",
            "PREFERENCE_BY_MODE", "TURBULENT_PREFERENCE"]
 
 METHODS = ("modal", "equation_error", "instrumental_variable", "output_error", "frequency")
@@ -195,7 +195,9 @@ def with_body_velocities(record) -> tuple[object, str | None]:
     body velocities; the air-data form of equation and output error regresses on exactly these
     air-relative velocities: ``u = V cos α cos β``, ``v = V sin β``, ``w = V sin α cos β``
     (``V_tas_m_s``, ``alpha_rad``, ``beta_rad``; without ``beta_rad`` β = 0 for u and w, and no v).
-    Only missing channels are made, and only from finite data."""
+    Only missing channels are made. A NaN in the air data carries into them, and the note names
+    the source channels with how many samples they miss, so a method that cannot use NaN says so
+    (and points to ``--fill-gaps-s``) instead of reporting the made channels missing."""
     if "V_tas_m_s" not in record:
         return record, None
     V = np.asarray(record["V_tas_m_s"], float)
@@ -210,15 +212,40 @@ def with_body_velocities(record) -> tuple[object, str | None]:
             made["w_m_s"] = V * np.sin(a) * cb
     if b is not None and "v_m_s" not in record:
         made["v_m_s"] = V * np.sin(b)
-    made = {k: v for k, v in made.items() if np.all(np.isfinite(v))}
     if not made:
         return record, None
     frame = record.to_frame()
     for k, v in made.items():
         frame[k] = v
     src = "V_tas_m_s, " + ", ".join(c for c in ("alpha_rad", "beta_rad") if c in record)
-    return type(record)(frame, record.meta), (f"{', '.join(made)} made from the air data ({src}): u = V cos α cos β, "
-                                               "v = V sin β, w = V sin α cos β")
+    note = (f"{', '.join(made)} made from the air data ({src}): u = V cos α cos β, v = V sin β, "
+            "w = V sin α cos β")
+    gaps = {c: int(np.sum(~np.isfinite(x))) for c, x in (("V_tas_m_s", V), ("alpha_rad", a), ("beta_rad", b))
+            if x is not None}
+    gaps = {c: n for c, n in gaps.items() if n}
+    if gaps:
+        note += ("; the NaN samples of " + ", ".join(f"{c} ({n})" for c, n in gaps.items())
+                 + " carry into them (flightlab identify --fill-gaps-s S bridges short gaps)")
+    return type(record)(frame, record.meta), note
+
+
+def with_specific_forces(record) -> tuple[object, str | None]:
+    """``record`` with the accelerometers' specific forces made from the load factors when it has
+    those and not these, and a note saying so (None when nothing was made): a flight-test record
+    often logs ``nx, ny, nz`` [g], and the air-data form of equation error (and instrumental
+    variables, which run on it) reads ``ax, ay, az`` [m/s²]: ``ax = g0 nx``, ``ay = g0 ny``,
+    ``az = −g0 nz`` (:data:`lab.records.CHANNELS`: nz is positive up, az along body z, down)."""
+    made = {}
+    for n, a, sign in (("nx", "ax_m_s2", 1.0), ("ny", "ay_m_s2", 1.0), ("nz", "az_m_s2", -1.0)):
+        if n in record and a not in record:
+            made[a] = sign * G0_M_S2 * np.asarray(record[n], float)
+    if not made:
+        return record, None
+    frame = record.to_frame()
+    for k, v in made.items():
+        frame[k] = v
+    return type(record)(frame, record.meta), (f"{', '.join(made)} made from the load factors: ax = g0 nx, "
+                                              "ay = g0 ny, az = −g0 nz")
 
 
 def _propeller_differential_moves(record) -> bool:
@@ -466,6 +493,35 @@ def moving_inputs(record, names=("eta", "xi", "zeta", "throttle")) -> list[str]:
         if rng > 1e-5 and rng > MOVING_INPUT_RATIO * noise:
             out.append(n)
     return out
+
+
+#: How a record's control-surface samples are read between samples, by what they are
+#: (``meta["surface_sampling"]``): ``"interval_mean"`` (the lab's records: each row holds the mean
+#: of the surface over its interval, the position acting over it) is a zero-order hold; ``"point"``
+#: (a data system's sample of the position at the sample time) is linear between samples. A step
+#: between two point samples is otherwise timed, by the hold, half a sample late on average: the
+#: c172p's short period (a 2° doublet of instantaneous steps, a 120 Hz record taken every fourth row
+#: at its four phases, output error; flown at 30 Hz: 7.211 rad/s, ζ 0.593) read ω_n +1.0 ± 1.2 %,
+#: ζ +0.010 ± 0.009 with the hold and +0.0 ± 0.8 %, +0.003 ± 0.006 linear; with light
+#: instrumentation (seeds 1-2) +2.8 ± 2.3 %, +0.045 ± 0.043 against −0.6 ± 1.3 %, −0.013 ± 0.052.
+#: (Steps that sharp at 30 Hz leave ζ to the edges' phase either way; a real actuator's are smoother.)
+SURFACE_HOLDS = {"interval_mean": "zoh", "point": "linear"}
+
+
+def record_surface_hold(record) -> tuple[str, str]:
+    """The input hold for the derivative methods (``"zoh"`` or ``"linear"``) and what it rests on:
+    the record's ``meta["surface_sampling"]`` (:data:`SURFACE_HOLDS`), else a lab flight's own
+    (a record with the lab's flight meta: interval means), else point samples (a table from
+    elsewhere)."""
+    how = record.meta.get("surface_sampling")
+    if how is not None:
+        if how not in SURFACE_HOLDS:
+            raise RecordError(f"meta surface_sampling {how!r} is not one of {', '.join(SURFACE_HOLDS)}: say whether the "
+                              "record's surface positions are interval means or point samples")
+        return SURFACE_HOLDS[how], how
+    if "sim_dt_s" in record.meta and "lab_version" in record.meta:
+        return "zoh", "interval_mean"
+    return "linear", "point"
 
 
 def translational_form(record, axes: str) -> str:
@@ -859,20 +915,33 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 f"where the excitation ends cannot be found: give start_s / --start-s where the {mode}'s free "
                 "response starts", missing=MODE_INPUT_CHANNELS.get(mode, ()))
         else:
-            out.notes.append(f"the record carries no input times and its {', '.join(status['channels'])} does "
-                             "not move: the modal method takes the whole record as the free response (give "
-                             "start_s / --start-s to choose the segment)")
-            # another axis's control making a manoeuvre of it instead: the fit may be that axis's mode
+            # another axis's control making a manoeuvre of it instead: a fit would be that axis's mode
+            # (a c172p rudder doublet read as a "short period" of 1.19 rad/s, ζ 0.61, in review: the
+            # flown one is 7.15 rad/s). Refused; a segment given says the user knows where it is.
             big = _other_axis_inputs(record, mode, end_s)
             if big:
-                out.notes.append(f"the record's {', '.join(f'{c} (up to {math.degrees(d):.2g} deg)' for c, d in big)} "
-                                 f"moves but not its {', '.join(status['channels'])}: a "
-                                 f"{'longitudinal' if AXES[mode] == 'lateral' else 'lateral'} manoeuvre? The {mode} "
-                                 "read from it may be that axis's mode")
+                other = 'longitudinal' if AXES[mode] == 'lateral' else 'lateral'
+                modal_refused = InsufficientDataError(
+                    f"the record carries no input times, its {', '.join(status['channels'])} "
+                    f"{'does' if len(status['channels']) == 1 else 'do'} not move and its "
+                    f"{', '.join(f'{c} (up to {math.degrees(d):.2g} deg)' for c, d in big)} does: a {other} "
+                    f"manoeuvre, whose response is not the {mode}'s. Identify the {other} mode from it, or give "
+                    f"start_s / --start-s (and end_s) where the {mode}'s free response is, if it was excited otherwise")
+            else:
+                out.notes.append(f"the record carries no input times and its {', '.join(status['channels'])} "
+                                 f"{'does' if len(status['channels']) == 1 else 'do'} not move: the modal method takes the whole record as the free response (give "
+                                 "start_s / --start-s to choose the segment)")
     modal_est = None
     if "modal" in methods and modal_refused is not None:
         fail("modal", modal_refused)
     elif "modal" in methods:
+        absent = [c for c in MODAL_CHANNELS[mode] if c not in record] if channels is None else []
+        if absent and len(absent) < len(MODAL_CHANNELS[mode]):
+            # a map that left out the pitch rate: the fit on α alone read the c172p's short period
+            # 15 % low in review, and only the method's text said which channel it used
+            out.notes.append(f"{', '.join(absent)} not in the record: the modal method fits "
+                             f"{', '.join(c for c in MODAL_CHANNELS[mode] if c in record)} alone (map "
+                             f"{', '.join(absent)} if it was logged: one channel reads the {mode} less surely)")
         try:
             modal_est = _modal(record, mode, modal_start, end_s, channels, out.turbulent)
             out.results["modal"] = modal_est
@@ -906,9 +975,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     ee = None
     if {"equation_error", "output_error", "instrumental_variable"} & set(methods):
         axes = AXES[mode]
-        rec_ee, made_note = with_body_velocities(rec_ee)
-        if made_note:
-            out.notes.append(made_note)
+        for make in (with_body_velocities, with_specific_forces):
+            rec_ee, made_note = make(rec_ee)
+            if made_note:
+                out.notes.append(made_note)
         if axes == "lateral":
             rec_ee = with_propeller_differential(rec_ee)
         inputs = moving_inputs(rec_ee, ("eta", "throttle") if axes == "longitudinal" else ("xi", "zeta"))
@@ -929,8 +999,14 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fail(m, e)
         else:
             form = translational_form(rec_ee, axes)
+            hold, sampling = record_surface_hold(rec_ee)
+            if sampling == "point":
+                out.notes.append("the surface positions are read as point samples, linear between samples (a lab "
+                                 "record's are interval means; say which with meta surface_sampling, or "
+                                 "flightlab identify --surface-sampling)")
             ee_kw = dict(axes=axes, states=ee_states(mode, form, rec_ee, out.turbulent), inputs=inputs,
-                         translational=form, seed=seed, operating_point=op if form == "accelerometer" else None)
+                         translational=form, seed=seed, operating_point=op if form == "accelerometer" else None,
+                         input_hold=hold)
             # (with the height state only: without it the density gradient's part lands in the other
             # derivatives, and θ in the axial row takes some of it: still air, light instrumentation,
             # c172p seeds 1000-1009, ω_n −1.02 ± 0.36 % with it against −0.26 ± 0.40 % without)
@@ -1028,7 +1104,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         fail("instrumental_variable", e)
             if ee is not None and "output_error" in methods:
                 try:
-                    oe = output_error_from_equation_error(rec_ee, ee, seed=seed)
+                    oe = output_error_from_equation_error(rec_ee, ee, seed=seed, input_hold=hold)
                     out.results["output_error"] = oe
                     out.estimates["output_error"] = _with_budget(summary_of(
                         mode, _named(oe, mode), "output error (maximum likelihood, started from equation error; "
@@ -1046,9 +1122,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             elif ee is None:
                 for m in ("instrumental_variable", "output_error"):
                     if m in methods:
+                        # its reason once: said in full under equation error when that was asked too
+                        why = ("see equation_error" if "equation_error" in methods
+                               else out.failures.get("equation_error", ""))
                         fail(m, InsufficientDataError(
-                            f"{m.replace('_', ' ')} starts from equation error, which failed: "
-                            + out.failures.get("equation_error", "")))
+                            f"{m.replace('_', ' ')} starts from equation error, which failed: {why}"))
 
     if "frequency" in methods:
         if mode not in FREQUENCY_FORMS:

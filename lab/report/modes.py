@@ -471,10 +471,10 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
                 ax.plot(tm, np.asarray(modal.y_fit[ch], float) * sc, color="#d62728", ls="--", lw=2.2,
                         marker="o" if ar else None, ms=4,
                         label="modal: one-step predictions of the interval means" if ar else "modal fit (all terms)")
-                off = (modal.diagnostics or {}).get("trim_offset", {}).get(ch) if hasattr(modal, "diagnostics") else None
-                if ch in getattr(modal, "y_mode", {}) and off is not None:
-                    ax.plot(tm, (np.asarray(modal.y_mode[ch], float) + off) * sc, color="#ff7f0e", ls=":",
-                            lw=2.0, label="modal: the mode alone (+ offset)")
+                base = getattr(modal, "y_baseline", {}).get(ch)
+                if ch in getattr(modal, "y_mode", {}) and base is not None:
+                    ax.plot(tm, (np.asarray(modal.y_mode[ch], float) + np.asarray(base, float)) * sc, color="#ff7f0e",
+                            ls=":", lw=2.0, label="modal: the mode alone (+ offset)")
             s = series(ch)
             if s is not None:
                 ax.plot(s[0], s[1] * sc, color="#1f77b4", lw=1.6, alpha=0.9, label=model_label)
@@ -511,9 +511,9 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
         if seg.get("start_s") is not None:
             if seg.get("windows_s"):
                 w = seg["windows_s"]
-                sub += f"; shaded: the {len(w)} modal segments ({w[0][0]:.3g}–{w[-1][1]:.3g} s)"
+                sub += f"; shaded: the {len(w)} modal segments ({_time_span(w[0][0], w[-1][1])})"
             else:
-                sub += f"; shaded: modal segment {seg['start_s']:.3g}–{seg['end_s']:.3g} s"
+                sub += f"; shaded: modal segment {_time_span(seg['start_s'], seg['end_s'])}"
         head = textwrap.fill(head, 100)              # long manoeuvre descriptions wrap, not clip
         axes[0].set_title(f"{head}\n{sub}", fontsize=13.5)
         fig.subplots_adjust(left=0.11, right=0.98, top=1.0 - (0.85 + 0.3 * head.count("\n")) / fig_h,
@@ -944,6 +944,14 @@ def _truth_line(mt) -> str:
         elif other.get("eigenvalue_1_s") is not None:
             text += f" {label}: λ = {_f(other['eigenvalue_1_s'])} 1/s."
     return text
+
+
+def _time_span(t0_s: float, t1_s: float) -> str:
+    """``t0–t1 s`` with the decimals that tell the ends apart on any clock (a record logged on a
+    time of day, 3725.2 s, reads 3725.2–3737.0 s, not 3.73e+03–3.74e+03)."""
+    span = abs(float(t1_s) - float(t0_s))
+    dec = 0 if span >= 100 else 1 if span >= 1 else 2
+    return f"{float(t0_s):.{dec}f}–{float(t1_s):.{dec}f} s"
 
 
 def _lanchester_rows(mt) -> list[str]:
