@@ -666,15 +666,21 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                         f"its budget of {max_iterations * (P + 1) ** 2} model runs is spent"))
     if not converged and opt_ok:
         notes.append(f"the noise covariance was still changing after {max_relaxations} relaxations")
+    # the least-determined combination of the (normalised) parameters: who trades off with whom
+    ev, V = np.linalg.eigh(Mn)
+    lead = np.abs(V[:, 0])
+    weakest = [names[k] for k in np.argsort(-lead) if lead[k] >= 0.3 * lead.max()]
     if singular:
         notes.append(f"the Fisher matrix is singular to working precision (condition {fisher_cond:.3g} > "
                      f"{FISHER_SINGULAR_CONDITION:.0e}): some combinations of the parameters do not affect the outputs "
-                     "over this record, so they are not identified and no interval is given. Excite the mode more, "
-                     "or fix parameters (free_parameters=)")
+                     f"over this record (the least determined: {', '.join(weakest)}), so they are not identified and "
+                     "no interval is given. Excite the mode more, or fix parameters (free_parameters=)")
     elif fisher_cond > 1e8:
         notes.append(f"the Fisher matrix is ill-conditioned (condition {fisher_cond:.3g}): some parameters trade "
-                     "off against each other; their bounds are large")
+                     f"off against each other (the least determined combination: {', '.join(weakest)}); their "
+                     "bounds are large")
     settings = dict(input_hold=input_hold, sample_interval_s=dt, samples=int(N), trim=trim_note,
+                    fisher_weakest=weakest,
                     covariance_lags=max_lag, covariance_dof=cov_dof, covariance_bandwidth_fraction=cov_b, critical_value=crit, max_relaxations=max_relaxations, tol=tol, max_iterations=max_iterations, n_samples=int(n_samples), confidence=confidence,
                     seed=seed, estimate_initial_state=bool(estimate_initial_state),
                     biased_outputs=[outputs[k] for k in bias_out],

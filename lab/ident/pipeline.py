@@ -1113,9 +1113,11 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                         out.notes.append("output error did not converge; its estimate is shown but not preferred")
                         out.estimates["output_error"]["converged"] = False
                     if not oe.fisher_condition <= FISHER_SINGULAR_CONDITION:
+                        weak = oe.settings.get("fisher_weakest") or []
                         out.notes.append(f"output error: the Fisher matrix is singular (condition {oe.fisher_condition:.2g}): "
-                                         "the record does not identify its parameters; its estimate is shown without "
-                                         "an interval and not preferred")
+                                         "the record does not identify its parameters"
+                                         + (f" (the least determined combination: {', '.join(weak)})" if weak else "")
+                                         + "; its estimate is shown without an interval and not preferred")
                         out.estimates["output_error"]["parameters_identified"] = False
                 except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                     fail("output_error", e)
