@@ -291,6 +291,8 @@ def cmd_static(args) -> int:
                       f"{hi if hi is None else round(hi, 4)})")
         for w in d.get("warnings", []):
             print(f"warning: {w}")
+        for n in d.get("notes", []):
+            print(f"note: {n}")
         print(f"report: {written['report']}")
     return 0
 
@@ -715,7 +717,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--data", help="reduce a table of measured points instead (CSV)")
     st.add_argument("--aircraft-geometry", help="with --data: geometry TOML")
     st.add_argument("--column-map", help="with --data: column map TOML (foreign names and units)")
-    st.add_argument("--loading", help="with --data: loading sheet TOML (cg and weight from fuel used)")
+    st.add_argument("--loading", help="with --data: loading sheet TOML (cg and weight from fuel used; [loading.series.NAME] tables for one per cg series)")
     st.add_argument("--out", help="report directory (default reports/static-<aircraft>)")
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_static)

@@ -38,6 +38,7 @@ import math
 import os
 import re
 import tomllib
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -893,7 +894,15 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
             if key in src:
                 kwargs[arg] = src[key]
         try:
-            frame = pd.read_csv(path, **kwargs)
+            # index_col=False: a row with one field more than the header is refused, not read with the
+            # first column as the index (which shifted every column of the table, in review)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", pd.errors.ParserWarning)
+                frame = pd.read_csv(path, index_col=False, **kwargs)
+        except pd.errors.ParserWarning:
+            raise ColumnMapError(f"{path.name}: a row has more fields than the header (a stray delimiter, or a decimal "
+                                 "comma in a comma-separated file: give [source] decimal = \",\" and delimiter = \";\")"
+                                 f"{cmap._where()}") from None
         except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as exc:
             hint = ""
             if isinstance(exc, pd.errors.ParserError) and "skiprows" not in src and "comment" not in src:

@@ -140,3 +140,89 @@ def test_plan_errors_are_typed(tmp_path):
     plan = StaticPlan("jetstream", 3048.0, (0.2, 0.3, 0.9), (62.0, 72.0, 82.0, 92.0))
     with pytest.raises(CgOutOfRangeError, match="reachable"):
         fly_campaign(plan, workers=1)
+
+
+def test_measured_tables_that_are_wrong_say_how(tmp_path):
+    """Review of `static --data` on a logger's tables: each slip either stops with what to fix or
+    reaches the report as a note. % MAC read as a fraction (the neutral point had come out 36.9),
+    a zero speed (C_L inf), a row with one field too many (it had shifted every column), repeated
+    rows (they narrowed the interval from ±0.0051 to ±0.0033), speeds in m/s labelled kt (C_L 3.9:
+    the same neutral point, no word), points without stick force (left out, counted)."""
+    import numpy as np
+    import pandas as pd
+
+    from lab.errors import CgOutOfRangeError, ColumnMapError, InsufficientDataError
+
+    src = (EX / "jetstream_static_points.csv").read_text().splitlines()
+    head, rows = src[:2], src[2:]
+    cmap = (EX / "jetstream_static_points.map.toml").read_text()
+    geo = EX / "jetstream_geometry.toml"
+
+    def red(name, lines, mapping=cmap):
+        (tmp_path / f"{name}.csv").write_text("\n".join(lines) + "\n")
+        (tmp_path / f"{name}.toml").write_text(mapping)
+        return reduce_data(tmp_path / f"{name}.csv", geo, column_map=tmp_path / f"{name}.toml")
+
+    with pytest.raises(CgOutOfRangeError, match='looks like % MAC: give the column unit = "%"'):
+        red("fraction", head + rows, cmap.replace('unit = "%"', 'unit = "1"'))
+    zero = rows[:4] + [",".join(v if i != 3 else "0" for i, v in enumerate(rows[4].split(",")))] + rows[5:]
+    with pytest.raises(InsufficientDataError, match=r"V_eas_m_s is zero or negative at point\(s\) \[4\]"):
+        red("zero", head + zero)
+    with pytest.raises(ColumnMapError, match="more fields than the header"):
+        red("extra", head + [rows[0] + ",19"] + rows[1:])
+    base = red("base", head + rows)
+    assert base.notes == []
+    dup = red("dup", head + rows + rows[:5])
+    assert any("5 point(s) repeat an earlier one" in n for n in dup.notes)
+    in_ms = [",".join(f"{float(v) * 0.514444:.3f}" if i == 3 else v for i, v in enumerate(r.split(","))) for r in rows]
+    ms = red("ms", head + in_ms)
+    assert any(n.startswith("C_L = ") and "units" in n for n in ms.notes)
+    # the unit error does not move the neutral point (to the 1 mm/s the values were rounded to): hence the note
+    assert ms.to_dict()["neutral_point_fixed"]["h"] == pytest.approx(base.to_dict()["neutral_point_fixed"]["h"], abs=1e-5)
+    holes = [",".join(v if i != 7 else "" for i, v in enumerate(r.split(","))) if k % 9 == 3 else r
+             for k, r in enumerate(rows)]
+    got = red("holes", head + holes)
+    assert "3 of 27 points have no stick_force_N and are left out of the controls-free test" in got.notes
+    # the canonical table without a map: the '#' line above the header is a comment
+    pts = pd.read_csv(EX / "jetstream_static_points.csv", comment="#")
+    canon = pd.DataFrame({"series": pts["Config"], "cg_h": pts["CG_pctMAC"] / 100, "mass_kg": pts["GW_lb"] * 0.45359237,
+                          "V_eas_m_s": pts["EAS_kt"] * 0.514444, "elevator_rad": np.radians(pts["Elev_deg"])})
+    (tmp_path / "canon.csv").write_text("# the canonical columns, SI\n" + canon.to_csv(index=False))
+    got = reduce_data(tmp_path / "canon.csv", geo)
+    assert got.to_dict()["neutral_point_fixed"]["h"] == pytest.approx(base.to_dict()["neutral_point_fixed"]["h"], abs=2e-3)
+    assert any("no stick force" in n for n in got.notes)
+
+
+def test_calibrated_airspeed_and_a_loading_sheet_per_series(tmp_path):
+    """A test team logs KCAS and the pressure altitude: V_E from V_C by the ISA compressibility
+    (the same V_C at sea level; at 10 000 ft 160 KCAS reads 0.4 % less; the inverse, written here
+    independently, returns V_C to 1e-9). And each cg series has its own ballast: one loading sheet
+    per series ([loading.series.NAME]), the shared keys above."""
+    import numpy as np
+    import pandas as pd
+
+    from lab.static.points import eas_from_cas_m_s, isa_pressure_Pa, prepare_points, read_loading
+
+    assert eas_from_cas_m_s(80.0, 0.0) == pytest.approx(80.0, rel=1e-12)
+    ve = float(eas_from_cas_m_s(160 * 0.514444, 3048.0))
+    assert ve / (160 * 0.514444) == pytest.approx(0.9960, abs=0.001)
+    p, p0, a0 = float(isa_pressure_Pa(3048.0)), 101325.0, 340.294
+    mach = ve / (a0 * np.sqrt(p / p0))
+    qc = p * ((1 + 0.2 * mach**2) ** 3.5 - 1)
+    assert a0 * np.sqrt(5 * ((qc / p0 + 1) ** (2 / 7) - 1)) == pytest.approx(160 * 0.514444, rel=1e-9)
+    assert float(isa_pressure_Pa(3048.0)) == pytest.approx(69682.0, rel=2e-4)     # ISA at 10 000 ft
+    sheet = tmp_path / "loading.toml"
+    sheet.write_text("[loading]\nzero_fuel_mass_kg = 5800.0\nfuel_initial_kg = 700.0\nfuel_cg_h = 0.30\n"
+                     "[loading.series.FWD]\nzero_fuel_cg_h = 0.20\n[loading.series.AFT]\nzero_fuel_cg_h = 0.34\n"
+                     "zero_fuel_mass_kg = 5850.0\n")
+    sheets = read_loading(sheet)
+    assert set(sheets) == {"FWD", "AFT"}
+    pts = pd.DataFrame({"series": ["FWD", "FWD", "AFT"], "fuel_used_kg": [0.0, 100.0, 50.0],
+                        "V_cas_m_s": [70.0, 72.0, 74.0], "h_m": [3048.0] * 3, "elevator_rad": [-0.1, -0.09, -0.08]})
+    got = prepare_points(pts, loading=sheets)
+    assert got["cg_h"].tolist() == pytest.approx([(5800 * 0.20 + 700 * 0.30) / 6500, (5800 * 0.20 + 600 * 0.30) / 6400,
+                                                  (5850 * 0.34 + 650 * 0.30) / 6500])
+    assert got["V_eas_m_s"].tolist() == pytest.approx(list(eas_from_cas_m_s([70.0, 72.0, 74.0], 3048.0)))
+    from lab.errors import ColumnMapError
+    with pytest.raises(ColumnMapError, match="no \\[loading.series.<name>\\] for series MID"):
+        prepare_points(pd.DataFrame({**pts.to_dict("list"), "series": ["FWD", "MID", "AFT"]}), loading=sheets)

@@ -303,7 +303,7 @@ def test_loading_sheet_gives_mass_and_cg_from_fuel_used(tmp_path):
         prepare_points(table.assign(fuel_used_kg=[0.0, 600.0]), loading=sheet)
     with pytest.raises(ColumnMapError, match="already has cg_h"):
         prepare_points(table.assign(cg_h=0.3, weight_N=6e4), loading=sheet)
-    with pytest.raises(MissingChannelsError, match="pass a LoadingSheet"):
+    with pytest.raises(MissingChannelsError, match="give its loading sheet, --loading SHEET.toml"):
         prepare_points(table)
 
 
@@ -407,7 +407,7 @@ def test_missing_columns_name_what_is_missing_and_what_is_there(tmp_path):
     with pytest.raises(MissingChannelsError, match=r"needs point-table column\(s\) elevator_rad; the table has: cg_h") as e:
         read_points(tmp_path / "p.csv")
     assert e.value.missing == ("elevator_rad",)
-    with pytest.raises(MissingChannelsError, match=r"needs a speed: rho_kg_m3 with V_tas_m_s, or V_eas_m_s; it lacks V_tas_m_s"):
+    with pytest.raises(MissingChannelsError, match=r"needs a speed: rho_kg_m3 with V_tas_m_s, or V_eas_m_s, or V_cas_m_s with h_m \(pressure altitude\); it lacks V_tas_m_s"):
         prepare_points(make_points().drop(columns="V_tas_m_s"))
     with pytest.raises(InsufficientDataError, match="empty"):
         prepare_points(make_points().iloc[:0])

@@ -127,7 +127,7 @@ def test_report_without_stick_force_has_no_free_figures_and_says_why(tmp_path):
     for f in FIGS_FIXED:
         _check_png(tmp_path / f)
     readme = (tmp_path / "README.md").read_text()
-    assert "models no stick force" in readme and "controls-free test does not apply" in readme
+    assert "carry no stick force" in readme and "controls-free test does not apply" in readme
     assert "Figures 3.12 and 3.13" in readme
     data = json.loads((tmp_path / "results.json").read_text())
     assert data["neutral_point_free"] is None

@@ -145,7 +145,8 @@ def _why_no_test(which: str, points: pd.DataFrame, geometry: StaticGeometry) -> 
         if not has_force:
             why = ("the point table has no stick_force_N column" if "stick_force_N" not in points.columns
                    else "its stick_force_N is all NaN")
-            return (f"this aircraft models no stick force ({why}): the controls-free test does not apply — no "
+            return (f"the points carry no stick force ({why}: the aircraft models none, or none was measured): the "
+                    "controls-free test does not apply — no "
                     "hinge-moment coefficient C_H (eq 3.32), so no dC_H/dC_L and no controls-free neutral point h_n'.")
         if not geometry.has_elevator:
             missing = [k for k in ("S_e_m2", "cbar_e_m", "gearing_rad_m") if getattr(geometry, k) is None]

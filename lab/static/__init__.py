@@ -15,7 +15,9 @@ from lab.static.points import (
     LoadingSheet,
     StaticGeometry,
     dynamic_pressure_Pa,
+    eas_from_cas_m_s,
     prepare_points,
+    read_loading,
     read_points,
 )
 from lab.static.reduction import (
@@ -33,6 +35,6 @@ from lab.static.reduction import (
 
 __all__ = [
     "POINT_COLUMNS", "RHO0_KG_M3", "LoadingSheet", "StaticGeometry", "dynamic_pressure_Pa", "prepare_points",
-    "read_points", "STABLE_SIGN", "NeutralPointResult", "SeriesFit", "StaticResult", "fit_trim_slopes",
+    "read_points", "read_loading", "eas_from_cas_m_s", "STABLE_SIGN", "NeutralPointResult", "SeriesFit", "StaticResult", "fit_trim_slopes",
     "hinge_moment_coefficient", "lift_coefficient", "neutral_point", "neutral_point_vs_CL", "reduce_static",
 ]

@@ -9,11 +9,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from .. import units as U
 from .campaign import StaticPlan, fly_campaign
-from .points import StaticGeometry, read_points
+from .points import LoadingSheet, StaticGeometry, read_loading, read_points
 from ..errors import FlightLabError, InsufficientDataError
 from .reduction import reduce_static
 
@@ -39,6 +40,7 @@ class StaticOutcome:
         d["truth"] = self.truth
         d["conditions"] = self.conditions
         d["failures"] = self.failures
+        d["notes"] = list(self.notes)
         return d
 
 
@@ -187,16 +189,59 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
     return StaticOutcome(result, camp.points, geometry, conditions, truth, camp.failures, notes, extras)
 
 
+#: C_L a stabilised point can hold (Cook 3.1, 2 n W / (ρ V² S)): beyond it the speed, weight or wing
+#: area is in another unit, or the point was flown below the stall.
+CL_PLAUSIBLE = (0.05, 2.5)
+
+
+def data_notes(pts, controls: str) -> list[str]:
+    """What a user should know of a measured point table before reading its neutral points: the
+    points each test leaves out (no elevator or stick force), rows that repeat another exactly (each
+    counts as a point and narrows the intervals), and lift coefficients no trimmed wing gives."""
+    notes = []
+    for col, test, on in (("elevator_rad", "controls-fixed", True), ("stick_force_N", "controls-free", controls != "fixed")):
+        if on and col in pts.columns:
+            n = int(pts[col].isna().sum())
+            if n:
+                notes.append(f"{n} of {len(pts)} points have no {col} and are left out of the {test} test")
+    num = pts.select_dtypes("number")
+    dup = num.duplicated(keep="first").to_numpy()
+    if dup.any():
+        rows = [int(i) for i in np.flatnonzero(dup)[:10]]
+        notes.append(f"{int(dup.sum())} point(s) repeat an earlier one in every number (rows {rows}): each counts as a "
+                     "point and narrows the intervals; drop them if they are copies")
+    if "CL" in pts.columns:
+        cl = pts["CL"].to_numpy(float)
+        bad = np.isfinite(cl) & ((cl < CL_PLAUSIBLE[0]) | (cl > CL_PLAUSIBLE[1]))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            notes.append(f"C_L = {cl[i]:.3g} at point {i} ({int(bad.sum())} point(s) outside {CL_PLAUSIBLE[0]:g} .. "
+                         f"{CL_PLAUSIBLE[1]:g}, the range a trimmed wing holds): check the speed's, the weight's and the "
+                         "wing area's units, or whether the point was flown below the stall")
+    return notes
+
+
 def reduce_data(path, geometry: StaticGeometry | str | Path, *, column_map=None, loading=None,
                 controls: str = "both") -> StaticOutcome:
-    """Reduce a table of measured test points (no simulator)."""
+    """Reduce a table of measured test points (no simulator). ``loading`` is a
+    :class:`~lab.static.points.LoadingSheet`, a dict of them by series, or the path of their TOML
+    file (:func:`~lab.static.points.read_loading`)."""
     geo = geometry if isinstance(geometry, StaticGeometry) else StaticGeometry.from_toml(geometry)
+    if loading is not None and not isinstance(loading, (LoadingSheet, dict)):
+        loading = read_loading(loading)
     pts = read_points(path, column_map=column_map, geometry=geo, loading=loading)
+    notes = []
     if controls == "both" and ("stick_force_N" not in pts.columns or pts["stick_force_N"].isna().all()):
         controls = "fixed"
+        notes.append("the table has no stick force (stick_force_N absent or empty): only the controls-fixed test was "
+                     "reduced")
+    notes += data_notes(pts, controls)
     result = reduce_static(pts, geo, controls=controls)
     conditions = {"data": str(path), "geometry": geo.to_dict(), "column_map": None if column_map is None else str(column_map)}
-    return StaticOutcome(result, pts, geo, conditions, None, [], [])
+    if loading is not None:
+        conditions["loading"] = (", ".join(loading) if isinstance(loading, dict)
+                                 else str(getattr(loading, "name", None) or "given"))
+    return StaticOutcome(result, pts, geo, conditions, None, [], notes)
 
 
 def write_outcome(outcome: StaticOutcome, out_dir, *, title: str) -> dict:

@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from lab.errors import (
+    CgOutOfRangeError,
     ColumnMapError,
     InsufficientDataError,
     MissingChannelsError,
@@ -45,7 +46,8 @@ from lab.records import (
 from lab.units import G0_M_S2
 
 __all__ = [
-    "RHO0_KG_M3", "POINT_COLUMNS", "REQUIRED_COLUMNS", "StaticGeometry", "LoadingSheet", "read_points",
+    "RHO0_KG_M3", "POINT_COLUMNS", "REQUIRED_COLUMNS", "CG_H_PLAUSIBLE", "isa_pressure_Pa", "eas_from_cas_m_s",
+    "StaticGeometry", "LoadingSheet", "read_loading", "read_points",
     "prepare_points", "require_columns", "dynamic_pressure_Pa", "point_column_map",
 ]
 
@@ -63,14 +65,43 @@ POINT_COLUMNS: dict[str, tuple[str, str]] = {
     "rho_kg_m3": ("kg/m3", "air density (with V_tas_m_s)"),
     "V_tas_m_s": ("m/s", "true airspeed (with rho_kg_m3)"),
     "V_eas_m_s": ("m/s", "equivalent airspeed (alternative to rho and V_tas: 1/2 rho V^2 = 1/2 rho_0 V_E^2)"),
+    "V_cas_m_s": ("m/s", "calibrated airspeed (indicated, position error corrected); with h_m as the pressure "
+                         "altitude gives V_eas_m_s (ISA compressibility)"),
     "nz": ("g", "normal load factor, positive up (default 1: straight level flight)"),
     "elevator_rad": ("rad", "elevator angle to trim eta, positive trailing edge down"),
     "stick_force_N": ("N", "elevator stick force F_eta (3.32), positive pull"),
     "tab_rad": ("rad", "elevator trim-tab angle beta_eta, positive trailing edge down"),
     "tab_variant": ("bool", "True for points re-trimmed with the tab to zero stick force (tab-angle-to-trim test)"),
     "throttle": ("1", "throttle lever position, 0 idle .. 1 full (held within a series)"),
-    "h_m": ("m", "altitude (carried, not used by the reduction)"),
+    "h_m": ("m", "pressure altitude (used only to make V_eas_m_s from V_cas_m_s)"),
 }
+
+#: The cg positions [fraction of c̄] a point table may hold: a cg from 50 % of the chord ahead of the
+#: leading edge to 150 % behind it. Beyond it the column is in another unit (% MAC read as a
+#: fraction reads 25 for 0.25) or another reference (an arm from a datum).
+CG_H_PLAUSIBLE = (-0.5, 1.5)
+
+#: ISA sea level: pressure [Pa] and speed of sound [m/s] (for V_E from V_C).
+_P0_PA, _A0_M_S = 101325.0, 340.294
+
+
+def isa_pressure_Pa(h_m) -> np.ndarray:
+    """ISA static pressure [Pa] at pressure altitude ``h_m`` [m] (troposphere, and the isothermal
+    layer to 20 km)."""
+    h = np.asarray(h_m, dtype=float)
+    trop = _P0_PA * (1.0 - 2.25577e-5 * np.minimum(h, 11000.0)) ** 5.25588
+    return np.where(h <= 11000.0, trop, 22632.06 * np.exp(-(h - 11000.0) / 6341.62))
+
+
+def eas_from_cas_m_s(V_cas_m_s, h_m) -> np.ndarray:
+    """Equivalent airspeed [m/s] from calibrated airspeed [m/s] at pressure altitude ``h_m`` [m]
+    (subsonic, ISA): the impact pressure q_c = p0 ((1 + 0.2 (V_C/a0)²)^3.5 − 1), the Mach number
+    from q_c/p, and V_E = a0 M √(p/p0). At 160 KCAS and 10 000 ft V_E is 0.4 % below V_C."""
+    vc = np.asarray(V_cas_m_s, dtype=float)
+    p = isa_pressure_Pa(h_m)
+    qc = _P0_PA * ((1.0 + 0.2 * (vc / _A0_M_S) ** 2) ** 3.5 - 1.0)
+    mach = np.sqrt(5.0 * ((qc / p + 1.0) ** (2.0 / 7.0) - 1.0))
+    return _A0_M_S * mach * np.sqrt(p / _P0_PA)
 
 #: Columns every point table needs (plus a speed: rho_kg_m3 and V_tas_m_s, or V_eas_m_s).
 REQUIRED_COLUMNS: tuple[str, ...] = ("cg_h", "weight_N", "elevator_rad")
@@ -309,6 +340,35 @@ class LoadingSheet:
         return cls.from_dict(data, origin=str(p))
 
 
+def read_loading(path: str | os.PathLike) -> LoadingSheet | dict[str, LoadingSheet]:
+    """A loading sheet, or one per series, from TOML.
+
+    A test flown at several cg positions loads each with its own ballast: ``[loading]`` holds what
+    the series share and ``[loading.series.<name>]`` what each changes (its ``zero_fuel_cg_h``,
+    say), one table per series of the point table's ``series`` column::
+
+        [loading]
+        zero_fuel_mass_kg = 5800.0
+        fuel_initial_kg = 700.0
+        fuel_cg_h = 0.30
+        [loading.series.FWD]
+        zero_fuel_cg_h = 0.20
+        [loading.series.AFT]
+        zero_fuel_cg_h = 0.34
+
+    Without ``series`` tables: one :class:`LoadingSheet` for every point.
+    """
+    data, p = _load_toml(path, "loading-sheet")
+    d = dict(data.get("loading", data))
+    per = d.pop("series", None)
+    if per is None:
+        return LoadingSheet.from_dict(data, origin=str(p))
+    if not isinstance(per, Mapping) or not per or not all(isinstance(v, Mapping) for v in per.values()):
+        raise ModelFileError(f"[loading.series] in {p} holds one table per series ([loading.series.FWD] ...)")
+    return {str(name): LoadingSheet.from_dict({**d, "name": str(name), **dict(v)}, origin=f"{p} [loading.series.{name}]")
+            for name, v in per.items()}
+
+
 # ------------------------------------------------------------------------------------------------
 # checks and defaults
 
@@ -339,9 +399,11 @@ def _speed_source(points: pd.DataFrame) -> str:
     if _has_values(points, "V_eas_m_s"):
         return "eas"
     missing = [c for c in ("rho_kg_m3", "V_tas_m_s") if not _has_values(points, c)]
+    cas = (" (V_cas_m_s gives it with h_m, the pressure altitude)" if _has_values(points, "V_cas_m_s") else "")
     raise MissingChannelsError(
-        f"the point table needs a speed: rho_kg_m3 with V_tas_m_s, or V_eas_m_s; it lacks {', '.join(missing)} and "
-        f"V_eas_m_s. It has: {', '.join(map(str, points.columns)) or 'none'}",
+        f"the point table needs a speed: rho_kg_m3 with V_tas_m_s, or V_eas_m_s, or V_cas_m_s with h_m (pressure "
+        f"altitude); it lacks {', '.join(missing)} and V_eas_m_s{cas}. It has: "
+        f"{', '.join(map(str, points.columns)) or 'none'}",
         missing=[*missing, "V_eas_m_s"])
 
 
@@ -417,18 +479,45 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None) ->
             raise ColumnMapError(f"a loading sheet was given but the table already has {', '.join(present)}: give either "
                                  "fuel_used_kg with a loading sheet, or cg_h and weight_N, not both")
         require_columns(pts, ["fuel_used_kg"], "a loading sheet")
-        mass, cg = loading.mass_and_cg(pts["fuel_used_kg"].to_numpy(float))
+        if isinstance(loading, Mapping):          # one sheet per series
+            if "series" not in pts.columns:
+                raise MissingChannelsError("a loading sheet per series needs the point table's series column (map it: "
+                                           "series = { column = ... })", missing=["series"])
+            labels = pts["series"].astype(str).str.strip()
+            lacking = sorted(set(labels) - set(loading))
+            if lacking:
+                raise ColumnMapError(f"the loading sheet has no [loading.series.<name>] for series {', '.join(lacking)}; "
+                                     f"it has {', '.join(loading)}")
+            mass, cg = np.empty(len(pts)), np.empty(len(pts))
+            for name, sheet in loading.items():
+                on = (labels == name).to_numpy()
+                if on.any():
+                    mass[on], cg[on] = sheet.mass_and_cg(pts.loc[on, "fuel_used_kg"].to_numpy(float))
+        else:
+            mass, cg = loading.mass_and_cg(pts["fuel_used_kg"].to_numpy(float))
         pts["mass_kg"], pts["cg_h"] = mass, cg
     if "weight_N" not in pts.columns and "mass_kg" in pts.columns:
         pts["weight_N"] = pts["mass_kg"] * G0_M_S2
     hint = ""
     if "fuel_used_kg" in pts.columns and "cg_h" not in pts.columns:
-        hint = " (the table has fuel_used_kg: pass a LoadingSheet as loading= to derive cg_h and weight_N)"
+        hint = (" (the table has fuel_used_kg: give its loading sheet, --loading SHEET.toml or loading=, to derive "
+                "cg_h and weight_N)")
     try:
         require_columns(pts, REQUIRED_COLUMNS, "a static-stability reduction")
     except MissingChannelsError as exc:
         raise MissingChannelsError(str(exc) + hint, missing=exc.missing) from None
+    if (not _has_values(pts, "V_eas_m_s") and not (_has_values(pts, "rho_kg_m3") and _has_values(pts, "V_tas_m_s"))
+            and _has_values(pts, "V_cas_m_s") and _has_values(pts, "h_m")):
+        pts["V_eas_m_s"] = eas_from_cas_m_s(pts["V_cas_m_s"].to_numpy(float), pts["h_m"].to_numpy(float))
     _speed_source(pts)
+    for col in ("V_eas_m_s", "V_tas_m_s", "rho_kg_m3"):
+        if col in pts.columns:
+            v = pts[col].to_numpy(float)
+            bad = np.isfinite(v) & (v <= 0)
+            if bad.any():
+                rows = [int(i) for i in np.flatnonzero(bad)[:10]]
+                raise InsufficientDataError(f"{col} is zero or negative at point(s) {rows} (first {v[bad][0]:g}): a "
+                                            "stabilised point has a positive airspeed and density; check the column")
     if "nz" not in pts.columns:
         pts["nz"] = 1.0
     else:
@@ -436,8 +525,19 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None) ->
     for col in ("cg_h", "weight_N"):
         bad = ~np.isfinite(pts[col].to_numpy(float))
         if bad.any():
-            raise InsufficientDataError(f"{col} is missing (NaN) at point(s) {list(np.flatnonzero(bad)[:10])}: every point "
-                                        "needs its cg and weight")
+            raise InsufficientDataError(f"{col} is missing (NaN) at point(s) {[int(i) for i in np.flatnonzero(bad)[:10]]}: "
+                                        "every point needs its cg and weight")
+    h = pts["cg_h"].to_numpy(float)
+    out = (h < CG_H_PLAUSIBLE[0]) | (h > CG_H_PLAUSIBLE[1])
+    if out.any():
+        i = int(np.flatnonzero(out)[0])
+        pct = bool(np.all((h >= 100 * CG_H_PLAUSIBLE[0]) & (h <= 100 * CG_H_PLAUSIBLE[1])))
+        raise CgOutOfRangeError(
+            f"cg_h = {h[i]:g} at point {i} is not a cg position as a fraction of the mean chord (a point table's are "
+            f"{CG_H_PLAUSIBLE[0]:g} .. {CG_H_PLAUSIBLE[1]:g}: 0.25 is a quarter chord aft of its leading edge)"
+            + ("; it looks like % MAC: give the column unit = \"%\" in the column map" if pct else
+               "; check the column's unit and reference (an arm from a datum needs the MAC's leading edge and chord: "
+               "scale and offset in the column map)"))
     if (pts["weight_N"] <= 0).any():
         raise InsufficientDataError(f"weight_N must be positive; got {pts['weight_N'].min():g} N")
     if "series" not in pts.columns:
@@ -588,7 +688,7 @@ def read_points(path: str | os.PathLike, column_map=None, geometry: StaticGeomet
     if column_map is None:
         if not p.is_file():
             raise ColumnMapError(f"no point-table file at {p}")
-        cmap = ColumnMap({}, sample_rate_hz=1.0, origin=None)
+        cmap = ColumnMap({}, sample_rate_hz=1.0, origin=None, source={"comment": "#"})   # the lab's own files' comments
         frame = _records_read_table(p, cmap)
     else:
         pm = point_column_map(column_map)
