@@ -874,7 +874,7 @@ def _enforce(np_res: NeutralPointResult, which: str, max_extrapolation: float) -
             f"the {test} slopes become more stable as the cg moves aft (d slope/dh = {np_res.B:+.4g}): that contradicts "
             "the theory (eq 3.20/3.31) and means the cg positions, the series labels or the sign conventions of the "
             "data are wrong")
-    return list(np_res.warnings)
+    return [f"{test} ({name}): {w}" for w in np_res.warnings]     # which test: both can warn alike
 
 
 def reduce_static(points: pd.DataFrame, geometry: StaticGeometry, *, controls: str = "both", min_series: int = 3,
