@@ -1100,7 +1100,10 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         ``"smooth"`` (spline values) for the spline.
     input_hold : {"zoh", "linear"}
         What the inputs do between samples, for the consistent filter's quadrature: held from each
-        sample to the next (default, as the discrete output-error model assumes) or linear.
+        sample to the next (default, as the discrete output-error model assumes, and right for the
+        lab's records, whose surfaces are interval means) or linear (a data system's point
+        samples; :func:`lab.ident.pipeline.identify_mode` chooses by the record,
+        :func:`lab.ident.pipeline.record_surface_hold`).
     kinematics : {"fixed", "estimated"}
         Fix the rows ``θ̇ = q``, ``φ̇ = p``, ``ψ̇ = r`` (default) or estimate them.
     translational : {"derivative", "accelerometer"}

@@ -340,7 +340,9 @@ def filter_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
         F diagonal (independent noise on each noise state), or lower-triangular over the noise
         states (correlated noise, e.g. a gust that drives both ẇ and q̇; names ``F[q,w]``).
     input_hold : {"zoh", "linear"}
-        Inter-sample behaviour of the inputs in the discretisation.
+        Inter-sample behaviour of the inputs in the discretisation: held (default; the lab's
+        records) or linear (point samples; :func:`lab.ident.pipeline.record_surface_hold` says
+        which a record needs).
     max_iterations : int
         Most Levenberg–Marquardt iterations (each costs about one predictor run per parameter,
         ~1 ms each).

@@ -422,7 +422,9 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
     trim_window_s, trim
         As :func:`lab.ident.equation_error.equation_error`: how the reference values are found.
     input_hold : {"zoh", "linear"}
-        Inter-sample behaviour of the inputs in the discretisation.
+        Inter-sample behaviour of the inputs in the discretisation: held (default; the lab's
+        records) or linear (point samples; :func:`lab.ident.pipeline.record_surface_hold` says
+        which a record needs).
     max_relaxations : int
         Most noise-covariance updates.
     tol : float
