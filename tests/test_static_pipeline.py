@@ -183,6 +183,9 @@ def test_measured_tables_that_are_wrong_say_how(tmp_path):
              for k, r in enumerate(rows)]
     got = red("holes", head + holes)
     assert "3 of 27 points have no stick_force_N and are left out of the controls-free test" in got.notes
+    no_speed = [",".join(v if i != 3 else "" for i, v in enumerate(r.split(","))) if k == 5 else r
+                for k, r in enumerate(rows)]
+    assert any(n.startswith("1 of 27 points have no C_L") for n in red("nospeed", head + no_speed).notes)
     # the canonical table without a map: the '#' line above the header is a comment
     pts = pd.read_csv(EX / "jetstream_static_points.csv", comment="#")
     canon = pd.DataFrame({"series": pts["Config"], "cg_h": pts["CG_pctMAC"] / 100, "mass_kg": pts["GW_lb"] * 0.45359237,

@@ -199,6 +199,11 @@ def data_notes(pts, controls: str) -> list[str]:
     points each test leaves out (no elevator or stick force), rows that repeat another exactly (each
     counts as a point and narrows the intervals), and lift coefficients no trimmed wing gives."""
     notes = []
+    if "CL" in pts.columns:
+        n = int((~np.isfinite(pts["CL"].to_numpy(float))).sum())
+        if n:
+            notes.append(f"{n} of {len(pts)} points have no C_L (their speed, density or pressure altitude is missing) "
+                         "and are left out of every test")
     for col, test, on in (("elevator_rad", "controls-fixed", True), ("stick_force_N", "controls-free", controls != "fixed")):
         if on and col in pts.columns:
             n = int(pts[col].isna().sum())

@@ -320,7 +320,10 @@ class LoadingSheet:
         valid = [f.name for f in fields(cls)]
         unknown = [k for k in d if k not in valid]
         if unknown:
-            raise ModelFileError(f"unknown loading-sheet key(s) {', '.join(map(repr, unknown))}{where}; valid: {', '.join(valid)}")
+            per = ("; [loading.series.NAME] tables (a sheet per series) are read by read_loading (flightlab static "
+                   "--loading reads both)" if "series" in unknown else "")
+            raise ModelFileError(f"unknown loading-sheet key(s) {', '.join(map(repr, unknown))}{where}; valid: "
+                                 f"{', '.join(valid)}{per}")
         missing = [k for k in valid if k != "name" and k not in d]
         if missing:
             raise ModelFileError(f"the loading sheet{where} lacks {', '.join(missing)}; needed: zero_fuel_mass_kg [kg], "
