@@ -32,6 +32,7 @@ from bench_modes import CASES  # noqa: E402
 
 from lab import units as U  # noqa: E402
 from lab.io import atomic_write_text  # noqa: E402
+from lab.modes.flying_qualities import CAP_KEY  # noqa: E402
 
 
 def _one(job):
@@ -76,7 +77,7 @@ def summarise(runs: list[dict]) -> dict:
                 m.setdefault("n_alpha_rel_error", []).append(na["n_alpha_g_per_rad"] / t - 1)
                 lo, hi = na["ci95"]
                 m.setdefault("n_alpha_covered", []).append(bool(lo <= t <= hi))
-                cap = row["quantities"].get("cap") or {}
+                cap = row["quantities"].get(CAP_KEY) or {}
                 if cap.get("value") is not None and cap.get("truth"):
                     m.setdefault("cap_rel_error", []).append(cap["value"] / cap["truth"] - 1)
                     ci = cap.get("ci95")

@@ -42,7 +42,7 @@ def test_short_period_damping_table_iv_and_cap_figures_1_to_3():
     assert assess_mode("short_period", osc(5.0, 0.32), category="A", n_alpha=na)["level"] == 2
     assert assess_mode("short_period", osc(5.0, 0.32), category="B", n_alpha=na)["level"] == 1
     # CAP = 25/10 = 2.5: Level 1 (0.28-3.6 in A); omega 7 gives CAP 4.9: Level 2 (up to 10)
-    assert assess_mode("short_period", osc(5.0, 0.7), category="A", n_alpha=na)["quantities"]["cap"]["value"] == 2.5
+    assert assess_mode("short_period", osc(5.0, 0.7), category="A", n_alpha=na)["quantities"]["cap_1_s2_g"]["value"] == 2.5
     assert assess_mode("short_period", osc(7.0, 0.7), category="A", n_alpha=na)["level"] == 2
     # Category B's Level 1 CAP reaches down to 0.085; Category A's to 0.28
     slow = osc(1.2, 0.7)                                             # CAP 0.144
@@ -53,7 +53,7 @@ def test_short_period_damping_table_iv_and_cap_figures_1_to_3():
                        n_alpha={"n_alpha_g_per_rad": 1.0, "ci95": [1.0, 1.0]})["level"] == 2
     # no n/alpha: the CAP is not assessed, and the report says so
     r = assess_mode("short_period", osc(5.0, 0.7))
-    assert r["level"] == 1 and "cap" not in r["quantities"] and any("CAP not assessed" in n for n in r["notes"])
+    assert r["level"] == 1 and "cap_1_s2_g" not in r["quantities"] and any("CAP not assessed" in n for n in r["notes"])
     assert assess_mode("short_period", osc(5.0, 0.1))["level"] == LEVEL_WORSE_THAN_3   # below 0.15
 
 
@@ -161,6 +161,16 @@ def test_n_alpha_standard_error_agrees_with_monte_carlo():
         vals.append(steady_n_alpha(A2, B2, ["u", "w", "q", "theta"], ["eta"], U))
     assert na["n_alpha_g_per_rad"] == pytest.approx(steady_n_alpha(A, B, ["u", "w", "q", "theta"], ["eta"], U))
     assert na["se"] == pytest.approx(np.std(vals), rel=0.05)
+    # the interval takes the fit's own critical value: z without a lag window, the fixed-b value
+    # of the window's bandwidth fraction with one (it had been 1.96 whatever the fit's intervals took)
+    assert na["ci95"] == pytest.approx([na["n_alpha_g_per_rad"] - 1.959964 * na["se"],
+                                        na["n_alpha_g_per_rad"] + 1.959964 * na["se"]], rel=1e-6)
+    from lab.ident.fixed_b import critical_value
+
+    windowed = n_alpha_from_model(SimpleNamespace(**{**vars(res), "settings": {"covariance_bandwidth_fraction": 0.1}}))
+    c = critical_value(0.1, 0.95, "bartlett")
+    assert c > 2.2 and windowed["critical_value"] == pytest.approx(c)
+    assert windowed["ci95"][1] - windowed["n_alpha_g_per_rad"] == pytest.approx(c * na["se"], rel=1e-9)
     # a model without w or eta gives no n/alpha
     lat = SimpleNamespace(model=SimpleNamespace(sys=control.ss(-np.eye(2), np.ones((2, 1)), np.eye(2), 0,
                                                                  states=["p", "r"], inputs=["xi"]),
@@ -190,19 +200,19 @@ def test_derived_quantities_take_interval_arithmetic_and_say_what_has_no_interva
 def test_cap_interval_and_a_non_positive_n_alpha():
     sp = osc(4.0, 0.6, [3.8, 4.2], [0.55, 0.65])
     r = assess_mode("short_period", sp, n_alpha={"n_alpha_g_per_rad": 8.0, "ci95": [7.0, 9.0]})
-    assert r["quantities"]["cap"]["value"] == pytest.approx(2.0)
-    assert r["quantities"]["cap"]["ci95"] == pytest.approx([3.8 ** 2 / 9.0, 4.2 ** 2 / 7.0])   # 1.60-2.52
+    assert r["quantities"]["cap_1_s2_g"]["value"] == pytest.approx(2.0)
+    assert r["quantities"]["cap_1_s2_g"]["ci95"] == pytest.approx([3.8 ** 2 / 9.0, 4.2 ** 2 / 7.0])   # 1.60-2.52
     assert r["level_ci95"] == [1, 1] and r["decided"]
     # n/alpha's interval reaching 0: the CAP's has no upper bound, said, and spans to Level 3
     wide = assess_mode("short_period", sp, n_alpha={"n_alpha_g_per_rad": 8.0, "ci95": [-1.0, 17.0]})
-    assert wide["quantities"]["cap"]["ci95"][1] is None and wide["level_ci95"] == [1, 3]
+    assert wide["quantities"]["cap_1_s2_g"]["ci95"][1] is None and wide["level_ci95"] == [1, 3]
     assert any("no upper bound" in n for n in wide["notes"])
     # n/alpha not positive: no CAP, and the reason is the n/alpha, not a missing method
     neg = assess_mode("short_period", sp, n_alpha={"n_alpha_g_per_rad": -5.0, "ci95": [-7.0, -3.0]})
-    assert "cap" not in neg["quantities"] and any("is not positive" in n for n in neg["notes"])
+    assert "cap_1_s2_g" not in neg["quantities"] and any("is not positive" in n for n in neg["notes"])
     assert not any("no derivative method" in n for n in neg["notes"]) and "(CAP not assessed)" in neg["level_text"]
     zero = assess_mode("short_period", sp, n_alpha={"n_alpha_g_per_rad": 0.0, "ci95": [-1.0, 1.0]})
-    assert "cap" not in zero["quantities"] and any("is not positive" in n for n in zero["notes"])
+    assert "cap_1_s2_g" not in zero["quantities"] and any("is not positive" in n for n in zero["notes"])
     # the Level-3 note is the CAP's: a Table IV zeta at Level 3 does not raise it
     low_z = assess_mode("short_period", osc(4.0, 0.18), n_alpha={"n_alpha_g_per_rad": 8.0, "ci95": [8.0, 8.0]})
     assert low_z["level"] == 3 and not any("CAP band" in n for n in low_z["notes"])

@@ -391,6 +391,12 @@ def test_operating_point_is_the_speed_reference_and_the_known_terms(c172p_trimme
     i_w, i_q = 1, 2
     assert at_trim.A[i_w, i_q] - p0["A[w,q]"] == pytest.approx(V * math.cos(a), rel=1e-12)
     assert above.A[i_w, i_q] - p1["A[w,q]"] == pytest.approx(1.05 * V * math.cos(a), rel=1e-12)
+    # the model's flight condition is the operating point's too (its U_e is the speed of n/α =
+    # U² q/(g w); it had been the quiet window's mean whatever the operating point said)
+    fc = above.model.flight_condition
+    assert (fc["V0"], fc["U_e"], fc["W_e"]) == pytest.approx((1.05 * V, 1.05 * V * math.cos(a), 1.05 * V * math.sin(a)),
+                                                             rel=1e-12)
+    assert fc["theta_e"] == pytest.approx(op["theta_rad"], rel=1e-12)
     with pytest.raises(RecordError, match=r"operating_point\['V_tas_m_s'\] must be a positive"):
         equation_error(rec, **kw, operating_point={"V_tas_m_s": -1.0})
     with pytest.raises(RecordError, match="unknown key"):

@@ -161,7 +161,7 @@ def test_noise_free_c172p_modes_match_the_linearisation():
     sp = next(r for r in fq["modes"] if r["mode"] == "short_period")
     na, tna = sp["n_alpha"]["n_alpha_g_per_rad"], sp["truth_n_alpha"]["n_alpha_g_per_rad"]
     assert sp["n_alpha"]["method"].startswith("output_error") and abs(na / tna - 1) < 0.02, (na, tna)
-    assert sp["quantities"]["cap"]["value"] == pytest.approx(sp["quantities"]["wn_rad_s"]["value"] ** 2 / na)
+    assert sp["quantities"]["cap_1_s2_g"]["value"] == pytest.approx(sp["quantities"]["wn_rad_s"]["value"] ** 2 / na)
 
 
 def test_control_activity_ignores_the_input_and_sensor_noise_but_not_a_damper():

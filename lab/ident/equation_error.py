@@ -1705,7 +1705,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
     # ---- model and modes
     su = default_units(states)
     iu = default_units(inputs)
-    fc = _flight_condition(record, trim_vals, x_ch)
+    fc = _flight_condition(record, trim_vals, x_ch, known=None if accel is None else accel["trim"], op=op)
     aircraft = record.meta.get("aircraft") if hasattr(record, "meta") else None
     model = from_matrices(A, B, states=states, inputs=inputs, state_units=su, input_units=iu,
                           name=name or f"{aircraft or 'aircraft'} {axes} (equation error)", axes=axes,
@@ -1788,10 +1788,19 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
         input_delay_s=input_delay_s)
 
 
-def _flight_condition(record, trim_vals: Mapping[str, float], x_ch: Sequence[str]) -> dict:
-    """V0, theta_e (and U_e, W_e when known) from the trim, for the model's flight condition."""
+def _flight_condition(record, trim_vals: Mapping[str, float], x_ch: Sequence[str],
+                      known: Mapping[str, float] | None = None, op: Mapping[str, float] | None = None) -> dict:
+    """V0, theta_e (and U_e, W_e when known) for the model's flight condition: the operating point's
+    where it gives them (``op``; and ``known``, the U_e, W_e, θ_e the air-data form's kinematic terms
+    used), else the trim values (the means before the input). The model's U_e is the speed of its
+    derived quantities (n/α = U² q/(g w), :func:`lab.modes.flying_qualities.n_alpha_from_model`):
+    the jetstream's short period in light turbulence (seed 1000) had U_e from the quiet second
+    before the input, 0.33 % below the trim's, and n/α 0.65 % low from it alone."""
     fc = {}
-    if "V_tas_m_s" in record:
+    op = op or {}
+    if op.get("V_tas_m_s") is not None:
+        fc["V0"] = float(op["V_tas_m_s"])
+    elif "V_tas_m_s" in record:
         fc["V0"] = float(np.mean(record["V_tas_m_s"][: max(2, len(record) // 50)]))
     elif "u_m_s" in trim_vals:
         V = math.sqrt(sum(trim_vals.get(c, 0.0) ** 2 for c in ("u_m_s", "v_m_s", "w_m_s")))
@@ -1804,4 +1813,8 @@ def _flight_condition(record, trim_vals: Mapping[str, float], x_ch: Sequence[str
         fc["theta_e"] = trim_vals["theta_rad"]
     elif "theta_rad" in record:
         fc["theta_e"] = float(record["theta_rad"][0])
+    if known and (op.get("V_tas_m_s") is not None or op.get("alpha_rad") is not None):
+        fc["U_e"], fc["W_e"] = float(known["U_e_m_s"]), float(known["W_e_m_s"])
+    if known and op.get("theta_rad") is not None:
+        fc["theta_e"] = float(known["theta_e_rad"])
     return {k: v for k, v in fc.items() if np.isfinite(v)}

@@ -717,8 +717,20 @@ def identified_n_alpha(identification, reported_by: str | None) -> dict | None:
             continue
         na = n_alpha_from_model(results[m], method=m)
         if na is not None:
+            op = next((r.settings["operating_point"] for r in results.values()
+                       if isinstance(getattr(r, "settings", None), dict) and r.settings.get("operating_point")), None)
+            na["speed_reference"] = ("the test point's trim speed (operating point)" if op and op.get("V_tas_m_s")
+                                     else "the record's mean before the input")
             return na
     return None
+
+
+#: Said beside an n/α identified in turbulence whose speed reference U_e (n/α = U² q/(g w)) is the
+#: mean before the input: the second before it carries that second's gust.
+N_ALPHA_SPEED_NOTE = ("n/α's speed reference U_e = {U:.4g} m/s is the record's mean before the input, which in "
+                      "turbulence carries that second's longitudinal gust (n/α moves as U_e²; the interval does "
+                      "not hold it): give the test point's trim speed (--trim-tas-kt, with --trim-alpha-deg) if it "
+                      "is known")
 
 
 def _truth_n_alpha(lin) -> dict | None:
@@ -756,10 +768,11 @@ def flying_qualities_of(tests: list, mil_class: str, category: str, *, truth_n_a
 
 #: Said beside an n/α identified in turbulence (benchmarks/study_flying_qualities.py, light
 #: turbulence and instrumentation, seeds 1000-1009, instrumental variables).
-N_ALPHA_TURBULENCE_NOTE = ("n/α's interval holds the derivatives' covariance only: in light turbulence it held the "
-                           "truth in 5 of 10 seeds on the c172p (error −0.9 ± 0.9 %, worst 2.1 %) and 6 of 10 on the "
-                           "jetstream (+0.1 ± 0.5 %, worst 1.1 %); the CAP's interval, dominated by ω_sp's, held it "
-                           "in 10 of 10 on both")
+N_ALPHA_TURBULENCE_NOTE = ("n/α's interval holds the derivatives' covariance, not the model's structure: in light "
+                           "turbulence it held the truth in 6 of 10 seeds on the c172p (error −1.1 ± 0.6 %, worst "
+                           "2.1 %: the w row's elevator column reads 6-11 % high, noise-free too) and 10 of 10 on the "
+                           "jetstream (+0.01 ± 0.11 %, worst 0.25 %); the CAP's interval, dominated by ω_sp's, held "
+                           "it in 10 of 10 on both")
 
 
 def _design_modes(ac, tr) -> tuple[dict, str | None]:

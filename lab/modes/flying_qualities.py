@@ -52,7 +52,10 @@ from ..errors import SettingsError
 
 __all__ = ["MIL_CLASSES", "CATEGORIES", "LEVEL_WORSE_THAN_3", "requirements", "default_mil_class",
            "check_mil_class", "numeric_limits",
-           "level_text", "assess_mode", "assess_modes", "n_alpha_from_model", "steady_n_alpha"]
+           "level_text", "assess_mode", "assess_modes", "n_alpha_from_model", "steady_n_alpha", "CAP_KEY"]
+
+#: The short period's control anticipation parameter's quantity key, ω²/(n/α) [1/(s² g)].
+CAP_KEY = "cap_1_s2_g"
 
 #: The specification's aircraft classes ("II-L" land-based, "II-C" carrier-based).
 MIL_CLASSES = ("I", "II-L", "II-C", "III", "IV")
@@ -153,9 +156,9 @@ def _criteria(mode: str, mil_class: str, category: str) -> tuple[str, list, dict
         text.append(f"ζ: Level 1 {d[0]:g}-{d[1]:g}, Level 2 {d[2]:g}-{d[3]:g}, Level 3 ≥ {d[4]:g}")
         c = lim["cap"]
         cb = [(c[0], c[1]), (c[2], c[3])]
-        crit.append((("cap",), lambda v: (_band_level(v["cap"], cb) if v.get("cap") is not None else 1)))
-        crit[-1] = (crit[-1][0], crit[-1][1], "cap")
-        bounds["cap"] = list(c)
+        crit.append(((CAP_KEY,), lambda v: (_band_level(v[CAP_KEY], cb) if v.get(CAP_KEY) is not None else 1)))
+        crit[-1] = (crit[-1][0], crit[-1][1], CAP_KEY)
+        bounds[CAP_KEY] = list(c)
         text.append(f"CAP = ω²/(n/α): Level 1 {c[0]:g}-{c[1]:g}, Level 2 {c[2]:g}-{c[3]:g} 1/(s² g)")
         if lim["wn_min"] is not None:
             w1, w2 = lim["wn_min"]
@@ -301,18 +304,18 @@ def _quantities(mode: str, d: dict, n_alpha: dict | None = None) -> tuple[dict, 
                 notes.append(f"CAP not assessed: n/α {na:.4g} g/rad is not positive (the lift does not rise with "
                              "α in the elevator step's steady state: check the record's α and n_z signs)")
             else:
-                v["cap"] = v["wn_rad_s"] ** 2 / na
+                v[CAP_KEY] = v["wn_rad_s"] ** 2 / na
                 nci = _finite_ci(n_alpha.get("ci95"))
                 w_lo, w_hi = max(ci["wn_rad_s"][0], 0.0), ci["wn_rad_s"][1]
                 if nci is None:
                     nci = (na, na)
-                    missing.append("cap")
+                    missing.append(CAP_KEY)
                 elif "wn_rad_s" in missing:
-                    missing.append("cap")
+                    missing.append(CAP_KEY)
                 if nci[0] > 0:
-                    ci["cap"] = (w_lo ** 2 / nci[1], w_hi ** 2 / nci[0])
+                    ci[CAP_KEY] = (w_lo ** 2 / nci[1], w_hi ** 2 / nci[0])
                 else:
-                    ci["cap"] = (w_lo ** 2 / nci[1] if nci[1] > 0 else 0.0, math.inf)
+                    ci[CAP_KEY] = (w_lo ** 2 / nci[1] if nci[1] > 0 else 0.0, math.inf)
                     notes.append("n/α's interval reaches 0 g/rad: the CAP's interval has no upper bound")
     elif mode == "roll":
         if not own("time_constant_s", "time_constant_ci95", "time_constant_s"):
@@ -361,7 +364,7 @@ def assess_mode(mode: str, identified: dict | None, *, mil_class: str = "I", cat
     values, intervals, missing, qnotes = _quantities(mode, identified or {}, n_alpha)
     tv, _, _, _ = _quantities(mode, truth or {}, truth_n_alpha)
     out["notes"] += qnotes
-    if mode == "short_period" and "cap" not in values and values and not qnotes:
+    if mode == "short_period" and CAP_KEY not in values and values and not qnotes:
         out["notes"].append("CAP not assessed: no n/α (no derivative method identified the short period's "
                             "[w, q] model)")
     for q in sorted(set(values) | set(tv)):
@@ -379,13 +382,13 @@ def assess_mode(mode: str, identified: dict | None, *, mil_class: str = "I", cat
         out.update(level=lv, level_ci95=[best, worst], decided=(best == worst) if not missing else None)
         out["level_text"] = level_text(lv) + ("" if best == worst else
                                               f" (interval {level_text(best)} to {level_text(worst)})")
-        if mode == "short_period" and "cap" not in values:
+        if mode == "short_period" and CAP_KEY not in values:
             out["level_text"] += " (CAP not assessed)"
         if missing:
             out["notes"].append(f"no finite 95 % interval for {', '.join(missing)}: the level is the estimate's, "
                                 "not decided by an interval")
-        cap_crit = next((c for c in crit if len(c) > 2 and c[2] == "cap"), None)
-        if cap_crit is not None and values.get("cap") is not None and cap_crit[1](values) == 3:
+        cap_crit = next((c for c in crit if len(c) > 2 and c[2] == CAP_KEY), None)
+        if cap_crit is not None and values.get(CAP_KEY) is not None and cap_crit[1](values) == 3:
             out["notes"].append("outside Level 2's CAP band: Level 3 or worse (the specification's Level-3 "
                                 "short-period frequency limits are not applied)")
     else:
@@ -475,6 +478,38 @@ def n_alpha_from_model(result, *, method: str = "") -> dict | None:
         np.all(np.isfinite(cov)) else math.nan
     if not math.isfinite(se):
         return None
-    return {"n_alpha_g_per_rad": na, "se": se, "ci95": [na - 1.96 * se, na + 1.96 * se],
+    crit = _critical_value(result)
+    how = "the fit's fixed-b critical value" if crit != Z95 else "z"
+    return {"n_alpha_g_per_rad": na, "se": se, "ci95": [na - crit * se, na + crit * se], "critical_value": crit,
+            "U_e_m_s": float(U),
             "method": (f"{method + ': ' if method else ''}steady state of an elevator step at constant speed "
-                       "from the identified [w, q] derivatives, n/α = U² q/(g w); delta-method standard error")}
+                       "from the identified [w, q] derivatives, n/α = U² q/(g w), U the model's U_e; "
+                       f"delta-method standard error, interval ± {crit:.3g} se ({how})")}
+
+
+#: The normal distribution's two-sided 95 % critical value.
+Z95 = 1.959963984540054
+
+
+def _critical_value(result) -> float:
+    """The 95 % critical value of the fit's coloured-residual covariance: the fixed-b value of its
+    lag window (``settings["covariance_bandwidth_fraction"]``, :func:`lab.ident.fixed_b.critical_value`,
+    the Bartlett window both equation error and output error use), else ``settings["critical_value"]``
+    when the fit was at 95 %, else z. The n/α interval had taken z = 1.96 where the derivatives'
+    intervals took 2.2-2.7."""
+    from ..ident.fixed_b import critical_value
+
+    settings = getattr(result, "settings", None)
+    settings = settings if isinstance(settings, dict) else {}
+    b = settings.get("covariance_bandwidth_fraction")
+    try:
+        c = critical_value(float(b), 0.95, "bartlett") if b is not None else None
+    except (TypeError, ValueError):
+        c = None
+    if c is None:
+        c = settings.get("critical_value") if abs(float(settings.get("confidence", 0.95) or 0.95) - 0.95) < 1e-9 else None
+    try:
+        c = float(c)
+    except (TypeError, ValueError):
+        return Z95
+    return c if math.isfinite(c) and c > 0 else Z95

@@ -40,6 +40,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..ident.budget import budget_text
+from ..modes.flying_qualities import CAP_KEY
 from ..ident.pipeline import PREFERENCE
 from ..io import atomic_path, atomic_write_text
 from ..io import jsonable as _jsonable
@@ -822,7 +823,7 @@ def flying_qualities_panels(fq: Mapping | None) -> list[tuple[str, Mapping]]:
     was assessed (an identified n/α and CAP), ``("dr", row)`` when the Dutch roll was."""
     out = []
     sp = assessed_mode(fq, "short_period")
-    if sp is not None and sp.get("n_alpha") and ((sp.get("quantities") or {}).get("cap") or {}).get("value") is not None:
+    if sp is not None and sp.get("n_alpha") and ((sp.get("quantities") or {}).get(CAP_KEY) or {}).get("value") is not None:
         out.append(("sp", sp))
     dr = assessed_mode(fq, "dutch_roll")
     if dr is not None:
@@ -876,7 +877,7 @@ def plot_flying_qualities(fq: Mapping, path, *, title: str | None = None) -> Pat
                 _fq_point(ax, pts, "n_alpha", "wn_rad_s", label="identified")
                 ax.set_xlabel("n/α [g/rad]")
                 ax.set_ylabel("ω_sp [rad/s]")
-                ax.set_title(f"Short period: CAP {q['cap']['value']:.3g} 1/(s² g) — {row['level_text']}", fontsize=12.5)
+                ax.set_title(f"Short period: CAP {q[CAP_KEY]['value']:.3g} 1/(s² g) — {row['level_text']}", fontsize=12.5)
                 for cap_v in (c[0], c[1]):
                     ax.annotate(f"CAP {cap_v:g}", (0.8 * x_hi, np.sqrt(cap_v * 0.8 * x_hi)), fontsize=10.5, color="#2e8b57",
                                 ha="right", va="bottom")
@@ -1226,7 +1227,7 @@ def _summary_rows(outcome) -> list[str]:
 
 #: How each flying-qualities quantity is shown: symbol, unit, format.
 _FQ_QUANTITIES = {"zeta": ("ζ", "", ".3f"), "wn_rad_s": ("ω_n", "rad/s", ".4g"),
-                  "zeta_wn_rad_s": ("ζω_n", "rad/s", ".3f"), "cap": ("CAP", "1/(s² g)", ".3g"),
+                  "zeta_wn_rad_s": ("ζω_n", "rad/s", ".3f"), CAP_KEY: ("CAP", "1/(s² g)", ".3g"),
                   "sigma_1_s": ("−ζω_n", "1/s", ".4f"), "time_constant_s": ("T_R", "s", ".4g"),
                   "eigenvalue_1_s": ("λ_s", "1/s", ".4f")}
 
