@@ -15,7 +15,7 @@ from pathlib import Path
 
 from . import __version__
 from . import units as U
-from .errors import FlightLabError, MissingChannelsError, RecordError, TrimError
+from .errors import FlightLabError, MissingChannelsError, NotATableError, RecordError, TrimError
 
 __all__ = ["main", "build_parser"]
 
@@ -773,6 +773,8 @@ def cmd_identify(args) -> int:
     else:
         try:
             record = FlightRecord.load(path)
+        except NotATableError:
+            raise
         except RecordError as e:
             raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
                               "column names or units") from e
@@ -848,11 +850,13 @@ def cmd_identify(args) -> int:
         d["flying_qualities"] = assess_modes(results, mil_class=args.mil_class, category=args.flight_phase or "B",
                                              n_alpha=na)
         if na is not None and sp.turbulent:
-            from .modes.campaign import N_ALPHA_TURBULENCE_NOTE
+            from .modes.campaign import N_ALPHA_SPEED_NOTE, N_ALPHA_TURBULENCE_NOTE
 
             for row in d["flying_qualities"]["modes"]:
                 if row["mode"] == "short_period":
                     row["notes"].append(N_ALPHA_TURBULENCE_NOTE)
+                    if na.get("speed_reference", "").startswith("the record's mean"):
+                        row["notes"].append(N_ALPHA_SPEED_NOTE.format(U=na["U_e_m_s"]))
     if args.out:
         from .io import atomic_write_text
 

@@ -65,6 +65,10 @@ class RecordError(FlightLabError, ValueError):
     """A flight record that is malformed."""
 
 
+class NotATableError(RecordError):
+    """A file handed over as a record or table that is another kind of file (an image, a workbook)."""
+
+
 class MissingChannelsError(RecordError):
     """A record or table lacks channels the analysis asked for."""
 

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from lab.errors import ColumnMapError, MissingChannelsError, RecordError, finite_number
+from lab.errors import ColumnMapError, MissingChannelsError, NotATableError, RecordError, finite_number
 from lab.io import atomic_path, atomic_write_text
 from lab.units import G0_M_S2, UNIT_DIMENSIONS, UNIT_FACTORS
 
@@ -558,17 +558,28 @@ class FlightRecord:
             if version > RECORD_FORMAT_VERSION:
                 raise RecordError(f"{side_path} has record format version {version}; this lab reads up to "
                                   f"{RECORD_FORMAT_VERSION}: update flightlab")
+        _not_a_table(path, fmt)
         if fmt == "csv":
             try:
                 frame = pd.read_csv(path)
             except pd.errors.EmptyDataError:
                 raise RecordError(f"{path} is empty: a record needs a header row with t_s and channels") from None
+            except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+                raise RecordError(f"cannot read {path} as CSV: {type(exc).__name__}: {str(exc).strip()}; for a "
+                                  "table laid out otherwise (another separator, lines before the header, another "
+                                  "encoding) give a column map with a [source] section (docs/column-map.md)") from None
             if "t_s" not in frame.columns:
-                raise RecordError(f"{path} has no t_s column (its columns: {', '.join(map(str, frame.columns))}); "
+                hint = ""
+                if len(frame.columns) == 1:
+                    sep = next((c for c in (";", "\t", "|") if c in str(frame.columns[0])), None)
+                    if sep is not None:
+                        hint = (f"; the file read as one column: its separator looks like {sep!r}, so give a "
+                                f"column map with [source] delimiter = {sep!r}")
+                raise RecordError(f"{path} has no t_s column (its columns: {', '.join(map(str, frame.columns))}){hint}; "
                                   "for data from elsewhere use read_foreign with a column map (docs/column-map.md)")
             frame = frame.set_index("t_s")
         else:
-            frame = pd.read_parquet(path)
+            frame = _read_parquet(path)
             if frame.index.name != "t_s" and "t_s" not in frame.columns:
                 raise RecordError(f"{path} has no t_s index or column; for data from elsewhere use read_foreign")
         meta = dict(sidecar["meta"]) if sidecar else {}
@@ -607,6 +618,54 @@ def _hold_index(t: np.ndarray, t_new: np.ndarray) -> np.ndarray:
     dt = np.min(np.diff(t)) if t.size > 1 else 1.0
     idx = np.searchsorted(t, t_new + 1e-9 * dt, side="right") - 1      # tolerate t_new rounding below a sample
     return np.clip(idx, 0, t.size - 1)
+
+
+#: The first bytes of file types a user may hand over by mistake, and what they are.
+_MAGIC = ((b"\x89PNG", "a PNG image"), (b"%PDF", "a PDF document"), (b"PK\x03\x04", "a ZIP archive (an .xlsx workbook?)"),
+          (b"\xd0\xcf\x11\xe0", "an old Office document (an .xls workbook?)"), (b"\x1f\x8b", "a gzip archive"),
+          (b"PAR1", "a Parquet table"), (b"\x7fELF", "a program"))
+
+
+def _table_kind(path: Path) -> str | None:
+    """What the file is when it is plainly not a text table (None: it may be one): its magic bytes,
+    or NUL bytes in its first 4 kB."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError:
+        return None
+    for magic, what in _MAGIC:
+        if head.startswith(magic):
+            return what
+    return "a binary file" if b"\x00" in head else None
+
+
+def _read_parquet(path: Path, where: str = "", error=RecordError) -> pd.DataFrame:
+    """``pd.read_parquet`` with one typed error for a file that is not a Parquet table."""
+    try:
+        return pd.read_parquet(path)
+    except ImportError as exc:
+        raise error(f"cannot read {path}: reading Parquet needs pyarrow ({exc}); install it "
+                    f"(pip install pyarrow) or save the record as CSV{where}") from None
+    except (OSError, ValueError, TypeError) as exc:          # pyarrow's ArrowInvalid is a ValueError
+        kind = _table_kind(path)
+        if kind and kind != "a Parquet table":
+            raise NotATableError(f"{path} is not a Parquet table: it is {kind}. Give the flight record as CSV or "
+                                 f"Parquet{where}") from None
+        what = f"{type(exc).__name__}: {str(exc).strip()}"
+        raise error(f"cannot read {path} as a Parquet table: {what}. Give the record as CSV or Parquet{where}") from None
+
+
+def _not_a_table(path: Path, fmt: str, where: str = "") -> None:
+    """Raise :class:`~lab.errors.NotATableError` when ``path`` (to be read as ``fmt``) is plainly
+    another kind of file."""
+    kind = _table_kind(path)
+    if kind is None or (fmt == "parquet" and kind == "a Parquet table"):
+        return
+    if fmt == "csv" and kind == "a Parquet table":
+        raise NotATableError(f"{path} is a Parquet table with a .csv name: rename it .parquet{where}")
+    raise NotATableError(f"{path} is not a {'CSV' if fmt == 'csv' else 'Parquet'} table: it is {kind}. Give the flight "
+                f"record as CSV (one row per sample, a header row) or Parquet{where}")
 
 
 def _format_of(path: Path) -> str:
@@ -882,8 +941,9 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
     fmt = cmap.source.get("format") or ("parquet" if path.suffix.lower() in (".parquet", ".pq") else "csv")
     if not path.is_file():
         raise ColumnMapError(f"no data file at {path}{cmap._where()}")
+    _not_a_table(path, fmt, cmap._where())
     if fmt == "parquet":
-        frame = pd.read_parquet(path)
+        frame = _read_parquet(path, cmap._where(), ColumnMapError)
         if frame.index.name is not None or not isinstance(frame.index, pd.RangeIndex):
             frame = frame.reset_index()
     else:

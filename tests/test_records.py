@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lab.errors import ColumnMapError, MissingChannelsError, RecordError
+from lab.errors import ColumnMapError, MissingChannelsError, NotATableError, RecordError
 from lab.io import atomic_path, atomic_write_bytes, atomic_write_text
 from lab.records import (
     CHANNELS, UNIT_DIMENSIONS, ColumnMap, FlightRecord, read_foreign, write_foreign,
@@ -166,6 +166,36 @@ def test_save_load_round_trip(tmp_path, suffix):
     expected_meta = json.loads(json.dumps(rec.meta, default=lambda o: o.tolist()))
     assert back.meta == expected_meta
     assert back.meta["inputs"][0]["kind"] == "doublet"
+
+
+def test_a_file_that_is_not_a_table_is_one_typed_error(tmp_path):
+    """An image, a workbook or a text file under a table's name: one NotATableError (exit 2 on the
+    command line) that says what the file is, with or without a column map; in review a PNG named
+    .csv ended in a UnicodeDecodeError traceback and one named .parquet in pyarrow's ArrowInvalid."""
+    from lab.cli import main
+
+    png = b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4
+    cmap = {"time": {"column": "Time"}, "channels": {"q_rad_s": {"column": "Q"}}}
+    for name in ("pic.csv", "pic.parquet"):
+        f = tmp_path / name
+        f.write_bytes(png)
+        with pytest.raises(NotATableError, match=r"is not a (CSV|Parquet) table: it is a PNG image"):
+            FlightRecord.load(f)
+        with pytest.raises(NotATableError, match="it is a PNG image"):
+            read_foreign(f, cmap)
+        assert main(["identify", str(f), "--mode", "short_period"]) == 2
+    xlsx = tmp_path / "sheet.csv"
+    xlsx.write_bytes(b"PK\x03\x04" + b"\x00" * 64)
+    with pytest.raises(NotATableError, match="ZIP archive"):
+        FlightRecord.load(xlsx)
+    text = tmp_path / "notes.parquet"
+    text.write_text("t_s,q_rad_s\n0,0.1\n")
+    with pytest.raises(RecordError, match="cannot read .* as a Parquet table"):
+        FlightRecord.load(text)
+    semi = tmp_path / "semi.csv"
+    semi.write_text("t_s;q_rad_s\n0;0.1\n0.5;0.2\n")
+    with pytest.raises(RecordError, match="separator looks like ';'"):
+        FlightRecord.load(semi)
 
 
 def test_load_csv_without_sidecar(tmp_path):
