@@ -247,6 +247,37 @@ def _speeds_kcas(text: str) -> list[float]:
         raise FlightLabError(f"--speeds-kcas {text!r}: give START:STOP:STEP (e.g. 120:200:10) or a comma list") from None
 
 
+#: Flags of the simulated tests that a measured table's reduction (--data) does not use, with their
+#: defaults (a flag at its default was not given).
+_SIMULATOR_FLAGS = {"plan": None, "aircraft": None, "altitude_ft": None, "cg_h": None, "speeds_kcas": None,
+                    "speed_kcas": None, "reference_kcas": None, "weight_kg": None, "power": "level",
+                    "power_effects": None, "noise": False, "turbulence": "none", "friction_n": 0.0, "seed": 0,
+                    "tab_variant": False, "compare_glide": False, "load_factors": "1:2:0.25", "average_s": None}
+#: ... and the flags that only a measured table's reduction uses.
+_DATA_FLAGS = ("aircraft_geometry", "column_map", "loading", "turn_data")
+
+
+def _check_data_flags(args, command: str) -> None:
+    """One error for flags that do nothing in the mode asked: the simulator's with ``--data`` (in
+    review ``--aircraft c17p --noise`` beside ``--data`` ran with exit 0, the unknown aircraft
+    unsaid), a table's without it."""
+    flag = lambda k: "--" + k.replace("_", "-")   # noqa: E731
+    if getattr(args, "data", None):
+        given = [flag(k) for k, d in _SIMULATOR_FLAGS.items() if hasattr(args, k) and getattr(args, k) != d]
+        if given:
+            raise FlightLabError(f"flightlab {command} --data reduces the measured table and flies nothing: "
+                                 f"{', '.join(given)} {'is' if len(given) == 1 else 'are'} for the simulated test "
+                                 "and would do nothing; leave "
+                                 f"{'it' if len(given) == 1 else 'them'} out (the aircraft's geometry comes from "
+                                 "--aircraft-geometry, the cg and weight from the table or --loading)")
+    else:
+        given = [flag(k) for k in _DATA_FLAGS if getattr(args, k, None)]
+        if given:
+            raise FlightLabError(f"{', '.join(given)} {'goes' if len(given) == 1 else 'go'} with --data POINTS.csv "
+                                 f"(a measured table); the simulated {command} test does not use "
+                                 f"{'it' if len(given) == 1 else 'them'}")
+
+
 def _counter_bar(label: str):
     bar = _progress_bar(label)
     return None if bar is None else (lambda done, total: bar(done / total))
@@ -256,6 +287,7 @@ def cmd_static(args) -> int:
     from .static.campaign import StaticPlan
     from .static.pipeline import reduce_data, run_static, write_outcome
 
+    _check_data_flags(args, "static")
     if args.out:
         _writable_dir(args.out, "--out")        # before the test points are flown
     if args.data:
@@ -341,6 +373,12 @@ def _manoeuvre_both(args, plan=None) -> int:
         label = plan.aircraft
     else:
         out = Path(args.out or "reports/manoeuvre-data")
+        a, b = Path(args.data), Path(args.turn_data)
+        if a.is_file() and b.is_file() and (a.resolve() == b.resolve() or a.read_bytes() == b.read_bytes()):
+            # (in review the same table given twice read −M_q/μ_1 = 0.0000 ± 0.0253 with exit 0)
+            raise FlightLabError(f"--data and --turn-data are the same table ({a.name}): the combination needs the "
+                                 "pull-ups' table and the turns' (their pitch rates per g differ by about half, which "
+                                 "is what separates the damping term from the neutral point)")
         for key, path in (("pullup", args.data), ("turn", args.turn_data)):
             outs[key] = reduce_manoeuvre_data(path, args.aircraft_geometry, column_map=args.column_map,
                                               loading=args.loading, controls=args.controls, manoeuvre=key)
@@ -376,6 +414,7 @@ def _manoeuvre_both(args, plan=None) -> int:
         _print_json({"combined": combo, "truth": truth, "warnings": warnings, "pullup": outs["pullup"].to_dict(),
                      "turn": outs["turn"].to_dict(), "report": rep, "reports": written})
         return 0
+    print(f"k = (V/g) dq/dn: pull-ups {kp:.3f} ({sp}); turns {kt:.3f} ({st})")
     for which, lab in (("fixed", "h_n "), ("free", "h_n'")):
         c = combo.get(which)
         if c:
@@ -392,6 +431,10 @@ def cmd_manoeuvre(args) -> int:
     from .report.manoeuvre import write_manoeuvre_report
     from .static.manoeuvre import ManoeuvrePlan, reduce_manoeuvre_data, run_manoeuvre
 
+    if args.turn_data and not (args.data and args.manoeuvre == "both"):
+        raise FlightLabError("--turn-data goes with --manoeuvre both --data PULLUPS.csv (the pull-ups' table) and "
+                             "--aircraft-geometry GEOM.toml")
+    _check_data_flags(args, "manoeuvre")
     if args.out:
         _writable_dir(args.out, "--out")
     if args.turn_data and not (args.data and args.manoeuvre == "both"):

@@ -341,6 +341,58 @@ def test_a_foreign_record_without_input_times_finds_its_free_response(dutch_roll
     assert detected_input_end(FlightRecord(frame, {"aircraft": "c172p"}), "dutch_roll") is None
 
 
+def test_input_times_off_the_record_clock_and_a_degenerate_modal_fit(dutch_roll_flight, monkeypatch):
+    """Two reviewed slips of a record brought back in. (1) A table re-timed to the logger's clock
+    (t + 1234.5 s) with the lab's sidecar kept: its input times (the doublet at 1-3 s here) lie
+    before its first sample, and the modal method had fitted from the record's start through the
+    input (c172p short period 4.90 rad/s against 7.15). They are now left out with a note, the
+    input found from the controls, and the estimate is the unshifted record's (to 1e-6: the same
+    free response once the detected end is the flown one's, within a sample). (2) A free response
+    that does not resolve the mode: a noise-free c172p short period at 40 Hz read from the first
+    sample after the doublet had been reported as ω_n 9.7 rad/s [−63, 83]; an ω_n interval that
+    reaches zero is now a failure with the reason, not an estimate."""
+    _, rec = dutch_roll_flight
+    frame = rec.to_frame()
+    frame.index = frame.index + 1234.5
+    shifted = FlightRecord(frame, dict(rec.meta))
+    got = identify_mode(shifted, "dutch_roll", methods=["modal"])
+    assert any("are not on its clock" in n for n in got.notes)
+    plain = rec.to_frame()
+    no_times = identify_mode(FlightRecord(plain, {k: v for k, v in rec.meta.items() if k != "inputs"}), "dutch_roll",
+                             methods=["modal"])
+    assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(no_times.estimates["modal"]["wn_rad_s"], rel=1e-6)
+    assert not any("not on its clock" in n for n in identify_mode(rec, "dutch_roll", methods=["modal"]).notes)
+
+    # (2) the review's record was a CLI flight read a second after its doublet, where the noise-free
+    # response has decayed; the fit it gave is stood in for here by the real fit's dict with the
+    # review's interval, so that the rule is what is tested
+    import lab.ident.pipeline as pipeline
+
+    real = pipeline._modal
+
+    class Degenerate:
+        def __init__(self, est):
+            self._est = est
+
+        def __getattr__(self, name):
+            return getattr(self._est, name)
+
+        def to_dict(self):
+            d = self._est.to_dict()
+            d["identified"].update(wn_rad_s=9.705, wn_ci95=[-63.22, 82.64], zeta=0.812, zeta_ci95=[-1.294, 2.918])
+            return d
+
+    def degenerate(*a, **k):
+        return Degenerate(real(*a, **k))
+
+    monkeypatch.setattr(pipeline, "_modal", degenerate)
+    with pytest.raises(InsufficientDataError, match=r"does not resolve the dutch_roll: ω_n 9.705 rad/s .* reaches zero"):
+        identify_mode(rec, "dutch_roll", methods=["modal"])
+    both = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error"])
+    assert "modal" not in both.estimates and "reaches zero" in both.failures["modal"]
+    assert "equation_error" in both.estimates
+
+
 def test_a_segment_outside_the_record_is_one_clear_error(dutch_roll_flight, tmp_path, capsys):
     """Asked for times the record does not hold (another clock's, or past its end), identify says
     where the record runs instead of fitting something else (it had fitted the whole record)."""
@@ -524,6 +576,11 @@ def test_nan_air_data_carries_into_the_made_velocities_and_the_failure_says_so(d
     why = got.failures["equation_error"]
     assert "NaN" in why and "--fill-gaps-s" in why and "lacks" not in why
     assert "modal" in got.estimates                    # the modal method drops the three samples
+    # equation error only the start of what was asked: its reason is theirs (it had ended at "which failed: ")
+    only_oe = identify_mode(holed, "dutch_roll", methods=["modal", "output_error", "instrumental_variable"])
+    for m in ("output_error", "instrumental_variable"):
+        assert only_oe.failures[m].startswith(f"{m.replace('_', ' ')} starts from equation error, which failed: ")
+        assert "NaN" in only_oe.failures[m] and "--fill-gaps-s" in only_oe.failures[m]
     bridged, filled = holed.fill_gaps(0.1)
     assert filled == {"beta_rad": 3}
     ok = identify_mode(bridged, "dutch_roll", methods=["equation_error"])
@@ -541,6 +598,7 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
     assert compatibility_problems(rec, "lateral") == [] and compatibility_problems(rec, "longitudinal") == []
     for col, factor, what in (("ay_m_s2", -1.0, "ay_m_s2 rises with v_m_s"),
                               ("p_rad_s", math.degrees(1.0), "made from p_rad_s"),
+                              ("r_rad_s", -1.0, "made from r_rad_s"),
                               ("az_m_s2", 1.0 / 9.80665, "a load factor in g read as m/s²"),
                               ("az_m_s2", 9.80665, "m/s² read as g")):
         frame = rec.to_frame()
@@ -548,6 +606,12 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
         bad = FlightRecord(frame, dict(rec.meta))
         axes = "longitudinal" if col == "az_m_s2" else "lateral"
         assert any(what in p for p in compatibility_problems(bad, axes)), (col, compatibility_problems(bad, axes))
+    # a good record sampled coarsely passes: the attitude's derivative and the body rates go through
+    # the same filter (a noise-free c172p short period at 10 Hz had read θ̇ 1.25 times q, in review)
+    coarse = rec.to_frame().iloc[::6]
+    coarse_rec = FlightRecord(coarse, {k: v for k, v in rec.meta.items() if k != "sample_rate_hz"})
+    assert coarse_rec.sample_rate_hz == pytest.approx(10.0)
+    assert compatibility_problems(coarse_rec, "lateral") == [] and compatibility_problems(coarse_rec, "longitudinal") == []
     frame = rec.to_frame()
     frame["ay_m_s2"] = -frame["ay_m_s2"]
     bad = FlightRecord(frame, dict(rec.meta))

@@ -162,6 +162,17 @@ def test_cli_reduces_a_measured_pull_up_table(tmp_path, capsys):
     assert main(["manoeuvre", "--manoeuvre", "both", "--data", str(tmp_path / "p.csv"), "--aircraft-geometry",
                  str(geo)]) == 2
     assert "--turn-data TURNS.csv" in capsys.readouterr().err
+    # the same table given as both, and a simulator flag beside --data: one error each, not a
+    # damping term of 0.0000 or an unknown aircraft passed over in silence (review)
+    assert main(["manoeuvre", "--manoeuvre", "both", "--data", str(tmp_path / "p.csv"), "--turn-data",
+                 str(tmp_path / "p.csv"), "--aircraft-geometry", str(geo)]) == 2
+    assert "are the same table (p.csv)" in capsys.readouterr().err
+    assert main(["manoeuvre", "--data", str(csv), "--aircraft-geometry", str(geo), "--aircraft", "c17p",
+                 "--noise"]) == 2
+    assert "--aircraft, --noise are for the simulated test" in capsys.readouterr().err
+    assert main(["manoeuvre", "--aircraft", "jetstream", "--altitude-ft", "10000", "--speed-kcas", "160", "--cg-h",
+                 "0.2", "0.27", "0.34", "--column-map", str(geo)]) == 2
+    assert "--column-map goes with --data" in capsys.readouterr().err
     # a blank nz in a measured table: the point left out and said, the report written
     blank = _table(noise=math.radians(0.05), seed=3)[0]
     blank.loc[[4, 9], "nz"] = np.nan

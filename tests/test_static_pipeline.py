@@ -213,6 +213,25 @@ def test_measured_tables_that_are_wrong_say_how(tmp_path):
     got = reduce_data(tmp_path / "canon.csv", geo)
     assert got.to_dict()["neutral_point_fixed"]["h"] == pytest.approx(base.to_dict()["neutral_point_fixed"]["h"], abs=2e-3)
     assert any("no stick force" in n for n in got.notes)
+    # units the table's values cannot have (review, later stop): nz in m/s² mapped as g had given
+    # per-g gradients ten times too small with exit 0, an elevator in degrees mapped as radians
+    # 'rad' slopes 57 times too large, and a 340 % cg among 20-34 % ones was told to give the
+    # unit "%" that its column already had
+    from lab.errors import RecordError
+
+    with pytest.raises(RecordError, match=r"nz reads 9\.3\d+ to 9\.9\d+ g.*it looks like m/s², so give the column unit = \"m/s2\""):
+        red("nz_ms2", head + rows, cmap.replace('nz = { column = "Nz_g", unit = "g" }',
+                                                'nz = { column = "Nz_g", unit = "g", scale = 9.80665 }'))
+    with pytest.raises(RecordError, match=r"elevator_rad reaches 7\.653 rad .* looks like degrees read as radians"):
+        red("elev_rad", head + rows, cmap.replace('elevator_rad = { column = "Elev_deg", unit = "deg" }',
+                                                  'elevator_rad = { column = "Elev_deg" }'))
+    with pytest.raises(RecordError, match=r"nz reads -1\.0\d+ to -0\.9\d+ g.*positive up"):
+        red("nz_neg", head + rows, cmap.replace('nz = { column = "Nz_g", unit = "g" }',
+                                                'nz = { column = "Nz_g", unit = "g", scale = -1 }'))
+    odd = rows[:-1] + [",".join(v if i != 1 else "340" for i, v in enumerate(rows[-1].split(",")))]
+    with pytest.raises(CgOutOfRangeError, match="cg_h = 3.4 .*check the column's unit") as info:
+        red("cg340", head + odd)
+    assert "give the column unit" not in str(info.value)
 
 
 def test_calibrated_airspeed_and_a_loading_sheet_per_series(tmp_path):

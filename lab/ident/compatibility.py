@@ -14,7 +14,9 @@ channels and enough motion to tell:
 * the vertical specific force's mean (body z down: about −g cos θ cos φ in 1 g flight): positive
   means the sign is flipped, about −1 means g read as m/s², below −3 g m/s² read as g;
 * the attitude rates against the body rates (Cook 2.14: θ̇ = q cos φ − r sin φ,
-  φ̇ = p + (q sin φ + r cos φ) tan θ): the slope of one on the other is 1 for a good record;
+  φ̇ = p + (q sin φ + r cos φ) tan θ, ψ̇ = (q sin φ + r cos φ)/cos θ): the slope of one on the
+  other is 1 for a good record (both through the same local-line derivative, the attitude's and
+  the kinematic rate's integral's);
 * the specific forces' signs against the flow: lift grows with α and the side force opposes the
   sideslip, so ``az_m_s2`` falls as ``w_m_s`` (or α) rises and ``ay_m_s2`` as ``v_m_s`` (or β)
   does; a correlation of their parts faster than 5 s above :data:`MIN_SIGN_CORRELATION` is a
@@ -27,7 +29,12 @@ Measured on the lab's campaign records (72: light instrumentation with and witho
 noise-free; c172p, pa28, jetstream): attitude-rate slopes 1.03-1.09 on 10 Hz records; where the
 sign is judged, az against w −0.89 to −1.00 (42 records), ay against v −0.92 to −0.99 (69). No
 good record is flagged (144 checks); a flipped fast part is caught in every excited axis. A
-flipped or deg/s-for-rad/s channel reads −1 or 0.018.
+flipped or deg/s-for-rad/s channel reads −1 or 0.018. Re-checked after the attitude rates went
+through the same filter as the body rates (with the rate gyro's white noise taken out of the slope)
+and the heading joined them (ψ̇ against r): 45 campaign records (c172p, jetstream, pa28; noise none,
+calm and light; seed 7; mode records and sweeps), both axes: none of the 90 checks flagged; a
+noise-free 10 Hz short period that had read 1.25 passes, and a flipped yaw gyro is caught where the
+record has the heading.
 """
 from __future__ import annotations
 
@@ -65,6 +72,11 @@ def _smooth_rate(t: np.ndarray, x: np.ndarray, window_s: float = 0.5) -> tuple[n
     d[:k] = d[-k:] = np.nan
     m[:k] = m[-k:] = np.nan
     return m, d
+
+
+def _integral(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Cumulative trapezoid integral of ``x`` over ``t`` from 0."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(t))])
 
 
 def _high_pass(t: np.ndarray, x: np.ndarray, window_s: float = 5.0) -> np.ndarray | None:
@@ -144,13 +156,37 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         if th is not None and q is not None and r is not None:
             extra = (q * np.sin(ph) + r * np.cos(ph)) * np.tan(th)
         pairs.append(("p_rad_s", "phi_rad", ph, p + extra))
+    ps = ch("psi_rad")
+    if axes == "lateral" and ps is not None and r is not None:
+        # the heading: ψ̇ = (q sin φ + r cos φ)/cos θ (a yaw gyro's flipped sign, which the bank's
+        # kinematics hardly see through tan θ, read the c172p's Dutch roll 3.66 rad/s, ζ 0.88 by
+        # equation error in review, against 2.44 and 0.18)
+        qs = q * np.sin(ph) if (q is not None and ph is not None) else 0.0
+        pairs.append(("r_rad_s", "psi_rad", ps, (qs + r * (np.cos(ph) if ph is not None else 1.0)) / cth))
     for rate, att, a, kin in pairs:
+        # both sides through the same filter: the attitude's local-line derivative against that of
+        # the kinematic rate's integral (trapezoids). The rate's running mean against the
+        # attitude's derivative had been two filters, which part at the short period's frequency
+        # on a coarse record: a noise-free c172p short period at 10 Hz read 1.25 and was refused
+        # (in review); the trapezoids' own error there is tan(ωΔt/2)/(ωΔt/2) − 1, 4 %.
         _, da = _smooth_rate(t, np.unwrap(a))
-        mk, _ = _smooth_rate(t, kin)
+        _, mk = _smooth_rate(t, _integral(t, kin))
         fit = _slope(da, mk)
         if fit is None:
             continue
         slope, corr = fit
+        # the rate's white noise in the regressor attenuates the slope by var(mk)/(var(mk) − var of
+        # its noise there): taken out, the noise's variance through the same filter measured on a
+        # unit white sequence (the rates' noise 3 times their spread had read 0.73 on a good record)
+        sig = float(input_noise_std(np.asarray(record[rate], float))[0])
+        if sig > 0:
+            unit = np.random.default_rng(0).standard_normal(t.size)
+            _, mu = _smooth_rate(t, _integral(t, unit))
+            v_noise = sig ** 2 * float(np.nanvar(mu))
+            v_mk = float(np.nanvar(mk))
+            if not v_mk > 2.0 * v_noise:
+                continue                  # the rate's noise is half its filtered motion: no judgement
+            slope *= v_mk / (v_mk - v_noise)
         if abs(corr) >= MIN_CORRELATION and not (RATE_SLOPE_BAND[0] <= slope <= RATE_SLOPE_BAND[1]):
             problems.append(f"d({att})/dt is {slope:.3g} times the body-rate kinematics (Cook 2.14) made from {rate} "
                             f"(correlation {corr:+.2f}), where a good record gives 1: {rate} or {att}: "

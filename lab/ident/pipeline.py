@@ -635,6 +635,28 @@ def _input_window(record) -> tuple[float, float] | None:
         return None
 
 
+def _inputs_on_record_clock(record):
+    """``(record, note)``: the record without its ``meta["inputs"]`` when their times are not on its
+    clock (the whole input window before its first sample or after its last: a table re-timed, say
+    to the logger's clock, with the lab's sidecar kept), and a note saying so; else ``(record, None)``.
+    In review such a record (time shifted by 1234.5 s, the doublet still at 3-4 s) had the modal
+    method fit from the record's start, through the doublet: ω_n 4.90 rad/s against 7.15."""
+    win = _input_window(record)
+    t = np.asarray(getattr(record, "t_s", ()), float)
+    if win is None or t.size < 2:
+        return record, None
+    dt = float(np.median(np.diff(t)))
+    if win[1] >= t[0] - dt and win[0] <= t[-1] + dt:
+        return record, None
+    from lab.records import FlightRecord
+
+    meta = dict(record.meta)
+    meta.pop("inputs", None)
+    return FlightRecord(record._data, meta), (
+        f"the record's input times ({win[0]:.6g}-{win[1]:.6g} s, from its sidecar) are not on its clock "
+        f"({t[0]:.6g}-{t[-1]:.6g} s): they were left out, and where the excitation ends is found from the controls")
+
+
 def detected_input_end(record, mode: str, *, end_s: float | None = None) -> tuple[float, str] | None:
     """When a record without input times (a foreign table) ends its excitation: ``(t [s], channel)``.
 
@@ -827,6 +849,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     if bad:
         raise FlightLabError(f"unknown method(s) {', '.join(bad)}; methods: {', '.join(METHODS)}")
     check_segment(record, start_s, end_s)          # a segment outside the record: one clear error, before any fit
+    record, clock_note = _inputs_on_record_clock(record)
     if operating_point is not None:
         check_operating_point(operating_point)     # a bad one is one clear error, before any fit
     # the given values over the record's own trim (its sidecar's), key by key
@@ -835,6 +858,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     tas_note = _trim_speed_note(record, operating_point)
     if tas_note:
         out.notes.append(tas_note)
+    if clock_note:
+        out.notes.append(clock_note)
     if turbulent is None and not out.turbulent:
         hint = turbulence_hint(record, mode)
         if hint:
@@ -954,6 +979,17 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             if mode in ("roll", "spiral"):
                 est.setdefault("eigenvalue_1_s", modal_est.eigenvalue_1_s)
                 est.setdefault("time_constant_s", modal_est.time_constant_s)
+            wn_ci = est.get("wn_ci95") if mode in OSCILLATORY_MODES else None
+            if wn_ci is not None and wn_ci[0] is not None and np.isfinite(wn_ci[0]) and wn_ci[0] <= 0:
+                # a degenerate fit (in review: ω_n 9.7 rad/s [−63, 83], ζ 0.81 [−1.3, 2.9] from the free
+                # response of a noise-free c172p short period at 40 Hz, reported as the estimate when
+                # output error did not converge): an interval through zero frequency resolves nothing
+                d = modal_est.diagnostics
+                raise InsufficientDataError(
+                    f"the free response ({d.get('start_s', float('nan')):.6g}-{d.get('end_s', float('nan')):.6g} s) "
+                    f"does not resolve the {mode}: ω_n {est['wn_rad_s']:.4g} rad/s with a 95 % interval "
+                    f"[{wn_ci[0]:.4g}, {wn_ci[1]:.4g}] rad/s that reaches zero. Give a segment with more of "
+                    "the free response (--start-s / --end-s), or a record sampled faster")
             out.estimates["modal"] = est
             out.segment = {"start_s": modal_est.diagnostics["start_s"], "end_s": modal_est.diagnostics["end_s"]}
             if "free_windows_s" in modal_est.diagnostics:      # a spiral read over several releases
@@ -973,6 +1009,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         rec_ee = record.segment(lo, hi)
 
     ee = None
+    ee_start_error: Exception | None = None       # equation error's failure when it was only the start
     if {"equation_error", "output_error", "instrumental_variable"} & set(methods):
         axes = AXES[mode]
         for make in (with_body_velocities, with_specific_forces):
@@ -1066,6 +1103,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
             except (FlightLabError, KeyError, np.linalg.LinAlgError) as e:
                 if "equation_error" in methods:
                     fail("equation_error", e)
+                else:
+                    # the start of the methods asked, not asked itself: its reason is theirs (in review
+                    # "output error starts from equation error, which failed: " ended there)
+                    ee_start_error = e
             if ee is not None and "instrumental_variable" in methods:
                 if form != "accelerometer":
                     fail("instrumental_variable", InsufficientDataError(
@@ -1126,7 +1167,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     if m in methods:
                         # its reason once: said in full under equation error when that was asked too
                         why = ("see equation_error" if "equation_error" in methods
-                               else out.failures.get("equation_error", ""))
+                               else out.failures.get("equation_error") or str(ee_start_error or "")
+                               or "no reason given")
                         fail(m, InsufficientDataError(
                             f"{m.replace('_', ' ')} starts from equation error, which failed: {why}"))
 

@@ -18,6 +18,7 @@ data. The format is described in ``docs/static-data-format.md``.
 """
 from __future__ import annotations
 
+import math
 import os
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -33,6 +34,7 @@ from lab.errors import (
     InsufficientDataError,
     MissingChannelsError,
     ModelFileError,
+    RecordError,
     WeightOutOfRangeError,
     finite_number,
 )
@@ -431,6 +433,42 @@ def _series_labels(cg_h: pd.Series) -> pd.Series:
     return cg_h.map(lambda h: f"h={h:.3f}")
 
 
+#: A stabilised or manoeuvre point's normal load factor [g] beyond which the column is not in g.
+NZ_PLAUSIBLE_G = (-1.5, 4.5)
+#: Surface deflections [rad] no control reaches (46 deg): a column past it is in degrees.
+SURFACE_PLAUSIBLE_RAD = 0.8
+
+
+def _check_plausible_units(pts: pd.DataFrame) -> None:
+    """One :class:`~lab.errors.RecordError` for a load factor or surface column whose values are
+    not in the lab's units (in review a table's nz in m/s² mapped as g gave per-g gradients ten
+    times too small with exit 0, and an elevator in degrees mapped as radians a table of 'rad'
+    slopes 57 times too large)."""
+    if "nz" in pts.columns:
+        nz = pts["nz"].to_numpy(float)
+        nz = nz[np.isfinite(nz)]
+        if nz.size and (nz.min() < NZ_PLAUSIBLE_G[0] or nz.max() > NZ_PLAUSIBLE_G[1] or np.median(nz) < 0):
+            lo, hi = float(nz.min()), float(nz.max())
+            guess = ""
+            if 0.75 * G0_M_S2 <= np.median(np.abs(nz)) <= 3.0 * G0_M_S2:
+                guess = (f" {lo:.4g}-{hi:.4g} divided by g0 is {lo / G0_M_S2:.3g}-{hi / G0_M_S2:.3g} g: it looks like "
+                         "m/s², so give the column unit = \"m/s2\" in the column map")
+            elif np.median(nz) < 0:
+                guess = " negative: the lab's nz is positive up, +1 in level flight (scale = -1 in the column map)"
+            raise RecordError(f"the load factor nz reads {lo:.4g} to {hi:.4g} g, outside the {NZ_PLAUSIBLE_G[0]:g} to "
+                              f"{NZ_PLAUSIBLE_G[1]:g} g of a stabilised or manoeuvre point (1 g in level flight);"
+                              + (guess or " check the column's unit and sign"))
+    for col in ("elevator_rad", "tab_rad"):
+        if col in pts.columns:
+            x = np.abs(pts[col].to_numpy(float))
+            x = x[np.isfinite(x)]
+            if x.size and x.max() > SURFACE_PLAUSIBLE_RAD:
+                raise RecordError(f"{col} reaches {x.max():.4g} rad ({math.degrees(x.max()):.0f} deg), past the "
+                                  f"{SURFACE_PLAUSIBLE_RAD:g} rad ({math.degrees(SURFACE_PLAUSIBLE_RAD):.0f} deg) no "
+                                  "control surface deflects: the column looks like degrees read as radians; give "
+                                  "its unit = \"deg\" in the column map")
+
+
 def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
                    blank_nz_is_level: bool = True) -> pd.DataFrame:
     """Check a point table and fill in its defaults; return a new, canonical table.
@@ -531,6 +569,7 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
             pts["nz"] = 1.0
     elif blank_nz_is_level:
         pts["nz"] = pts["nz"].fillna(1.0)
+    _check_plausible_units(pts)
     for col in ("cg_h", "weight_N"):
         bad = ~np.isfinite(pts[col].to_numpy(float))
         if bad.any():
@@ -540,7 +579,10 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
     out = (h < CG_H_PLAUSIBLE[0]) | (h > CG_H_PLAUSIBLE[1])
     if out.any():
         i = int(np.flatnonzero(out)[0])
-        pct = bool(np.all((h >= 100 * CG_H_PLAUSIBLE[0]) & (h <= 100 * CG_H_PLAUSIBLE[1])))
+        # every point out of the fraction's range and in the percentage's: % MAC read as a fraction (a
+        # few outliers among plausible fractions are not a unit: in review a 340 % point among 20 %
+        # and 27 % ones, the column already in %, was told to give unit = "%")
+        pct = bool(out.all() and np.all((h >= 100 * CG_H_PLAUSIBLE[0]) & (h <= 100 * CG_H_PLAUSIBLE[1])))
         raise CgOutOfRangeError(
             f"cg_h = {h[i]:g} at point {i} is not a cg position as a fraction of the mean chord (a point table's are "
             f"{CG_H_PLAUSIBLE[0]:g} .. {CG_H_PLAUSIBLE[1]:g}: 0.25 is a quarter chord aft of its leading edge)"
