@@ -795,6 +795,10 @@ def _identify_figures(identified, record, path: Path, out_dir: Path, fq: dict | 
 IDENTIFY_SAMPLE_INTERVAL_S = (1e-4, 2.0)
 
 
+#: Fewer samples than this are no record of a mode (the modal method's own minimum is 20 in its segment).
+IDENTIFY_MIN_SAMPLES = 20
+
+
 def cmd_identify(args) -> int:
     from .flight.excite import MODES
     from .ident.equation_error import operating_point_value_ok
@@ -821,6 +825,9 @@ def cmd_identify(args) -> int:
         except RecordError as e:
             raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
                               "column names or units") from e
+    if len(record) < IDENTIFY_MIN_SAMPLES:
+        raise RecordError(f"{path.name} holds {len(record)} sample(s): a mode's record holds hundreds (seconds to "
+                          "minutes of flight at 10-100 Hz); is it the whole file?")
     dt_s = 1.0 / record.sample_rate_hz if record.sample_rate_hz > 0 else math.inf
     if not IDENTIFY_SAMPLE_INTERVAL_S[0] <= dt_s <= IDENTIFY_SAMPLE_INTERVAL_S[1]:
         raise RecordError(f"{path.name} is sampled every {dt_s:.3g} s ({record.sample_rate_hz:.3g} Hz), outside the "

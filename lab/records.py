@@ -284,11 +284,13 @@ class FlightRecord:
             raise RecordError(f"the time index t_s is not numeric (dtype {frame.index.dtype})") from None
         if not np.all(np.isfinite(t)):
             bad = int(np.flatnonzero(~np.isfinite(t))[0])
-            raise RecordError(f"the time index t_s has a non-finite value at row {bad}: {float(t[bad])!r}")
+            raise RecordError(f"the time t_s has no finite value at data row {bad + 1} (1 = the first row after the "
+                              f"header): {float(t[bad])!r}; drop the row(s) without a time, or fill them")
         if t.size > 1 and not np.all(np.diff(t) > 0):
             bad = int(np.flatnonzero(np.diff(t) <= 0)[0])
-            raise RecordError(f"time t_s must be strictly increasing; row {bad + 1} ({float(t[bad + 1])!r} s) follows "
-                              f"row {bad} ({float(t[bad])!r} s). Sort the data or drop duplicate samples")
+            raise RecordError(f"time t_s must be strictly increasing; data row {bad + 2} ({float(t[bad + 1])!r} s) "
+                              f"follows data row {bad + 1} ({float(t[bad])!r} s; 1 = the first row after the header). "
+                              "Sort the data or drop duplicate samples")
         frame.index = pd.Index(t, name="t_s", dtype="float64")
         for col in frame.columns:
             if not isinstance(col, str):
@@ -972,6 +974,11 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
                 hint = " (give the file's encoding: [source] encoding = \"latin-1\", say)"
             raise ColumnMapError(f"cannot read {path} as CSV with {kwargs}: {str(exc).strip()}{hint}{cmap._where()}") from None
     frame.columns = [str(c).strip() for c in frame.columns]
+    # rows with no value at all (an export's trailing blank lines) hold nothing: dropped
+    frame = frame.dropna(how="all").reset_index(drop=True) if len(frame) else frame
+    if len(frame) == 0:
+        raise ColumnMapError(f"{path.name} has a header ({', '.join(map(str, frame.columns[:8]))}"
+                             f"{', ...' if len(frame.columns) > 8 else ''}) but no data rows{cmap._where()}")
     return frame
 
 
@@ -990,8 +997,12 @@ def _column(frame: pd.DataFrame, name: str, what: str, path: Path, cmap: ColumnM
     bad = np.isnan(values) & frame[name].notna().to_numpy()
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ColumnMapError(f"column {name!r} ({what}) in {path.name} is not numeric: row {i} holds "
-                             f"{frame[name].iloc[i]!r}{cmap._where()}")
+        hint = ""
+        if i == 0 and bad.sum() == 1:
+            hint = (" (a units row under the header? skip it with [source] skiprows = [1], the file's line "
+                    "numbers counted from 0 at the header's line when nothing is above it)")
+        raise ColumnMapError(f"column {name!r} ({what}) in {path.name} is not numeric: data row {i + 1} (counting "
+                             f"the first row after the header as 1) holds {frame[name].iloc[i]!r}{hint}{cmap._where()}")
     return values
 
 
@@ -1093,6 +1104,11 @@ def read_foreign(path: str | os.PathLike, column_map, *, require: Iterable[str] 
 
     main_frame = table(main)
     t = _time_of(main_frame, main, cmap, column=cmap.time_column, unit=cmap.time_unit, rate=cmap.sample_rate_hz)
+    if cmap.time_column is not None and not np.all(np.isfinite(t)):
+        rows = [int(i) + 1 for i in np.flatnonzero(~np.isfinite(t))[:10]]
+        raise RecordError(f"the time column {cmap.time_column!r} of {main.name} has no value at data row(s) {rows} "
+                          "(counting the first row after the header as 1): drop those rows, or fill their time, "
+                          f"first{cmap._where()}")
     if cmap.time_column is not None and t.size > 1 and np.all(np.isfinite(t)) and not np.all(np.diff(t) > 0):
         bad = int(np.flatnonzero(np.diff(t) <= 0)[0])
         same = t[bad + 1] == t[bad]

@@ -576,6 +576,14 @@ def test_nan_air_data_carries_into_the_made_velocities_and_the_failure_says_so(d
     why = got.failures["equation_error"]
     assert "NaN" in why and "--fill-gaps-s" in why and "lacks" not in why
     assert "modal" in got.estimates                    # the modal method drops the three samples
+    # a vane that failed for the whole record: left out as if not logged, said (in review the modal
+    # method said its segment held 0 samples, and equation error blamed the velocities it made)
+    dead = rec.to_frame().drop(columns=["u_m_s", "v_m_s", "w_m_s"])
+    dead["beta_rad"] = np.nan
+    got_dead = identify_mode(FlightRecord(dead, dict(rec.meta)), "dutch_roll", methods=["modal", "equation_error"])
+    assert any(n.startswith("beta_rad holds no finite sample") for n in got_dead.notes)
+    assert "modal" in got_dead.estimates and "lacks alpha_rad" not in got_dead.failures.get("equation_error", "")
+    assert "beta_rad" in got_dead.failures["equation_error"]
     # equation error only the start of what was asked: its reason is theirs (it had ended at "which failed: ")
     only_oe = identify_mode(holed, "dutch_roll", methods=["modal", "output_error", "instrumental_variable"])
     for m in ("output_error", "instrumental_variable"):
@@ -599,6 +607,8 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
     for col, factor, what in (("ay_m_s2", -1.0, "ay_m_s2 rises with v_m_s"),
                               ("p_rad_s", math.degrees(1.0), "made from p_rad_s"),
                               ("r_rad_s", -1.0, "made from r_rad_s"),
+                              ("beta_rad", math.degrees(1.0), "looks like degrees read as radians"),
+                              ("rudder_rad", math.degrees(1.0), "rudder_rad reaches"),
                               ("az_m_s2", 1.0 / 9.80665, "a load factor in g read as m/s²"),
                               ("az_m_s2", 9.80665, "m/s² read as g")):
         frame = rec.to_frame()

@@ -182,6 +182,7 @@ def test_cli_reduces_a_measured_pull_up_table(tmp_path, capsys):
     assert rc == 0
     bl = json.loads(capsys.readouterr().out)
     assert any("without a load factor" in w and "[5, 10]" in w for w in bl["warnings"])
+    assert "notes" in bl and not any("have no C_L" in n for n in bl["notes"])    # not said again with a wrong cause
     assert (tmp_path / "blank" / "per_g.png").stat().st_size > 0
     # no nz column at all: said so, with the column map as the way
     blank.drop(columns="nz").to_csv(tmp_path / "nonz.csv", index=False)

@@ -83,11 +83,11 @@ def test_record_arrays_do_not_alias():
 
 
 def test_record_requires_increasing_time():
-    with pytest.raises(RecordError, match=r"strictly increasing; row 2 \(1.0 s\) follows row 1 \(1.0 s\)"):
+    with pytest.raises(RecordError, match=r"strictly increasing; data row 3 \(1.0 s\) follows data row 2 \(1.0 s; 1 = the first"):
         FlightRecord.from_arrays([0.0, 1.0, 1.0], q_rad_s=[0, 0, 0])
     with pytest.raises(RecordError, match="named 't_s'.*read_foreign"):
         FlightRecord(pd.DataFrame({"time": [0.0, 1.0], "q_rad_s": [0.0, 0.0]}))
-    with pytest.raises(RecordError, match="non-finite"):
+    with pytest.raises(RecordError, match=r"no finite value at data row 2 \(1 = the first row after the header\)"):
         FlightRecord.from_arrays([0.0, np.nan], q_rad_s=[0, 0])
     # a t_s column becomes the index
     rec = FlightRecord(pd.DataFrame({"t_s": [0.0, 0.5], "q_rad_s": [1.0, 2.0]}))
@@ -166,6 +166,28 @@ def test_save_load_round_trip(tmp_path, suffix):
     expected_meta = json.loads(json.dumps(rec.meta, default=lambda o: o.tolist()))
     assert back.meta == expected_meta
     assert back.meta["inputs"][0]["kind"] == "doublet"
+
+
+def test_foreign_tables_with_blank_rows_a_units_row_or_no_data_say_so(tmp_path):
+    """Exports as loggers write them (review): trailing blank lines are dropped (they had stopped the
+    read at a NaN time, named by the lab's t_s, not the file's column); a row with data but no time
+    names the file's time column and the 1-based data row; a units row under the header gets the
+    skiprows hint; a header without rows says so (it had read 'sampled every inf s (nan Hz)')."""
+    cmap = {"time": {"column": "Time", "unit": "s"}, "channels": {"q_rad_s": {"column": "Q", "unit": "deg/s"}}}
+    body = "".join(f"{0.1 * i:.1f},{i % 3}\n" for i in range(30))
+    (tmp_path / "trail.csv").write_text("Time,Q\n" + body + ",\n,\n")
+    rec = read_foreign(tmp_path / "trail.csv", cmap)
+    assert len(rec) == 30
+    (tmp_path / "holed.csv").write_text("Time,Q\n" + body + ",1\n")
+    with pytest.raises(RecordError, match=r"time column 'Time' of holed.csv has no value at data row\(s\) \[31\]"):
+        read_foreign(tmp_path / "holed.csv", cmap)
+    (tmp_path / "units.csv").write_text("Time,Q\ns,deg/s\n" + body)
+    with pytest.raises(ColumnMapError, match=r"data row 1 .* holds 's' \(a units row under the header\? .*skiprows = \[1\]"):
+        read_foreign(tmp_path / "units.csv", cmap)
+    assert len(read_foreign(tmp_path / "units.csv", {**cmap, "source": {"skiprows": [1]}})) == 30
+    (tmp_path / "hdr.csv").write_text("Time,Q\n")
+    with pytest.raises(ColumnMapError, match=r"has a header \(Time, Q\) but no data rows"):
+        read_foreign(tmp_path / "hdr.csv", cmap)
 
 
 def test_a_file_that_is_not_a_table_is_one_typed_error(tmp_path):
@@ -391,7 +413,7 @@ def test_read_foreign_data_errors(tmp_path):
     with pytest.raises(ColumnMapError, match="name the main data file in \\[source\\] file"):
         read_foreign(tmp_path, _map())
     (tmp_path / "text.csv").write_text("T,Q\n0,1\n1,high\n")
-    with pytest.raises(ColumnMapError, match="column 'Q' \\(for q_rad_s\\) in text.csv is not numeric: row 1 holds 'high'"):
+    with pytest.raises(ColumnMapError, match="column 'Q' \\(for q_rad_s\\) in text.csv is not numeric: data row 2 \\(counting the first row after the header as 1\\) holds 'high'"):
         read_foreign(tmp_path / "text.csv", _map())
     (tmp_path / "dup.csv").write_text("T,Q\n0,1\n1,2\n1,3\n")
     with pytest.raises(RecordError, match="time column 'T' of dup.csv must increase from sample to sample; data row 3"):

@@ -185,7 +185,7 @@ def test_measured_tables_that_are_wrong_say_how(tmp_path):
     with pytest.raises(CgOutOfRangeError, match='looks like % MAC: give the column unit = "%"'):
         red("fraction", head + rows, cmap.replace('unit = "%"', 'unit = "1"'))
     zero = rows[:4] + [",".join(v if i != 3 else "0" for i, v in enumerate(rows[4].split(",")))] + rows[5:]
-    with pytest.raises(InsufficientDataError, match=r"V_eas_m_s is zero or negative at point\(s\) \[4\]"):
+    with pytest.raises(InsufficientDataError, match=r"V_eas_m_s is zero or negative at point\(s\) \[5\] \(1 = the table"):
         red("zero", head + zero)
     with pytest.raises(ColumnMapError, match="more fields than the header"):
         red("extra", head + [rows[0] + ",19"] + rows[1:])

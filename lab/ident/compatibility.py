@@ -44,8 +44,12 @@ import numpy as np
 
 from lab.units import G0_M_S2
 
-__all__ = ["compatibility_problems", "RATE_SLOPE_BAND", "MIN_CORRELATION", "MIN_SIGN_CORRELATION"]
+__all__ = ["compatibility_problems", "ANGLE_PLAUSIBLE_RAD", "RATE_SLOPE_BAND", "MIN_CORRELATION", "MIN_SIGN_CORRELATION"]
 
+#: |angle| [rad] past which a channel is taken for degrees read as radians (flow angles past
+#: 57 deg and 40 deg, pitch past 86 deg, bank past 180 deg, surfaces past 46 deg)
+ANGLE_PLAUSIBLE_RAD = {"alpha_rad": 1.0, "beta_rad": 0.7, "theta_rad": 1.5, "phi_rad": math.pi,
+                       "elevator_rad": 0.8, "aileron_rad": 0.8, "rudder_rad": 0.8}
 #: an attitude rate's slope on its kinematic body-rate combination outside this band is a problem
 RATE_SLOPE_BAND = (0.8, 1.25)
 #: the slope is judged only where the two correlate at least this well (enough motion to tell)
@@ -129,6 +133,18 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         return x if np.all(np.isfinite(x)) else None
 
     problems = []
+    # angles no flight-test record of these modes holds in radians: degrees read as radians (in
+    # review an α logged in degrees and mapped as radians read the short period 0.09 rad/s by
+    # equation error, which still reported it)
+    for name, limit in ANGLE_PLAUSIBLE_RAD.items():
+        x = ch(name)
+        if x is None or x.size == 0:
+            continue
+        worst = float(np.max(np.abs(x)))
+        if worst > limit:
+            problems.append(f"{name} reaches {worst:.4g} rad ({math.degrees(worst):.0f} deg), past the {limit:g} rad "
+                            f"({math.degrees(limit):.0f} deg) a record of these modes holds: it looks like degrees read "
+                            "as radians (give its unit as deg in the column map)")
     az = ch("az_m_s2")
     th, ph = ch("theta_rad"), ch("phi_rad")
     cth = np.cos(th) if th is not None else 1.0

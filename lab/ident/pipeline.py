@@ -36,6 +36,7 @@ import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 
 from lab.errors import FlightLabError, InsufficientDataError, MissingChannelsError, RecordError
 from lab.ident.budget import budget_of
@@ -635,6 +636,26 @@ def _input_window(record) -> tuple[float, float] | None:
         return None
 
 
+def _without_empty_channels(record):
+    """``(record, note)``: the record without its channels that hold no finite sample (a failed
+    sensor, an empty column a map named), and a note naming them; else ``(record, None)``. In
+    review an α vane all NaN had the modal method say the segment held 0 samples and equation error
+    blame the u, w it made from the air data."""
+    from lab.records import FlightRecord
+
+    frame = getattr(record, "_data", None)
+    if frame is None:
+        return record, None
+    empty = [c for c in frame.columns if pd.api.types.is_numeric_dtype(frame[c]) and not np.isfinite(
+        frame[c].to_numpy(float)).any()]
+    if not empty:
+        return record, None
+    return FlightRecord(frame.drop(columns=empty), dict(record.meta)), (
+        f"{', '.join(empty)} {'holds' if len(empty) == 1 else 'hold'} no finite sample (a failed sensor, or an empty "
+        f"column): left out, as if not logged; drop {'it' if len(empty) == 1 else 'them'} from the column map to "
+        "silence this")
+
+
 def _inputs_on_record_clock(record):
     """``(record, note)``: the record without its ``meta["inputs"]`` when their times are not on its
     clock (the whole input window before its first sample or after its last: a table re-timed, say
@@ -850,6 +871,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         raise FlightLabError(f"unknown method(s) {', '.join(bad)}; methods: {', '.join(METHODS)}")
     check_segment(record, start_s, end_s)          # a segment outside the record: one clear error, before any fit
     record, clock_note = _inputs_on_record_clock(record)
+    record, empty_note = _without_empty_channels(record)
     if operating_point is not None:
         check_operating_point(operating_point)     # a bad one is one clear error, before any fit
     # the given values over the record's own trim (its sidecar's), key by key
@@ -860,6 +882,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         out.notes.append(tas_note)
     if clock_note:
         out.notes.append(clock_note)
+    if empty_note:
+        out.notes.append(empty_note)
     if turbulent is None and not out.turbulent:
         hint = turbulence_hint(record, mode)
         if hint:

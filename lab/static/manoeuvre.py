@@ -641,7 +641,7 @@ def reduce_manoeuvre(points: pd.DataFrame, geometry: StaticGeometry, *, controls
     if controls in ("free", "both") and "stick_force_N" in pts.columns and pts["stick_force_N"].notna().any():
         force = per_g_slopes(pts, "stick_force_N")
     notes = [w.replace("neutral point", "manoeuvre point").replace("static margin", "manoeuvre margin")
-             for w in res.warnings]
+             .replace("h_n", "h_m") for w in res.warnings]      # (review: "controls fixed (h_n)" for h_m)
     return ManoeuvreResult(res, elev, force, tuple(warn + notes))
 
 

@@ -205,7 +205,12 @@ def data_notes(pts, controls: str) -> list[str]:
     counts as a point and narrows the intervals), and lift coefficients no trimmed wing gives."""
     notes = []
     if "CL" in pts.columns:
-        n = int((~np.isfinite(pts["CL"].to_numpy(float))).sum())
+        no_cl = ~np.isfinite(pts["CL"].to_numpy(float))
+        if "nz" in pts.columns:
+            # a blank load factor (a manoeuvre table's, left as NaN) is said by its reduction: not here
+            # with a wrong cause (review)
+            no_cl &= np.isfinite(pts["nz"].to_numpy(float))
+        n = int(no_cl.sum())
         if n:
             notes.append(f"{n} of {len(pts)} points have no C_L (their speed, density or pressure altitude is missing) "
                          "and are left out of every test")
@@ -217,15 +222,16 @@ def data_notes(pts, controls: str) -> list[str]:
     num = pts.select_dtypes("number")
     dup = num.duplicated(keep="first").to_numpy()
     if dup.any():
-        rows = [int(i) for i in np.flatnonzero(dup)[:10]]
-        notes.append(f"{int(dup.sum())} point(s) repeat an earlier one in every number (rows {rows}): each counts as a "
+        rows = [int(i) + 1 for i in np.flatnonzero(dup)[:10]]
+        notes.append(f"{int(dup.sum())} point(s) repeat an earlier one in every number (rows {rows}, 1 = the table's "
+                     "first): each counts as a "
                      "point and narrows the intervals; drop them if they are copies")
     if "CL" in pts.columns:
         cl = pts["CL"].to_numpy(float)
         bad = np.isfinite(cl) & ((cl < CL_PLAUSIBLE[0]) | (cl > CL_PLAUSIBLE[1]))
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            notes.append(f"C_L = {cl[i]:.3g} at point {i} ({int(bad.sum())} point(s) outside {CL_PLAUSIBLE[0]:g} .. "
+            notes.append(f"C_L = {cl[i]:.3g} at point {i + 1} (1 = the table's first; {int(bad.sum())} point(s) outside {CL_PLAUSIBLE[0]:g} .. "
                          f"{CL_PLAUSIBLE[1]:g}, the range a trimmed wing holds): check the speed's, the weight's and the "
                          "wing area's units, or whether the point was flown below the stall")
     return notes

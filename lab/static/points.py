@@ -301,7 +301,7 @@ class LoadingSheet:
         if bad.any():
             i = int(np.flatnonzero(bad.ravel())[0])
             raise WeightOutOfRangeError(
-                f"fuel_used_kg = {float(used.ravel()[i])!r} at point {i} is outside 0 .. {self.fuel_initial_kg:g} kg (the "
+                f"fuel_used_kg = {float(used.ravel()[i])!r} at point {i + 1} (1 = the table's first) is outside 0 .. {self.fuel_initial_kg:g} kg (the "
                 f"fuel loaded on the loading sheet{' ' + self.name if self.name else ''}); check the fuel column and its unit")
         fuel = self.fuel_initial_kg - used
         mass = self.zero_fuel_mass_kg + fuel
@@ -561,8 +561,9 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
             v = pts[col].to_numpy(float)
             bad = np.isfinite(v) & (v <= 0)
             if bad.any():
-                rows = [int(i) for i in np.flatnonzero(bad)[:10]]
-                raise InsufficientDataError(f"{col} is zero or negative at point(s) {rows} (first {v[bad][0]:g}): a "
+                rows = [int(i) + 1 for i in np.flatnonzero(bad)[:10]]
+                raise InsufficientDataError(f"{col} is zero or negative at point(s) {rows} (1 = the table's first; "
+                                            f"the first {v[bad][0]:g}): a "
                                             "stabilised point has a positive airspeed and density; check the column")
     if "nz" not in pts.columns:
         if blank_nz_is_level:
@@ -573,7 +574,8 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
     for col in ("cg_h", "weight_N"):
         bad = ~np.isfinite(pts[col].to_numpy(float))
         if bad.any():
-            raise InsufficientDataError(f"{col} is missing (NaN) at point(s) {[int(i) for i in np.flatnonzero(bad)[:10]]}: "
+            raise InsufficientDataError(f"{col} is missing (NaN) at point(s) {[int(i) + 1 for i in np.flatnonzero(bad)[:10]]} "
+                                        "(1 = the table's first): "
                                         "every point needs its cg and weight")
     h = pts["cg_h"].to_numpy(float)
     out = (h < CG_H_PLAUSIBLE[0]) | (h > CG_H_PLAUSIBLE[1])
@@ -584,7 +586,7 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
         # and 27 % ones, the column already in %, was told to give unit = "%")
         pct = bool(out.all() and np.all((h >= 100 * CG_H_PLAUSIBLE[0]) & (h <= 100 * CG_H_PLAUSIBLE[1])))
         raise CgOutOfRangeError(
-            f"cg_h = {h[i]:g} at point {i} is not a cg position as a fraction of the mean chord (a point table's are "
+            f"cg_h = {h[i]:g} at point {i + 1} (1 = the table's first) is not a cg position as a fraction of the mean chord (a point table's are "
             f"{CG_H_PLAUSIBLE[0]:g} .. {CG_H_PLAUSIBLE[1]:g}: 0.25 is a quarter chord aft of its leading edge)"
             + ("; it looks like % MAC: give the column unit = \"%\" in the column map" if pct else
                "; check the column's unit and reference (an arm from a datum needs the MAC's leading edge and chord: "
