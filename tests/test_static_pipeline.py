@@ -232,6 +232,9 @@ def test_measured_tables_that_are_wrong_say_how(tmp_path):
     with pytest.raises(CgOutOfRangeError, match="cg_h = 3.4 .*check the column's unit") as info:
         red("cg340", head + odd)
     assert "give the column unit" not in str(info.value)
+    relabelled = [r.replace("h=0.340", "h=0.200", 1) for r in rows]
+    with pytest.raises(InsufficientDataError, match=r"series 'h=0.200' holds points at cg 0.200, 0.340"):
+        red("mislabel", head + relabelled)
 
 
 def test_calibrated_airspeed_and_a_loading_sheet_per_series(tmp_path):

@@ -433,6 +433,8 @@ def _series_labels(cg_h: pd.Series) -> pd.Series:
     return cg_h.map(lambda h: f"h={h:.3f}")
 
 
+#: The cg spread [fraction of c̄] one series (one loading, its fuel burning) may hold.
+SERIES_CG_SPREAD_MAX = 0.05
 #: A stabilised or manoeuvre point's normal load factor [g] beyond which the column is not in g.
 NZ_PLAUSIBLE_G = (-1.5, 4.5)
 #: Surface deflections [rad] no control reaches (46 deg): a column past it is in degrees.
@@ -600,6 +602,18 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
         pts["series"] = pts["series"].astype(object)
         pts.loc[missing, "series"] = _series_labels(pts.loc[missing, "cg_h"])
         pts["series"] = pts["series"].astype(str)
+        for lab, g in pts.groupby("series", sort=False):
+            hs = g["cg_h"].to_numpy(float)
+            if np.ptp(hs) > SERIES_CG_SPREAD_MAX:
+                # (review: a label that held the 0.20 and the 0.34 points was reported as one cg of
+                # 0.27 and "the table has 2 cg positions")
+                found = sorted(set(np.round(hs, 3)))
+                raise InsufficientDataError(
+                    f"series {lab!r} holds points at cg {', '.join(f'{h:.3f}' for h in found[:6])}"
+                    f"{', ...' if len(found) > 6 else ''} (a spread of {np.ptp(hs):.3f} c̄, past the "
+                    f"{SERIES_CG_SPREAD_MAX:g} a loading's fuel burn moves it): a series is one loading, so label "
+                    "each loading's points as their own series, or leave the series column out (it is then made "
+                    "from cg_h)")
     if "tab_variant" not in pts.columns:
         pts["tab_variant"] = False
     else:
