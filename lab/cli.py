@@ -325,8 +325,8 @@ def cmd_static(args) -> int:
             npd = d.get(key)
             if npd:
                 lo, hi = npd["ci95"]
-                print(f"{label} = {npd['h']:.4f}  (95% CI {lo if lo is None else round(lo, 4)} .. "
-                      f"{hi if hi is None else round(hi, 4)})")
+                print(f"{label} = {npd['h']:.4f} c̄  (95% CI {lo if lo is None else round(lo, 4)} .. "
+                      f"{hi if hi is None else round(hi, 4)}; fractions of the mean chord aft of its leading edge)")
         for w in d.get("warnings", []):
             print(f"warning: {w}")
         for n in d.get("notes", []):
@@ -418,7 +418,7 @@ def _manoeuvre_both(args, plan=None) -> int:
     for which, lab in (("fixed", "h_n "), ("free", "h_n'")):
         c = combo.get(which)
         if c:
-            print(f"{lab} = {c['h_n']:.4f} (95% CI {c['ci95'][0]:.4f} .. {c['ci95'][1]:.4f}); "
+            print(f"{lab} = {c['h_n']:.4f} c̄ (95% CI {c['ci95'][0]:.4f} .. {c['ci95'][1]:.4f}); "
                   f"-M_q/mu_1 = {c['damping_term']:.4f} ± {c['damping_term_se']:.4f} "
                   f"(h_m pull-ups {c['h_m_pullup']:.4f}, turns {c['h_m_turn']:.4f})")
     for w in warnings:
@@ -480,8 +480,8 @@ def cmd_manoeuvre(args) -> int:
         p = d.get(key)
         if p:
             lo, hi = p["ci95"]
-            print(f"{label} = {p['h']:.4f}  (95% CI {lo if lo is None else round(lo, 4)} .. "
-                  f"{hi if hi is None else round(hi, 4)})")
+            print(f"{label} = {p['h']:.4f} c̄  (95% CI {lo if lo is None else round(lo, 4)} .. "
+                  f"{hi if hi is None else round(hi, 4)}; fractions of the mean chord aft of its leading edge)")
     for c in d["cg"]:
         e = c["elevator_per_g_rad"]
         f = c["stick_force_per_g_N"]
@@ -520,7 +520,7 @@ def cmd_replay(args) -> int:
             return "not reduced"
         lo, hi = npd["ci95"]
         ci = f"95% CI {lo:.3f} .. {hi:.3f}" if lo is not None and hi is not None else "interval unbounded"
-        return f"{npd['h']:.3f} ({ci})"
+        return f"{npd['h']:.3f} c̄ ({ci})"
 
     index = "\n".join([
         "# flightlab replay: the book's flight-test exercises", "",

@@ -156,14 +156,14 @@ def test_noise_free_points_give_the_model_neutral_points_slopes_and_margins():
     table = res.table()
     assert list(table["h"]) == pytest.approx(CGS, abs=1e-15)
     for h, row in zip(CGS, table.itertuples()):
-        assert row.d_eta_d_CL_per_rad == pytest.approx(d_eta_d_CL(h), abs=EXACT)
+        assert row.d_eta_d_CL_rad == pytest.approx(d_eta_d_CL(h), abs=EXACT)
         assert row.dCH_dCL == pytest.approx(dCH_dCL(h), abs=EXACT)
         assert row.static_margin_fixed == pytest.approx(HN - h, abs=EXACT)
         assert row.static_margin_free == pytest.approx(HN_FREE - h, abs=EXACT)
         assert row.points == len(SPEEDS)
     assert res.warnings == ()
     # stable signs (theory §2): d eta/dC_L < 0, dC_H/dC_L > 0
-    assert (table["d_eta_d_CL_per_rad"] < 0).all() and (table["dCH_dCL"] > 0).all()
+    assert (table["d_eta_d_CL_rad"] < 0).all() and (table["dCH_dCL"] > 0).all()
 
 
 def test_tab_angle_to_trim_variant_gives_the_controls_free_neutral_point():
@@ -436,7 +436,7 @@ def test_result_serialises_to_the_documented_json_shape():
     d = json.loads(json.dumps(d))
     assert set(d) == {"neutral_point_fixed", "neutral_point_free", "cg", "method", "warnings"}
     assert set(d["neutral_point_fixed"]) == {"h", "ci95", "se"} and len(d["neutral_point_fixed"]["ci95"]) == 2
-    assert set(d["cg"][0]) == {"h", "d_eta_d_CL_per_rad", "dCH_dCL", "static_margin_fixed", "static_margin_free",
+    assert set(d["cg"][0]) == {"h", "d_eta_d_CL_rad", "dCH_dCL", "static_margin_fixed", "static_margin_free",
                                "points"}
     assert "Fieller" in d["method"]
     json.dumps(reduce_static(make_points(), GEOM).fixed.describe())

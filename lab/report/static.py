@@ -475,8 +475,8 @@ def _cg_rows(result: StaticResult) -> list[str]:
         if has_fixed:
             mrow = marg["fixed"].loc[row.series] if row.series in marg["fixed"].index else None
             ci = "—" if mrow is None else f"{_f(mrow['K_ci95_lo'])} – {_f(mrow['K_ci95_hi'])}"
-            line += (f" {_f(row.d_eta_d_CL_per_rad, '+.5f')} ± {_f(row.d_eta_d_CL_se, '.2g')} | "
-                     f"{_f(row.d_eta_d_CL_per_rad * _DEG, '+.4f')} | "
+            line += (f" {_f(row.d_eta_d_CL_rad, '+.5f')} ± {_f(row.d_eta_d_CL_se, '.2g')} | "
+                     f"{_f(row.d_eta_d_CL_rad * _DEG, '+.4f')} | "
                      f"{_f(row.static_margin_fixed)} ± {_f(row.static_margin_fixed_se, '.2g')} | {ci} |")
         if has_free:
             mrow = marg["free"].loc[row.series] if row.series in marg["free"].index else None

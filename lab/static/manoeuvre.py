@@ -556,7 +556,7 @@ class ManoeuvreResult:
                        "elevator_per_g_se_rad": fin(e["se"].iloc[0]) if len(e) else None,
                        "stick_force_per_g_N": fin(f["slope"].iloc[0]) if len(f) else None,
                        "stick_force_per_g_se_N": fin(f["se"].iloc[0]) if len(f) else None,
-                       "d_eta_d_CL_manoeuvre_per_rad": fin(s["d_eta_d_CL_per_rad"]),
+                       "d_eta_d_CL_manoeuvre_rad": fin(s["d_eta_d_CL_rad"]),
                        "manoeuvre_margin_fixed": fin(s["static_margin_fixed"]),
                        "manoeuvre_margin_fixed_se": fin(s["static_margin_fixed_se"]),
                        "manoeuvre_margin_free": fin(s["static_margin_free"]),

@@ -49,7 +49,7 @@ STABLE_SIGN: dict[str, float] = {"fixed": -1.0, "free": +1.0, "tab": +1.0}
 
 #: The quantity fitted against C_L, per test, and how its slope is written.
 _Y_OF = {"fixed": "elevator_rad", "free": "hinge_moment_coeff", "tab": "tab_rad"}
-SLOPE_NAMES: dict[str, str] = {"fixed": "d_eta_d_CL_per_rad", "free": "dCH_dCL", "tab": "d_tab_d_CL_per_rad"}
+SLOPE_NAMES: dict[str, str] = {"fixed": "d_eta_d_CL_rad", "free": "dCH_dCL", "tab": "d_tab_d_CL_rad"}
 _SLOPE_TEXT = {"fixed": "d(eta)/dC_L [rad]", "free": "dC_H/dC_L [-]", "tab": "d(beta_eta)/dC_L [rad]"}
 _Y_ALIASES = {"elevator_rad": "elevator_rad", "eta": "elevator_rad", "hinge_moment_coefficient": "hinge_moment_coeff",
               "hinge_moment_coeff": "hinge_moment_coeff", "C_H": "hinge_moment_coeff", "tab_rad": "tab_rad"}
@@ -786,7 +786,7 @@ class StaticResult:
     fixed, free : NeutralPointResult or None
         Controls-fixed h_n (from dη/dC_L) and controls-free h_n' (from dC_H/dC_L); None if not asked.
     series : pandas.DataFrame
-        One row per cg: ``series``, ``h``, ``d_eta_d_CL_per_rad``, ``d_eta_d_CL_se``, ``dCH_dCL``,
+        One row per cg: ``series``, ``h``, ``d_eta_d_CL_rad``, ``d_eta_d_CL_se``, ``dCH_dCL``,
         ``dCH_dCL_se``, ``static_margin_fixed``, ``static_margin_fixed_se``, ``static_margin_free``,
         ``static_margin_free_se``, ``points``. The slope standard errors are each series' own
         (its residual scatter); the margins' are the neutral point's (h is taken as exact).
@@ -811,13 +811,13 @@ class StaticResult:
 
             {"neutral_point_fixed": {"h": x, "ci95": [lo, hi], "se": s} | null,
              "neutral_point_free": {...} | null,
-             "cg": [{"h": x, "d_eta_d_CL_per_rad": s, "dCH_dCL": s | null, "static_margin_fixed": k,
+             "cg": [{"h": x, "d_eta_d_CL_rad": s, "dCH_dCL": s | null, "static_margin_fixed": k,
                      "static_margin_free": k | null, "points": n}],
              "method": "...", "warnings": [...]}
         """
         cg = []
         for row in self.series.to_dict(orient="records"):
-            cg.append({"h": _num(row["h"]), "d_eta_d_CL_per_rad": _num(row["d_eta_d_CL_per_rad"]),
+            cg.append({"h": _num(row["h"]), "d_eta_d_CL_rad": _num(row["d_eta_d_CL_rad"]),
                        "dCH_dCL": _num(row["dCH_dCL"]), "static_margin_fixed": _num(row["static_margin_fixed"]),
                        "static_margin_free": _num(row["static_margin_free"]), "points": int(row["points"])})
         return {"neutral_point_fixed": None if self.fixed is None else self.fixed.to_dict(),
@@ -972,15 +972,15 @@ def reduce_static(points: pd.DataFrame, geometry: StaticGeometry, *, controls: s
     base = fits["fixed"] or fits["free"]
     rows = []
     for f in base:
-        row = {"series": f.series, "h": f.h, "d_eta_d_CL_per_rad": np.nan, "d_eta_d_CL_se": np.nan,
+        row = {"series": f.series, "h": f.h, "d_eta_d_CL_rad": np.nan, "d_eta_d_CL_se": np.nan,
                "dCH_dCL": np.nan, "dCH_dCL_se": np.nan, "static_margin_fixed": np.nan,
                "static_margin_fixed_se": np.nan, "static_margin_free": np.nan, "static_margin_free_se": np.nan,
                "points": f.n}
-        for which, slope_col, margin_col in (("fixed", "d_eta_d_CL_per_rad", "static_margin_fixed"),
+        for which, slope_col, margin_col in (("fixed", "d_eta_d_CL_rad", "static_margin_fixed"),
                                              ("free", "dCH_dCL", "static_margin_free")):
             g = next((x for x in fits[which] if x.series == f.series), None)
             if g is not None:
-                row[slope_col], row[slope_col.replace("_per_rad", "") + "_se"] = g.slope, g.slope_se
+                row[slope_col], row[slope_col.replace("_rad", "") + "_se"] = g.slope, g.slope_se
                 r = results[which]
                 row[margin_col], row[margin_col + "_se"] = r.h_n - g.h, r.se
                 row["points"] = max(row["points"], g.n)
