@@ -823,6 +823,8 @@ def cmd_identify(args) -> int:
         except NotATableError:
             raise
         except RecordError as e:
+            if "sidecar" in str(e):        # the lab's own sidecar is broken: a column map is not the way
+                raise
             raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
                               "column names or units") from e
     if len(record) < IDENTIFY_MIN_SAMPLES:

@@ -1047,8 +1047,10 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         if problems:
             e = RecordError("the record fails the data-compatibility check, and the derivative methods would read "
                             "it as wrong derivatives: " + "; ".join(problems)
-                            + ". Fix the column map (or give check_compatibility=False / --no-compatibility-check "
-                            "if the record is right)")
+                            + (". Fix the column map" if (getattr(record, "meta", None) or {}).get("column_map")
+                               else ". Check the record's channels (their signs, units and conventions: docs/column-map.md "
+                                    "reads a table laid out otherwise)")
+                            + " (or give check_compatibility=False / --no-compatibility-check if the record is right)")
             for m in ("equation_error", "instrumental_variable", "output_error"):
                 if m in methods:
                     fail(m, e)
