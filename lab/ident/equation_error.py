@@ -1449,7 +1449,7 @@ def equation_error(record, *, axes: str = "longitudinal", states: Sequence[str] 
                 f"the record is too short for equation error: {N} samples ({record.duration_s:.2f} s) leave "
                 f"{max(n_used, 0)} after the {win}-sample ({win * dt:.2f} s) differentiation window, fewer than "
                 f"{max(5 * k_par, 2 * win)} (5 x {k_par} parameters per equation, and two windows). Use a "
-                "longer record or a shorter window_s")
+                "longer record (or, in the Python API, a shorter window_s)")
         g, s0, w, w_zoh = _sg_kernels(win, polyorder, dt)
         Xd = _conv_valid(dX, g)
         if regressor_filter == "consistent":

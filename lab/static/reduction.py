@@ -404,7 +404,7 @@ def _fit_prepared(pts: pd.DataFrame, geometry: StaticGeometry, yname: str, min_p
             raise InsufficientDataError(
                 f"{desc} has {len(use)} usable point(s) for {_SLOPE_TEXT[which]} (needs at least {min_points} speeds"
                 f"{'; ' + str(len(idx) - len(use)) + ' had NaN ' + yname if len(use) < len(idx) else ''}): fly more test "
-                f"speeds at this cg, drop the series, or lower min_points")
+                f"speeds at this cg, drop the series, or (Python API) lower reduce_static's min_points")
         if np.ptp(CL[use]) <= 1e-9 * max(1.0, abs(np.mean(CL[use]))):
             raise InsufficientDataError(f"{desc}: every point has the same C_L ({CL[use][0]:.4g}); a slope needs a range of "
                                         "speeds")
@@ -721,7 +721,8 @@ def neutral_point(fits: Sequence[SeriesFit], which: str = "fixed", *, CL: float 
     if lack_p < 0.01:
         warn.append(f"the slopes scatter about the straight line in h more than their standard errors explain "
                     f"(lack-of-fit p = {lack_p:.2g}): variation between flights or configurations, a cg in error, or "
-                    "non-linearity; the interval may be too narrow (scale_by_chi2=True widens it)")
+                    "non-linearity; the interval may be too narrow (the Python API's reduce_static(..., scale_by_chi2=True) "
+                    "widens it by the scatter)")
     if kind != "bounded":
         warn.append(f"the {level:.0%} Fieller interval of {_NP_NAME[which]}{at} is {kind}: the slope does not vary "
                     f"significantly with h over the tested cg range {h.min():.4f}-{h.max():.4f}")
