@@ -437,9 +437,6 @@ def cmd_manoeuvre(args) -> int:
     _check_data_flags(args, "manoeuvre")
     if args.out:
         _writable_dir(args.out, "--out")
-    if args.turn_data and not (args.data and args.manoeuvre == "both"):
-        raise FlightLabError("--turn-data goes with --manoeuvre both --data PULLUPS.csv (the pull-ups' table) and "
-                             "--aircraft-geometry GEOM.toml")
     if args.data:
         if not args.aircraft_geometry:
             raise FlightLabError("--data needs --aircraft-geometry GEOM.toml (wing area, chord, elevator, gearing)")
@@ -823,7 +820,7 @@ def cmd_identify(args) -> int:
         except NotATableError:
             raise
         except RecordError as e:
-            if "sidecar" in str(e):        # the lab's own sidecar is broken: a column map is not the way
+            if getattr(e, "sidecar", False):     # the lab's own sidecar is broken: a column map is not the way
                 raise
             raise RecordError(f"{e}. On the command line: give --column-map MAP.toml for a table with other "
                               "column names or units") from e

@@ -552,14 +552,14 @@ class FlightRecord:
             try:
                 sidecar = json.loads(side_path.read_text(encoding="utf-8"))
             except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-                raise RecordError(f"the sidecar {side_path} is not valid JSON: {exc}") from None
+                raise _sidecar_error(f"the sidecar {side_path} is not valid JSON: {exc}") from None
             version = sidecar.get("format_version") if isinstance(sidecar, dict) else None
             if (not isinstance(sidecar, dict) or sidecar.get("format") != "flightlab-record"
                     or not isinstance(version, int) or not isinstance(sidecar.get("meta"), dict)):
-                raise RecordError(f"{side_path} is not a flightlab record sidecar")
+                raise _sidecar_error(f"{side_path} is not a flightlab record sidecar")
             if version > RECORD_FORMAT_VERSION:
-                raise RecordError(f"{side_path} has record format version {version}; this lab reads up to "
-                                  f"{RECORD_FORMAT_VERSION}: update flightlab")
+                raise _sidecar_error(f"the sidecar {side_path} has record format version {version}; this lab reads up to "
+                                 f"{RECORD_FORMAT_VERSION}: update flightlab")
         _not_a_table(path, fmt)
         if fmt == "csv":
             try:
@@ -628,9 +628,19 @@ _MAGIC = ((b"\x89PNG", "a PNG image"), (b"%PDF", "a PDF document"), (b"PK\x03\x0
           (b"PAR1", "a Parquet table"), (b"\x7fELF", "a program"))
 
 
-def _table_kind(path: Path) -> str | None:
+#: Suffixes pandas reads as compressed text (a .csv.gz, .csv.zip is a table).
+_COMPRESSED_SUFFIXES = (".gz", ".zip", ".bz2", ".xz", ".zst", ".tar")
+#: Byte-order marks of UTF-16/32 text, whose NUL bytes are text.
+_WIDE_BOMS = (b"\xff\xfe", b"\xfe\xff", b"\x00\x00\xfe\xff")
+
+
+def _table_kind(path: Path, encoding: str | None = None) -> str | None:
     """What the file is when it is plainly not a text table (None: it may be one): its magic bytes,
-    or NUL bytes in its first 4 kB."""
+    or NUL bytes in its first 4 kB. A compressed suffix (pandas reads .csv.gz and the like), a
+    UTF-16/32 byte-order mark or a given encoding (a UTF-16 export's NUL bytes are text) is not
+    judged by its bytes (review: a UTF-16 CSV and a .csv.gz had been refused)."""
+    if path.suffix.lower() in _COMPRESSED_SUFFIXES:
+        return None
     try:
         with open(path, "rb") as fh:
             head = fh.read(4096)
@@ -639,6 +649,8 @@ def _table_kind(path: Path) -> str | None:
     for magic, what in _MAGIC:
         if head.startswith(magic):
             return what
+    if encoding or head.startswith(_WIDE_BOMS):
+        return None
     return "a binary file" if b"\x00" in head else None
 
 
@@ -658,16 +670,24 @@ def _read_parquet(path: Path, where: str = "", error=RecordError) -> pd.DataFram
         raise error(f"cannot read {path} as a Parquet table: {what}. Give the record as CSV or Parquet{where}") from None
 
 
-def _not_a_table(path: Path, fmt: str, where: str = "") -> None:
+def _not_a_table(path: Path, fmt: str, where: str = "", encoding: str | None = None) -> None:
     """Raise :class:`~lab.errors.NotATableError` when ``path`` (to be read as ``fmt``) is plainly
     another kind of file."""
-    kind = _table_kind(path)
+    kind = _table_kind(path, encoding)
     if kind is None or (fmt == "parquet" and kind == "a Parquet table"):
         return
     if fmt == "csv" and kind == "a Parquet table":
         raise NotATableError(f"{path} is a Parquet table with a .csv name: rename it .parquet{where}")
     raise NotATableError(f"{path} is not a {'CSV' if fmt == 'csv' else 'Parquet'} table: it is {kind}. Give the flight "
                 f"record as CSV (one row per sample, a header row) or Parquet{where}")
+
+
+def _sidecar_error(message: str) -> RecordError:
+    """A :class:`~lab.errors.RecordError` of a record's own sidecar (``error.sidecar`` is True: a
+    column map is not the way to mend it)."""
+    err = RecordError(message)
+    err.sidecar = True
+    return err
 
 
 def _format_of(path: Path) -> str:
@@ -943,7 +963,7 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
     fmt = cmap.source.get("format") or ("parquet" if path.suffix.lower() in (".parquet", ".pq") else "csv")
     if not path.is_file():
         raise ColumnMapError(f"no data file at {path}{cmap._where()}")
-    _not_a_table(path, fmt, cmap._where())
+    _not_a_table(path, fmt, cmap._where(), cmap.source.get("encoding"))
     if fmt == "parquet":
         frame = _read_parquet(path, cmap._where(), ColumnMapError)
         if frame.index.name is not None or not isinstance(frame.index, pd.RangeIndex):
@@ -974,8 +994,12 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
                 hint = " (give the file's encoding: [source] encoding = \"latin-1\", say)"
             raise ColumnMapError(f"cannot read {path} as CSV with {kwargs}: {str(exc).strip()}{hint}{cmap._where()}") from None
     frame.columns = [str(c).strip() for c in frame.columns]
-    # rows with no value at all (an export's trailing blank lines) hold nothing: dropped
-    frame = frame.dropna(how="all").reset_index(drop=True) if len(frame) else frame
+    # trailing rows with no value at all (an export's blank last lines) hold nothing: dropped. Not a
+    # blank row inside the table: with a sample rate for the time it is a sample's place (review:
+    # dropping it had moved every later sample a step earlier)
+    if len(frame):
+        filled = np.flatnonzero(frame.notna().any(axis=1).to_numpy())
+        frame = frame.iloc[: int(filled[-1]) + 1] if filled.size else frame.iloc[:0]
     if len(frame) == 0:
         raise ColumnMapError(f"{path.name} has a header ({', '.join(map(str, frame.columns[:8]))}"
                              f"{', ...' if len(frame.columns) > 8 else ''}) but no data rows{cmap._where()}")
@@ -998,7 +1022,7 @@ def _column(frame: pd.DataFrame, name: str, what: str, path: Path, cmap: ColumnM
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         hint = ""
-        if i == 0 and bad.sum() == 1:
+        if i == 0 and bad.sum() == 1 and "skiprows" not in cmap.source:
             hint = (" (a units row under the header? skip it with [source] skiprows = [1], the file's line "
                     "numbers counted from 0 at the header's line when nothing is above it)")
         raise ColumnMapError(f"column {name!r} ({what}) in {path.name} is not numeric: data row {i + 1} (counting "

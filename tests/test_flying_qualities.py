@@ -271,3 +271,14 @@ def test_n_alpha_comes_from_a_fit_the_pipeline_would_report():
     assert identified_n_alpha(gusty, "modal")["method"].startswith("instrumental_variable")
     assert identified_n_alpha(gusty, "equation_error")["method"].startswith("equation_error")
     assert identified_n_alpha(None, None) is None
+    # the speed of n/α = U² q/(g w): the test point's trim when the identification had one, whatever
+    # the model's flight condition says (its U_e here 60 m/s), else the model's; n/α goes as U²
+    plain = identified_n_alpha(gusty, "modal")
+    assert plain["U_e_m_s"] == 60.0 and plain["speed_reference"] == "the record's mean before the input"
+    trimmed = SimpleNamespace(results=results, estimates=est, turbulent=True,
+                              operating_point={"V_tas_m_s": 63.0, "alpha_rad": 0.1})
+    na = identified_n_alpha(trimmed, "modal")
+    assert na["U_e_m_s"] == pytest.approx(63.0 * math.cos(0.1), rel=1e-12)
+    assert na["speed_reference"].startswith("the test point's trim speed")
+    assert na["n_alpha_g_per_rad"] == pytest.approx(plain["n_alpha_g_per_rad"] * (63.0 * math.cos(0.1) / 60.0) ** 2,
+                                                    rel=1e-9)

@@ -361,6 +361,12 @@ def test_input_times_off_the_record_clock_and_a_degenerate_modal_fit(dutch_roll_
     no_times = identify_mode(FlightRecord(plain, {k: v for k, v in rec.meta.items() if k != "inputs"}), "dutch_roll",
                              methods=["modal"])
     assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(no_times.estimates["modal"]["wn_rad_s"], rel=1e-6)
+    flown = identify_mode(rec, "dutch_roll", methods=["modal"]).estimates["modal"]
+    assert got.estimates["modal"]["wn_rad_s"] == pytest.approx(flown["wn_rad_s"], rel=0.01)    # the flown record's
+    assert got.estimates["modal"]["zeta"] == pytest.approx(flown["zeta"], abs=0.01)
+    # a segment cut after the input keeps its clock: no note (review)
+    cut = rec.segment(float(rec.t_s[0]) + 8.0, float(rec.t_s[-1]))
+    assert not any("not on its clock" in n for n in identify_mode(cut, "dutch_roll", methods=["modal"]).notes)
     assert not any("not on its clock" in n for n in identify_mode(rec, "dutch_roll", methods=["modal"]).notes)
 
     # (2) the review's record was a CLI flight read a second after its doublet, where the noise-free
@@ -390,6 +396,7 @@ def test_input_times_off_the_record_clock_and_a_degenerate_modal_fit(dutch_roll_
         identify_mode(rec, "dutch_roll", methods=["modal"])
     both = identify_mode(rec, "dutch_roll", methods=["modal", "equation_error"])
     assert "modal" not in both.estimates and "reaches zero" in both.failures["modal"]
+    assert "modal" not in both.results          # nor drawn in the report as a fit
     assert "equation_error" in both.estimates
 
 
@@ -609,13 +616,18 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
                               ("r_rad_s", -1.0, "made from r_rad_s"),
                               ("beta_rad", math.degrees(1.0), "looks like degrees read as radians"),
                               ("rudder_rad", math.degrees(1.0), "rudder_rad reaches"),
+                              ("elevator_rad", math.degrees(1.0), "elevator_rad reaches"),
                               ("az_m_s2", 1.0 / 9.80665, "a load factor in g read as m/s²"),
                               ("az_m_s2", 9.80665, "m/s² read as g")):
         frame = rec.to_frame()
         frame[col] = frame[col] * factor
         bad = FlightRecord(frame, dict(rec.meta))
-        axes = "longitudinal" if col == "az_m_s2" else "lateral"
+        axes = "longitudinal" if col in ("az_m_s2", "elevator_rad") else "lateral"
         assert any(what in p for p in compatibility_problems(bad, axes)), (col, compatibility_problems(bad, axes))
+    # another axis's channel in degrees does not refuse this axis's models (review)
+    frame = rec.to_frame()
+    frame["rudder_rad"] = np.degrees(frame["rudder_rad"])
+    assert compatibility_problems(FlightRecord(frame, dict(rec.meta)), "longitudinal") == []
     # a good record sampled coarsely passes: the attitude's derivative and the body rates go through
     # the same filter (a noise-free c172p short period at 10 Hz had read θ̇ 1.25 times q, in review)
     coarse = rec.to_frame().iloc[::6]

@@ -185,6 +185,20 @@ def test_foreign_tables_with_blank_rows_a_units_row_or_no_data_say_so(tmp_path):
     with pytest.raises(ColumnMapError, match=r"data row 1 .* holds 's' \(a units row under the header\? .*skiprows = \[1\]"):
         read_foreign(tmp_path / "units.csv", cmap)
     assert len(read_foreign(tmp_path / "units.csv", {**cmap, "source": {"skiprows": [1]}})) == 30
+    # a blank row inside a table timed by its sample rate is a sample's place, kept (NaN): dropping
+    # it had moved every later sample a step earlier (review)
+    rated = {"time": {"sample_rate_hz": 10}, "channels": {"q_rad_s": {"column": "Q"}, "r_rad_s": {"column": "R"}}}
+    (tmp_path / "rated.csv").write_text("Q,R\n1,1\n2,2\n,\n4,4\n5,5\n,\n")
+    r = read_foreign(tmp_path / "rated.csv", rated)
+    assert r.t_s.tolist() == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4])
+    assert np.isnan(r["q_rad_s"][2]) and r["q_rad_s"][3] == 4.0
+    # a UTF-16 export (its NUL bytes are text) and a gzipped CSV are tables pandas reads
+    import gzip
+
+    (tmp_path / "wide.csv").write_text("Time,Q\n" + body, encoding="utf-16")
+    assert len(read_foreign(tmp_path / "wide.csv", {**cmap, "source": {"encoding": "utf-16"}})) == 30
+    (tmp_path / "packed.csv.gz").write_bytes(gzip.compress(("Time,Q\n" + body).encode()))
+    assert len(read_foreign(tmp_path / "packed.csv.gz", cmap)) == 30
     (tmp_path / "hdr.csv").write_text("Time,Q\n")
     with pytest.raises(ColumnMapError, match=r"has a header \(Time, Q\) but no data rows"):
         read_foreign(tmp_path / "hdr.csv", cmap)

@@ -228,6 +228,16 @@ def test_measured_tables_that_are_wrong_say_how(tmp_path):
     with pytest.raises(RecordError, match=r"nz reads -1\.0\d+ to -0\.9\d+ g.*positive up"):
         red("nz_neg", head + rows, cmap.replace('nz = { column = "Nz_g", unit = "g" }',
                                                 'nz = { column = "Nz_g", unit = "g", scale = -1 }'))
+    # push-overs below 0 g are manoeuvre points; every point negative, or a stabilised table's median,
+    # is a flipped axis (review: the first rule had refused a push-over table as "outside" its range)
+    import pandas as pd
+
+    from lab.static.points import _check_plausible_units
+
+    _check_plausible_units(pd.DataFrame({"nz": [1.0, 0.2, -0.2, -0.5]}), stabilised=False)
+    _check_plausible_units(pd.DataFrame({"nz": [1.0, 3.0, 5.0, 6.0]}), stabilised=False)      # aerobatic pull-ups
+    with pytest.raises(RecordError, match="every point negative"):
+        _check_plausible_units(pd.DataFrame({"nz": [-0.2, -0.5]}), stabilised=False)
     odd = rows[:-1] + [",".join(v if i != 1 else "340" for i, v in enumerate(rows[-1].split(",")))]
     with pytest.raises(CgOutOfRangeError, match="cg_h = 3.4 .*check the column's unit") as info:
         red("cg340", head + odd)

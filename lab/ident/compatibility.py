@@ -50,6 +50,9 @@ __all__ = ["compatibility_problems", "ANGLE_PLAUSIBLE_RAD", "RATE_SLOPE_BAND", "
 #: 57 deg and 40 deg, pitch past 86 deg, bank past 180 deg, surfaces past 46 deg)
 ANGLE_PLAUSIBLE_RAD = {"alpha_rad": 1.0, "beta_rad": 0.7, "theta_rad": 1.5, "phi_rad": math.pi,
                        "elevator_rad": 0.8, "aileron_rad": 0.8, "rudder_rad": 0.8}
+#: ... of which each axes' models read these (θ and φ enter both through the kinematics)
+ANGLE_CHANNELS_OF = {"longitudinal": ("alpha_rad", "theta_rad", "phi_rad", "elevator_rad"),
+                     "lateral": ("beta_rad", "phi_rad", "theta_rad", "aileron_rad", "rudder_rad")}
 #: an attitude rate's slope on its kinematic body-rate combination outside this band is a problem
 RATE_SLOPE_BAND = (0.8, 1.25)
 #: the slope is judged only where the two correlate at least this well (enough motion to tell)
@@ -137,6 +140,8 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
     # review an α logged in degrees and mapped as radians read the short period 0.09 rad/s by
     # equation error, which still reported it)
     for name, limit in ANGLE_PLAUSIBLE_RAD.items():
+        if name not in ANGLE_CHANNELS_OF[axes]:
+            continue                # another axis's channel: its model does not read it
         x = ch(name)
         if x is None or x.size == 0:
             continue

@@ -322,6 +322,9 @@ class ModeIdentification:
     segment : dict
         ``start_s``, ``end_s`` of the free response used by the modal method.
     notes : list of str
+    operating_point : dict or None
+        The test point's trim the identification used (the record's, with any given over it key
+        by key), or None when neither gave one.
     """
 
     mode: str
@@ -332,6 +335,7 @@ class ModeIdentification:
     notes: list = field(default_factory=list)
 
     turbulent: bool = False
+    operating_point: dict | None = field(default=None, repr=False)
 
     @property
     def primary(self) -> dict | None:
@@ -652,8 +656,9 @@ def _without_empty_channels(record):
         return record, None
     return FlightRecord(frame.drop(columns=empty), dict(record.meta)), (
         f"{', '.join(empty)} {'holds' if len(empty) == 1 else 'hold'} no finite sample (a failed sensor, or an empty "
-        f"column): left out, as if not logged; drop {'it' if len(empty) == 1 else 'them'} from the column map to "
-        "silence this")
+        "column): left out, as if not logged"
+        + (f"; drop {'it' if len(empty) == 1 else 'them'} from the column map to silence this"
+           if (record.meta or {}).get("column_map") else ""))
 
 
 def _inputs_on_record_clock(record):
@@ -664,7 +669,8 @@ def _inputs_on_record_clock(record):
     method fit from the record's start, through the doublet: ω_n 4.90 rad/s against 7.15."""
     win = _input_window(record)
     t = np.asarray(getattr(record, "t_s", ()), float)
-    if win is None or t.size < 2:
+    if win is None or t.size < 2 or "segment_s" in (record.meta or {}):
+        # (a segment cut from a record keeps its clock: input times before it are the record's; review)
         return record, None
     dt = float(np.median(np.diff(t)))
     if win[1] >= t[0] - dt and win[0] <= t[-1] + dt:
@@ -876,7 +882,8 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
         check_operating_point(operating_point)     # a bad one is one clear error, before any fit
     # the given values over the record's own trim (its sidecar's), key by key
     op = {**(record_operating_point(record) or {}), **(operating_point or {})} or None
-    out = ModeIdentification(mode, turbulent=record_turbulent(record) if turbulent is None else bool(turbulent))
+    out = ModeIdentification(mode, turbulent=record_turbulent(record) if turbulent is None else bool(turbulent),
+                             operating_point=dict(op) if op else None)
     tas_note = _trim_speed_note(record, operating_point)
     if tas_note:
         out.notes.append(tas_note)
@@ -993,7 +1000,6 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                              f"{', '.join(absent)} if it was logged: one channel reads the {mode} less surely)")
         try:
             modal_est = _modal(record, mode, modal_start, end_s, channels, out.turbulent)
-            out.results["modal"] = modal_est
             est = modal_est.to_dict()["identified"]
             # the standard errors beside the intervals, as the other methods give them
             for k, v in (("wn_se", modal_est.wn_se), ("zeta_se", modal_est.zeta_se),
@@ -1009,11 +1015,15 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                 # response of a noise-free c172p short period at 40 Hz, reported as the estimate when
                 # output error did not converge): an interval through zero frequency resolves nothing
                 d = modal_est.diagnostics
+                modal_est = None
                 raise InsufficientDataError(
                     f"the free response ({d.get('start_s', float('nan')):.6g}-{d.get('end_s', float('nan')):.6g} s) "
                     f"does not resolve the {mode}: ω_n {est['wn_rad_s']:.4g} rad/s with a 95 % interval "
                     f"[{wn_ci[0]:.4g}, {wn_ci[1]:.4g}] rad/s that reaches zero. Give a segment with more of "
-                    "the free response (--start-s / --end-s), or a record sampled faster")
+                    "the free response (--start-s / --end-s)"
+                    + ("; the phugoid's needs minutes of record" if mode == "phugoid" else
+                       ", or a record sampled faster"))
+            out.results["modal"] = modal_est
             out.estimates["modal"] = est
             out.segment = {"start_s": modal_est.diagnostics["start_s"], "end_s": modal_est.diagnostics["end_s"]}
             if "free_windows_s" in modal_est.diagnostics:      # a spiral read over several releases

@@ -715,11 +715,19 @@ def identified_n_alpha(identification, reported_by: str | None) -> dict | None:
             continue
         if not (est.get("converged", True) and est.get("parameters_identified", True)):
             continue
-        na = n_alpha_from_model(results[m], method=m)
+        op = getattr(identification, "operating_point", None) or {}
+        U = None
+        if op.get("V_tas_m_s"):
+            fc = getattr(getattr(results[m], "model", None), "flight_condition", None) or {}
+            a = op.get("alpha_rad")
+            if a is None and fc.get("U_e") and fc.get("W_e") is not None:
+                a = math.atan2(fc["W_e"], fc["U_e"])
+            U = float(op["V_tas_m_s"]) * math.cos(a or 0.0)
+        na = n_alpha_from_model(results[m], method=m, speed_m_s=U)
         if na is not None:
-            op = next((r.settings["operating_point"] for r in results.values()
-                       if isinstance(getattr(r, "settings", None), dict) and r.settings.get("operating_point")), None)
-            na["speed_reference"] = ("the test point's trim speed (operating point)" if op and op.get("V_tas_m_s")
+            # the trim's speed whatever form the fit took (review: the body-velocity form had left
+            # U_e at the quiet window's and told the user to give the trim speed they had given)
+            na["speed_reference"] = ("the test point's trim speed (operating point)" if U is not None
                                      else "the record's mean before the input")
             return na
     return None

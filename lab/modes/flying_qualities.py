@@ -434,12 +434,14 @@ def steady_n_alpha(A, B, states, inputs, U_m_s: float) -> float:
     return float(_ratio(Asp, b, float(U_m_s)))
 
 
-def n_alpha_from_model(result, *, method: str = "") -> dict | None:
+def n_alpha_from_model(result, *, method: str = "", speed_m_s: float | None = None) -> dict | None:
     """n/α [g/rad] with its standard error from an identified longitudinal model (an
     :class:`~lab.ident.equation_error.EquationErrorResult` or
     :class:`~lab.ident.output_error.OutputErrorResult`): :func:`steady_n_alpha` on its estimates,
     the delta method on the covariance of the six short-period derivatives (numerical gradient).
-    None when the model has no ``w``, ``q`` or ``eta`` (or its covariance is not finite)."""
+    ``speed_m_s``: the body-axis speed U_e [m/s] of n/α = U² q/(g w), when known better than the
+    model's flight condition holds it (the test point's trim). None when the model has no ``w``,
+    ``q`` or ``eta`` (or its covariance is not finite)."""
     model = getattr(result, "model", None)
     names = list(getattr(result, "parameter_names", ()) or ())
     if model is None or not names:
@@ -448,7 +450,7 @@ def n_alpha_from_model(result, *, method: str = "") -> dict | None:
     inputs = list(getattr(model.sys, "input_labels", []) or [])
     if not {"w", "q"} <= set(states) or "eta" not in inputs:
         return None
-    U = (model.flight_condition or {}).get("U_e")
+    U = float(speed_m_s) if speed_m_s else (model.flight_condition or {}).get("U_e")
     if not U:
         return None
     A, B = np.asarray(result.A, float), np.asarray(result.B, float)

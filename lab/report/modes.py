@@ -1270,7 +1270,10 @@ def flying_qualities_rows(fq: Mapping, h: str = "##") -> list[str]:
         if na or tna:
             txt = "n/α for the CAP: "
             if na:
-                txt += (f"{na['n_alpha_g_per_rad']:.4g} ± {1.96 * na['se']:.2g} g/rad (95 %; {_cell(na.get('method', ''))})")
+                ci = na.get("ci95") or [None, None]
+                span = (f"95 % interval {ci[0]:.4g}-{ci[1]:.4g}" if None not in ci else
+                        f"± {na.get('critical_value', 1.96) * na['se']:.2g} (95 %)")
+                txt += f"{na['n_alpha_g_per_rad']:.4g} g/rad, {span}; {_cell(na.get('method', ''))}"
             if tna:
                 txt += f"{'; ' if na else ''}truth {tna['n_alpha_g_per_rad']:.4g} g/rad"
             notes.append(txt)

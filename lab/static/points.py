@@ -436,12 +436,14 @@ def _series_labels(cg_h: pd.Series) -> pd.Series:
 #: The cg spread [fraction of c̄] one series (one loading, its fuel burning) may hold.
 SERIES_CG_SPREAD_MAX = 0.05
 #: A stabilised or manoeuvre point's normal load factor [g] beyond which the column is not in g.
-NZ_PLAUSIBLE_G = (-1.5, 4.5)
+NZ_PLAUSIBLE_G = (-3.0, 10.0)
+#: ... and past which a table's least loaded point is not near level flight (1 g).
+NZ_LOWEST_POINT_MAX_G = 3.5
 #: Surface deflections [rad] no control reaches (46 deg): a column past it is in degrees.
 SURFACE_PLAUSIBLE_RAD = 0.8
 
 
-def _check_plausible_units(pts: pd.DataFrame) -> None:
+def _check_plausible_units(pts: pd.DataFrame, stabilised: bool = True) -> None:
     """One :class:`~lab.errors.RecordError` for a load factor or surface column whose values are
     not in the lab's units (in review a table's nz in m/s² mapped as g gave per-g gradients ten
     times too small with exit 0, and an elevator in degrees mapped as radians a table of 'rad'
@@ -449,17 +451,26 @@ def _check_plausible_units(pts: pd.DataFrame) -> None:
     if "nz" in pts.columns:
         nz = pts["nz"].to_numpy(float)
         nz = nz[np.isfinite(nz)]
-        if nz.size and (nz.min() < NZ_PLAUSIBLE_G[0] or nz.max() > NZ_PLAUSIBLE_G[1] or np.median(nz) < 0):
+        if nz.size and (nz.max() > NZ_PLAUSIBLE_G[1] or nz.min() > NZ_LOWEST_POINT_MAX_G):
             lo, hi = float(nz.min()), float(nz.max())
             guess = ""
             if 0.75 * G0_M_S2 <= np.median(np.abs(nz)) <= 3.0 * G0_M_S2:
                 guess = (f" {lo:.4g}-{hi:.4g} divided by g0 is {lo / G0_M_S2:.3g}-{hi / G0_M_S2:.3g} g: it looks like "
                          "m/s², so give the column unit = \"m/s2\" in the column map")
-            elif np.median(nz) < 0:
-                guess = " negative: the lab's nz is positive up, +1 in level flight (scale = -1 in the column map)"
-            raise RecordError(f"the load factor nz reads {lo:.4g} to {hi:.4g} g, outside the {NZ_PLAUSIBLE_G[0]:g} to "
-                              f"{NZ_PLAUSIBLE_G[1]:g} g of a stabilised or manoeuvre point (1 g in level flight);"
-                              + (guess or " check the column's unit and sign"))
+            raise RecordError(f"the load factor nz reads {lo:.4g} to {hi:.4g} g: no test point is flown past "
+                              f"{NZ_PLAUSIBLE_G[1]:g} g, and a table whose least loaded point is above "
+                              f"{NZ_LOWEST_POINT_MAX_G:g} g has no point near level flight (1 g);"
+                              + (guess or " check the column's unit and scale"))
+        if nz.size and (nz.min() < NZ_PLAUSIBLE_G[0] or (stabilised and np.median(nz) < 0) or np.all(nz < 0)):
+            # a stabilised table's points are level (about +1 g); a manoeuvre table's may push over
+            # below 0 g, but not all of them (review: push-overs had been refused as 'outside')
+            raise RecordError(f"the load factor nz reads {float(nz.min()):.4g} to {float(nz.max()):.4g} g "
+                              f"(median {float(np.median(nz)):+.3g}): "
+                              + ("every point negative" if np.all(nz < 0) else
+                                 (f"below {NZ_PLAUSIBLE_G[0]:g} g" if nz.min() < NZ_PLAUSIBLE_G[0] else
+                                  "a stabilised table's points negative"))
+                              + ", where the lab's nz is positive up, +1 in level flight: the axis looks flipped "
+                              "(scale = -1 in the column map)")
     for col in ("elevator_rad", "tab_rad"):
         if col in pts.columns:
             x = np.abs(pts[col].to_numpy(float))
@@ -572,7 +583,7 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
             pts["nz"] = 1.0
     elif blank_nz_is_level:
         pts["nz"] = pts["nz"].fillna(1.0)
-    _check_plausible_units(pts)
+    _check_plausible_units(pts, stabilised=blank_nz_is_level)
     for col in ("cg_h", "weight_N"):
         bad = ~np.isfinite(pts[col].to_numpy(float))
         if bad.any():
