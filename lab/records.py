@@ -571,12 +571,9 @@ class FlightRecord:
                                   "table laid out otherwise (another separator, lines before the header, another "
                                   "encoding) give a column map with a [source] section (docs/column-map.md)") from None
             if "t_s" not in frame.columns:
-                hint = ""
-                if len(frame.columns) == 1:
-                    sep = next((c for c in (";", "\t", "|") if c in str(frame.columns[0])), None)
-                    if sep is not None:
-                        hint = (f"; the file read as one column: its separator looks like {sep!r}, so give a "
-                                f"column map with [source] delimiter = {sep!r}")
+                sep = _one_column_separator(frame.columns, (";", "\t", "|"))
+                hint = (f"; the file read as one column: its separator looks like {sep!r}, so give a column map "
+                        f"with [source] delimiter = {sep!r}") if sep else ""
                 raise RecordError(f"{path} has no t_s column (its columns: {', '.join(map(str, frame.columns))}){hint}; "
                                   "for data from elsewhere use read_foreign with a column map (docs/column-map.md)")
             frame = frame.set_index("t_s")
@@ -680,6 +677,14 @@ def _not_a_table(path: Path, fmt: str, where: str = "", encoding: str | None = N
         raise NotATableError(f"{path} is a Parquet table with a .csv name: rename it .parquet{where}")
     raise NotATableError(f"{path} is not a {'CSV' if fmt == 'csv' else 'Parquet'} table: it is {kind}. Give the flight "
                 f"record as CSV (one row per sample, a header row) or Parquet{where}")
+
+
+def _one_column_separator(columns, candidates) -> str | None:
+    """The separator a table read as one column seems to have (the first of ``candidates`` in its
+    one header), or None when it has several columns or none is found."""
+    if len(columns) != 1:
+        return None
+    return next((c for c in candidates if c in str(columns[0])), None)
 
 
 def _sidecar_error(message: str) -> RecordError:
@@ -1010,11 +1015,10 @@ def _column(frame: pd.DataFrame, name: str, what: str, path: Path, cmap: ColumnM
     if name not in frame.columns:
         close = _close_matches(name, frame.columns)
         hint = f" (did you mean {', '.join(close)}?)" if close else ""
-        if len(frame.columns) == 1:
-            sep = next((c for c in (";", "\t", "|", ",", " ") if c in str(frame.columns[0])), None)
-            if sep is not None:
-                hint += (f" (the file read as one column: its separator looks like {sep!r}; give [source] "
-                         f"delimiter = {sep!r})")
+        sep = _one_column_separator(frame.columns, (";", "\t", "|", ",", " "))
+        if sep:
+            hint += (f" (the file read as one column: its separator looks like {sep!r}; give [source] "
+                     f"delimiter = {sep!r})")
         raise ColumnMapError(f"column {name!r} ({what}) is not in {path.name}{hint}; its columns are: "
                              f"{', '.join(frame.columns)}{cmap._where()}")
     values = pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)
