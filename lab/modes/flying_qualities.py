@@ -485,7 +485,8 @@ def n_alpha_from_model(result, *, method: str = "", speed_m_s: float | None = No
     return {"n_alpha_g_per_rad": na, "se": se, "ci95": [na - crit * se, na + crit * se], "critical_value": crit,
             "U_e_m_s": float(U),
             "method": (f"{method + ': ' if method else ''}steady state of an elevator step at constant speed "
-                       "from the identified [w, q] derivatives, n/α = U² q/(g w), U the model's U_e; "
+                       "from the identified [w, q] derivatives, n/α = U² q/(g w), U "
+                       + ("the test point's trim speed V cos α" if speed_m_s else "the model's U_e") + "; "
                        f"delta-method standard error, interval ± {crit:.3g} se ({how})")}
 
 
