@@ -624,6 +624,13 @@ def test_a_flipped_axis_or_a_wrong_unit_fails_the_compatibility_check(dutch_roll
         bad = FlightRecord(frame, dict(rec.meta))
         axes = "longitudinal" if col in ("az_m_s2", "elevator_rad") else "lateral"
         assert any(what in p for p in compatibility_problems(bad, axes)), (col, compatibility_problems(bad, axes))
+    # a flipped yaw gyro in a record without the heading: the side velocity's kinematics catch it
+    frame = rec.to_frame().drop(columns=["psi_rad"])
+    frame["r_rad_s"] = -frame["r_rad_s"]
+    got_r = compatibility_problems(FlightRecord(frame, dict(rec.meta)), "lateral")
+    assert any(p.startswith("d(v_m_s)/dt is -") and "side-force kinematics" in p for p in got_r), got_r
+    assert compatibility_problems(FlightRecord(rec.to_frame().drop(columns=["psi_rad"]), dict(rec.meta)),
+                                  "lateral") == []
     # another axis's channel in degrees does not refuse this axis's models (review)
     frame = rec.to_frame()
     frame["rudder_rad"] = np.degrees(frame["rudder_rad"])

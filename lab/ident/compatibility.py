@@ -22,8 +22,10 @@ channels and enough motion to tell:
   does; a correlation of their parts faster than 5 s above :data:`MIN_SIGN_CORRELATION` is a
   flipped axis, judged where that fast part moves (:data:`SIGN_MOTION_FACTOR`,
   :data:`SIGN_FAST_SHARE`: a phugoid's lift follows the speed, not α). (The velocities' rates
-  against the forces are no check in turbulence: the gusts' rate is in the air-relative
-  velocity's, and a good record's lateral slope read −3.)
+  against the forces, each differentiated apart, had been no check in turbulence, the gusts' rate
+  being in the air-relative velocity's: a good record's lateral slope read −3. Through one filter,
+  the side velocity's derivative against that of its kinematics' integral, light turbulence reads
+  0.93-1.07, and the check is made: below.)
 
 Measured on the lab's campaign records (72: light instrumentation with and without turbulence,
 noise-free; c172p, pa28, jetstream): attitude-rate slopes 1.03-1.09 on 10 Hz records; where the
@@ -34,7 +36,9 @@ through the same filter as the body rates (with the rate gyro's white noise take
 and the heading joined them (ψ̇ against r): 45 campaign records (c172p, jetstream, pa28; noise none,
 calm and light; seed 7; mode records and sweeps), both axes: none of the 90 checks flagged; a
 noise-free 10 Hz short period that had read 1.25 passes, and a flipped yaw gyro is caught where the
-record has the heading.
+record has the heading. Without it, the side velocity's kinematics (v̇ = a_y + p W_e − r U_e +
+g cos θ sin φ, the same filter) catch it: on the same 45 records, no good one flagged, a flipped r
+caught in 24 of 45 and in all 9 Dutch rolls.
 """
 from __future__ import annotations
 
@@ -184,13 +188,31 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         # equation error in review, against 2.44 and 0.18)
         qs = q * np.sin(ph) if (q is not None and ph is not None) else 0.0
         pairs.append(("r_rad_s", "psi_rad", ps, (qs + r * (np.cos(ph) if ph is not None else 1.0)) / cth))
-    for rate, att, a, kin in pairs:
+    pairs = [(rate, att, np.unwrap(a), kin, np.asarray(record[rate], float), "the body-rate kinematics (Cook 2.14)")
+             for rate, att, a, kin in pairs]
+    v = ch("v_m_s")
+    ay = ch("ay_m_s2")
+    if axes == "lateral" and v is not None and ay is not None and r is not None:
+        # the side velocity's rate (air-relative, from the vane): v̇ = a_y + p W_e − r U_e + g cos θ sin φ,
+        # the yaw rate's term the largest in a Dutch roll: a flipped yaw gyro where the record has no
+        # heading (measured on 30 campaign records, c172p and jetstream at three noise levels, light
+        # turbulence among them: slopes 0.93-1.07 wherever the correlation reached 0.7; flipped r
+        # −0.46 to −1.18, its correlation −0.70 to −0.98 in the Dutch roll, roll and short period)
+        u_e = float(np.mean(ch("u_m_s"))) if ch("u_m_s") is not None else (
+            float(np.mean(ch("V_tas_m_s"))) if ch("V_tas_m_s") is not None else None)
+        if u_e is not None:
+            w_e = float(np.mean(ch("w_m_s"))) if ch("w_m_s") is not None else 0.0
+            side = ay - r * u_e + (p * w_e if p is not None else 0.0) + G0_M_S2 * cth * (np.sin(ph) if ph is not None
+                                                                                         else 0.0)
+            pairs.append(("r_rad_s", "v_m_s", v, side, side,
+                          "the side-force kinematics (a_y + p W_e − r U_e + g cos θ sin φ, made from r_rad_s and ay_m_s2)"))
+    for rate, att, a, kin, noisy, what in pairs:
         # both sides through the same filter: the attitude's local-line derivative against that of
         # the kinematic rate's integral (trapezoids). The rate's running mean against the
         # attitude's derivative had been two filters, which part at the short period's frequency
         # on a coarse record: a noise-free c172p short period at 10 Hz read 1.25 and was refused
         # (in review); the trapezoids' own error there is tan(ωΔt/2)/(ωΔt/2) − 1, 4 %.
-        _, da = _smooth_rate(t, np.unwrap(a))
+        _, da = _smooth_rate(t, a)
         _, mk = _smooth_rate(t, _integral(t, kin))
         fit = _slope(da, mk)
         if fit is None:
@@ -199,7 +221,7 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         # the rate's white noise in the regressor attenuates the slope by var(mk)/(var(mk) − var of
         # its noise there): taken out, the noise's variance through the same filter measured on a
         # unit white sequence (the rates' noise 3 times their spread had read 0.73 on a good record)
-        sig = float(input_noise_std(np.asarray(record[rate], float))[0])
+        sig = float(input_noise_std(noisy)[0])
         if sig > 0:
             unit = np.random.default_rng(0).standard_normal(t.size)
             _, mu = _smooth_rate(t, _integral(t, unit))
@@ -209,8 +231,9 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
                 continue                  # the rate's noise is half its filtered motion: no judgement
             slope *= v_mk / (v_mk - v_noise)
         if abs(corr) >= MIN_CORRELATION and not (RATE_SLOPE_BAND[0] <= slope <= RATE_SLOPE_BAND[1]):
-            problems.append(f"d({att})/dt is {slope:.3g} times the body-rate kinematics (Cook 2.14) made from {rate} "
-                            f"(correlation {corr:+.2f}), where a good record gives 1: {rate} or {att}: "
+            problems.append(f"d({att})/dt is {slope:.3g} times {what}"
+                            + (f" made from {rate}" if "made from" not in what else "")
+                            + f" (correlation {corr:+.2f}), where a good record gives 1: {rate} or {att}: "
                             + _scale_hint(1.0 / slope if slope != 0 else -1.0, rate))
     # the aerodynamic forces' signs: lift grows with α, the side force opposes the sideslip, so the
     # body-axis specific forces fall as the air-relative w and v rise (gusts included: the vanes
