@@ -183,6 +183,15 @@ def test_cli_reduces_a_measured_pull_up_table(tmp_path, capsys):
     bl = json.loads(capsys.readouterr().out)
     assert any("without a load factor" in w and "[5, 10]" in w for w in bl["warnings"])
     assert "notes" in bl and not any("have no C_L" in n for n in bl["notes"])    # not said again with a wrong cause
+    # a later point's fault is numbered as the table numbers it, not from after the blank-nz drop
+    from lab.errors import InsufficientDataError
+    from lab.static.manoeuvre import reduce_manoeuvre
+    from lab.static.points import StaticGeometry
+
+    zero = blank.copy()
+    zero.loc[11, "V_tas_m_s"] = 0.0
+    with pytest.raises(InsufficientDataError, match=r"V_tas_m_s is zero or negative at point\(s\) \[12\]"):
+        reduce_manoeuvre(zero, StaticGeometry.from_toml(geo))
     assert (tmp_path / "blank" / "per_g.png").stat().st_size > 0
     # no nz column at all: said so, with the column map as the way
     blank.drop(columns="nz").to_csv(tmp_path / "nonz.csv", index=False)

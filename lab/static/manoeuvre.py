@@ -603,8 +603,10 @@ def reduce_manoeuvre(points: pd.DataFrame, geometry: StaticGeometry, *, controls
         rows = [int(i) + 1 for i in np.flatnonzero(~np.isfinite(nz_in))]
         warn.append(f"{len(rows)} point(s) without a load factor (nz blank or not a number) left out: data rows "
                     f"{rows[:10]}" + (" ..." if len(rows) > 10 else "") + " (1 = the table's first point)")
-        points = points[np.isfinite(nz_in)]
+    # checked whole, then the blank-nz points dropped: the checks' point numbers are the table's
+    # (review: dropped first, later points had been numbered from after the drop)
     pts = prepare_points(points, blank_nz_is_level=False)
+    pts = pts[np.isfinite(pd.to_numeric(pts["nz"], errors="coerce").to_numpy(float))]
     pts = pts[~pts["tab_variant"]] if "tab_variant" in pts.columns else pts
     for lab, g in pts.groupby("series", sort=False):
         nz = g["nz"].to_numpy(float)
