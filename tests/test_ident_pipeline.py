@@ -591,6 +591,13 @@ def test_nan_air_data_carries_into_the_made_velocities_and_the_failure_says_so(d
     assert any(n.startswith("beta_rad holds no finite sample") for n in got_dead.notes)
     assert "modal" in got_dead.estimates and "lacks alpha_rad" not in got_dead.failures.get("equation_error", "")
     assert "beta_rad" in got_dead.failures["equation_error"]
+    # instrumental variables without the side accelerometer: the failure names it (review: it had
+    # said only "(ax, az / ay)")
+    no_ay = rec.to_frame().drop(columns=[c for c in ("ay_m_s2", "ny") if c in rec.channels])
+    got_ay = identify_mode(FlightRecord(no_ay, dict(rec.meta)), "dutch_roll",
+                           methods=["equation_error", "instrumental_variable"])
+    assert "equation_error" in got_ay.estimates          # by differentiated velocities
+    assert "lacks (or holds NaN in) ay_m_s2" in got_ay.failures["instrumental_variable"]
     # equation error only the start of what was asked: its reason is theirs (it had ended at "which failed: ")
     only_oe = identify_mode(holed, "dutch_roll", methods=["modal", "output_error", "instrumental_variable"])
     for m in ("output_error", "instrumental_variable"):

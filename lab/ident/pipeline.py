@@ -537,10 +537,15 @@ def translational_form(record, axes: str) -> str:
     in still air (c172p, four seeds of light instrumentation noise: spiral -0.0008 +- 0.0035 1/s
     against -0.031 +- 0.010 by differentiated velocities; roll time constant +0.06 +- 0.56 % against
     +1.2 +- 1.2 %)."""
+    return "derivative" if air_data_missing(record, axes) else "accelerometer"
+
+
+def air_data_missing(record, axes: str) -> list[str]:
+    """The channels of the air-data form of equation error for ``axes`` that ``record`` lacks or
+    holds NaN in (:func:`translational_form`)."""
     need = ("ax_m_s2", "az_m_s2") if axes == "longitudinal" else ("ay_m_s2",)
     need += ("u_m_s", "w_m_s", "theta_rad")
-    ok = all(c in record and np.all(np.isfinite(np.asarray(record[c], float))) for c in need)
-    return "accelerometer" if ok else "derivative"
+    return [c for c in need if not (c in record and np.all(np.isfinite(np.asarray(record[c], float))))]
 
 
 def _is_frequency_input(record, input_channel: str) -> bool:
@@ -1145,9 +1150,12 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     ee_start_error = e
             if ee is not None and "instrumental_variable" in methods:
                 if form != "accelerometer":
+                    gone = air_data_missing(rec_ee, axes)
                     fail("instrumental_variable", InsufficientDataError(
                         "instrumental variables are run on the air-data form of equation error, which needs the "
-                        "accelerometers (ax, az / ay) and the air-relative u, w, theta channels"))
+                        "accelerometers (ax, az / ay) and the air-relative u, w, theta channels; the record "
+                        f"lacks (or holds NaN in) {', '.join(gone) or 'none of them'} (map the accelerometers, or "
+                        "the load factors nx, ny, nz, which make them)"))
                 else:
                     try:
                         # the prewhitening and the delay in turbulence only: the gusts are the coloured
