@@ -247,12 +247,11 @@ def _speeds_kcas(text: str) -> list[float]:
         raise FlightLabError(f"--speeds-kcas {text!r}: give START:STOP:STEP (e.g. 120:200:10) or a comma list") from None
 
 
-#: Flags of the simulated tests that a measured table's reduction (--data) does not use, with their
-#: defaults (a flag at its default was not given).
-_SIMULATOR_FLAGS = {"plan": None, "aircraft": None, "altitude_ft": None, "cg_h": None, "speeds_kcas": None,
-                    "speed_kcas": None, "reference_kcas": None, "weight_kg": None, "power": "level",
-                    "power_effects": None, "noise": False, "turbulence": "none", "friction_n": 0.0, "seed": 0,
-                    "tab_variant": False, "compare_glide": False, "load_factors": "1:2:0.25", "average_s": None}
+#: Flags of the simulated tests that a measured table's reduction (--data) does not use (a flag
+#: at its parser default was not given: the defaults are the parser's, ``args._defaults``).
+_SIMULATOR_FLAGS = ("plan", "aircraft", "altitude_ft", "cg_h", "speeds_kcas", "speed_kcas", "reference_kcas",
+                    "weight_kg", "power", "power_effects", "noise", "turbulence", "friction_n", "seed", "tab_variant",
+                    "compare_glide", "load_factors", "average_s")
 #: ... and the flags that only a measured table's reduction uses.
 _DATA_FLAGS = ("aircraft_geometry", "column_map", "loading", "turn_data")
 
@@ -263,7 +262,8 @@ def _check_data_flags(args, command: str) -> None:
     unsaid), a table's without it."""
     flag = lambda k: "--" + k.replace("_", "-")   # noqa: E731
     if getattr(args, "data", None):
-        given = [flag(k) for k, d in _SIMULATOR_FLAGS.items() if hasattr(args, k) and getattr(args, k) != d]
+        defaults = getattr(args, "_defaults", {})
+        given = [flag(k) for k in _SIMULATOR_FLAGS if k in defaults and getattr(args, k) != defaults[k]]
         if given:
             raise FlightLabError(f"flightlab {command} --data reduces the measured table and flies nothing: "
                                  f"{', '.join(given)} {'is' if len(given) == 1 else 'are'} for the simulated test "
@@ -1006,7 +1006,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--loading", help="with --data: loading sheet TOML (cg and weight from fuel used; [loading.series.NAME] tables for one per cg series)")
     st.add_argument("--out", help="report directory (default reports/static-<aircraft>)")
     st.add_argument("--json", action="store_true")
-    st.set_defaults(func=cmd_static)
+    st.set_defaults(func=cmd_static, _defaults={a.dest: a.default for a in st._actions})
 
     mn = sub.add_parser("manoeuvre", help="manoeuvre-point flight test: elevator angle and stick force per g in "
                                           "steady pull-ups or turns at several cg, h_m and h_m' with 95%% intervals, report")
@@ -1036,7 +1036,7 @@ def build_parser() -> argparse.ArgumentParser:
     mn.add_argument("--loading", help="with --data: loading sheet TOML")
     mn.add_argument("--out", help="report directory (default reports/manoeuvre-<aircraft>)")
     mn.add_argument("--json", action="store_true")
-    mn.set_defaults(func=cmd_manoeuvre)
+    mn.set_defaults(func=cmd_manoeuvre, _defaults={a.dest: a.default for a in mn._actions})
 
     rp = sub.add_parser("replay", help="the book's Jetstream static exercises, replayed, then the Jetstream's "
                                        "manoeuvre points and mode tests; writes reports/replay/")

@@ -188,24 +188,25 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         # equation error in review, against 2.44 and 0.18)
         qs = q * np.sin(ph) if (q is not None and ph is not None) else 0.0
         pairs.append(("r_rad_s", "psi_rad", ps, (qs + r * (np.cos(ph) if ph is not None else 1.0)) / cth))
-    pairs = [(rate, att, np.unwrap(a), kin, np.asarray(record[rate], float), "the body-rate kinematics (Cook 2.14)")
-             for rate, att, a, kin in pairs]
+    pairs = [(rate, att, np.unwrap(a), kin, np.asarray(record[rate], float),
+              f"the body-rate kinematics (Cook 2.14) made from {rate}") for rate, att, a, kin in pairs]
     v = ch("v_m_s")
     ay = ch("ay_m_s2")
     if axes == "lateral" and v is not None and ay is not None and r is not None:
         # the side velocity's rate (air-relative, from the vane): v̇ = a_y + p W_e − r U_e + g cos θ sin φ,
         # the yaw rate's term the largest in a Dutch roll: a flipped yaw gyro where the record has no
-        # heading (measured on 30 campaign records, c172p and jetstream at three noise levels, light
-        # turbulence among them: slopes 0.93-1.07 wherever the correlation reached 0.7; flipped r
-        # −0.46 to −1.18, its correlation −0.70 to −0.98 in the Dutch roll, roll and short period)
-        u_e = float(np.mean(ch("u_m_s"))) if ch("u_m_s") is not None else (
-            float(np.mean(ch("V_tas_m_s"))) if ch("V_tas_m_s") is not None else None)
+        # heading (the module notes: light turbulence reads 0.93-1.07 where the correlation reaches
+        # 0.7; a flipped r −0.46 to −1.18, its correlation −0.70 to −0.98 in the Dutch roll, roll and
+        # short period)
+        u, V, w = ch("u_m_s"), ch("V_tas_m_s"), ch("w_m_s")
+        u_e = float(np.mean(u)) if u is not None else (float(np.mean(V)) if V is not None else None)
         if u_e is not None:
-            w_e = float(np.mean(ch("w_m_s"))) if ch("w_m_s") is not None else 0.0
+            w_e = float(np.mean(w)) if w is not None else 0.0
             side = ay - r * u_e + (p * w_e if p is not None else 0.0) + G0_M_S2 * cth * (np.sin(ph) if ph is not None
                                                                                          else 0.0)
             pairs.append(("r_rad_s", "v_m_s", v, side, side,
                           "the side-force kinematics (a_y + p W_e − r U_e + g cos θ sin φ, made from r_rad_s and ay_m_s2)"))
+    white_gain = None                  # a unit white sequence's variance through the filter, once
     for rate, att, a, kin, noisy, what in pairs:
         # both sides through the same filter: the attitude's local-line derivative against that of
         # the kinematic rate's integral (trapezoids). The rate's running mean against the
@@ -223,17 +224,17 @@ def compatibility_problems(record, axes: str = "longitudinal") -> list[str]:
         # unit white sequence (the rates' noise 3 times their spread had read 0.73 on a good record)
         sig = float(input_noise_std(noisy)[0])
         if sig > 0:
-            unit = np.random.default_rng(0).standard_normal(t.size)
-            _, mu = _smooth_rate(t, _integral(t, unit))
-            v_noise = sig ** 2 * float(np.nanvar(mu))
+            if white_gain is None:
+                _, mu = _smooth_rate(t, _integral(t, np.random.default_rng(0).standard_normal(t.size)))
+                white_gain = float(np.nanvar(mu))
+            v_noise = sig ** 2 * white_gain
             v_mk = float(np.nanvar(mk))
             if not v_mk > 2.0 * v_noise:
                 continue                  # the rate's noise is half its filtered motion: no judgement
             slope *= v_mk / (v_mk - v_noise)
         if abs(corr) >= MIN_CORRELATION and not (RATE_SLOPE_BAND[0] <= slope <= RATE_SLOPE_BAND[1]):
-            problems.append(f"d({att})/dt is {slope:.3g} times {what}"
-                            + (f" made from {rate}" if "made from" not in what else "")
-                            + f" (correlation {corr:+.2f}), where a good record gives 1: {rate} or {att}: "
+            problems.append(f"d({att})/dt is {slope:.3g} times {what} (correlation {corr:+.2f}), where a good "
+                            f"record gives 1: {rate} or {att}: "
                             + _scale_hint(1.0 / slope if slope != 0 else -1.0, rate))
     # the aerodynamic forces' signs: lift grows with α, the side force opposes the sideslip, so the
     # body-axis specific forces fall as the air-relative w and v rise (gusts included: the vanes
