@@ -602,6 +602,14 @@ def cmd_replay(args) -> int:
                             f"{level_text(r.get('truth_level')) if r.get('truth_level') is not None else '—'})"
                             for r in fq["modes"]) + ".", ""])
     atomic_write_text(out / "README.md", index)
+    # a part left out this time (--no-modes, --no-manoeuvre) leaves no earlier run's report behind
+    from .io import OUTPUTS_MANIFEST, record_outputs
+
+    parts = [(out / sub, w) for sub, w in (("static", written), ("manoeuvre", man_written), ("modes", modes_written))
+             if w is not None]
+    record_outputs(out, [str(out / "README.md")] + [
+        [w, str(d_ / OUTPUTS_MANIFEST)] + ([[p + ".json" for p in w.get("records", {}).values()]]
+                                          if isinstance(w, dict) else []) for d_, w in parts], writer="replay")
     if args.json:
         _print_json({"static": d, "manoeuvre": man_d, "modes": modes_d, "report": str(out / "README.md"),
                      "static_report": written, "manoeuvre_report": man_written, "modes_report": modes_written})
@@ -912,6 +920,10 @@ def cmd_identify(args) -> int:
         d["figures"] = _identify_figures(identified, record, path, out_dir, d.get("flying_qualities"))
         try:
             atomic_write_text(out_dir / "identify.json", json.dumps(d, indent=2, default=_json_default))
+            from .io import record_outputs
+
+            record_outputs(out_dir, [str(out_dir / "identify.json")] + [str(out_dir / n) for n in d["figures"]],
+                           writer="identify")
         except OSError as e:
             raise FlightLabError(f"could not write {out_dir / 'identify.json'}: {e.strerror or e}. Give --out a "
                                  "directory you can write to") from None

@@ -16,7 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_path", "atomic_write_text", "atomic_write_bytes", "jsonable"]
+__all__ = ["atomic_path", "atomic_write_text", "atomic_write_bytes", "jsonable", "record_outputs", "OUTPUTS_MANIFEST"]
+
+#: The file in a report directory that lists what each of the lab's writers put there on its last
+#: run (:func:`record_outputs`).
+OUTPUTS_MANIFEST = ".flightlab-outputs.json"
 
 
 def _current_umask() -> int:
@@ -148,3 +152,76 @@ def jsonable(x):
         except Exception:      # noqa: BLE001 - an object that cannot describe itself is written as text
             pass
     return str(x)
+
+
+def _paths_in(written) -> Iterator[Path]:
+    if written is None:
+        return
+    if isinstance(written, (str, os.PathLike)):
+        yield Path(written)
+    elif isinstance(written, Mapping):
+        for v in written.values():
+            yield from _paths_in(v)
+    elif isinstance(written, (list, tuple, set)):
+        for v in written:
+            yield from _paths_in(v)
+
+
+def record_outputs(out_dir, written, *, writer: str) -> list[str]:
+    """Say what ``writer`` wrote into ``out_dir`` this run, and remove what it wrote there on an
+    earlier run and did not write again, so that a re-run into the same directory leaves no stale
+    figure, table or record that looks current (a report of another aircraft, a mode not flown
+    this time, a part of the replay left out).
+
+    Only files the lab listed itself in ``out_dir``'s manifest (:data:`OUTPUTS_MANIFEST`, one
+    list per writer) are ever removed; a user's own files are not touched. Directories the removal
+    empties go too. The manifest is rewritten atomically.
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+    written : path, or nested dicts / lists of paths
+        Every file this run wrote (paths outside ``out_dir`` are ignored).
+    writer : str
+        The writer's name (``"static"``, ``"modes"``, ...): writers sharing a directory keep
+        separate lists.
+
+    Returns
+    -------
+    list of str
+        The files removed, relative to ``out_dir``.
+    """
+    import json
+
+    out = Path(out_dir).resolve()
+    new = set()
+    for p in _paths_in(written):
+        try:
+            rel = Path(p).resolve().relative_to(out)
+        except ValueError:
+            continue
+        if rel.name != OUTPUTS_MANIFEST or rel.parent != Path("."):
+            new.add(rel.as_posix())
+    manifest = out / OUTPUTS_MANIFEST
+    try:
+        old_doc = json.loads(manifest.read_text(encoding="utf-8"))
+        if not isinstance(old_doc, dict):
+            old_doc = {}
+    except (OSError, ValueError):
+        old_doc = {}
+    old = old_doc.get(writer) if isinstance(old_doc.get(writer), list) else []
+    removed = []
+    for rel in sorted(set(map(str, old)) - new):
+        target = (out / rel).resolve()
+        if out not in target.parents or not target.is_file():
+            continue            # not ours any more (moved, a directory) or outside: leave it
+        with contextlib.suppress(OSError):
+            target.unlink()
+            removed.append(rel)
+            parent = target.parent
+            while parent != out and out in parent.parents and not any(parent.iterdir()):
+                parent.rmdir()
+                parent = parent.parent
+    old_doc[writer] = sorted(new)
+    atomic_write_text(manifest, json.dumps(old_doc, indent=1, sort_keys=True) + "\n")
+    return removed

@@ -15,6 +15,7 @@ import pytest
 
 from lab import units as U
 from lab.modes import ModesPlan, run_modes
+from lab.io import OUTPUTS_MANIFEST
 from lab.report.modes import figure_files, modes_markdown_section, write_modes_report
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -131,7 +132,10 @@ def test_rewrite_leaves_no_temporary_files(outcome, report):
     write_modes_report(outcome, out, title="Second pass")
     after = sorted(p.name for p in out.iterdir())
     assert after == before
-    assert not [n for n in after if n.startswith(".") or ".tmp" in n]
+    assert not [n for n in after if (n.startswith(".") and n != OUTPUTS_MANIFEST) or ".tmp" in n]
+    # what the writer put there is listed, so a later run of fewer modes can take away the rest
+    listed = json.loads((out / OUTPUTS_MANIFEST).read_text())["modes"]
+    assert "report.md" in listed and "results.json" in listed and all((out / n).is_file() for n in listed)
     assert (out / "report.md").read_text(encoding="utf-8").startswith("# Second pass")
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from lab.io import OUTPUTS_MANIFEST
 from lab.report.static import write_static_report
 from lab.static.points import StaticGeometry
 from lab.static.reduction import reduce_static
@@ -90,7 +91,7 @@ def test_report_with_stick_force_writes_every_file_and_the_numbers(tmp_path):
     for f in out["figures"]:
         _check_png(tmp_path / "static" / f.rsplit("/", 1)[-1])
     # no temporary files left behind by the atomic writes
-    assert not [p.name for p in (tmp_path / "static").iterdir() if p.name.startswith(".")]
+    assert [p.name for p in (tmp_path / "static").iterdir() if p.name.startswith(".")] == [OUTPUTS_MANIFEST]
 
     data = json.loads((tmp_path / "static" / "results.json").read_text())
     readme = (tmp_path / "static" / "README.md").read_text()
@@ -114,6 +115,23 @@ def test_report_with_stick_force_writes_every_file_and_the_numbers(tmp_path):
     assert abs(res.fixed.h_n - HN) < 0.03 and abs(res.free.h_n - HN_FREE) < 0.1
     table = pd.read_csv(tmp_path / "static" / "points.csv")
     assert len(table) == len(pts) and {"CL", "hinge_moment_coeff", "elevator_rad"} <= set(table.columns)
+
+
+def test_a_rerun_into_the_same_directory_leaves_no_stale_figure(tmp_path):
+    """Review: a report re-written into a directory kept an earlier run's Figs 3.12/3.13 beside a README
+    saying they were not drawn. The lab removes what it wrote there before and did not write again, and
+    nothing else."""
+    pts = make_points(seed=7)
+    write_static_report(reduce_static(pts, GEOM), pts, GEOM, tmp_path, title="with force", conditions={})
+    assert all((tmp_path / f).exists() for f in FIGS_FREE)
+    (tmp_path / "my_notes.txt").write_text("the user's own file")
+    fixed_only = pts.drop(columns="stick_force_N")
+    write_static_report(reduce_static(fixed_only, GEOM, controls="fixed"), fixed_only, GEOM, tmp_path,
+                        title="without", conditions={})
+    assert not any((tmp_path / f).exists() for f in FIGS_FREE)
+    assert all((tmp_path / f).exists() for f in FIGS_FIXED) and (tmp_path / "my_notes.txt").exists()
+    assert json.loads((tmp_path / OUTPUTS_MANIFEST).read_text())["static"] == sorted(
+        list(FIGS_FIXED) + ["README.md", "points.csv", "results.json"])
 
 
 def test_report_without_stick_force_has_no_free_figures_and_says_why(tmp_path):

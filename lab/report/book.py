@@ -8,7 +8,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-from ..io import atomic_write_bytes, atomic_write_text
+from ..io import atomic_write_bytes, atomic_write_text, record_outputs
 
 __all__ = ["write_book_report", "book_markdown", "draw_figure"]
 
@@ -114,4 +114,6 @@ def write_book_report(comparison, out_dir="reports/book") -> dict:
         files[f.key] = name
     md = book_markdown(comparison, files)
     atomic_write_text(out / "README.md", md)
-    return {"report": str(out / "README.md"), "figures": [str(out / n) for n in files.values()]}
+    written = {"report": str(out / "README.md"), "figures": [str(out / n) for n in files.values()]}
+    record_outputs(out, written, writer="book")
+    return written

@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from lab.io import atomic_write_text, jsonable  # noqa: E402
+from lab.io import atomic_write_text, jsonable, record_outputs  # noqa: E402
 
 from .static import _DEG, _RC, _cg_label, _save, _style, plot_slope_vs_h  # noqa: E402
 
@@ -199,8 +199,10 @@ def write_manoeuvre_report(result, points: pd.DataFrame, out_dir, *, title: str,
     report_path = out / "README.md"
     atomic_write_text(report_path, manoeuvre_markdown(result, points, title=title, conditions=conditions, truth=truth,
                                                       failures=failures, notes=notes, figure_files=files))
-    return {"report": str(report_path), "results": str(results_path), "points": str(points_path),
-            "figures": [str(out / f) for f in files.values()]}
+    written = {"report": str(report_path), "results": str(results_path), "points": str(points_path),
+               "figures": [str(out / f) for f in files.values()]}
+    record_outputs(out, written, writer="manoeuvre")
+    return written
 
 
 def plot_manoeuvre_points_vs_k(combo: Mapping, path, *, truth: Mapping | None = None) -> Path:
@@ -286,4 +288,6 @@ def write_combined_report(combo: Mapping, out_dir, *, title: str, conditions: Ma
                                                     "conditions": dict(conditions), "reports": dict(sub_reports),
                                                     "notes": list(notes)}),
                                           indent=2, allow_nan=False, ensure_ascii=False) + "\n")
-    return {"report": str(report), "results": str(results), "figures": [str(out / "manoeuvre_points_vs_k.png")]}
+    written = {"report": str(report), "results": str(results), "figures": [str(out / "manoeuvre_points_vs_k.png")]}
+    record_outputs(out, written, writer="manoeuvre-combined")
+    return written

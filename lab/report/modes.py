@@ -42,7 +42,7 @@ from matplotlib.lines import Line2D
 from ..ident.budget import budget_text
 from ..modes.flying_qualities import CAP_KEY
 from ..ident.pipeline import PREFERENCE
-from ..io import atomic_path, atomic_write_text
+from ..io import atomic_path, atomic_write_text, record_outputs
 from ..io import jsonable as _jsonable
 
 __all__ = [
@@ -1496,8 +1496,12 @@ def write_modes_report(outcome, out_dir, *, title: str | None = None) -> dict:
     records = write_mode_records(outcome, out / "records")
     md_path = out / "report.md"
     atomic_write_text(md_path, modes_markdown(outcome, title=title, figures=figures, skipped=skipped))
-    return {"markdown": str(md_path), "results": str(results_path), "figures": figures, "skipped": skipped,
-            "records": records}
+    written = {"markdown": str(md_path), "results": str(results_path), "figures": figures, "skipped": skipped,
+               "records": records}
+    # an earlier run's figures and records of modes not flown (or not drawn) this time go, with their sidecars
+    record_outputs(out, [str(md_path), str(results_path), figures,
+                         [[p, p + ".json"] for p in records.values()]], writer="modes")
+    return written
 
 
 def write_mode_records(outcome, out_dir) -> dict:

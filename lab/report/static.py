@@ -29,7 +29,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..io import atomic_path, atomic_write_text
+from ..io import atomic_path, atomic_write_text, record_outputs
 from ..io import jsonable as _jsonable
 from ..static.points import StaticGeometry, dynamic_pressure_Pa, prepare_points
 from ..static.reduction import StaticResult, hinge_moment_coefficient, lift_coefficient
@@ -725,5 +725,7 @@ def write_static_report(result: StaticResult, points: pd.DataFrame, geometry: St
                          failures=failures, notes=notes, figure_files=files, extras=extras)
     report_path = out / "README.md"
     atomic_write_text(report_path, md)
-    return {"report": str(report_path), "results": str(results_path), "points": str(points_path),
-            "figures": figures}
+    written = {"report": str(report_path), "results": str(results_path), "points": str(points_path),
+               "figures": figures}
+    record_outputs(out, written, writer="static")      # an earlier run's figures not drawn now go
+    return written
