@@ -590,7 +590,9 @@ def cmd_replay(args) -> int:
             "", "## Modes", "",
             f"Each mode excited as a flight-test engineer flies it (doublets, pulses, bank and release, and frequency "
             f"sweeps), at {REPLAY_MODES_ALTITUDE_FT:.0f} ft and {REPLAY_MODES_KCAS:.0f} KCAS with light instrumentation "
-            "noise in calm air, identified by modal, equation-error, output-error and frequency-domain methods; truth is "
+            "noise in calm air, identified by modal, equation-error, instrumental-variable, output-error and "
+            "frequency-domain "
+            "methods; truth is "
             "JSBSim's linearisation at the same trim. Intervals are 95 %.", "",
             "| mode | identified | truth (linearisation) | report |", "| --- | --- | --- | --- |", *modes_rows, ""])
         fq = (modes_d or {}).get("flying_qualities")

@@ -980,3 +980,18 @@ def test_a_data_system_s_table_its_map_slips_and_its_load_factors(dutch_roll_fli
     good = tmp_path / "good.toml"
     good.write_text(cases["seconds"][0].replace('unit = "s"', 'unit = "ms"') + chans)
     assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "modal", "--column-map", str(good)]) == 0
+
+
+def test_an_oscillatory_fit_that_resolves_nothing_is_a_failure_not_an_estimate():
+    """Review: the c172p's Dutch roll from a sweep in light turbulence read ω_n 6.954 ± 6.5e+04 rad/s with
+    ζ 10 (the fit's bound) and was counted as covering the truth."""
+    from lab.errors import InsufficientDataError
+    from lab.ident.pipeline import _refuse_unresolved_fit
+
+    with pytest.raises(InsufficientDataError, match="on the fit's bound"):
+        _refuse_unresolved_fit("dutch_roll", {"wn_rad_s": 6.954, "zeta": 10.0, "wn_ci95": [-6.5e4, 6.5e4]}, "the fit")
+    with pytest.raises(InsufficientDataError, match="reaches zero"):
+        _refuse_unresolved_fit("short_period", {"wn_rad_s": 5.0, "zeta": 0.4, "wn_ci95": [-1.0, 11.0]}, "the fit")
+    # a resolved estimate, and the first-order modes, pass
+    _refuse_unresolved_fit("dutch_roll", {"wn_rad_s": 2.44, "zeta": 0.18, "wn_ci95": [2.40, 2.48]}, "the fit")
+    _refuse_unresolved_fit("roll", {"time_constant_s": 0.15}, "the fit")

@@ -903,7 +903,7 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
     if out.turbulent:
         out.notes.append("flown in turbulence: the reported estimate is the first of "
                          + ", ".join(TURBULENT_PREFERENCE_BY_MODE.get(mode, TURBULENT_PREFERENCE))
-                         + " that worked (gusts are an input output error and the modal method do not model)")
+                         + " that worked (the gusts are an input that output error and the modal method do not model)")
     first_error: Exception | None = None
 
     def fail(method, e):
@@ -1232,8 +1232,9 @@ def identify_mode(record, mode: str, *, methods=None, start_s: float | None = No
                     fr = frequency_response(rec_ee, input=u_ch, output=y_ch, method=FREQUENCY_ESTIMATOR)
                     band, why = _frequency_band(mode, fr, rec_ee, u_ch)
                     fit = fit_transfer_function(fr, form=form, w_min_rad_s=band[0], w_max_rad_s=band[1])
-                    out.results["frequency"] = (fr, fit)
                     est = fit.to_dict()["identified"]
+                    _refuse_unresolved_fit(mode, est, f"the low-order fit ({form}) to the frequency response")
+                    out.results["frequency"] = (fr, fit)
                     if why:
                         est["method"] += f"; band: {why}"
                     out.estimates["frequency"] = est
@@ -1345,6 +1346,30 @@ def _peak_rad_s(fr, min_coherence: float = 0.6) -> float | None:
     if not ok.any():
         return None
     return float(fr.w_rad_s[ok][np.argmax(np.abs(fr.H[ok]))])
+
+
+#: The damping ratio's bounds in the frequency-domain fit (lab.ident.frequency): an estimate on one
+#: is where the optimiser stopped, not the mode.
+_ZETA_FIT_BOUNDS = (-0.99, 10.0)
+
+
+def _refuse_unresolved_fit(mode: str, est: dict, what: str) -> None:
+    """An oscillatory mode's estimate that resolves nothing is a failure, not an estimate: ω_n's
+    95 % interval reaching zero frequency, or ζ on the fit's bound (review: the c172p's Dutch roll in
+    light turbulence read ω_n 6.954 ± 6.5e+04 rad/s, ζ 10 ± 9.3e+04 and was counted as covering the
+    truth)."""
+    if mode not in OSCILLATORY_MODES:
+        return
+    wn, z, ci = est.get("wn_rad_s"), est.get("zeta"), est.get("wn_ci95") or [None, None]
+    why = None
+    if z is not None and np.isfinite(z) and min(abs(z - b) for b in _ZETA_FIT_BOUNDS) < 1e-6:
+        why = f"ζ {z:.4g} is on the fit's bound ({_ZETA_FIT_BOUNDS[0]:g} .. {_ZETA_FIT_BOUNDS[1]:g})"
+    elif ci[0] is not None and np.isfinite(ci[0]) and ci[0] <= 0:
+        why = f"ω_n {wn:.4g} rad/s has a 95 % interval [{ci[0]:.4g}, {ci[1]:.4g}] rad/s that reaches zero"
+    if why:
+        raise InsufficientDataError(
+            f"{what} does not resolve the {mode.replace('_', ' ')}: {why}. The response is too noisy or its "
+            "band misses the mode's peak: a longer sweep, more coherent points about the peak, or another method")
 
 
 def _frequency_band(mode: str, fr, record, input_channel: str):

@@ -403,8 +403,9 @@ def truth_at_record_speed(row: dict, record, segment: dict | None = None) -> dic
     clipped = " (the neighbourhood's edge)" if Vc != V else ""
     out["note"] = (f"the record flew at {V / U.KT_TO_M_S:.4g} KCAS on average, {100 * out['departure']:+.1f} % from the "
                    f"trim; the truth there{clipped} reads " + "; ".join(parts) + ". A free-response estimate (modal) reads the aircraft "
-                   "at the speed it flew; least squares and IV in the air-data form, whose regressors are scaled by "
-                   "the speed, the trim's. The judged truth is the trim's") if parts else None
+                   "at the speed it flew, and least squares and instrumental variables in the air-data form (whose "
+                   "regressors are scaled by the speed) read it at the trim's speed. The judged truth is the "
+                   "trim's.") if parts else None
     return out
 
 

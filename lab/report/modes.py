@@ -198,9 +198,14 @@ def _failures(mt) -> dict:
 
 
 def _result(ident, key):
+    """The method's fitted result, if the method gave an estimate (review: the Jetstream spiral's
+    output-error model was drawn while the report listed that method under its failures)."""
     if ident is None:
         return None
     try:
+        estimates = getattr(ident, "estimates", None)
+        if estimates is not None and key not in estimates:
+            return None
         return ident.results.get(key)
     except AttributeError:
         return None
