@@ -203,17 +203,23 @@ def cmd_linear(args) -> int:
     if args.model is not None:
         if args.aircraft is not None:
             raise FlightLabError("give either MODEL.toml or --aircraft, not both")
+        given = [f for f, v in (("--altitude-ft", args.altitude_ft), ("--cg-h", getattr(args, "cg_h", None)),
+                                ("--model-kind", None if args.model_kind == "continuous" else args.model_kind))
+                 if v is not None]
+        if given:
+            raise FlightLabError(f"{', '.join(given)} apply to --aircraft, not to a model file: the file's "
+                                 "[flight_condition] sets its condition (review: they had been ignored)")
         res = linear_command(args.model)
     else:
         if args.aircraft is None or args.altitude_ft is None:
             raise FlightLabError("flightlab linear needs MODEL.toml, or --aircraft A --altitude-ft H --speed-kcas V")
         ac, tr = _trim_from_args(args)
-        res = linear_command(fdm=ac.fdm)
+        res = linear_command(fdm=ac.fdm, model=args.model_kind)
         res["trim"] = tr.to_dict()
     if args.json:
         _print_json(res)
     else:
-        print(format_linear_text(res))
+        print(format_linear_text(res, matrices=args.matrices))
     return 0
 
 
@@ -1065,7 +1071,12 @@ def build_parser() -> argparse.ArgumentParser:
                                        "trimmed aircraft (JSBSim linearisation)")
     li.add_argument("model", nargs="?", help="linear-model TOML file (docs/linear-model-format.md)")
     _add_condition_args(li, aircraft_required=False)
-    li.add_argument("--json", action="store_true", help="print one JSON object")
+    li.add_argument("--model-kind", choices=("continuous", "as-flown"), default="continuous",
+                    help="for --aircraft: JSBSim's FGLinearization in continuous time, Cook's form (default), or the "
+                         "lab's as-flown step-map fit, the truth of identification from flown records (its transfer "
+                         "functions carry far zeros near 2/dt)")
+    li.add_argument("--matrices", action="store_true", help="also print each model's A and B (SI)")
+    li.add_argument("--json", action="store_true", help="print one JSON object (the models' A and B included)")
     li.set_defaults(func=cmd_linear)
 
     bk = sub.add_parser("book", help="reproduce the book's worked examples and write the comparison report")

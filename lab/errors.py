@@ -11,6 +11,7 @@ __all__ = [
     "FlightLabError",
     "UnknownAircraftError",
     "AircraftLoadError",
+    "UnsupportedAircraftError",
     "CgOutOfRangeError",
     "WeightOutOfRangeError",
     "TrimError",
@@ -37,6 +38,11 @@ class UnknownAircraftError(FlightLabError, LookupError):
 
 class AircraftLoadError(FlightLabError):
     """JSBSim could not load an aircraft that exists on disk."""
+
+
+class UnsupportedAircraftError(FlightLabError, ValueError):
+    """An aircraft the lab loads but cannot fly or read as asked: a control surface whose position
+    JSBSim does not report as an angle, or that does not respond to its command."""
 
 
 class CgOutOfRangeError(FlightLabError, ValueError):

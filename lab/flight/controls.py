@@ -5,7 +5,8 @@ moment; positive aileron ξ gives a negative (left-wing-down) rolling moment; po
 negative (nose-left) yawing moment. JSBSim aircraft differ in their own conventions, so the lab
 does not assume: :func:`surface_map` measures, at a trimmed (frozen) state, the sign of each
 surface's aerodynamic moment and the local command-to-surface gain on each side of trim. The mean
-aileron angle is (left − right)/2 of JSBSim's positions (differential ailerons averaged).
+aileron angle is (left − right)/2 of JSBSim's positions (differential ailerons averaged), or
+(left + right)/2 on the aircraft that give both the same sign (:func:`aileron_weights`).
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SurfaceMap", "surface_map", "surface_angles_rad", "angle_to_command"]
+__all__ = ["SurfaceMap", "surface_map", "surface_angles_rad", "angle_to_command", "aileron_weights"]
 
 _DELTA_CMD = 0.05
 
@@ -40,17 +41,79 @@ class SurfaceMap:
     command: dict
 
 
+_AILERON_PAIR = ("fcs/left-aileron-pos-rad", "fcs/right-aileron-pos-rad")
+
+
+def aileron_weights(ac) -> tuple[float, float] | None:
+    """How the left and right aileron positions make the mean aileron angle, ``w_l l + w_r r``
+    (None: the aircraft has no left/right pair; its ``fcs/aileron-pos-rad`` is read).
+
+    Measured once per loaded aircraft from a ±0.05 command about the current one (``run_ic``, a
+    frozen step): (½, −½) when the two move in opposite senses (most of JSBSim's fleet), (½, ½) when
+    in the same sense (the A4, F4N, f104, global5000 and 787-8 give the right aileron the left's
+    sign: (left − right)/2 read zero on them), (1, 0) or (0, 1) when only one side moves."""
+    cached = getattr(ac, "_aileron_weights", "unset")
+    if cached != "unset":
+        return cached
+    if not (ac.has(_AILERON_PAIR[0]) and ac.has(_AILERON_PAIR[1])):
+        ac._aileron_weights = None
+        return None
+    f = ac.fdm
+    cmd = _COMMAND["aileron"]
+    c0 = f[cmd]
+    prev = f.get_trim_status()
+    f.set_trim_status(True)
+    try:
+        d = []
+        for dc in (+_DELTA_CMD, -_DELTA_CMD):
+            f[cmd] = c0 + dc
+            f.run_ic()
+            d.append((f[_AILERON_PAIR[0]], f[_AILERON_PAIR[1]]))
+        f[cmd] = c0
+        f.run_ic()
+    finally:
+        f.set_trim_status(prev)
+    dl, dr = d[0][0] - d[1][0], d[0][1] - d[1][1]
+    tiny = 1e-9
+    if abs(dl) > tiny and abs(dr) > tiny:
+        w = (0.5, -0.5) if dl * dr < 0 else (0.5, 0.5)
+    elif abs(dl) > tiny:
+        w = (1.0, 0.0)
+    elif abs(dr) > tiny:
+        w = (0.0, 1.0)
+    else:
+        w = (0.5, -0.5)     # neither moves here: surface_map says so
+    ac._aileron_weights = w
+    return w
+
+
 def _jsb_angle(ac, surface: str) -> float:
     f = ac.fdm
     if surface == "elevator":
         return f["fcs/elevator-pos-rad"]
     if surface == "rudder":
         return f["fcs/rudder-pos-rad"]
-    if ac.has("fcs/left-aileron-pos-rad") and ac.has("fcs/right-aileron-pos-rad"):
-        return 0.5 * (f["fcs/left-aileron-pos-rad"] - f["fcs/right-aileron-pos-rad"])
+    w = aileron_weights(ac)
+    if w is not None:
+        return w[0] * f[_AILERON_PAIR[0]] + w[1] * f[_AILERON_PAIR[1]]
     if ac.has("fcs/left-aileron-pos-rad"):
         return f["fcs/left-aileron-pos-rad"]
     return f["fcs/aileron-pos-rad"]
+
+
+#: The angle properties read per surface (one of them must exist and respond to the command).
+_ANGLE_PROPERTIES = {"elevator": ("fcs/elevator-pos-rad",), "rudder": ("fcs/rudder-pos-rad",),
+                     "aileron": _AILERON_PAIR + ("fcs/aileron-pos-rad",)}
+
+
+def _unreadable(ac, surface: str) -> str:
+    have = [p for p in _ANGLE_PROPERTIES[surface] if ac.has(p)]
+    norm = f"fcs/{surface}-pos-norm"
+    return (f"{ac.name}'s {surface} does not move its angle property "
+            + (f"({', '.join(have)}" if have else f"(it has none of {', '.join(_ANGLE_PROPERTIES[surface])}")
+            + (f"; its FCS moves {norm}, a normalised position, not an angle" if ac.has(norm) else "") + ") "
+            + f"when {_COMMAND[surface]} moves, so the lab cannot read or command its {surface} in radians. "
+              "Choose another aircraft (flightlab aircraft lists the fleet)")
 
 
 _MOMENT = {"elevator": "moments/m-aero-lbsft", "aileron": "moments/l-aero-lbsft", "rudder": "moments/n-aero-lbsft"}
@@ -94,6 +157,16 @@ def surface_map(ac) -> SurfaceMap:
         f.get_propulsion().get_steady_state()
     finally:
         f.set_trim_status(prev_status)
+    ok = lambda g: math.isfinite(g) and g != 0      # noqa: E731
+    for s in _COMMAND:
+        if not (ok(gu[s]) or ok(gd[s])):
+            from ..errors import UnsupportedAircraftError
+
+            raise UnsupportedAircraftError(_unreadable(ac, s))
+        if not ok(gu[s]):       # a command at its stop on one side: the other side's gain
+            gu[s] = gd[s]
+        if not ok(gd[s]):
+            gd[s] = gu[s]
     sm = SurfaceMap(sign, gu, gd, dict(_COMMAND))
     if all(abs(np.nan_to_num(g)) > 0 for g in gu.values()):
         ac._surface_map = sm

@@ -28,7 +28,7 @@ from ..errors import FlightConditionError, SignalError
 from ..records import MAX_PROPELLER_CHANNELS, FlightRecord
 from ..signals import INPUT_CHANNELS, Signal
 from .aircraft import Aircraft
-from .controls import angle_to_command, surface_map
+from .controls import aileron_weights, angle_to_command, surface_map
 from .trim import TrimResult
 
 __all__ = ["Input", "WingsLevelHold", "BankHold", "SpeedHold", "Turbulence", "fly", "RECORDED_PROPERTIES"]
@@ -228,7 +228,8 @@ def _surface_channels(ac: Aircraft, raw: dict, sm) -> dict:
     if "rud" in raw:
         out["rudder_rad"] = sm.sign["rudder"] * raw["rud"]
     if "ail_l" in raw and "ail_r" in raw:
-        out["aileron_rad"] = sm.sign["aileron"] * 0.5 * (raw["ail_l"] - raw["ail_r"])
+        wl, wr = aileron_weights(ac) or (0.5, -0.5)
+        out["aileron_rad"] = sm.sign["aileron"] * (wl * raw["ail_l"] + wr * raw["ail_r"])
     elif "ail_l" in raw:
         out["aileron_rad"] = sm.sign["aileron"] * raw["ail_l"]
     elif "ail" in raw:

@@ -369,10 +369,13 @@ def _measure(fdm, cmd, props, dt, step=0.02):
 
 
 def _surface_gain(fdm, dt, cmd, candidates):
+    """The first candidate property set that exists and responds to ``cmd`` (review: the first that
+    existed was taken, responding or not), its gains; (None, None) when none does."""
     for props, factor in candidates:
         if all(_has(fdm, p) for p in props):
-            g = _measure(fdm, cmd, props, dt)
-            return props, [x * factor for x in g]
+            g = [x * factor for x in _measure(fdm, cmd, props, dt)]
+            if any(abs(x) > 1e-9 for x in g):
+                return props, g
     return None, None
 
 
@@ -601,7 +604,8 @@ def _fit_step_map(state_runs, input_runs, cmds, eng_props, dt, skip):
     if not np.all(np.isfinite(L)) or err > 1e-9 or np.max(np.abs(np.imag(L))) > 1e-8:
         return fail(f"matrix logarithm inaccurate (relative error {err:.2g})", residuals, max_res)
     L = np.real(L) / dt
-    A_aug, B_aug = L[:ny, :ny], L[:ny, ny:]
+    A_aug, B_aug = L[:ny, :ny].copy(), L[:ny, ny:]
+    A_aug[:, STATE_ORDER.index("psi")] = 0.0      # no state depends on the heading (see _model_set)
 
     # remove the engine modes (modal truncation: the rigid-body eigenvalues stay exact)
     lam, Vec = np.linalg.eig(A_aug)
@@ -655,6 +659,12 @@ def _model_set(source, A_si, cols_cmd, gains, fc, name, notes) -> ModelSet:
     B_si = np.column_stack([cols[i] for i in inputs]) if inputs else np.zeros((len(STATE_ORDER), 0))
     iu = {"eta": "rad", "xi": "rad", "zeta": "rad", "throttle": "1"}
     order = list(STATE_ORDER)
+    # no state depends on the heading in still air (Cook's A has a zero ψ column); JSBSim's
+    # Jacobian holds 1e-5-size numerical residue there (its geodetic Earth), which put a heading
+    # root of +3e-5 1/s ("time to double 2.2e4 s") and uncancelled near-zero zeros in the lateral
+    # transfer functions (review)
+    A_si = np.array(A_si, float, copy=True)
+    A_si[:, order.index("psi")] = 0.0
     src = "jsbsim-flown" if source == "flown" else "jsbsim"
     label = "as flown" if source == "flown" else "FGLinearization"
     full_name = f"{name} ({label})"
@@ -767,7 +777,10 @@ def linearise(fdm, *, calls: int = 2, as_flown: bool = True,
          [(("fcs/left-aileron-pos-rad", "fcs/right-aileron-pos-rad"), 1.0),
           (("fcs/left-aileron-pos-deg", "fcs/right-aileron-pos-deg"), DEG_TO_RAD),
           (("fcs/aileron-pos-rad",), 1.0)],
-         lambda g: 0.5 * (g[1] - g[0]) if len(g) == 2 else -g[0], "p"),
+         # the pair in opposite senses (most aircraft) or the same sense (A4, F4N, f104, ...:
+         # (left − right)/2 read zero there); the magnitude is what counts, the sign is the effect's
+         lambda g: (0.5 * (g[1] - g[0]) if g[0] * g[1] < 0 else -0.5 * (g[0] + g[1])) if len(g) == 2 else -g[0],
+         "p"),
         ("zeta", "DrCmd", "fcs/rudder-cmd-norm",
          [(("fcs/rudder-pos-rad",), 1.0), (("fcs/rudder-pos-deg",), DEG_TO_RAD)],
          lambda g: g[0], "r"),
@@ -779,8 +792,12 @@ def linearise(fdm, *, calls: int = 2, as_flown: bool = True,
         props, g = _surface_gain(fdm, dt, cmd, cands)
         b = B_si_cmd[idx[rate], j]
         if props is None or abs(combine(g)) < 1e-9:
-            raise FlightLabError(f"cannot measure the {cmd} → surface gain: none of "
-                                 f"{[c[0] for c in cands]} responds on this aircraft")
+            from lab.errors import UnsupportedAircraftError
+
+            raise UnsupportedAircraftError(
+                f"cannot measure the {cmd} → surface gain: none of {[c[0] for c in cands]} responds on this "
+                "aircraft (its surface position is not reported as an angle), so its linear model cannot be put in "
+                "Cook's control units. Choose another aircraft (flightlab aircraft lists the fleet)")
         reading = combine(g)
         mag = abs(reading)
         # Cook: positive eta/xi/zeta give negative pitch/roll/yaw acceleration

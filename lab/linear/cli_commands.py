@@ -14,6 +14,8 @@ modes table and factored transfer functions for the terminal.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from pathlib import Path
 
 from lab.errors import FlightLabError
@@ -40,6 +42,7 @@ def model_summary(model) -> dict:
         tfs.append(d)
     return dict(modes=modes, transfer_functions=tfs,
                 model=dict(name=model.name, axes=model.axes, frame=model.frame,
+                           A=np.asarray(model.A, float).tolist(), B=np.asarray(model.B, float).tolist(),
                            states=list(model.states), state_units=list(model.state_units),
                            inputs=list(model.inputs), input_units=list(model.input_units),
                            outputs=list(model.outputs), source=model.source,
@@ -47,7 +50,8 @@ def model_summary(model) -> dict:
                                                       an.characteristic_polynomial]))
 
 
-def linear_command(model_path: str | Path | None = None, *, fdm=None, source: str | None = None) -> dict:
+def linear_command(model_path: str | Path | None = None, *, fdm=None, source: str | None = None,
+                   model: str = "continuous") -> dict:
     """``flightlab linear MODEL.toml`` or, for a trimmed aircraft, its JSBSim linearisation.
 
     Parameters
@@ -59,6 +63,9 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
         ``Aircraft.fdm``).
     source : str, optional
         For model files: ``dimensional``, ``dimensionless`` or ``concise``.
+    model : {"continuous", "as-flown"}
+        For an aircraft: JSBSim's FGLinearization (continuous time, Cook's form; the default) or the
+        lab's as-flown step-map fit (what a flown record at JSBSim's step identifies).
 
     Returns
     -------
@@ -74,28 +81,52 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
                     models=[s["model"]], source=f"model file {meta['path']} ({meta['source']})")
     from lab.flight.linearise import linearise
 
-    lin = linearise(fdm)
+    if model not in ("continuous", "as-flown"):
+        raise FlightLabError(f"model must be 'continuous' or 'as-flown', got {model!r}")
+    lin = linearise(fdm, as_flown=(model == "as-flown"))
+    ms = lin.continuous if model == "continuous" else lin._set("flown")
     out_modes, out_tfs, models = [], [], []
-    for model in (lin.longitudinal, lin.lateral):
-        s = model_summary(model)
+    for m in (ms.longitudinal, ms.lateral):
+        s = model_summary(m)
         out_modes += s["modes"]
         out_tfs += s["transfer_functions"]
         models.append(s["model"])
-    full = [m.to_dict() for m in lin.full_modes().modes]
-    return dict(modes=out_modes, transfer_functions=out_tfs, models=models,
-                source=f"JSBSim FGLinearization of {fdm.get_model_name()}",
-                full_model_modes=full, cross_check=lin.cross_check(),
+    # the phugoid from the model that keeps the height (the density gradient: the 737 at 30 000 ft
+    # read ω_n 0.0536 rad/s from [u, w, q, θ] against 0.0629 with h, which is the full model's)
+    notes = []
+    ph = [x for x in model_summary(ms.longitudinal_with_height)["modes"] if x["name"] == "phugoid"]
+    if ph:
+        for i, x in enumerate(out_modes):
+            if x["name"] == "phugoid":
+                ph[0]["model"] = ms.longitudinal_with_height.name + " (with height h)"
+                if x.get("wn_rad_s") and ph[0].get("wn_rad_s"):
+                    d = ph[0]["wn_rad_s"] / x["wn_rad_s"] - 1
+                    if abs(d) > 0.01:
+                        notes.append(f"phugoid from the longitudinal model with height: ω_n {ph[0]['wn_rad_s']:.4g} rad/s "
+                                     f"against {x['wn_rad_s']:.4g} without it ({100 * d:+.1f} %), the density "
+                                     "gradient's part; the transfer functions are the four-state model's")
+                out_modes[i] = ph[0]
+    if model == "continuous":
+        source = (f"JSBSim FGLinearization (continuous-time Jacobian, Cook's state-space form) of "
+                  f"{fdm.get_model_name()}")
+    else:
+        source = (f"the lab's as-flown linearisation of {fdm.get_model_name()} (the step map JSBSim flies at "
+                  f"dt = {lin.dt_s:.4g} s, made continuous: the truth of identification from flown records; its "
+                  f"transfer functions carry far zeros near 2/dt = {2 / lin.dt_s:.0f} rad/s from the step)")
+    full = [m.to_dict() for m in ms.full_modes().modes]
+    return dict(modes=out_modes, transfer_functions=out_tfs, models=models, source=source,
+                full_model_modes=full, cross_check=ms.cross_check(),
                 control_gains={k: dict(rad_per_cmd=g.gain_rad_per_cmd, jsbsim_input=g.jsbsim_input,
                                        property=g.property, note=g.note)
                                for k, g in lin.gains.items()},
-                notes=list(lin.notes))
+                notes=notes + list(lin.notes))
 
 
 def _f(x, fmt="{:.4g}"):
     return "—" if x is None else fmt.format(x)
 
 
-def format_linear_text(result: dict) -> str:
+def format_linear_text(result: dict, *, matrices: bool = False) -> str:
     """The modes table and the factored transfer functions, as plain text for the terminal."""
     lines = [result.get("source", ""), ""]
     lines.append(f"{'mode':<14}{'eigenvalue':>24}{'wn [rad/s]':>12}{'zeta':>9}"
@@ -110,6 +141,17 @@ def format_linear_text(result: dict) -> str:
     lines += ["", "Transfer functions (k (s + 1/T)(s^2 + 2 zeta w s + w^2) / Delta(s)):"]
     for t in result["transfer_functions"]:
         lines.append("  " + t["text"])
+    if matrices:
+        for m in result.get("models", []):
+            if "A" not in m:
+                continue
+            lines += ["", f"{m['name']}: x = [{', '.join(f'{a} [{u}]' for a, u in zip(m['states'], m['state_units']))}], "
+                          f"u = [{', '.join(f'{a} [{u}]' for a, u in zip(m['inputs'], m['input_units']))}]", "A ="]
+            lines += ["  " + " ".join(f"{v:>12.5g}" for v in row) for row in m["A"]]
+            lines += ["B ="] + ["  " + " ".join(f"{v:>12.5g}" for v in row) for row in m["B"]]
+    own = [n for n in result.get("notes", []) if n.startswith("phugoid from")]
+    if own:
+        lines += [""] + [f"Note: {n}" for n in own]
     return "\n".join(lines) + "\n"
 
 
