@@ -163,6 +163,9 @@ def cmd_fly(args) -> int:
     from .signals import parse_input_spec
 
     _writable_dir(args.out, "--out")            # before the flight, not after it
+    if args.name is not None and (not args.name.strip() or Path(args.name).name != args.name
+                                  or args.name in (".", "..")):
+        raise FlightLabError(f"--name {args.name!r} must be a file stem (no directory part): the files go in --out")
 
     inputs = [Input(*parse_input_spec(s)) for s in (args.input or [])]
     holds = []
@@ -755,18 +758,22 @@ def _same_kind(e: FlightLabError, message: str) -> FlightLabError:
 
 
 def _writable_dir(value: str, flag: str) -> Path:
-    """``value`` as an output directory, made if missing: one clear error, before any work, when it
-    is a file or cannot be made."""
+    """``value`` as an output directory: one clear error, before any work, when it is a file or
+    cannot be made or written. A missing directory is not made here (the writers make it when they
+    write): a run refused later, or a trim that fails, leaves no empty directory behind (review)."""
     d = Path(value)
     if d.exists() and not d.is_dir():
         raise FlightLabError(f"{flag} {d} is a file, not a directory: give a directory for the results")
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise FlightLabError(f"{flag} {d} cannot be made: {e.strerror or e}. Give a directory you can write "
-                             "to") from None
-    if not os.access(d, os.W_OK):
-        raise FlightLabError(f"{flag} {d} is not writable: give a directory you can write to")
+    probe = d
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise FlightLabError(f"{flag} {d} cannot be made: {probe} is a file. Give a directory you can write to")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise FlightLabError(f"{flag} {d} " + ("is not writable" if probe == d else f"cannot be made in {probe}")
+                             + ": give a directory you can write to")
     return d
 
 
@@ -972,7 +979,7 @@ def cmd_identify(args) -> int:
 
 # --------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="flightlab", description="A JSBSim-backed flight-test laboratory.")
+    p = _Parser(prog="flightlab", description="A JSBSim-backed flight-test laboratory.")
     p.add_argument("--version", action="version", version=f"flightlab {__version__}")
     p.add_argument("--verbose", action="store_true", help="show JSBSim's own console messages")
     sub = p.add_subparsers(dest="command", required=True)
@@ -1160,14 +1167,36 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage error also one JSON object on stdout when ``--json`` was asked (review:
+    a bad ``--altitude-ft abc --json`` printed only the usage, on stderr)."""
+
+    argv: list = []          # the command line being parsed (main sets it)
+
+    def error(self, message):
+        if "--json" in _Parser.argv:
+            print(json.dumps({"error": {"type": "UsageError", "message": f"{self.prog}: {message}", "exit_code": 2}}))
+        super().error(message)
+
+
 def main(argv=None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # --verbose is the program's flag; accept it after the subcommand too (review)
+    verbose = "--verbose" in argv
+    argv = [a for a in argv if a != "--verbose"] + (["--verbose"] if verbose else [])
+    if verbose:
+        argv = ["--verbose"] + argv[:-1]
+    _Parser.argv = argv
     args = parser.parse_args(argv)
     from .flight import jsbsim_io
 
     jsbsim_io.set_verbose(args.verbose)
     try:
         return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print("flightlab: interrupted (files already written are complete: every write is atomic)", file=sys.stderr)
+        return 130
     except TrimError as exc:
         print(f"flightlab: trim failed: {exc}", file=sys.stderr)
         _json_error(args, exc, 3)

@@ -181,3 +181,18 @@ def test_the_pa28s_tables_break_every_two_degrees():
     bp = Aircraft.load("pa28").alpha_breakpoints_rad
     assert 0.0 in bp and 0.035 in bp and -0.035 in bp
     assert all(round(b - a, 3) in (0.035, 0.034) for a, b in zip(bp, bp[1:]))
+
+
+def test_an_aircraft_that_jsbsim_cannot_initialise_is_one_clear_error_and_fleet_fixes_apply():
+    """Review: fokker50, L17, Pterosaur, dr1 and fokker100 ended in a LogExceptionError traceback at run_ic
+    (their XML reads FlightGear properties no JSBSim system makes). fokker50 stays unflyable (typed error);
+    the fleet file now sets what the fokker100 and L17 read, and they trim."""
+    from lab import units as U
+    from lab.errors import AircraftLoadError
+    from lab.flight.trim import FlightCondition, trim
+
+    with pytest.raises(AircraftLoadError, match="could not initialise it.*does not exist"):
+        Aircraft.load("fokker50")
+    tr = trim(Aircraft.load("fokker100"), FlightCondition(10000 * U.FT_TO_M, V_cas_m_s=250 * U.KT_TO_M_S))
+    assert tr.max_residual < 1e-6
+    assert {"T38", "blank", "ball", "mk82"} <= {a.name for a in list_aircraft() if not a.trims}

@@ -236,3 +236,29 @@ def test_turbulence_axes_follow_the_heading(heading_deg):
     assert np.corrcoef(rec["q_gust_rad_s"], w_dot)[0, 1] > 0.15
     assert np.corrcoef(rec["r_gust_rad_s"], v_dot)[0, 1] > 0.15
     assert np.std(v_lat) == pytest.approx(2.13, rel=0.2)
+
+
+def test_usage_errors_are_json_with_json_and_verbose_goes_after_the_subcommand(tmp_path):
+    """Review: an argparse error printed only the usage on stderr under --json; --verbose after the
+    subcommand was an unrecognised argument; a 1e9 s flight ended in a MemoryError traceback."""
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "trim", "--aircraft", "c172p", "--altitude-ft", "abc",
+                          "--json"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    err = json.loads(out.stdout)["error"]
+    assert err["type"] == "UsageError" and "invalid float value: 'abc'" in err["message"]
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "fly", "--aircraft", "c172p", "--altitude-ft", "4000",
+                          "--speed-kcas", "100", "--duration-s", "1e9", "--out", str(tmp_path / "o"), "--verbose"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "longer than one flight the lab records" in out.stderr
+    assert "JSBSim" in out.stdout + out.stderr      # the verbose banner: --verbose was taken after the subcommand
+
+
+def test_a_refused_or_failed_fly_leaves_no_directory_and_the_name_stays_in_out(tmp_path):
+    """Review: every failed fly left an empty --out directory; --name ../x wrote outside --out."""
+    base = [sys.executable, "-m", "lab.cli", "fly", "--aircraft", "c172p", "--altitude-ft", "4000", "--duration-s", "1"]
+    out = subprocess.run(base + ["--speed-kcas", "10", "--out", str(tmp_path / "stall")], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 3 and not (tmp_path / "stall").exists()
+    out = subprocess.run(base + ["--speed-kcas", "100", "--out", str(tmp_path / "o"), "--name", "../escaped"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "must be a file stem" in out.stderr and not list(tmp_path.iterdir())

@@ -382,7 +382,15 @@ class Aircraft:
             self.fdm[prop] = value
         for prop, value in self.meta.get("set", {}).items():
             self.fdm[prop] = value
-        self.fdm.run_ic()
+        try:
+            self.fdm.run_ic()
+        except Exception as exc:        # jsbsim's BaseError (e.g. a property its FCS names but no system makes)
+            from ..errors import AircraftLoadError
+
+            raise AircraftLoadError(
+                f"JSBSim loaded {self.name} but could not initialise it: {str(exc).strip() or type(exc).__name__} "
+                "(a defect of the aircraft's own XML in the JSBSim 1.3.3 fleet). Choose another aircraft "
+                "(flightlab aircraft lists the fleet)") from None
 
     def configure(self, **settings: float) -> None:
         """Set model switches by property name (``configure(**{"aero/power-effects-on": 0})``);

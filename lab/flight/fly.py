@@ -113,6 +113,9 @@ class SpeedHold:
         return -self.k_p * err - self.k_i * state["integral"]
 
 
+#: The longest flight :func:`fly` records [s] (a 4-hour record at 120 Hz is 1.7 M rows per channel).
+MAX_DURATION_S = 4 * 3600.0
+
 _LCG_MODULUS = 2**31 - 1
 #: The mean wind [ft/s] left along the flight path so that JSBSim's turbulence axes follow it
 #: (:func:`_align_turbulence_axes`): a millionth of a millimetre per second.
@@ -336,6 +339,11 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     dt = f.get_delta_t()
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise FlightConditionError(f"duration must be a positive number of seconds, got {duration_s!r}")
+    if duration_s > MAX_DURATION_S:
+        raise FlightConditionError(
+            f"duration {duration_s:g} s is longer than one flight the lab records ({MAX_DURATION_S:g} s, "
+            f"{MAX_DURATION_S / 3600:g} h: at the simulation rate its record would not fit in memory); fly shorter "
+            "records (a phugoid needs minutes, not hours)")
     sim_rate = 1.0 / dt
     if rate_hz is None:
         every = 1
