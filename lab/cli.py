@@ -193,6 +193,9 @@ def cmd_fly(args) -> int:
     summary = {"record": str(data_path), "sidecar": str(rec.sidecar_path(data_path)), "plot": str(png),
                "samples": len(rec), "duration_s": rec.duration_s, "channels": list(rec.channels),
                "trim": tr.to_dict()}
+    summary["warnings"] = list(rec.meta.get("warnings", []))
+    for w in summary["warnings"]:
+        print(f"flightlab: warning: {w}", file=sys.stderr)
     if args.json:
         _print_json(summary)
     else:

@@ -262,3 +262,25 @@ def test_a_refused_or_failed_fly_leaves_no_directory_and_the_name_stays_in_out(t
     out = subprocess.run(base + ["--speed-kcas", "100", "--out", str(tmp_path / "o"), "--name", "../escaped"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "must be a file stem" in out.stderr and not list(tmp_path.iterdir())
+
+
+def test_surfaces_fly_the_angle_asked_across_a_kink_of_the_command_map(c172p_trimmed):
+    """Review: the c172p's aileron gain changes at zero command (0.291 → 0.349 rad per unit), and a 2° pulse
+    from its trim (−0.5°) flew 2.23° with the ±0.05 gains. The measured command ladder is inverted: 2.0° to 1e-4
+    relative, either sign, on every surface."""
+    ac, tr = c172p_trimmed
+    for channel in ("aileron", "elevator", "rudder"):
+        for amp_deg in (2.0, -2.0, 5.0):
+            tr = trim(ac, C172_COND)
+            rec = fly(ac, tr, [Input(channel, Step(math.radians(amp_deg), start_s=0.05))], 0.2)
+            x = rec[f"{channel}_rad"]
+            assert x[-1] - x[0] == pytest.approx(math.radians(amp_deg), rel=1e-4), (channel, amp_deg)
+
+
+def test_an_input_past_the_surface_stop_is_flown_to_the_stop_and_said(c172p_trimmed):
+    ac, tr = c172p_trimmed
+    rec = fly(ac, tr, [Input("elevator", Step(2.0, start_s=0.1))], 0.3)        # 2 rad: far past the stop
+    assert "held at its stop" in rec.meta["warnings"][0]
+    assert np.max(np.abs(rec["elevator_rad"])) < math.radians(40)
+    tr = trim(ac, C172_COND)
+    assert "warnings" not in fly(ac, tr, [Input("elevator", Step(0.01, start_s=0.1))], 0.3).meta

@@ -18,6 +18,9 @@ import numpy as np
 __all__ = ["SurfaceMap", "surface_map", "surface_angles_rad", "angle_to_command", "aileron_weights"]
 
 _DELTA_CMD = 0.05
+#: Command offsets about trim at which the command-to-surface map is measured (clipped to ±1).
+_LADDER = (-2.0, -1.0, -0.6, -0.4, -0.3, -0.2, -0.15, -0.1, -0.07, -0.05, -0.03, -0.02, -0.01, -0.005, 0.0,
+           0.005, 0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2, 0.3, 0.4, 0.6, 1.0, 2.0)
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,12 @@ class SurfaceMap:
     gain_up_rad: dict
     gain_down_rad: dict
     command: dict
+    #: per surface ``(commands, angles, trim command)``: the JSBSim angle [rad] at a ladder of commands
+    #: about trim (frozen steps), increasing in command; :func:`angle_to_command` inverts it, so an
+    #: input crossing a kink of the FCS's command-to-surface map is flown as asked (review: the
+    #: c172p's aileron gain changes at zero command, 0.291 → 0.349 rad per unit, and a 2° pulse
+    #: from trim flew 2.23° with the ±0.05 gains alone)
+    ladder: dict | None = None
 
 
 _AILERON_PAIR = ("fcs/left-aileron-pos-rad", "fcs/right-aileron-pos-rad")
@@ -153,6 +162,17 @@ def surface_map(ac) -> SurfaceMap:
                 sign[s] = -math.copysign(1.0, (m1 - m0) / da)
             gu[s] = da / _DELTA_CMD if abs(da) > 1e-9 else math.nan
             gd[s] = (a0 - a2) / _DELTA_CMD if abs(a0 - a2) > 1e-9 else gu[s]
+        ladder = {}
+        for s, cmd in _COMMAND.items():
+            c0 = f[cmd]
+            cs = sorted({min(1.0, max(-1.0, c0 + d)) for d in _LADDER})
+            angles = []
+            for c in cs:
+                f[cmd] = c
+                f.run_ic()
+                angles.append(_jsb_angle(ac, s))
+            f[cmd] = c0
+            ladder[s] = (np.array(cs), np.array(angles), c0)
         f.run_ic()
         f.get_propulsion().get_steady_state()
     finally:
@@ -167,7 +187,7 @@ def surface_map(ac) -> SurfaceMap:
             gu[s] = gd[s]
         if not ok(gd[s]):
             gd[s] = gu[s]
-    sm = SurfaceMap(sign, gu, gd, dict(_COMMAND))
+    sm = SurfaceMap(sign, gu, gd, dict(_COMMAND), ladder)
     if all(abs(np.nan_to_num(g)) > 0 for g in gu.values()):
         ac._surface_map = sm
     return sm
@@ -185,6 +205,26 @@ def angle_to_command(sm: SurfaceMap, surface: str, delta_rad):
     Uses the gain measured on the side of trim the increment goes to.
     """
     d_jsb = sm.sign[surface] * np.asarray(delta_rad, dtype=float)
+    lad = (sm.ladder or {}).get(surface)
+    if lad is not None:
+        cs, angles, c0 = lad
+        i0 = int(np.argmin(np.abs(cs - c0)))
+        a = angles - angles[i0]
+        # the ladder inverted where the angle moves monotonically with the command; beyond its ends
+        # (a surface at its stop) the end gains extend it, and the command's clip at ±1 says so
+        da = np.diff(a)
+        if np.all(da >= 0) or np.all(da <= 0):
+            order = np.argsort(a, kind="stable")
+            a_s, c_s = a[order], cs[order] - cs[i0]
+            keep = np.concatenate([[True], np.diff(a_s) > 1e-12])
+            a_s, c_s = a_s[keep], c_s[keep]
+            if len(a_s) >= 2:
+                out = np.interp(d_jsb, a_s, c_s)
+                lo_g = (c_s[1] - c_s[0]) / (a_s[1] - a_s[0])
+                hi_g = (c_s[-1] - c_s[-2]) / (a_s[-1] - a_s[-2])
+                out = np.where(d_jsb < a_s[0], c_s[0] + (d_jsb - a_s[0]) * lo_g, out)
+                out = np.where(d_jsb > a_s[-1], c_s[-1] + (d_jsb - a_s[-1]) * hi_g, out)
+                return out
     gu, gd = sm.gain_up_rad[surface], sm.gain_down_rad[surface]
     if not (math.isfinite(gu) and math.isfinite(gd)) or gu == 0 or gd == 0:
         raise ValueError(f"the {surface} does not respond to its command on this aircraft")

@@ -366,12 +366,23 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     for i in ins:
         deltas[i.channel] = deltas.get(i.channel, 0.0) + np.asarray(i.signal(t_grid), dtype=float)
     commands: dict[str, np.ndarray] = {}  # JSBSim property -> absolute command, n_steps + 1 values
+    saturated = []
     for channel, delta in deltas.items():
         if channel in ("elevator", "aileron", "rudder"):
             prop = sm.command[channel]
-            commands[prop] = np.clip(f[prop] + angle_to_command(sm, channel, delta), -1.0, 1.0)
+            raw_cmd = f[prop] + angle_to_command(sm, channel, delta)
+            if np.any(np.abs(raw_cmd) > 1.0 + 1e-12):
+                saturated.append(f"the {channel} input asks for more than the surface gives: its command is held at "
+                                 f"its stop (±1) for {100 * np.mean(np.abs(raw_cmd) > 1.0):.0f} % of the flight "
+                                 f"(the record's {channel}_rad is what flew, {channel}_cmd_rad what was asked)")
+            commands[prop] = np.clip(raw_cmd, -1.0, 1.0)
         elif channel == "throttle":
-            hist = np.clip(trim_controls["throttle"] + delta, 0.0, 1.0)
+            raw_thr = trim_controls["throttle"] + delta
+            if np.any((raw_thr > 1.0 + 1e-12) | (raw_thr < -1e-12)):
+                saturated.append(f"the throttle input leaves 0..1 from the trim's {trim_controls['throttle']:.3f}: it "
+                                 f"is held at its stop for {100 * np.mean((raw_thr > 1) | (raw_thr < 0)):.0f} % of "
+                                 "the flight (the record's throttle is what was flown)")
+            hist = np.clip(raw_thr, 0.0, 1.0)
             for e in range(ac.engine_count):
                 commands[f"fcs/throttle-cmd-norm[{e}]"] = hist
         elif channel == "tab":
@@ -505,6 +516,8 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     frame = pd.DataFrame(np.column_stack([data[k] for k in names]), columns=names,
                          index=pd.Index(t, name="t_s"), copy=False)
     meta = _meta(ac, trim_result, ins, duration_s, dt, every, seed, turbulence, holds, freeze_fuel)
+    if saturated:
+        meta["warnings"] = saturated
     rec = FlightRecord(frame, meta)
     if measurement is not None:
         rec = measurement.apply(rec)
