@@ -165,6 +165,10 @@ def manoeuvre_markdown(result, points: pd.DataFrame, *, title: str, conditions: 
     return "\n".join(L) + "\n"
 
 
+def _plural(kind: str) -> str:
+    return {"turn": "turns", "windup": "wind-up turns"}.get(kind, "pull-ups")
+
+
 def write_manoeuvre_report(result, points: pd.DataFrame, out_dir, *, title: str, conditions: Mapping,
                            truth: Mapping | None = None, failures: Sequence | None = None,
                            notes: Sequence[str] = ()) -> dict:
@@ -182,16 +186,18 @@ def write_manoeuvre_report(result, points: pd.DataFrame, out_dir, *, title: str,
     tr = {"linearisation": {"h_n": (truth or {}).get("h_m"), "h_n_free": (truth or {}).get("h_m_free")}} if truth else None
     if result.fixed is not None:
         plot_slope_vs_h(result.fixed, out / FIGURE_FILES["hm_fixed"], which="fixed", truth=tr, name="h_m",
-                        ylabel="manoeuvre slope dη/dC_L = (dη/dn)/C_W [deg per unit C_L]",
-                        title="Elevator per g against cg, controls fixed: manoeuvre point h_m")
+                        ylabel=f"manoeuvre slope dη/dC_L along the {_plural(kind)} [deg per unit C_L]",
+                        title="Manoeuvre slope dη/dC_L against cg, controls fixed: manoeuvre point h_m")
         files["hm_fixed"] = FIGURE_FILES["hm_fixed"]
     if result.free is not None:
         plot_slope_vs_h(result.free, out / FIGURE_FILES["hm_free"], which="free", truth=tr, name="h_m'",
-                        ylabel=f"dC_H/dC_L along the {'turns' if kind == 'turn' else 'pull-up'} [-]",
-                        title="Stick force per g against cg, controls free: manoeuvre point h_m'")
+                        ylabel=f"manoeuvre slope dC_H/dC_L along the {_plural(kind)} [-]",
+                        title="Manoeuvre slope dC_H/dC_L against cg, controls free: manoeuvre point h_m'")
         files["hm_free"] = FIGURE_FILES["hm_free"]
     points_path = out / "points.csv"
-    atomic_write_text(points_path, points.to_csv(index=False))
+    # the altitude under its own name: in this report h_m is the manoeuvre point (review)
+    atomic_write_text(points_path, points.rename(columns={"h_m": "altitude_m", "h_m_std": "altitude_m_std"})
+                      .to_csv(index=False))
     doc = {"title": title, **result.to_dict(), "truth": truth, "conditions": dict(conditions),
            "failures": list(failures or []), "notes": list(notes), "figures": list(files.values())}
     results_path = out / "results.json"

@@ -1233,7 +1233,7 @@ def _summary_rows(outcome) -> list[str]:
 #: How each flying-qualities quantity is shown: symbol, unit, format.
 _FQ_QUANTITIES = {"zeta": ("ζ", "", ".3f"), "wn_rad_s": ("ω_n", "rad/s", ".4g"),
                   "zeta_wn_rad_s": ("ζω_n", "rad/s", ".3f"), CAP_KEY: ("CAP", "1/(s² g)", ".3g"),
-                  "sigma_1_s": ("−ζω_n", "1/s", ".4f"), "time_constant_s": ("T_R", "s", ".4g"),
+                  "sigma_1_s": ("σ = −ζω_n", "1/s", ".4f"), "time_constant_s": ("T_R", "s", ".4g"),
                   "eigenvalue_1_s": ("λ_s", "1/s", ".4f")}
 
 

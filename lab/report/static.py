@@ -462,10 +462,11 @@ def _cg_rows(result: StaticResult) -> list[str]:
     head = "| series | h | points |"
     sep = "| --- | --- | --- |"
     if has_fixed:
-        head += " dη/dC_L ± se [rad] | dη/dC_L [deg] | K_n = h_n − h ± se | K_n 95 % CI |"
+        head += (" dη/dC_L ± se [rad per unit C_L] | dη/dC_L [deg per unit C_L] | K_n = h_n − h ± se [c̄] | "
+                 "K_n 95 % CI [c̄] |")
         sep += " --- | --- | --- | --- |"
     if has_free:
-        head += " dC_H/dC_L ± se [-] | K_n' = h_n' − h ± se | K_n' 95 % CI |"
+        head += " dC_H/dC_L ± se [-] | K_n' = h_n' − h ± se [c̄] | K_n' 95 % CI [c̄] |"
         sep += " --- | --- | --- |"
     rows = [head, sep]
     marg = {w: (r.margins.set_index("series") if r is not None else None)
@@ -541,7 +542,7 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
     for which, r in (("fixed", result.fixed), ("free", result.free)):
         if r is not None:
             ci = f"95 % CI {_f(r.ci95[0])}–{_f(r.ci95[1])}" if r.bounded else f"interval {r.ci_kind}"
-            summary.append(f"{_NP_TEXT[which]} = **{_f(r.h_n)}** ({ci})")
+            summary.append(f"{_NP_TEXT[which]} = **{_f(r.h_n)} c̄** ({ci}, fractions of c̄)")
     L += ["Static longitudinal stability from stabilised trim points (M. V. Cook, *Flight Dynamics Principles*, "
           "§3.3, Examples 3.2 and 3.3): " + ("; ".join(summary) if summary else "no neutral point") + ".", ""]
 

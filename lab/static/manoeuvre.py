@@ -699,10 +699,10 @@ _RANGE_NOTE = (
 _PER_G_NOTE = (
     "Elevator and stick force per g are against the measured nz, averaged with η over each point's window. A "
     "pull-up is steady only at its bottom: flown on with the controls fixed, its n falls while η stays, so the "
-    "per-g gradients steepen with the window (lab Jetstream, 1-2 g, forward cg: -6.26 deg/g over 0.5 s, -6.42 over "
-    "2 s, against -6.10 per unit n from the linearisation; the body-axis nz is also 1-2 % below n). The "
-    "manoeuvre point does not move (every cg's slope scales alike). Turns are steady: their gradients do not "
-    "depend on the window.")
+    "per-g gradients steepen a little with the window (a study on the lab Jetstream: docs/manoeuvre.md), and the "
+    "body-axis nz is 1-2 % below n. Per g the points also carry the speed each was flown at, which falls a little "
+    "with n in a pull-up; the manoeuvre point is reduced per unit C_L = n C_W with each point's own speed, which "
+    "takes that out, so it can differ slightly from a zero read off the per-g gradients.")
 
 
 def _true_airspeed(g: pd.DataFrame) -> np.ndarray | None:

@@ -174,12 +174,26 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
                                "glide_free": g.free.h_n if g.free else None}
         except FlightLabError as e:
             notes.append(f"glide comparison not reduced: {e}")
+    # what was flown, not the plan's "as loaded" None (review: the report read weight "—" and power
+    # effects "—" while every point had its weight and the lab model its power effects on)
+    if plan.weight_kg is not None:
+        weight_text = plan.weight_kg
+    elif len(camp.points) and "weight_N" in camp.points.columns:
+        weight_text = f"{float(np.nanmean(camp.points['weight_N'])) / U.G0_M_S2:.1f} (as loaded)"
+    else:
+        weight_text = "as loaded"
+    if plan.power_effects is not None:
+        power_effects_text = "on" if plan.power_effects else "off"
+    elif ac.has("aero/power-effects-on"):
+        power_effects_text = ("on" if ac.fdm["aero/power-effects-on"] else "off") + " (the model's default)"
+    else:
+        power_effects_text = "as modelled (no switch)"
     conditions = {
         "aircraft": plan.aircraft, "altitude_m": plan.altitude_m, "altitude_ft": plan.altitude_m * U.M_TO_FT,
-        "weight_kg": plan.weight_kg, "cg_h": list(plan.cg_h),
+        "weight_kg": weight_text, "cg_h": list(plan.cg_h),
         "speeds_kcas": [round(v * U.M_S_TO_KT, 2) for v in plan.speeds_cas_m_s],
         "reference_speed_kcas": plan.reference_speed * U.M_S_TO_KT, "power": plan.power,
-        "power_effects": plan.power_effects, "noise": plan.noise, "turbulence": plan.turbulence,
+        "power_effects": power_effects_text, "noise": plan.noise, "turbulence": plan.turbulence,
         "friction_band_N": plan.friction_band_N, "seed": plan.seed, "h_reference": ac.geometry.h_reference,
         "points_averaged_s": plan.average_s,
     }
