@@ -436,7 +436,11 @@ def test_result_serialises_to_the_documented_json_shape():
     d = json.loads(json.dumps(d))
     assert set(d) == {"neutral_point_fixed", "neutral_point_free", "cg", "method", "warnings"}
     assert set(d["neutral_point_fixed"]) == {"h", "ci95", "se"} and len(d["neutral_point_fixed"]["ci95"]) == 2
-    assert set(d["cg"][0]) == {"h", "d_eta_d_CL_rad", "dCH_dCL", "static_margin_fixed", "static_margin_free",
-                               "points"}
+    assert set(d["cg"][0]) == {"h", "d_eta_d_CL_rad", "d_eta_d_CL_se_rad", "d_eta_d_CL_se_own_scatter_rad",
+                               "dCH_dCL", "dCH_dCL_se", "dCH_dCL_se_own_scatter", "static_margin_fixed",
+                               "static_margin_free", "points"}
+    # the se the reduction weighs with is the one in its own slope table (review: two under one name)
+    res = reduce_static(make_points(), GEOM)
+    assert d["cg"][0]["d_eta_d_CL_se_rad"] == res.fixed.slopes["slope_se"].iloc[0]
     assert "Fieller" in d["method"]
     json.dumps(reduce_static(make_points(), GEOM).fixed.describe())

@@ -471,18 +471,21 @@ def _cg_rows(result: StaticResult) -> list[str]:
     rows = [head, sep]
     marg = {w: (r.margins.set_index("series") if r is not None else None)
             for w, r in (("fixed", result.fixed), ("free", result.free))}
+    pooled = {w: (r.slopes.set_index("series")["slope_se"] if r is not None else None)
+              for w, r in (("fixed", result.fixed), ("free", result.free))}
+    se = lambda w, lab, own: (pooled[w].get(lab, own) if pooled[w] is not None else own)  # noqa: E731
     for row in s.itertuples():
         line = f"| {_cell(row.series)} | {row.h:.4f} | {int(row.points)} |"
         if has_fixed:
             mrow = marg["fixed"].loc[row.series] if row.series in marg["fixed"].index else None
             ci = "—" if mrow is None else f"{_f(mrow['K_ci95_lo'])} – {_f(mrow['K_ci95_hi'])}"
-            line += (f" {_f(row.d_eta_d_CL_rad, '+.5f')} ± {_f(row.d_eta_d_CL_se, '.2g')} | "
+            line += (f" {_f(row.d_eta_d_CL_rad, '+.5f')} ± {_f(se('fixed', row.series, row.d_eta_d_CL_se), '.2g')} | "
                      f"{_f(row.d_eta_d_CL_rad * _DEG, '+.4f')} | "
                      f"{_f(row.static_margin_fixed)} ± {_f(row.static_margin_fixed_se, '.2g')} | {ci} |")
         if has_free:
             mrow = marg["free"].loc[row.series] if row.series in marg["free"].index else None
             ci = "—" if mrow is None else f"{_f(mrow['K_ci95_lo'])} – {_f(mrow['K_ci95_hi'])}"
-            line += (f" {_f(row.dCH_dCL, '+.5f')} ± {_f(row.dCH_dCL_se, '.2g')} | "
+            line += (f" {_f(row.dCH_dCL, '+.5f')} ± {_f(se('free', row.series, row.dCH_dCL_se), '.2g')} | "
                      f"{_f(row.static_margin_free)} ± {_f(row.static_margin_free_se, '.2g')} | {ci} |")
         rows.append(line)
     return rows
@@ -579,7 +582,9 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
                    f"Figures {figs} are not drawn."), ""]
 
     L += ["## Trim slopes and static margins per cg", "",
-          ("Slopes ± their standard errors from each series' own scatter; margins ± the neutral point's standard "
+          ("Slopes ± the standard errors the neutral-point fit weighs them with (the trim curves' residual scatter "
+           "pooled over the series, as Fig 3.11's bars; results.json also gives each series' own-scatter one); "
+           "margins ± the neutral point's standard "
            "error (h taken as exact), with the 95 % interval that follows from the Fieller interval of the neutral "
            "point. A stable aircraft has dη/dC_L < 0 (Cook eq 3.20) and dC_H/dC_L > 0 (eq 3.31)."), ""]
     L += _cg_rows(result)

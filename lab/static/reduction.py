@@ -812,14 +812,30 @@ class StaticResult:
 
             {"neutral_point_fixed": {"h": x, "ci95": [lo, hi], "se": s} | null,
              "neutral_point_free": {...} | null,
-             "cg": [{"h": x, "d_eta_d_CL_rad": s, "dCH_dCL": s | null, "static_margin_fixed": k,
+             "cg": [{"h": x, "d_eta_d_CL_rad": s, "d_eta_d_CL_se_rad": se (pooled, as the fit weighs it),
+                     "d_eta_d_CL_se_own_scatter_rad": se, "dCH_dCL": s | null, "dCH_dCL_se": se | null,
+                     "dCH_dCL_se_own_scatter": se | null, "static_margin_fixed": k,
                      "static_margin_free": k | null, "points": n}],
              "method": "...", "warnings": [...]}
         """
         cg = []
+        pooled = {w: (r.slopes.set_index("series")["slope_se"] if r is not None else None)
+                  for w, r in (("fixed", self.fixed), ("free", self.free))}
+
+        def se_of(which, label):
+            ser = pooled[which]
+            return _num(ser.get(label)) if ser is not None and label in ser.index else None
+
         for row in self.series.to_dict(orient="records"):
+            # both standard errors of each slope (review: the report and the JSON had given different
+            # ones under one name): the one the neutral-point fit weighs with (the residual scatter
+            # pooled over the series) and the series' own scatter
             cg.append({"h": _num(row["h"]), "d_eta_d_CL_rad": _num(row["d_eta_d_CL_rad"]),
-                       "dCH_dCL": _num(row["dCH_dCL"]), "static_margin_fixed": _num(row["static_margin_fixed"]),
+                       "d_eta_d_CL_se_rad": se_of("fixed", row["series"]),
+                       "d_eta_d_CL_se_own_scatter_rad": _num(row["d_eta_d_CL_se"]),
+                       "dCH_dCL": _num(row["dCH_dCL"]), "dCH_dCL_se": se_of("free", row["series"]),
+                       "dCH_dCL_se_own_scatter": _num(row["dCH_dCL_se"]),
+                       "static_margin_fixed": _num(row["static_margin_fixed"]),
                        "static_margin_free": _num(row["static_margin_free"]), "points": int(row["points"])})
         return {"neutral_point_fixed": None if self.fixed is None else self.fixed.to_dict(),
                 "neutral_point_free": None if self.free is None else self.free.to_dict(),
