@@ -531,14 +531,35 @@ def cmd_replay(args) -> int:
         ci = f"95% CI {lo:.3f} .. {hi:.3f}" if lo is not None and hi is not None else "interval unbounded"
         return f"{npd['h']:.3f} c̄ ({ci})"
 
+    st_truth = outcome.truth or {}
+
+    def truth_cell(which):
+        v = (st_truth.get("flight_test_expectation") or {}).get("h_n" if which == "fixed" else "h_n_free")
+        npd = fixed if which == "fixed" else free
+        if v is None:
+            return "—"
+        inside = bool(npd) and None not in npd["ci95"] and npd["ci95"][0] <= v <= npd["ci95"][1]
+        return f"{v:.3f} c̄ ({'in' if inside else 'NOT in'} 95 % CI)"
+
+    def design_cell(which):
+        v = (st_truth.get("design") or {}).get("h_n" if which == "fixed" else "h_n_free")
+        return "—" if v is None else f"{v:.3f} c̄"
+
     index = "\n".join([
         "# flightlab replay: the book's flight-test exercises", "",
         "Cook, *Flight Dynamics Principles*, Examples 3.2 and 3.3, flown on the lab's Jetstream-class aircraft",
         "(a teaching model from public figures) with light measurement noise, light turbulence and 8 N of",
         "control-circuit friction, and reduced as the book does.", "",
-        "| part | result | book | report |", "| --- | --- | --- | --- |",
-        f"| controls-fixed neutral point h_n | {np_text(fixed)} | 0.37 | [static/README.md](static/README.md) |",
-        f"| controls-free neutral point h_n' | {np_text(free)} | 0.44 | [static/README.md](static/README.md) |", ""])
+        "| part | result | book | the same test noise-free | aerodynamic, power off (design) | report |",
+        "| --- | --- | --- | --- | --- | --- |",
+        f"| controls-fixed neutral point h_n | {np_text(fixed)} | 0.37 | {truth_cell('fixed')} | "
+        f"{design_cell('fixed')} | [static/README.md](static/README.md) |",
+        f"| controls-free neutral point h_n' | {np_text(free)} | 0.44 | {truth_cell('free')} | "
+        f"{design_cell('free')} | [static/README.md](static/README.md) |", "",
+        "The test is flown as the book's, power on (throttle at level-flight power): the thrust line and the "
+        "slipstream over the tail move the trim-gradient neutral points forward of the aerodynamic (power-off) "
+        "ones, so the flight test is compared with the same plan flown without noise, turbulence or friction; "
+        "\"in 95 % CI\" says whether the interval holds it (docs/static-plan.md).", ""])
     man_d, man_written = None, None
     if not args.no_manoeuvre:
         from .report.manoeuvre import write_manoeuvre_report
@@ -558,7 +579,12 @@ def cmd_replay(args) -> int:
 
         def t_text(key):
             v = truth.get(key)
-            return "—" if v is None else f"{v:.3f}"
+            npd = man_d.get("manoeuvre_point_fixed" if key == "h_m" else "manoeuvre_point_free") or {}
+            ci = npd.get("ci95") or [None, None]
+            if v is None:
+                return "—"
+            inside = None not in ci and ci[0] <= v <= ci[1]
+            return f"{v:.3f} c̄ ({'in' if inside else 'NOT in'} 95 % CI)"
 
         index += "\n".join([
             "", "## Manoeuvre points", "",
@@ -571,7 +597,10 @@ def cmd_replay(args) -> int:
             f"| controls-fixed manoeuvre point h_m | {np_text(man_d.get('manoeuvre_point_fixed'))} | {t_text('h_m')} "
             "| [manoeuvre/README.md](manoeuvre/README.md) |",
             f"| controls-free manoeuvre point h_m' | {np_text(man_d.get('manoeuvre_point_free'))} | "
-            f"{t_text('h_m_free')} | [manoeuvre/README.md](manoeuvre/README.md) |", ""])
+            f"{t_text('h_m_free')} | [manoeuvre/README.md](manoeuvre/README.md) |", "",
+            "A 95 % interval misses its truth one time in twenty; besides, the same plan flown without noise or "
+            "turbulence reads h_m and h_m' about 0.003 c̄ aft of the linearisation's truth (its linear aerodynamics "
+            "against the aircraft's own over 1-2 g: docs/manoeuvre.md).", ""])
     modes_d, modes_written, modes_rows = None, None, []
     if not args.no_modes:
         from .modes import ModesPlan, run_modes
@@ -594,9 +623,13 @@ def cmd_replay(args) -> int:
                                             f"{REPLAY_MODES_KCAS:.0f} KCAS (light instrumentation noise, calm air)"))
         modes_d = moutcome.to_dict()
         for m in modes_d["modes"]:
+            err = m.get("error") or {}
+            cov = [v for k, v in err.items() if k.endswith("_covered")]
+            cov_text = "—" if not cov else ("yes" if all(cov) else "no: " + ", ".join(
+                k[:-len("_covered")] for k, v in err.items() if k.endswith("_covered") and not v))
             modes_rows.append(f"| {m['name'].replace('_', ' ')} | {_estimate_text(m['name'], m.get('identified'))}"
                               f" ({m.get('identified_by') or 'none'}) | {_estimate_text(m['name'], m.get('truth'))} "
-                              "| [modes/report.md](modes/report.md) |")
+                              f"| {cov_text} | [modes/report.md](modes/report.md) |")
     if modes_rows:
         index += "\n".join([
             "", "## Modes", "",
@@ -606,7 +639,11 @@ def cmd_replay(args) -> int:
             "frequency-domain "
             "methods; truth is "
             "JSBSim's linearisation at the same trim. Intervals are 95 %.", "",
-            "| mode | identified | truth (linearisation) | report |", "| --- | --- | --- | --- |", *modes_rows, ""])
+            "| mode | identified | truth (linearisation) | truth in 95 % CI | report |",
+            "| --- | --- | --- | --- | --- |", *modes_rows,
+            "", "The intervals are statistical (noise): they do not hold the model-structure error, so a miss of a "
+            "few tenths of a per cent in still air is the linear model's departure, not scatter "
+            "([modes/report.md](modes/report.md), per method).", ""])
         fq = (modes_d or {}).get("flying_qualities")
         if fq:
             index += "\n".join([

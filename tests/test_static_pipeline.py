@@ -70,6 +70,9 @@ def test_replay_writes_the_static_manoeuvre_and_modes_reports(tmp_path):
     assert d["static"]["neutral_point_free"]["h"] == pytest.approx(0.44, abs=0.03)
     index = (tmp_path / "replay" / "README.md").read_text()
     assert "static/README.md" in index
+    # each result beside its truth, and whether its interval holds it (review: only the book's value was given)
+    assert "| the same test noise-free | aerodynamic, power off (design) |" in index
+    assert index.count("95 % CI)") >= 4 and "| truth in 95 % CI |" in index
     figs = sorted(p.name for p in (tmp_path / "replay" / "static").glob("*.png"))
     assert len(figs) == 4
     # the manoeuvre part (Jetstream pull-ups 1-2 g, light noise and turbulence): each manoeuvre point
