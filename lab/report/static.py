@@ -344,6 +344,46 @@ def _curvature(fits) -> list[str]:
     return out
 
 
+#: Beyond this many tested cg spans past the nearest tested cg, a neutral point is flagged as an
+#: extrapolation (the reduction refuses past ``max_extrapolation``, 5 spans from the mean).
+EXTRAPOLATION_WARN_SPANS = 1.0
+
+
+def _report_warnings(result: StaticResult, points) -> list[str]:
+    """What the reading says that a reader of the warnings should not miss (review: the warnings read
+    "None" beside an extrapolation of 1.16 cg spans and trim curves curved by 44 %): a neutral point
+    more than :data:`EXTRAPOLATION_WARN_SPANS` past the tested cgs, measurably curved trim curves (the
+    neutral point then depends on C_L), and a noise-free record's interval (it holds the lines'
+    misfit, not scatter)."""
+    out = []
+    noise_free = False
+    try:
+        noise_free = bool(len(points)) and all(
+            (f"{c}_std" not in points.columns) or float(np.nanmax(points[f"{c}_std"])) < 1e-9
+            for c in ("elevator_rad",)) and "elevator_rad_std" in points.columns
+    except (TypeError, ValueError):
+        noise_free = False
+    for which, r, fits in (("fixed", result.fixed, result.fits_fixed), ("free", result.free, result.fits_free)):
+        if r is None:
+            continue
+        h = np.sort(r.slopes["h"].to_numpy(float))
+        span = float(h[-1] - h[0]) if len(h) else 0.0
+        if span > 0 and math.isfinite(r.h_n):
+            past = max(r.h_n - h[-1], h[0] - r.h_n)
+            if past > EXTRAPOLATION_WARN_SPANS * span:
+                out.append(f"{_NP_TEXT[which]} = {r.h_n:.4f} lies {past / span:.2f} tested cg spans beyond the tested cg "
+                           f"positions: an extrapolation of straight lines; a test cg nearer it would check it")
+        curved = _curvature(fits or [])
+        if curved:
+            out.append(f"the {'trim' if which == 'fixed' else 'C_H'} curves are measurably curved at "
+                       f"{', '.join(curved)}: the straight-line slopes, and {_NP_TEXT[which]}, depend on the C_L range "
+                       "flown (the table of local neutral points against C_L shows how)")
+    if noise_free and out:
+        out.append("the points carry no scatter (a noise-free record): the 95 % intervals then hold the straight "
+                   "lines' misfit to the curves, not random error")
+    return out
+
+
 def _reading_slopes(r, which: str) -> str:
     """'slopes become less negative as the cg moves aft, crossing zero at h_n = ...'."""
     name = _NP_TEXT[which]
@@ -595,7 +635,7 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
         L += [para, ""]
 
     L += ["## Warnings", ""]
-    warns = list(dict.fromkeys(result.warnings))
+    warns = list(dict.fromkeys(result.warnings)) + _report_warnings(result, points)
     L += [f"- {_cell(w)}" for w in warns] if warns else ["None: every check of the reduction passed."]
     L.append("")
     L += ["## Failures", ""]
