@@ -748,6 +748,11 @@ def plot_bode(mt, path, *, title: str | None = None) -> Path:
     # the fit's phase by whole turns onto the measured one at the most coherent point
     k = int(np.nanargmax(np.where(ok, coh, -np.inf)))
     ph_f += 360.0 * round((ph[k] - np.interp(w[k], wd, ph_f)) / 360.0)
+    # each measured point on the fit's branch (review: unwrapped through incoherent points, the measured
+    # phase ran 800-1400° beside a fit at 100-230°; the fit uses the complex ratio, so only the display moves)
+    with np.errstate(invalid="ignore"):
+        ph_at = np.interp(w, wd, ph_f)
+        ph = np.where(np.isfinite(ph), ph_at + ((ph - ph_at + 180.0) % 360.0 - 180.0), ph)
     u_in = getattr(fr, "input", None) or getattr(fit, "input", "input")
     u_out = getattr(fr, "output", None) or getattr(fit, "output", "output")
     uo, ui = getattr(fr, "output_unit", None), getattr(fr, "input_unit", None)
