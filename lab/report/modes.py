@@ -397,6 +397,15 @@ def _turbulent_model(mt) -> str | None:
     return "instrumental_variable" if _result(ident, "instrumental_variable") is not None else None
 
 
+def _legend_above_data(ax, *, ncol: int = 1, fontsize=None, headroom: float = 0.45) -> None:
+    """The legend in a band of head-room added above the data, so it covers no trace (review: the q and
+    p panels' legends hid the peaks)."""
+    lo, hi = ax.get_ylim()
+    n_rows = -(-len([ln for ln in ax.get_lines() if not str(ln.get_label()).startswith("_")]) // max(ncol, 1))
+    ax.set_ylim(lo, hi + (hi - lo) * headroom * max(1, n_rows) / 2.0)
+    ax.legend(loc="upper right", framealpha=0.9, ncol=ncol, fontsize=fontsize)
+
+
 def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     """One mode's record: input, measured characteristic channels with the modal fit and the
     output-error model response overlaid (modal segment shaded), and the residuals below. In
@@ -467,7 +476,7 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
                 ax.plot(t, np.asarray(rec[ch], float) * sc, color=("k", "#8c564b", "#7f7f7f")[i % 3], lw=1.8,
                         label=f"{_display(ch)[0]} [{unit}]")
             ax.set_ylabel(f"input\n[{_display(inputs[0])[2]}]")
-            ax.legend(loc="upper right", framealpha=0.9)
+            _legend_above_data(ax, ncol=len(inputs))
             shade(ax)
         for ch in chans:
             ax = new_ax()
@@ -489,7 +498,7 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
                 ax.plot(s[0], s[1] * sc, color="#1f77b4", lw=1.6, alpha=0.9, label=model_label)
             ax.set_ylabel(f"{label}\n[{unit}]")
             many = len(ax.get_lines()) > 3
-            ax.legend(loc="best", framealpha=0.9, ncol=2 if many else 1, fontsize=10.5 if many else None)
+            _legend_above_data(ax, ncol=2 if len(ax.get_lines()) > 1 else 1, fontsize=10.5 if many else None)
         if has_resid:
             ax = new_ax()
             label, sc, unit = _display(char)
@@ -505,7 +514,7 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
                         label=f"{model_resid} (rms {np.sqrt(np.nanmean(r * r)):.3g} {unit})")
             ax.axhline(0.0, color="k", lw=0.8)
             ax.set_ylabel(f"residual {_SYMBOL.get(char, label)}\n[{unit}]")
-            ax.legend(loc="best", framealpha=0.9, ncol=2)
+            _legend_above_data(ax, ncol=2)
         for ax in axes[:-1]:
             ax.tick_params(labelbottom=False)
         if axes:
