@@ -148,3 +148,24 @@ def test_malformed_model_files_give_model_file_errors(tmp_path):
             read_model_file(p)
     with pytest.raises(ModelFileError, match="cannot read"):
         read_model_file(tmp_path)  # a directory
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d["dimensional_derivatives"].update(M_q=True), "M_q = True is not a number"),
+    (lambda d: d["dimensional_derivatives"].update(M_q="-18135"), "M_q = '-18135' is not a number"),
+    (lambda d: d["dimensional_derivatives"].update(M_q=float("nan")), "M_q = nan must be finite"),
+    (lambda d: d.update(dimensional_derivative=d.pop("dimensional_derivatives")), "did you mean 'dimensional_derivatives'"),
+    (lambda d: d.update(refrence="x"), "did you mean 'reference'"),
+    (lambda d: d.update(length_unit="furlong"), "length_unit must be 'm' or 'ft'"),
+    (lambda d: d["flight_condition"].update({k: -abs(v) for k, v in d["flight_condition"].items() if k.startswith("mass")}),
+     "must be > 0"),
+    (lambda d: d["flight_condition"].update({k: float("inf") for k in d["flight_condition"] if k.startswith("I_y")}),
+     "must be finite"),
+])
+def test_model_file_values_are_checked_and_named(change, message):
+    """Review of the linear paths: each of these had been accepted (a boolean as 1.0, a quoted number, a
+    misspelt table silently ignored, a negative mass, an infinite inertia) or reported without its key."""
+    doc = _doc("f104_sea_level_longitudinal.toml")
+    change(doc)
+    with pytest.raises(ModelFileError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        model_from_dict(doc, source="dimensional" if "dimensional_derivatives" in doc else None)

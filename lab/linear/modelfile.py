@@ -67,10 +67,17 @@ def parse_flight_condition(fc: dict, *, where: str = "flight_condition") -> tupl
         if given:
             k = given[0]
             system, f = keys[k]
-            try:
-                out[q] = float(fc[k]) * f
-            except (TypeError, ValueError):
-                raise ModelFileError(f"[{where}] {k} = {fc[k]!r} is not a number") from None
+            v = fc[k]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ModelFileError(f"[{where}] {k} = {v!r} is not a number (give it without quotes)")
+            if not math.isfinite(float(v)):
+                raise ModelFileError(f"[{where}] {k} = {v!r} must be finite")
+            out[q] = float(v) * f
+            if q in _POSITIVE_FC and not out[q] > 0:
+                raise ModelFileError(f"[{where}] {k} = {v!r} must be > 0")
+            if k.endswith("_rad") and abs(float(v)) > math.pi / 2:
+                raise ModelFileError(f"[{where}] {k} = {v!r} is more than 90 degrees in radians: an angle in degrees "
+                                     f"goes under {k[:-4]}_deg")
             if system:
                 systems.add(system)
     if len(systems) > 1:
@@ -80,6 +87,56 @@ def parse_flight_condition(fc: dict, *, where: str = "flight_condition") -> tupl
         out["theta_e"] = out.get("gamma_e", 0.0) + out.get("alpha_e", 0.0)
     out.setdefault("alpha_e", 0.0)
     return out, (systems.pop() if systems else "m")
+
+
+#: Flight-condition quantities that are positive by their nature.
+_POSITIVE_FC = {"V0", "rho", "mass", "I_x", "I_y", "I_z", "S", "cbar", "b", "g"}
+
+#: The top-level keys and tables of a model file (docs/linear-model-format.md); ``expected`` and
+#: ``errata`` are the book files' provenance tables.
+_TOP_KEYS = {"name", "axes", "frame", "reference", "length_unit", "inputs", "flight_condition",
+             "dimensional_derivatives", "dimensionless_derivatives", "concise", "augment", "expected", "errata"}
+
+
+def _check_document(doc: dict) -> None:
+    """Unknown top-level keys or tables, a length unit that is not m or ft, and derivative values
+    that are not finite numbers: one error naming the key (review: a misspelt table was silently
+    ignored, ``M_q = true`` read as 1.0, ``M_q = "-18135"`` accepted, a NaN reported only as "A
+    contains non-finite values")."""
+    unknown = sorted(set(doc) - _TOP_KEYS)
+    if unknown:
+        import difflib
+
+        hints = [f"{u!r} (did you mean {difflib.get_close_matches(u, sorted(_TOP_KEYS), 1)[0]!r}?)"
+                 if difflib.get_close_matches(u, sorted(_TOP_KEYS), 1) else repr(u) for u in unknown]
+        raise ModelFileError(f"the model file has unknown top-level key(s) or table(s) {', '.join(hints)}; known: "
+                             f"{sorted(_TOP_KEYS)} (docs/linear-model-format.md)")
+    if "length_unit" in doc and doc["length_unit"] not in ("m", "ft"):
+        raise ModelFileError(f"length_unit must be 'm' or 'ft', got {doc['length_unit']!r}")
+    for table in ("dimensional_derivatives", "dimensionless_derivatives"):
+        d = doc.get(table)
+        if d is None:
+            continue
+        if not isinstance(d, dict):
+            raise ModelFileError(f"[{table}] must be a table of derivative = number")
+        for k, v in d.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ModelFileError(f"[{table}] {k} = {v!r} is not a number (give it without quotes)")
+            if not math.isfinite(float(v)):
+                raise ModelFileError(f"[{table}] {k} = {v!r} must be finite")
+    c = doc.get("concise")
+    if isinstance(c, dict):
+        for key in ("A", "B", "C", "D"):
+            m = c.get(key)
+            if m is None:
+                continue
+            rows = m if isinstance(m, list) else None
+            if rows is None or not all(isinstance(r, list) for r in rows):
+                raise ModelFileError(f"[concise] {key} must be a list of rows (lists of numbers)")
+            for i, r in enumerate(rows):
+                for j, v in enumerate(r):
+                    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+                        raise ModelFileError(f"[concise] {key}[{i}][{j}] = {v!r} is not a finite number")
 
 
 def _need(fc, keys, what):
@@ -100,6 +157,7 @@ def model_from_dict(doc: dict, *, source: str | None = None, name: str | None = 
         Which table to build from; default the first present of dimensional, dimensionless,
         concise (derivatives carry more digits than a printed concise matrix).
     """
+    _check_document(doc)
     axes = doc.get("axes")
     if axes not in ("longitudinal", "lateral", "coupled", None):
         raise ModelFileError(f"axes must be 'longitudinal', 'lateral' or 'coupled', got {axes!r}")
