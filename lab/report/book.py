@@ -64,6 +64,12 @@ def book_markdown(comparison, figure_files: dict[str, str] | None = None) -> str
     for r in comparison.rows:
         rd = (f"{r.rel_diff:.2g} (abs)" if r.absolute and r.rel_diff is not None
               else _pct(r.rel_diff))
+        if (r.expected is not None and r.book not in (None, 0) and r.lab is not None
+                and r.expected != r.book and not r.absolute):
+            # an erratum or a discrepancy: the difference is against the corrected (or other printed)
+            # value; the printed one's is given too (review: it had read as the difference from the book)
+            rd = (f"{_pct(r.rel_diff)} from the corrected {_num(r.expected)}; "
+                  f"{_pct(abs(r.lab - r.book) / abs(r.book))} from the printed")
         lines.append(f"| {_cell(r.example)} | {_cell(r.quantity)} | {_num(r.book)} | "
                      f"{_num(r.lab)} | {rd} | "
                      f"{'—' if r.tolerance is None else ('%.2g abs' % r.tolerance if r.absolute else _pct(r.tolerance))} | "
