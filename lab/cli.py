@@ -144,13 +144,20 @@ def cmd_trim(args) -> int:
         return 0
     print(f"{tr.aircraft}: trimmed ({tr.mode}) at {tr.condition.describe()}, h = {tr.cg_h:.3f}, "
           f"W = {tr.weight_N:.0f} N")
-    for k, unit in (("V_tas_m_s", "m/s"), ("V_cas_m_s", "m/s"), ("rho_kg_m3", "kg/m^3"), ("CL", "-"),
-                    ("alpha_rad", "rad"), ("theta_rad", "rad"), ("gamma_rad", "rad"), ("elevator_rad", "rad"),
+    level = tr.mode in ("level", "throttle_fixed")
+    for k, unit in (("V_tas_m_s", "m/s"), ("V_cas_m_s", "m/s"), ("rho_kg_m3", "kg/m^3"), ("load_factor", "g"),
+                    ("CL", "-"), ("alpha_rad", "rad"), ("beta_rad", "rad"), ("theta_rad", "rad"), ("phi_rad", "rad"),
+                    ("gamma_rad", "rad"), ("p_rad_s", "rad/s"), ("q_rad_s", "rad/s"), ("r_rad_s", "rad/s"),
+                    ("elevator_rad", "rad"), ("aileron_rad", "rad"), ("rudder_rad", "rad"),
                     ("throttle", "0..1"), ("tab_rad", "rad"), ("stick_force_N", "N"),
                     ("hinge_moment_coefficient", "-")):
         v = d.get(k)
+        if k in ("load_factor", "p_rad_s", "q_rad_s", "r_rad_s", "phi_rad") and level and not (v and abs(v - (
+                1.0 if k == "load_factor" else 0.0)) > 1e-9):
+            continue            # straight and level: n = 1 and no rates or bank, not worth a line each
         if v is not None:
-            deg = f"  ({math.degrees(v):.3f} deg)" if unit == "rad" else ""
+            deg = (f"  ({math.degrees(v):.3f} deg)" if unit == "rad" else
+                   f"  ({math.degrees(v):.3f} deg/s)" if unit == "rad/s" else "")
             print(f"  {k:<26} {v:12.6g} {unit}{deg}")
     print(f"  max residual {tr.max_residual:.2e} after {tr.evaluations} evaluations ({tr.solve_time_s * 1e3:.0f} ms)")
     return 0

@@ -284,3 +284,21 @@ def test_an_input_past_the_surface_stop_is_flown_to_the_stop_and_said(c172p_trim
     assert np.max(np.abs(rec["elevator_rad"])) < math.radians(40)
     tr = trim(ac, C172_COND)
     assert "warnings" not in fly(ac, tr, [Input("elevator", Step(0.01, start_s=0.1))], 0.3).meta
+
+
+@pytest.mark.parametrize("signal, message", [
+    (Step(0.01, start_s=5.0), "after the 1 s flight ends"),
+    (Step(0.01, start_s=-1.0), "before the flight"),
+])
+def test_inputs_the_flight_cannot_fly_are_refused(c172p_trimmed, signal, message):
+    ac, tr = c172p_trimmed
+    with pytest.raises(SignalError, match=message):
+        fly(ac, tr, [Input("elevator", signal)], 1.0)
+
+
+def test_a_sweep_past_half_the_simulation_rate_is_refused(c172p_trimmed):
+    from lab.signals import Sweep
+
+    ac, tr = c172p_trimmed
+    with pytest.raises(SignalError, match="half the simulation rate"):
+        fly(ac, tr, [Input("elevator", Sweep(0.01, 0.1, 200.0, 0.5))], 1.0)

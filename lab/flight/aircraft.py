@@ -602,7 +602,10 @@ class Aircraft:
         if need < -1e-9 or need > cap + 1e-9:
             raise WeightOutOfRangeError(
                 f"cannot load {self.name} to {W_kg:.1f} kg: with its {'/'.join(it.name for it in w_items)} the "
-                f"reachable mass is {fixed:.1f} to {fixed + cap:.1f} kg. Choose a mass in that range.")
+                + (f"reachable mass is {fixed:.1f} to {fixed + cap:.1f} kg. Choose a mass in that range."
+                   if math.isfinite(cap) else
+                   f"reachable mass is at least {fixed:.1f} kg (the model sets no maximum: its point masses take any "
+                   "load, and a mass the wing cannot lift fails as a trim below the stall)."))
         # fill proportionally to the current contents (or equally if all are empty), tanks capped
         plan = {}
         remaining = need

@@ -282,6 +282,25 @@ def _convert(ac: Aircraft, raw: dict, sm) -> dict:
     return ch
 
 
+def _check_inputs_fit(ins, duration_s: float, sim_rate_hz: float) -> None:
+    """Inputs the flight cannot fly as asked are refused (review: a sweep to 200 Hz at a 120 Hz
+    simulation, an input starting after the flight ends or before it starts had all been accepted)."""
+    for i in ins:
+        d = i.signal.describe() if hasattr(i.signal, "describe") else {}
+        start = d.get("start_s")
+        what = f"the {d.get('kind', 'input')} on the {i.channel}"
+        if start is not None and start < 0:
+            raise SignalError(f"{what} starts at {start:g} s, before the flight (t = 0 is the trim): give start_s >= 0")
+        if start is not None and start >= duration_s:
+            raise SignalError(f"{what} starts at {start:g} s, after the {duration_s:g} s flight ends: start it earlier "
+                              "or fly longer")
+        freqs = [d[k] for k in ("f_start_hz", "f_end_hz") if d.get(k) is not None] + list(d.get("frequencies_hz") or [])
+        if freqs and max(freqs) >= 0.5 * sim_rate_hz:
+            raise SignalError(f"{what} reaches {max(freqs):g} Hz, at or above half the simulation rate "
+                              f"({0.5 * sim_rate_hz:g} Hz): the simulator cannot fly it; keep it below "
+                              f"{0.25 * sim_rate_hz:g} Hz")
+
+
 def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterable[tuple[str, Signal]] = (),
         duration_s: float = 10.0, *, rate_hz: float | None = None, holds: Sequence = (),
         channels: str = "all", turbulence: Turbulence | None = None, measurement=None, seed: int = 0,
@@ -358,6 +377,7 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     # in force at the last recorded instant too
     t_grid = np.arange(n_steps + 1) * dt
     ins = [i if isinstance(i, Input) else Input(*i) for i in inputs]
+    _check_inputs_fit(ins, duration_s, sim_rate)
     sm = surface_map(ac)
     trim_controls = trim_result.controls
 

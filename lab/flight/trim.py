@@ -78,12 +78,16 @@ class FlightCondition:
             raise FlightConditionError(
                 f"give exactly one airspeed (V_cas_m_s, V_eas_m_s, V_tas_m_s or mach); got {sorted(speeds) or 'none'}")
         (k, v), = speeds.items()
+        # in the units asked as well as SI (review: "--speed-kcas -100" read "got -51.44444444444445")
         if not (math.isfinite(v) and v > 0):
-            raise FlightConditionError(f"airspeed {k} must be a positive number, got {v!r}")
+            asked = f"{v!r}" if k == "mach" else f"{v:.6g} m/s ({v / 0.514444:.6g} kt)"
+            raise FlightConditionError(f"airspeed {k} must be a positive number, got {asked}")
         if not (-500.0 <= self.altitude_m <= 30000.0):
-            raise FlightConditionError(f"altitude {self.altitude_m:.0f} m is outside -500..30000 m")
+            raise FlightConditionError(f"altitude {self.altitude_m:.0f} m ({self.altitude_m / 0.3048:.0f} ft) is outside "
+                                       "-500..30000 m (-1640..98425 ft)")
         if not (-0.6 < self.gamma_rad < 0.6):
-            raise FlightConditionError(f"flight-path angle {self.gamma_rad:.3f} rad is outside ±0.6 rad")
+            raise FlightConditionError(f"flight-path angle {self.gamma_rad:.3f} rad ({math.degrees(self.gamma_rad):.1f} deg) "
+                                       "is outside ±0.6 rad (±34.4 deg)")
         if not (0.0 <= self.flaps <= 1.0):
             raise FlightConditionError(f"flaps must be a fraction 0..1 of full flap, got {self.flaps}")
 
