@@ -21,7 +21,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from lab.io import atomic_write_text, jsonable, record_outputs  # noqa: E402
 
-from .static import _DEG, _RC, _cg_label, _save, _style, plot_slope_vs_h  # noqa: E402
+from .static import _DEG, _RC, _cell, _cg_label, _save, _style, plot_slope_vs_h  # noqa: E402
 
 FIGURE_FILES = {"per_g": "per_g.png", "hm_fixed": "manoeuvre_point_fixed.png",
                 "hm_free": "manoeuvre_point_free.png"}
@@ -88,6 +88,71 @@ def _truth_rows(result, truth: Mapping | None) -> list[str]:
     return rows
 
 
+#: How each test condition reads in the report (label with its unit).
+_CONDITION_LABELS = {
+    "aircraft": "aircraft", "altitude_ft": "altitude [ft]", "altitude_m": "altitude [m]", "speed_kcas": "speed [KCAS]",
+    "cg_h": "cg positions h [c̄]", "load_factors_g": "load factors n [g]", "weight_kg": "mass [kg]",
+    "manoeuvre": "manoeuvre", "manoeuvre_kind": None, "power_effects": "power effects", "noise": "instrumentation noise",
+    "turbulence": "turbulence", "points_averaged_s": "each point averaged over [s]", "seed": "seed",
+    "h_reference": "h measured from", "windup_rate_g_s": "wind-up rate [g/s]", "data": "data file",
+    "geometry": "geometry", "column_map": "column map",
+}
+
+
+def _condition_value(v) -> str:
+    if v is None:
+        return "as loaded (the aircraft's default)"
+    if isinstance(v, bool):
+        return "on" if v else "off"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return ", ".join(_condition_value(x) for x in v)
+    if isinstance(v, Mapping):
+        return "; ".join(f"{k} {_condition_value(x)}" for k, x in v.items())
+    return str(v)
+
+
+def _condition_rows(conditions: Mapping) -> list[tuple[str, str]]:
+    """The test conditions as words and units (review: the table had read as raw Python, 'cg_h |
+    [0.2, 0.27, 0.34]', 'power_effects | False')."""
+    rows = []
+    for k, v in conditions.items():
+        label = _CONDITION_LABELS.get(k, k.replace("_", " "))
+        if label is None:
+            continue
+        if k == "weight_kg" and v is None:
+            v = "as loaded (the aircraft's default)"
+        rows.append((label, _cell(_condition_value(v))))
+    return rows
+
+
+def _conclusions(d: Mapping) -> list[str]:
+    """One plain paragraph: the manoeuvre points and the margins at the tested cgs."""
+    parts = []
+    for key, name in (("manoeuvre_point_fixed", "controls-fixed manoeuvre point h_m"),
+                      ("manoeuvre_point_free", "controls-free manoeuvre point h_m'")):
+        p = d.get(key)
+        if p and p.get("h") is not None:
+            lo, hi = p.get("ci95") or [None, None]
+            ci = f" (95 % CI {_f(lo)} – {_f(hi)})" if lo is not None and hi is not None else ""
+            parts.append(f"the {name} is at {_f(p['h'])} c̄{ci}")
+    if not parts:
+        return []
+    margins = [c.get("manoeuvre_margin_fixed") for c in d.get("cg", []) if c.get("manoeuvre_margin_fixed") is not None]
+    hs = [c["h"] for c in d.get("cg", []) if c.get("manoeuvre_margin_fixed") is not None]
+    joined = "; ".join(parts)
+    text = "**Conclusions.** " + joined[0].upper() + joined[1:] + "."
+    if margins:
+        text += (f" At the tested cg positions {', '.join(_f(h, '.3f') for h in hs)} the controls-fixed manoeuvre "
+                 f"margin H_m is {', '.join(_f(m, '+.3f') for m in margins)} c̄: "
+                 + ("positive at every tested cg (stable in manoeuvres: more pull per g is needed as n grows)."
+                    if all(m > 0 for m in margins) else
+                    "not positive at every tested cg: at those the aircraft needs no added pull per g (unstable in "
+                    "manoeuvres)."))
+    return [text, ""]
+
+
 def manoeuvre_markdown(result, points: pd.DataFrame, *, title: str, conditions: Mapping,
                        truth: Mapping | None = None, failures: Sequence | None = None,
                        notes: Sequence[str] = (), figure_files: Mapping | None = None) -> str:
@@ -100,15 +165,18 @@ def manoeuvre_markdown(result, points: pd.DataFrame, *, title: str, conditions: 
     L = [f"# {title}", "",
          ("Level steady turns (each n > 1 to the right and to the left)" if turn else "Steady symmetric pull-ups")
          + " at one speed and several load factors, at several cg positions "
-         "(`../shared/docs/flight-test-theory.md` §3; Cook Chapter 8). The elevator angle per g, normalised "
+         "(Cook, *Flight Dynamics Principles*, Chapter 8: the static balance of §3.3, eqs 3.20 and 3.31, with "
+         "the pitch-damping term added; derivation in the lab's docs/manoeuvre.md). The elevator angle per g, normalised "
          "by C_W, falls linearly with the cg and vanishes at the controls-fixed manoeuvre point "
          + ("(in turns, whose pitch rate (g/V)(n − 1/n) adds more damping per g than a pull-up's: "
             f"h_m = h_n − k M_q/μ_1, k = {_f(k, '.2f')} over the load factors flown)" if turn else "h_m = h_n − M_q/μ_1") +
          "; the stick force per g vanishes at the controls-free one, h_m'. The reduction is "
          "the static one along the manoeuvre: per cg, η and C_H against C_L = 2nW/(ρV²S) (C_L moving with n), "
          "the slopes against h, their zero with a Fieller 95 % interval. Margins: H_m = h_m − h, H_m' = h_m' − h.",
-         "", "## Test conditions", "", "| item | value |", "| --- | --- |"]
-    L += [f"| {k} | {v} |" for k, v in conditions.items()]
+         ""]
+    L += _conclusions(d)
+    L += ["## Test conditions", "", "| item | value |", "| --- | --- |"]
+    L += [f"| {k} | {v} |" for k, v in _condition_rows(conditions)]
     L += ["", "## Manoeuvre points", "", "| quantity | estimate | 95 % interval | standard error |",
           "| --- | --- | --- | --- |"]
     for key, name in (("manoeuvre_point_fixed", "controls-fixed manoeuvre point h_m [c̄]"),
@@ -120,8 +188,15 @@ def manoeuvre_markdown(result, points: pd.DataFrame, *, title: str, conditions: 
         else:
             L.append(f"| {name} | not reduced | | |")
     L += ["", "## Per cg", "",
-          "| cg h [c̄] | points | elevator per g [deg/g] | stick force per g [N/g] | H_m [c̄] | H_m' [c̄] |",
-          "| --- | --- | --- | --- | --- | --- |"]
+          "| cg h [c̄] | points | elevator per g [deg/g] | stick force per g [N/g] | H_m [c̄] | H_m 95 % CI [c̄] | "
+          "H_m' [c̄] | H_m' 95 % CI [c̄] |",
+          "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+
+    def margin_ci(key, h):
+        p = d.get(key) or {}
+        lo, hi = (p.get("ci95") or [None, None])
+        return "—" if lo is None or hi is None else f"{_f(lo - h)} – {_f(hi - h)}"
+
     for c in d["cg"]:
         e = (f"{_f(c['elevator_per_g_rad'] * _DEG, '+.3f')} ± {_f(c['elevator_per_g_se_rad'] * _DEG, '.3f')}"
              if c["elevator_per_g_rad"] is not None else "—")
@@ -131,8 +206,10 @@ def manoeuvre_markdown(result, points: pd.DataFrame, *, title: str, conditions: 
               if c["manoeuvre_margin_fixed"] is not None else "—")
         hmf = (f"{_f(c['manoeuvre_margin_free'])} ± {_f(c['manoeuvre_margin_free_se'])}"
                if c["manoeuvre_margin_free"] is not None else "—")
-        L.append(f"| {_f(c['h'])} | {c['points']} | {e} | {f} | {hm} | {hmf} |")
-    L += ["", "(± one standard error; the margins' is the manoeuvre point's.)"]
+        L.append(f"| {_f(c['h'])} | {c['points']} | {e} | {f} | {hm} | {margin_ci('manoeuvre_point_fixed', c['h'])} "
+                 f"| {hmf} | {margin_ci('manoeuvre_point_free', c['h'])} |")
+    L += ["", "(± one standard error; the margins' standard error and interval are the manoeuvre point's, h taken "
+              "as exact.)"]
     rows = _truth_rows(result, truth)
     if rows:
         L += ["", "## Truth", "", "| quantity | flight test | truth | test − truth | truth inside the 95 % interval |",

@@ -588,6 +588,19 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
             summary.append(f"{_NP_TEXT[which]} = **{_f(r.h_n)} c̄** ({ci}, fractions of c̄)")
     L += ["Static longitudinal stability from stabilised trim points (M. V. Cook, *Flight Dynamics Principles*, "
           "§3.3, Examples 3.2 and 3.3): " + ("; ".join(summary) if summary else "no neutral point") + ".", ""]
+    concl = []
+    for which, r, K in (("fixed", result.fixed, "K_n"), ("free", result.free, "K_n'")):
+        if r is None or not math.isfinite(r.h_n):
+            continue
+        m = r.margins.sort_values("h")
+        ks = m["K"].to_numpy(float)
+        concl.append(f"the controls-{which} static margin {K} = {_NP_TEXT[which]} − h is "
+                     + ", ".join(f"{k:+.3f}" for k in ks) + " c̄ at h = " + ", ".join(f"{h:.3f}" for h in m["h"])
+                     + (" (stable at every tested cg)" if np.all(ks > 0) else
+                        " (not positive at every tested cg: unstable aft of " + f"{_NP_TEXT[which]})"))
+    if concl:
+        txt = "; ".join(concl)
+        L += ["**Conclusions.** " + txt[0].upper() + txt[1:] + ".", ""]
 
     L += ["## Test conditions", "", "| condition | value |", "| --- | --- |"]
     for k, v in conditions.items():
