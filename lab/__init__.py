@@ -1,6 +1,6 @@
 """flightlab: a JSBSim-backed flight-test laboratory (after M. V. Cook, *Flight Dynamics Principles*).
 
-Layers (see ``../shared/docs/style.md``): pure physics and data-reduction functions, thin context
+Layers (the team's style notes): pure physics and data-reduction functions, thin context
 objects, campaign pipelines. Only :mod:`lab.flight` imports :mod:`jsbsim`.
 
 BLAS threads: the lab's linear algebra is on small matrices (tens of parameters), where a

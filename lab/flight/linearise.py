@@ -47,7 +47,7 @@ If the flown fit fails its checks (an unrecorded dynamic state, e.g. an FCS filt
 constant-speed propeller governor, shows as a residual) on the full window and on its first half,
 the continuous models are the truth and the notes say why.
 
-The FGLinearization traps measured in ``../shared/docs/jsbsim-notes.md`` are handled:
+The FGLinearization traps measured in ``docs/jsbsim-notes.md`` are handled:
 
 * the call leaves the time step at 0 — it is saved and restored after every call;
 * the first call in a process can be wrong on turbine aircraft — it is called twice (by

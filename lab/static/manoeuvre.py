@@ -1,7 +1,7 @@
 """Manoeuvre points: elevator angle and stick force per g in steady pull-ups or turns, at several cg positions.
 
 Beyond the static tests (Cook §3.3) the same machinery gives the manoeuvre points
-(``../shared/docs/flight-test-theory.md`` §3, last paragraph; Cook Chapter 8). In a steady
+(``docs/flight-test-theory.md`` §3, last paragraph; Cook Chapter 8). In a steady
 symmetric pull-up through the horizontal at load factor ``n`` and constant speed the pitch rate
 is ``q = g (n − 1)/V``; with ``C_L = n C_W`` (``C_W = m g / (½ ρ V² S)``) the pitching-moment
 balance, with the pitch-damping term added to the static one, gives
