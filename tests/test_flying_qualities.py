@@ -282,3 +282,17 @@ def test_n_alpha_comes_from_a_fit_the_pipeline_would_report():
     assert na["speed_reference"].startswith("the test point's trim speed")
     assert na["n_alpha_g_per_rad"] == pytest.approx(plain["n_alpha_g_per_rad"] * (63.0 * math.cos(0.1) / 60.0) ** 2,
                                                     rel=1e-9)
+
+
+def test_a_divergent_spiral_is_also_given_as_its_time_to_double():
+    """MIL-F-8785C 3.3.1.3 states the spiral in its time to double (review: the report gave only λ)."""
+    from lab.modes.flying_qualities import assess_mode
+
+    r = assess_mode("spiral", {"eigenvalue_1_s": 0.00166, "eigenvalue_ci95": [0.00155, 0.00177]}, mil_class="II-L",
+                    truth={"eigenvalue_1_s": 0.00169})
+    t2 = r["quantities"]["time_to_double_s"]
+    assert t2["value"] == pytest.approx(math.log(2) / 0.00166)
+    assert t2["ci95"] == pytest.approx([math.log(2) / 0.00177, math.log(2) / 0.00155])
+    assert t2["truth"] == pytest.approx(math.log(2) / 0.00169)
+    stable = assess_mode("spiral", {"eigenvalue_1_s": -0.02, "eigenvalue_ci95": [-0.03, -0.01]}, mil_class="I")
+    assert "time_to_double_s" not in stable["quantities"]

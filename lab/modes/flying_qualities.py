@@ -323,6 +323,13 @@ def _quantities(mode: str, d: dict, n_alpha: dict | None = None) -> tuple[dict, 
     elif mode == "spiral":
         if not own("eigenvalue_1_s", "eigenvalue_ci95", "eigenvalue_1_s"):
             return {}, {}, [], []
+        # what the requirement is stated in: the time to double a divergent spiral's bank (review)
+        lam = v.get("eigenvalue_1_s")
+        if lam is not None and lam > 0:
+            v["time_to_double_s"] = _LN2 / lam
+            lo, hi = ci.get("eigenvalue_ci95") or ci.get("eigenvalue_1_s") or (None, None)
+            if lo is not None and hi is not None:
+                ci["time_to_double_s"] = (_LN2 / hi if hi > 0 else math.inf, _LN2 / lo if lo > 0 else math.inf)
     return v, ci, missing, notes
 
 

@@ -1248,7 +1248,7 @@ def _summary_rows(outcome) -> list[str]:
 _FQ_QUANTITIES = {"zeta": ("ζ", "", ".3f"), "wn_rad_s": ("ω_n", "rad/s", ".4g"),
                   "zeta_wn_rad_s": ("ζω_n", "rad/s", ".3f"), CAP_KEY: ("CAP", "1/(s² g)", ".3g"),
                   "sigma_1_s": ("σ = −ζω_n", "1/s", ".4f"), "time_constant_s": ("T_R", "s", ".4g"),
-                  "eigenvalue_1_s": ("λ_s", "1/s", ".4f")}
+                  "eigenvalue_1_s": ("λ_s", "1/s", ".4f"), "time_to_double_s": ("time to double T_2", "s", ".4g")}
 
 
 def flying_qualities_rows(fq: Mapping, h: str = "##") -> list[str]:
