@@ -496,6 +496,51 @@ def _np_rows(result: StaticResult, truth_srcs) -> list[str]:
     return rows
 
 
+#: The test-point table's columns: (column, heading, scale, format); a column the table lacks is left out.
+_POINT_COLUMNS = (("V_cas_m_s", "V_cas [kt]", 1 / 0.514444, ".1f"), ("h_m", "altitude [ft]", 1 / 0.3048, ".0f"),
+                  ("weight_N", "W [N]", 1.0, ".0f"), ("nz", "n_z [g]", 1.0, ".3f"), ("CL", "C_L", 1.0, ".3f"),
+                  ("elevator_rad", "η [deg]", _DEG, "+.3f"), ("stick_force_N", "F [N]", 1.0, "+.1f"),
+                  ("tab_rad", "tab [deg]", _DEG, "+.2f"), ("throttle", "throttle", 1.0, ".3f"))
+
+
+def _points_table(points) -> list[str]:
+    """The stabilised test points as flown (review: only in points.csv): per point the speed, height,
+    weight, load factor, C_L, elevator, stick force, tab and throttle, with ± the standard deviation
+    over the point's averaging window where the table has it."""
+    if points is None or not len(points):
+        return []
+    try:
+        pts = points.copy()
+        if "CL" not in pts.columns and "CL_trim" in pts.columns:
+            pts["CL"] = pts["CL_trim"]
+        cols = [c for c in _POINT_COLUMNS if c[0] in pts.columns and np.isfinite(
+            pd.to_numeric(pts[c[0]], errors="coerce").to_numpy(float)).any()]
+        if not cols:
+            return []
+        head = "| series | h [c̄] | " + " | ".join(c[1] for c in cols) + " |"
+        L = ["## Test points", "",
+             "Each stabilised point as averaged (± the standard deviation over its window where recorded; every column "
+             "in SI with its unit in points.csv).", "", head, "|" + " --- |" * (2 + len(cols))]
+        for _, r in pts.iterrows():
+            cells = [_cell(r.get("series", "")), f"{float(r.get('cg_h', float('nan'))):.3f}"]
+            for col, _, sc, fmt in cols:
+                v = pd.to_numeric(r.get(col), errors="coerce")
+                sd = pd.to_numeric(r.get(f"{col}_std"), errors="coerce") if f"{col}_std" in pts.columns else None
+                if v is None or not np.isfinite(v):
+                    cells.append("—")
+                    continue
+                txt = format(float(v) * sc, fmt)
+                if sd is not None and np.isfinite(sd) and sd > 0:
+                    sd_txt = format(abs(float(sd) * sc), fmt.lstrip("+"))
+                    if float(sd_txt) != 0:          # not "± 0.000" on a noise-free point
+                        txt += f" ± {sd_txt}"
+                cells.append(txt)
+            L.append("| " + " | ".join(cells) + " |")
+        return L + [""]
+    except (KeyError, TypeError, ValueError):
+        return []
+
+
 def _cg_rows(result: StaticResult) -> list[str]:
     s = result.series
     has_fixed, has_free = result.fixed is not None, result.free is not None
@@ -634,6 +679,7 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
             L += [(f"**Controls {'free' if which == 'free' else 'fixed'}: not reduced.** {why[0].upper()}{why[1:]} "
                    f"Figures {figs} are not drawn."), ""]
 
+    L += _points_table(points)
     L += ["## Trim slopes and static margins per cg", "",
           ("Slopes ± the standard errors the neutral-point fit weighs them with (the trim curves' residual scatter "
            "pooled over the series, as Fig 3.11's bars; results.json also gives each series' own-scatter one); "
