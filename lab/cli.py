@@ -216,12 +216,15 @@ def cmd_linear(args) -> int:
     if args.model is not None:
         if args.aircraft is not None:
             raise FlightLabError("give either MODEL.toml or --aircraft, not both")
-        given = [f for f, v in (("--altitude-ft", args.altitude_ft), ("--cg-h", getattr(args, "cg_h", None)),
-                                ("--model-kind", None if args.model_kind == "continuous" else args.model_kind))
-                 if v is not None]
+        # every aircraft flag not at its default (review: --speed-kcas, --weight-kg, --mode ... had been ignored)
+        defaults = {"gamma_deg": 0.0, "flaps": 0.0, "gear_down": False, "mode": "level", "elevator": "fixed",
+                    "model_kind": "continuous"}
+        keys = ("altitude_ft", "speed_kcas", "speed_keas", "speed_ktas", "mach", "gamma_deg", "flaps", "gear_down",
+                "cg_h", "weight_kg", "throttle_fixed", "mode", "load_factor", "tab_rad", "elevator", "model_kind")
+        given = ["--" + k.replace("_", "-") for k in keys if getattr(args, k, None) != defaults.get(k)]
         if given:
-            raise FlightLabError(f"{', '.join(given)} apply to --aircraft, not to a model file: the file's "
-                                 "[flight_condition] sets its condition (review: they had been ignored)")
+            raise FlightLabError(f"{', '.join(given)} {'applies' if len(given) == 1 else 'apply'} to --aircraft, not "
+                                 "to a model file: the file's [flight_condition] sets its condition")
         res = linear_command(args.model)
     else:
         if args.aircraft is None or args.altitude_ft is None:
@@ -1129,7 +1132,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="for --aircraft: JSBSim's FGLinearization in continuous time, Cook's form (default), or the "
                          "lab's as-flown step-map fit, the truth of identification from flown records (its transfer "
                          "functions carry far zeros near 2/dt)")
-    li.add_argument("--matrices", action="store_true", help="also print each model's A and B (SI)")
+    li.add_argument("--matrices", action="store_true",
+                    help="also print each model's A and B (SI for an aircraft; a model file's in its own units)")
     li.add_argument("--json", action="store_true", help="print one JSON object (the models' A and B included)")
     li.set_defaults(func=cmd_linear)
 
@@ -1242,7 +1246,9 @@ def main(argv=None) -> int:
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
-        print("flightlab: interrupted (files already written are complete: every write is atomic)", file=sys.stderr)
+        err = FlightLabError("interrupted (files already written are complete: every write is atomic)")
+        print(f"flightlab: {err}", file=sys.stderr)
+        _json_error(args, err, 130)
         return 130
     except TrimError as exc:
         print(f"flightlab: trim failed: {exc}", file=sys.stderr)

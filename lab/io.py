@@ -173,9 +173,12 @@ def record_outputs(out_dir, written, *, writer: str) -> list[str]:
     figure, table or record that looks current (a report of another aircraft, a mode not flown
     this time, a part of the replay left out).
 
-    Only files the lab listed itself in ``out_dir``'s manifest (:data:`OUTPUTS_MANIFEST`, one
-    list per writer) are ever removed; a user's own files are not touched. Directories the removal
-    empties go too. The manifest is rewritten atomically.
+    Only files the lab listed itself in ``out_dir``'s manifest (:data:`OUTPUTS_MANIFEST`, one entry
+    per writer: each file's size and modification time as written) are ever removed, and only when
+    they are still as the lab left them: a file changed since (by the user, or rewritten by another
+    of the lab's writers), one that another writer lists now, a symbolic link, or anything outside
+    ``out_dir`` is left alone (review). Directories the removal empties go too. The manifest is
+    rewritten atomically.
 
     Parameters
     ----------
@@ -194,34 +197,56 @@ def record_outputs(out_dir, written, *, writer: str) -> list[str]:
     import json
 
     out = Path(out_dir).resolve()
-    new = set()
+    new: dict[str, list] = {}
     for p in _paths_in(written):
+        q = Path(p)
         try:
-            rel = Path(p).resolve().relative_to(out)
+            rel = (q.parent.resolve() / q.name).relative_to(out)
         except ValueError:
             continue
-        if rel.name != OUTPUTS_MANIFEST or rel.parent != Path("."):
-            new.add(rel.as_posix())
+        if rel.name == OUTPUTS_MANIFEST and rel.parent == Path("."):
+            continue
+        try:
+            st = (out / rel).lstat()
+            new[rel.as_posix()] = [st.st_size, st.st_mtime_ns]
+        except OSError:
+            continue
     manifest = out / OUTPUTS_MANIFEST
     try:
-        old_doc = json.loads(manifest.read_text(encoding="utf-8"))
-        if not isinstance(old_doc, dict):
-            old_doc = {}
+        doc = json.loads(manifest.read_text(encoding="utf-8"))
+        if not isinstance(doc, dict):
+            doc = {}
     except (OSError, ValueError):
-        old_doc = {}
-    old = old_doc.get(writer) if isinstance(old_doc.get(writer), list) else []
+        doc = {}
+    old = doc.get(writer)
+    if isinstance(old, list):                       # the first manifests held names only
+        old = {str(k): None for k in old}
+    old = old if isinstance(old, dict) else {}
+    others = {k for w, files in doc.items() if w != writer and isinstance(files, (dict, list)) for k in files}
     removed = []
-    for rel in sorted(set(map(str, old)) - new):
-        target = (out / rel).resolve()
-        if out not in target.parents or not target.is_file():
-            continue            # not ours any more (moved, a directory) or outside: leave it
+    for rel in sorted(set(old) - set(new) - others):
+        target = out / rel
+        try:
+            parent = target.parent.resolve()
+            if parent != out and out not in parent.parents:
+                continue
+            st = target.lstat()
+        except OSError:
+            continue
+        import stat as _stat
+
+        if not _stat.S_ISREG(st.st_mode):
+            continue                                    # a link or a directory: not a file the lab wrote
+        was = old.get(rel)
+        if was is not None and [st.st_size, st.st_mtime_ns] != list(was):
+            continue                                    # changed since the lab wrote it
         with contextlib.suppress(OSError):
             target.unlink()
             removed.append(rel)
-            parent = target.parent
-            while parent != out and out in parent.parents and not any(parent.iterdir()):
-                parent.rmdir()
-                parent = parent.parent
-    old_doc[writer] = sorted(new)
-    atomic_write_text(manifest, json.dumps(old_doc, indent=1, sort_keys=True) + "\n")
+            d = target.parent
+            while d != out and out in d.resolve().parents and not any(d.iterdir()):
+                d.rmdir()
+                d = d.parent
+    doc[writer] = {k: new[k] for k in sorted(new)}
+    atomic_write_text(manifest, json.dumps(doc, indent=1, sort_keys=True) + "\n")
     return removed

@@ -268,13 +268,23 @@ def test_surfaces_fly_the_angle_asked_across_a_kink_of_the_command_map(c172p_tri
     """Review: the c172p's aileron gain changes at zero command (0.291 → 0.349 rad per unit), and a 2° pulse
     from its trim (−0.5°) flew 2.23° with the ±0.05 gains. The measured command ladder is inverted: 2.0° to 1e-4
     relative, either sign, on every surface."""
+    from dataclasses import replace
+
     ac, tr = c172p_trimmed
-    for channel in ("aileron", "elevator", "rudder"):
-        for amp_deg in (2.0, -2.0, 5.0):
-            tr = trim(ac, C172_COND)
-            rec = fly(ac, tr, [Input(channel, Step(math.radians(amp_deg), start_s=0.05))], 0.2)
-            x = rec[f"{channel}_rad"]
-            assert x[-1] - x[0] == pytest.approx(math.radians(amp_deg), rel=1e-4), (channel, amp_deg)
+    # at the first trim and, re-trimmed, at other speeds (review: the map measured at the first trim was
+    # applied about its command, and a 2° pulse after a re-trim at 30 m/s flew 2.43°; the c172p's pitch trim
+    # moves the elevator's map, which is held against the total command), up to -20° near the elevator's stop
+    for cond in (C172_COND, replace(C172_COND, V_cas_m_s=30.0), replace(C172_COND, V_cas_m_s=70.0)):
+        for channel, amps in (("aileron", (2.0, -2.0, 5.0)), ("elevator", (2.0, -2.0, 5.0, -10.0, -20.0)),
+                              ("rudder", (2.0, -2.0, 5.0))):
+            for amp_deg in amps:
+                tr = trim(ac, cond)
+                rec = fly(ac, tr, [Input(channel, Step(math.radians(amp_deg), start_s=0.05))], 0.2)
+                x = rec[f"{channel}_rad"]
+                if "warnings" in rec.meta:           # past a stop: flown to it, and said
+                    assert abs(x[-1] - x[0]) < abs(math.radians(amp_deg)), (cond, channel, amp_deg)
+                    continue
+                assert x[-1] - x[0] == pytest.approx(math.radians(amp_deg), rel=1e-4), (cond, channel, amp_deg)
 
 
 def test_an_input_past_the_surface_stop_is_flown_to_the_stop_and_said(c172p_trimmed):

@@ -516,3 +516,29 @@ def test_clock_time_stamps(tmp_path):
     pd.DataFrame({"UTC": ["10:00:00", "ten past"], "Q": [0.0, 1.0]}).to_csv(tmp_path / "bad.csv", index=False)
     with pytest.raises(ColumnMapError, match="row 1 holds 'ten past'"):
         read_foreign(tmp_path / "bad.csv", cmap)
+
+
+def test_record_outputs_removes_only_the_labs_own_unchanged_files(tmp_path):
+    """A re-run removes what the same writer wrote before and not again; never a file changed since, one
+    another writer lists now, a symbolic link (its target stays), or anything outside the directory (review)."""
+    import os
+    import time
+
+    from lab.io import OUTPUTS_MANIFEST, atomic_write_text, record_outputs
+
+    d = tmp_path / "rep"
+    for n in ("a.png", "b.png", "c.png", "sub/s.csv", "notes.txt"):
+        atomic_write_text(d / n, "x")
+    atomic_write_text(tmp_path / "outside.txt", "x")
+    record_outputs(d, [d / "a.png", d / "b.png", d / "c.png", d / "sub/s.csv", tmp_path / "outside.txt"], writer="w")
+    (d / "b.png").unlink()
+    os.symlink(d / "notes.txt", d / "b.png")
+    time.sleep(0.02)
+    (d / "c.png").write_text("edited by the user")
+    record_outputs(d, [d / "a.png"], writer="other")
+    assert record_outputs(d, [], writer="w") == ["sub/s.csv"]
+    assert not (d / "sub").exists()                              # emptied, so removed
+    for n in ("a.png", "c.png", "notes.txt"):
+        assert (d / n).exists(), n
+    assert (d / "b.png").is_symlink() and (tmp_path / "outside.txt").exists()
+    assert set(__import__("json").loads((d / OUTPUTS_MANIFEST).read_text())) == {"w", "other"}

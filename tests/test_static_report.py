@@ -130,7 +130,7 @@ def test_a_rerun_into_the_same_directory_leaves_no_stale_figure(tmp_path):
                         title="without", conditions={})
     assert not any((tmp_path / f).exists() for f in FIGS_FREE)
     assert all((tmp_path / f).exists() for f in FIGS_FIXED) and (tmp_path / "my_notes.txt").exists()
-    assert json.loads((tmp_path / OUTPUTS_MANIFEST).read_text())["static"] == sorted(
+    assert sorted(json.loads((tmp_path / OUTPUTS_MANIFEST).read_text())["static"]) == sorted(
         list(FIGS_FIXED) + ["README.md", "points.csv", "results.json"])
 
 

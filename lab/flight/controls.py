@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SurfaceMap", "surface_map", "surface_angles_rad", "angle_to_command", "aileron_weights"]
+__all__ = ["SurfaceMap", "surface_map", "surface_angles_rad", "angle_to_command", "aileron_weights",
+           "surface_reach_rad", "total_command", "trim_offset", "TRIM_COMMAND"]
 
 _DELTA_CMD = 0.05
 #: Command offsets about trim at which the command-to-surface map is measured (clipped to ±1).
@@ -42,7 +43,9 @@ class SurfaceMap:
     gain_up_rad: dict
     gain_down_rad: dict
     command: dict
-    #: per surface ``(commands, angles, trim command)``: the JSBSim angle [rad] at a ladder of commands
+    #: per surface ``(total commands, angles, total trim command, stop_low, stop_high)``: the JSBSim angle
+    #: [rad] against the surface's total command (its command plus its trim command, e.g. the c172p's
+    #: pitch trim: the FCS sums them), measured once at the first trim over the whole range ±1
     #: about trim (frozen steps), increasing in command; :func:`angle_to_command` inverts it, so an
     #: input crossing a kink of the FCS's command-to-surface map is flown as asked (review: the
     #: c172p's aileron gain changes at zero command, 0.291 → 0.349 rad per unit, and a 2° pulse
@@ -129,6 +132,87 @@ _MOMENT = {"elevator": "moments/m-aero-lbsft", "aileron": "moments/l-aero-lbsft"
 _COMMAND = {"elevator": "fcs/elevator-cmd-norm", "aileron": "fcs/aileron-cmd-norm", "rudder": "fcs/rudder-cmd-norm"}
 
 
+#: Each surface's trim command, which JSBSim's FCS adds to its command before the surface's map.
+TRIM_COMMAND = {"elevator": "fcs/pitch-trim-cmd-norm", "aileron": "fcs/roll-trim-cmd-norm",
+                "rudder": "fcs/yaw-trim-cmd-norm"}
+
+
+def trim_offset(ac, surface: str) -> float:
+    """The surface's trim command now (0 when the aircraft has none)."""
+    p = TRIM_COMMAND[surface]
+    return float(ac.fdm[p]) if ac.has(p) else 0.0
+
+
+def _measure_ladder(ac, s: str, cmd: str):
+    """The JSBSim angle of surface ``s`` at commands ``c0 + _LADDER`` (clipped to ±1), refined where
+    the map bends between two rungs (a kink of the FCS's gain, or a stop it clips at: each interval
+    whose midpoint departs from the straight line by more than 1e-7 rad is halved, to 2^-14 of its
+    width), and the rungs beyond a stop dropped (review: the c172p's elevator stop fell between two
+    rungs, and 20° asked near it flew 21.9° unsaid). Returns ``(commands, angles, c0, stop_low,
+    stop_high)``, commands increasing; a stop flag says the ladder's end is the surface's stop (no
+    angle lies beyond it)."""
+    f = ac.fdm
+    c0 = f[cmd]
+
+    def angle(c):
+        f[cmd] = c
+        f.run_ic()
+        return _jsb_angle(ac, s)
+
+    pts = {c: angle(c) for c in sorted({min(1.0, max(-1.0, c0 + d)) for d in _LADDER})}
+    cs = sorted(pts)
+    work = [(cs[i], cs[i + 1], 0) for i in range(len(cs) - 1)]
+    while work:
+        lo, hi, depth = work.pop()
+        if depth >= 14:
+            continue
+        mid = 0.5 * (lo + hi)
+        a_mid = angle(mid)
+        pts[mid] = a_mid
+        lin = pts[lo] + (pts[hi] - pts[lo]) * (mid - lo) / (hi - lo)
+        if abs(a_mid - lin) > 1e-7:
+            work += [(lo, mid, depth + 1), (mid, hi, depth + 1)]
+    f[cmd] = c0
+    off = trim_offset(ac, s)
+    cs = sorted(pts)
+    angles = [pts[c] for c in cs]
+    cs = [c + off for c in cs]           # total command (the FCS sums command and trim command)
+    c0 = c0 + off
+    tol = 1e-10
+    stop_lo = stop_hi = False
+    while len(cs) > 2 and abs(angles[1] - angles[0]) <= tol:       # a plateau at the low end: its stop
+        cs, angles, stop_lo = cs[1:], angles[1:], True
+    while len(cs) > 2 and abs(angles[-1] - angles[-2]) <= tol:
+        cs, angles, stop_hi = cs[:-1], angles[:-1], True
+    return np.array(cs), np.array(angles), c0, stop_lo, stop_hi
+
+
+def total_command(ac, sm: SurfaceMap, surface: str) -> float:
+    """The surface's total command now: its command plus its trim command."""
+    return float(ac.fdm[sm.command[surface]]) + trim_offset(ac, surface)
+
+
+def surface_reach_rad(sm: SurfaceMap, surface: str, total_now: float | None = None) -> tuple[float, float]:
+    """The smallest and largest increment [rad, Cook sign] the surface can reach from its total
+    command ``total_now`` (default the first trim's): its stops where the map found them, else ±inf."""
+    lad = (sm.ladder or {}).get(surface)
+    if lad is None:
+        return -math.inf, math.inf
+    cs, angles, c0, stop_lo, stop_hi = lad
+    if total_now is not None:
+        c0 = float(total_now)
+    a0 = float(np.interp(c0, cs, angles))
+    lo, hi = -math.inf, math.inf
+    for a_end, stop in ((angles[0], stop_lo), (angles[-1], stop_hi)):
+        if stop:
+            inc = sm.sign[surface] * (float(a_end) - a0)
+            if inc < 0:
+                lo = inc
+            elif inc > 0:
+                hi = inc
+    return lo, hi
+
+
 def surface_map(ac) -> SurfaceMap:
     """Measure (once per loaded aircraft) the Cook signs and command gains at the current state.
 
@@ -162,17 +246,7 @@ def surface_map(ac) -> SurfaceMap:
                 sign[s] = -math.copysign(1.0, (m1 - m0) / da)
             gu[s] = da / _DELTA_CMD if abs(da) > 1e-9 else math.nan
             gd[s] = (a0 - a2) / _DELTA_CMD if abs(a0 - a2) > 1e-9 else gu[s]
-        ladder = {}
-        for s, cmd in _COMMAND.items():
-            c0 = f[cmd]
-            cs = sorted({min(1.0, max(-1.0, c0 + d)) for d in _LADDER})
-            angles = []
-            for c in cs:
-                f[cmd] = c
-                f.run_ic()
-                angles.append(_jsb_angle(ac, s))
-            f[cmd] = c0
-            ladder[s] = (np.array(cs), np.array(angles), c0)
+        ladder = {s_: _measure_ladder(ac, s_, cmd) for s_, cmd in _COMMAND.items()}
         f.run_ic()
         f.get_propulsion().get_steady_state()
     finally:
@@ -199,32 +273,35 @@ def surface_angles_rad(ac, sm: SurfaceMap | None = None) -> dict:
     return {f"{s}_rad": sm.sign[s] * _jsb_angle(ac, s) for s in ("elevator", "aileron", "rudder")}
 
 
-def angle_to_command(sm: SurfaceMap, surface: str, delta_rad):
-    """Command increment [-] that moves ``surface`` by ``delta_rad`` (Cook sign) from trim.
+def angle_to_command(sm: SurfaceMap, surface: str, delta_rad, total_now: float | None = None):
+    """Command increment [-] that moves ``surface`` by ``delta_rad`` (Cook sign) from its position
+    now, ``total_now`` the surface's total command now (command plus trim command:
+    :func:`total_command`; default the first trim's, where the map was measured).
 
-    Uses the gain measured on the side of trim the increment goes to.
+    Inverts the command-to-angle map measured over the whole command range (kinks and stops
+    included); without it, the gain measured on the side of trim the increment goes to.
     """
     d_jsb = sm.sign[surface] * np.asarray(delta_rad, dtype=float)
     lad = (sm.ladder or {}).get(surface)
     if lad is not None:
-        cs, angles, c0 = lad
-        i0 = int(np.argmin(np.abs(cs - c0)))
-        a = angles - angles[i0]
-        # the ladder inverted where the angle moves monotonically with the command; beyond its ends
-        # (a surface at its stop) the end gains extend it, and the command's clip at ±1 says so
+        cs, angles, c0, stop_lo, stop_hi = lad
+        if total_now is not None:
+            c0 = float(total_now)
+        a = angles - float(np.interp(c0, cs, angles))
+        # the ladder inverted where the angle moves monotonically with the command. Beyond a stop
+        # the command goes to the stop (fly says so, surface_reach_rad); beyond an end that is not a
+        # stop (the command's own ±1) the end gains extend it and fly's clip at ±1 says so
         da = np.diff(a)
-        if np.all(da >= 0) or np.all(da <= 0):
-            order = np.argsort(a, kind="stable")
-            a_s, c_s = a[order], cs[order] - cs[i0]
-            keep = np.concatenate([[True], np.diff(a_s) > 1e-12])
-            a_s, c_s = a_s[keep], c_s[keep]
-            if len(a_s) >= 2:
-                out = np.interp(d_jsb, a_s, c_s)
-                lo_g = (c_s[1] - c_s[0]) / (a_s[1] - a_s[0])
-                hi_g = (c_s[-1] - c_s[-2]) / (a_s[-1] - a_s[-2])
-                out = np.where(d_jsb < a_s[0], c_s[0] + (d_jsb - a_s[0]) * lo_g, out)
-                out = np.where(d_jsb > a_s[-1], c_s[-1] + (d_jsb - a_s[-1]) * hi_g, out)
-                return out
+        if len(a) >= 2 and (np.all(da > 0) or np.all(da < 0)):
+            c_rel = cs - c0
+            if da[0] < 0:                       # angle falls with the command: sort by angle
+                a, c_rel, stop_lo, stop_hi = a[::-1], c_rel[::-1], stop_hi, stop_lo
+            out = np.interp(d_jsb, a, c_rel)
+            lo_g = (c_rel[1] - c_rel[0]) / (a[1] - a[0])
+            hi_g = (c_rel[-1] - c_rel[-2]) / (a[-1] - a[-2])
+            out = np.where(d_jsb < a[0], c_rel[0] + (0.0 if stop_lo else (d_jsb - a[0]) * lo_g), out)
+            out = np.where(d_jsb > a[-1], c_rel[-1] + (0.0 if stop_hi else (d_jsb - a[-1]) * hi_g), out)
+            return out
     gu, gd = sm.gain_up_rad[surface], sm.gain_down_rad[surface]
     if not (math.isfinite(gu) and math.isfinite(gd)) or gu == 0 or gd == 0:
         raise ValueError(f"the {surface} does not respond to its command on this aircraft")

@@ -28,7 +28,7 @@ from ..errors import FlightConditionError, SignalError
 from ..records import MAX_PROPELLER_CHANNELS, FlightRecord
 from ..signals import INPUT_CHANNELS, Signal
 from .aircraft import Aircraft
-from .controls import aileron_weights, angle_to_command, surface_map
+from .controls import aileron_weights, angle_to_command, surface_map, surface_reach_rad, total_command
 from .trim import TrimResult
 
 __all__ = ["Input", "WingsLevelHold", "BankHold", "SpeedHold", "Turbulence", "fly", "RECORDED_PROPERTIES"]
@@ -297,8 +297,8 @@ def _check_inputs_fit(ins, duration_s: float, sim_rate_hz: float) -> None:
         freqs = [d[k] for k in ("f_start_hz", "f_end_hz") if d.get(k) is not None] + list(d.get("frequencies_hz") or [])
         if freqs and max(freqs) >= 0.5 * sim_rate_hz:
             raise SignalError(f"{what} reaches {max(freqs):g} Hz, at or above half the simulation rate "
-                              f"({0.5 * sim_rate_hz:g} Hz): the simulator cannot fly it; keep it below "
-                              f"{0.25 * sim_rate_hz:g} Hz")
+                              f"({0.5 * sim_rate_hz:g} Hz): the simulator cannot fly it; keep it below that "
+                              f"(under {0.25 * sim_rate_hz:g} Hz, a quarter of the rate, it is drawn cleanly)")
 
 
 def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterable[tuple[str, Signal]] = (),
@@ -390,10 +390,13 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     for channel, delta in deltas.items():
         if channel in ("elevator", "aileron", "rudder"):
             prop = sm.command[channel]
-            raw_cmd = f[prop] + angle_to_command(sm, channel, delta)
-            if np.any(np.abs(raw_cmd) > 1.0 + 1e-12):
+            now = total_command(ac, sm, channel)
+            raw_cmd = f[prop] + angle_to_command(sm, channel, delta, now)
+            lo, hi = surface_reach_rad(sm, channel, now)
+            past = (np.abs(raw_cmd) > 1.0 + 1e-12) | (delta < lo - 1e-9) | (delta > hi + 1e-9)
+            if np.any(past):
                 saturated.append(f"the {channel} input asks for more than the surface gives: its command is held at "
-                                 f"its stop (±1) for {100 * np.mean(np.abs(raw_cmd) > 1.0):.0f} % of the flight "
+                                 f"its stop for {100 * np.mean(past):.0f} % of the flight "
                                  f"(the record's {channel}_rad is what flew, {channel}_cmd_rad what was asked)")
             commands[prop] = np.clip(raw_cmd, -1.0, 1.0)
         elif channel == "throttle":
@@ -566,6 +569,7 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
             held[prop] = (h, st, base.tolist(), lo, hi, surf)
     free = [(ac.node(p).set_double_value, hist.tolist()) for p, hist in commands.items() if p not in held]
     hold_set = [(ac.node(p).set_double_value, *v) for p, v in held.items()]
+    totals = {s_: total_command(ac, sm, s_) for s_ in ("aileron",)}       # the map's point: the trim
     chunk = max(1, n_steps // 50)
     for k in range(n_steps):
         for setter, hist in free:
@@ -576,7 +580,7 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
             if id(h) not in done:  # a hold on several engines integrates once per step
                 done[id(h)] = h.command(phi, p, V, dt, st)
             u = done[id(h)]
-            du = float(angle_to_command(sm, surf, u)) if surf else u
+            du = float(angle_to_command(sm, surf, u, totals.get(surf))) if surf else u
             setter(min(hi, max(lo, base[k] + du)))
         f.run()
         if srf_row is not None:

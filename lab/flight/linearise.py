@@ -779,7 +779,9 @@ def linearise(fdm, *, calls: int = 2, as_flown: bool = True,
           (("fcs/aileron-pos-rad",), 1.0)],
          # the pair in opposite senses (most aircraft) or the same sense (A4, F4N, f104, ...:
          # (left − right)/2 read zero there); the magnitude is what counts, the sign is the effect's
-         lambda g: (0.5 * (g[1] - g[0]) if g[0] * g[1] < 0 else -0.5 * (g[0] + g[1])) if len(g) == 2 else -g[0],
+         # one side alone moving: that side, whole (lab.flight.controls.aileron_weights' rule)
+         lambda g: ((g[1] if abs(g[0]) < 1e-12 else -g[0] if abs(g[1]) < 1e-12 else
+                     0.5 * (g[1] - g[0]) if g[0] * g[1] < 0 else -0.5 * (g[0] + g[1])) if len(g) == 2 else -g[0]),
          "p"),
         ("zeta", "DrCmd", "fcs/rudder-cmd-norm",
          [(("fcs/rudder-pos-rad",), 1.0), (("fcs/rudder-pos-deg",), DEG_TO_RAD)],

@@ -98,13 +98,12 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
     if ph:
         for i, x in enumerate(out_modes):
             if x["name"] == "phugoid":
-                ph[0]["model"] = ms.longitudinal_with_height.name + " (with height h)"
+                ph[0]["model"] = ms.longitudinal_with_height.name
                 if x.get("wn_rad_s") and ph[0].get("wn_rad_s"):
                     d = ph[0]["wn_rad_s"] / x["wn_rad_s"] - 1
-                    if abs(d) > 0.01:
-                        notes.append(f"phugoid from the longitudinal model with height: ω_n {ph[0]['wn_rad_s']:.4g} rad/s "
-                                     f"against {x['wn_rad_s']:.4g} without it ({100 * d:+.1f} %), the density "
-                                     "gradient's part; the transfer functions are the four-state model's")
+                    notes.append(f"phugoid from the longitudinal model with height: ω_n {ph[0]['wn_rad_s']:.4g} rad/s "
+                                 f"against {x['wn_rad_s']:.4g} without it ({100 * d:+.1f} %), the density "
+                                 "gradient's part; the transfer functions' denominators are the four-state model's")
                 out_modes[i] = ph[0]
     if model == "continuous":
         source = (f"JSBSim FGLinearization (continuous-time Jacobian, Cook's state-space form) of "

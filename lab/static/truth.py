@@ -17,7 +17,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 from ..flight.aircraft import Aircraft
-from ..flight.controls import angle_to_command, surface_map
+from ..flight.controls import angle_to_command, surface_map, total_command
 
 __all__ = ["FrozenNeutralPoints", "frozen_neutral_points"]
 
@@ -103,7 +103,8 @@ def frozen_neutral_points(ac: Aircraft, *, power_effects: bool | None = None) ->
             if has_float:
                 for _ in range(3):  # the command-to-angle map is linear; 3 passes reach 1e-12 rad
                     err = f["fcs/elevator-float-rad"] - sm.sign["elevator"] * f["fcs/elevator-pos-rad"]
-                    f[elev_cmd] = f[elev_cmd] + float(angle_to_command(sm, "elevator", err))
+                    f[elev_cmd] = f[elev_cmd] + float(angle_to_command(sm, "elevator", err,
+                                                                       total_command(ac, sm, "elevator")))
                     f.run_ic()
                 free.append(_coefficients(ac, lift_terms, pitch_terms))
         f["ic/alpha-rad"] = a0
