@@ -46,7 +46,7 @@ def test_linear_as_flown_says_what_it_is_and_a_model_file_refuses_aircraft_flags
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("the lab's as-flown linearisation of c172p") and "2/dt" in out.stdout
     out = _linear("lab/data/book/f104_sea_level_longitudinal.toml", "--altitude-ft", "4000")
-    assert out.returncode == 2 and "apply to --aircraft, not to a model file" in out.stderr
+    assert out.returncode == 2 and "applies to --aircraft, not to a model file" in out.stderr
 
 
 @pytest.fixture(scope="module")
