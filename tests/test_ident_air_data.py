@@ -308,11 +308,12 @@ def test_jsbsim_dutch_roll_in_light_turbulence(c172p_trimmed):
 
 
 def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
-    """Six alternating 10° aileron 3-2-1-1s, noise-free (the light-turbulence roll variant at 10°
-    instead of its 6°, to make the drift plain): the banks speed the c172p up 21 %, and its roll
-    damping with it. Measured: roll time constant
-    −6.7 % from the dimensional regressors, −1.1 % with them scaled by the speed. Bands: within
-    2 % with the scaling; worse than −4 % without (the test sees the drift, not noise)."""
+    """Eight alternating 14° aileron 3-2-1-1s, noise-free (the light-turbulence roll variant at 14°
+    instead of its 6°, to make the drift plain): the banks speed the c172p up 8.8 %, and its roll
+    damping with it. Measured: roll time constant −4.0 % from the dimensional regressors, +0.1 %
+    with them scaled by the speed. Bands: within 2 % with the scaling; worse than −3 % without (the
+    test sees the drift, not noise). (Until the surfaces flew the angle asked, six 10° inputs had
+    flown 11 % larger one way than the other and drifted 21 %: the drift was partly that.)"""
     from lab.flight.excite import manoeuvre
     from lab.flight.fly import fly
     from lab.flight.linearise import linearise
@@ -324,7 +325,7 @@ def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
     trim(c172p, C172_COND)
     truth = linearise(c172p.fdm).mode_truth()["roll"]
     tr = trim(c172p, C172_COND)
-    man = manoeuvre("roll", "light", turbulent=True, amplitude_deg=10.0, repeats=6)
+    man = manoeuvre("roll", "light", turbulent=True, amplitude_deg=14.0, repeats=8)
     rec = fly(c172p, tr, man.inputs, man.duration_s, rate_hz=60, freeze_fuel=True)
     V = np.asarray(rec["V_tas_m_s"])
     assert V.max() / V[0] - 1 > 0.05                      # the drift is there
@@ -336,7 +337,7 @@ def test_speed_scaling_removes_the_drift_of_repeated_rolls(c172p):
     assert any("scaled by ρV/(ρ_e V_e)" in n for n in scaled.notes)
     t_true = truth.time_constant_s
     assert scaled.mode("roll").time_constant_s / t_true - 1 == pytest.approx(0.0, abs=0.02)
-    assert plain.mode("roll").time_constant_s / t_true - 1 < -0.04
+    assert plain.mode("roll").time_constant_s / t_true - 1 < -0.03
     with pytest.raises(RecordError, match="speed_scaling applies to the accelerometer form"):
         equation_error(rec, **{**kw, "translational": "derivative"}, speed_scaling=True)
 
