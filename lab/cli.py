@@ -453,6 +453,8 @@ def cmd_manoeuvre(args) -> int:
     from .report.manoeuvre import write_manoeuvre_report
     from .static.manoeuvre import ManoeuvrePlan, reduce_manoeuvre_data, run_manoeuvre
 
+    if args.windup_rate_g_s is not None and (args.manoeuvre != "windup" or args.data):
+        raise FlightLabError("--windup-rate-g-s goes with --manoeuvre windup, flown (not with --data)")
     if args.turn_data and not (args.data and args.manoeuvre == "both"):
         raise FlightLabError("--turn-data goes with --manoeuvre both --data PULLUPS.csv (the pull-ups' table) and "
                              "--aircraft-geometry GEOM.toml")
@@ -481,15 +483,17 @@ def cmd_manoeuvre(args) -> int:
                              power_effects=None if args.power_effects is None else args.power_effects == "on",
                              noise="light" if args.noise else "none", turbulence=args.turbulence,
                              average_s=args.average_s, seed=args.seed,
-                             manoeuvre="pullup" if args.manoeuvre == "both" else args.manoeuvre)
+                             manoeuvre="pullup" if args.manoeuvre == "both" else args.manoeuvre,
+                             **({"windup_rate_g_s": args.windup_rate_g_s} if args.windup_rate_g_s is not None else {}))
         if args.manoeuvre == "both":
             return _manoeuvre_both(args, plan)
-        what = "steady turns" if plan.manoeuvre == "turn" else "pull-ups"
+        what = {"turn": "steady turns", "windup": "wind-up turns"}.get(plan.manoeuvre, "pull-ups")
         outcome = run_manoeuvre(plan, progress=_counter_bar(f"flying the {what}"))
         title = f"Manoeuvre points flight test ({what}): {plan.aircraft}"
         out = args.out or f"reports/manoeuvre-{plan.aircraft}"
     written = write_manoeuvre_report(outcome.result, outcome.points, out, title=title, conditions=outcome.conditions,
-                                     truth=outcome.truth, failures=outcome.failures, notes=outcome.notes)
+                                     truth=outcome.truth, failures=outcome.failures, notes=outcome.notes,
+                                     histories=outcome.histories)
     if args.json:
         _print_json({**outcome.to_dict(), "report": written})
         return 0
@@ -1093,13 +1097,16 @@ def build_parser() -> argparse.ArgumentParser:
     mn.add_argument("--cg-h", type=float, nargs="+", help="cg positions, fractions of the mean chord")
     mn.add_argument("--load-factors", default="1:2:0.25", help="START:STOP:STEP (inclusive) or a comma list [g] "
                                                                 "(default 1:2:0.25)")
-    mn.add_argument("--manoeuvre", choices=("pullup", "turn", "both"), default="pullup",
+    mn.add_argument("--manoeuvre", choices=("pullup", "turn", "windup", "both"), default="pullup",
                     help="steady pull-ups through the horizontal (default), level steady turns (each n flown right "
-                         "and left), or both, which also gives the neutral points and the damping term; with --data: "
-                         "what the table's points are (pullup or turn)")
+                         "and left), wind-up turns (one continuous turn each way per cg, n wound up at constant speed, "
+                         "throttle fixed, read in windows), or both pull-ups and turns, which also gives the neutral "
+                         "points and the damping term; with --data: what the table's points are")
     mn.add_argument("--average-s", type=float,
                     help="each point is flown this long from its trim and averaged [s] (default 2 for pull-ups, "
-                         "4 for turns)")
+                         "4 for turns; a wind-up turn's windows, default 2)")
+    mn.add_argument("--windup-rate-g-s", type=float, default=None,
+                    help="wind-up turns: how fast n is wound up [g/s] (default 0.025: 1 to 2 g in 40 s)")
     mn.add_argument("--weight-kg", type=float)
     mn.add_argument("--controls", choices=("fixed", "free", "both"), default="both")
     mn.add_argument("--power-effects", choices=("on", "off"), help="lab aircraft: thrust-line and slipstream effects")

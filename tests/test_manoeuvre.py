@@ -1,6 +1,8 @@
 """Manoeuvre points: the reduction on synthetic pull-up tables, its refusals, and a real (short)
 JSBSim pull-up campaign on the lab Jetstream against its linearisation and design hinge moment."""
 import json
+import subprocess
+import sys
 import math
 
 import numpy as np
@@ -398,3 +400,50 @@ def test_the_combination_s_standard_errors_match_its_scatter():
     assert np.std(d, ddof=1) == pytest.approx(np.mean(se_d), rel=0.20)
     assert np.mean(h) == pytest.approx(0.40, abs=3 * np.std(h) / np.sqrt(100) + 1e-4)
     assert held >= 88
+
+
+def test_windup_turns_are_flown_reduced_and_reported(tmp_path):
+    """Wind-up turns (docs/manoeuvre.md, "Wind-up turns"): the lab Jetstream at 10 000 ft, 160 KCAS, power
+    effects off, 1 to 1.5 g at 0.025 g/s, one turn each way per cg, 2 s windows. Noise-free, measured: h_m
+    +0.0036 and h_m' +0.0039 c̄ from the linearisation's truth (the stabilised turns over the same n: +0.0012
+    and +0.0012; the wind-up's n lags what the pilot aims at by 0.03-0.05 g, which is its quasi-steady
+    residue); band 0.006 c̄. The pilot held the speed within 1.7 %: band 3 %."""
+    import json as _json
+
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "manoeuvre", "--aircraft", "jetstream", "--altitude-ft",
+                          "10000", "--speed-kcas", "160", "--cg-h", "0.20", "0.27", "0.34", "--load-factors", "1:1.5:0.25",
+                          "--power-effects", "off", "--manoeuvre", "windup", "--out", str(tmp_path / "wut"), "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    d = _json.loads(out.stdout)
+    for key, tkey in (("manoeuvre_point_fixed", "h_m"), ("manoeuvre_point_free", "h_m_free")):
+        assert abs(d[key]["h"] - d["truth"][tkey]) < 0.006, (key, d[key], d["truth"][tkey])
+    assert d["conditions"]["manoeuvre_kind"] == "windup" and d["conditions"]["windup_rate_g_s"] == 0.025
+    note = next(n for n in d["notes"] if n.startswith("Wind-up turns"))
+    spread = float(note.split("varied by ")[1].split(" %")[0])
+    assert spread < 3.0, note
+    files = {p.name for p in (tmp_path / "wut").iterdir()}
+    assert {"README.md", "results.json", "points.csv", "windup_turns.png", "per_g.png"} <= files
+    readme = (tmp_path / "wut" / "README.md").read_text()
+    assert "Wind-up turns (per cg one continuous turn" in readme and "windup_turns.png" in readme
+
+
+def test_the_windup_slopes_are_not_flattened_by_a_noisy_load_factor():
+    """Each window's load factor carries the gusts': least squares of η on n takes that scatter as signal and
+    flattens the slope by var(n)/(var(n) + var(noise)); instrumental variables on the time since the wind-up
+    began do not. Synthetic: n = 1 + 0.025 t, η = −0.1 n, n measured with 0.1 g of scatter (as 2 s windows in
+    light turbulence), 120 windows: least squares reads the slope 10 % flat, instrumental variables within 3 %
+    (its own standard error here is about 1.5 %)."""
+    import pandas as pd
+
+    from lab.static.manoeuvre import per_g_slopes
+
+    rng = np.random.default_rng(7)
+    t = np.tile(np.arange(1.0, 41.0, 2.0), 6)
+    n_true = 1.0 + 0.025 * t
+    frame = pd.DataFrame({"series": "h=0.270", "cg_h": 0.27, "nz": n_true + rng.normal(0, 0.1, len(t)),
+                          "elevator_rad": -0.1 * n_true, "windup_time_s": t})
+    iv = per_g_slopes(frame, "elevator_rad")["slope"].iloc[0]
+    ols = per_g_slopes(frame.drop(columns="windup_time_s"), "elevator_rad")["slope"].iloc[0]
+    assert iv == pytest.approx(-0.1, rel=0.03)
+    assert ols > -0.093                       # flattened by the scatter in n

@@ -31,7 +31,8 @@ from .aircraft import Aircraft
 from .controls import aileron_weights, angle_to_command, surface_map, surface_reach_rad, total_command
 from .trim import TrimResult
 
-__all__ = ["Input", "WingsLevelHold", "BankHold", "SpeedHold", "Turbulence", "fly", "RECORDED_PROPERTIES"]
+__all__ = ["Input", "WingsLevelHold", "BankHold", "SpeedHold", "WindUpTurnPilot", "Turbulence", "fly",
+           "RECORDED_PROPERTIES"]
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,101 @@ class SpeedHold:
         err = V_m_s - state["V0_m_s"]
         state["integral"] = state.get("integral", 0.0) + err * dt_s
         return -self.k_p * err - self.k_i * state["integral"]
+
+
+@dataclass(frozen=True)
+class WindUpTurnPilot:
+    """A wind-up turn flown as a test pilot flies it: throttle fixed, the load factor wound up
+    steadily with the elevator while the airspeed is held by letting the nose down (more bank), the
+    sideslip held at zero with the rudder.
+
+    From ``start_s`` the load factor aimed at rises linearly from ``n_start`` to ``n_end`` [g] over
+    ``ramp_s`` and is held there. Three loops, increments from trim in Cook's signs [rad]:
+
+    * elevator, PI on the load factor: Δη = −(k_n e + k_ni ∫e dt), e = n_c − n_z [g] (pull for
+      more n: trailing edge up, negative η);
+    * aileron, the bank: Δξ = k_phi (φ − φ_c) + k_p p, φ_c = s (arccos(1/n_c) + c), the level turn's
+      bank for the n aimed at plus a speed correction c = k_v ΔV + k_vi ∫ΔV dt − k_vd V̇ held within
+      ±``bank_margin_rad`` (ΔV = V_0 − V [m/s], V through a ``tau_v_s`` filter: a pilot does not
+      chase the gusts; more bank, the nose drops and the speed comes back); s = +1 to the right,
+      −1 to the left;
+    * rudder, PI on the sideslip through a ``tau_beta_s`` filter: Δζ = −(k_beta β + k_betai ∫β dt)
+      (+ζ yaws left).
+
+    The loops answer the gusts, so the elevator of a window carries them: the reduction reads the
+    slopes by instrumental variables on the time since the wind-up began
+    (:data:`lab.static.reduction.INSTRUMENT_COLUMN`), which the gusts do not move. Gains are the
+    lab's for its light and commuter aircraft (the Jetstream at 160 KCAS holds its speed within 1 %
+    over 1-2 g in 40 s in still air; ``tests/test_manoeuvre.py``).
+    """
+
+    n_end: float
+    ramp_s: float
+    start_s: float = 2.0
+    n_start: float = 1.0
+    direction: float = 1.0
+    k_n: float = 0.02
+    k_ni: float = 0.06
+    k_phi: float = 0.5
+    k_p: float = 0.15
+    k_v: float = 0.08
+    k_vi: float = 0.01
+    k_vd: float = 0.3
+    tau_v_s: float = 2.0
+    bank_margin_rad: float = 0.26
+    k_beta: float = 1.0
+    k_betai: float = 0.5
+    tau_beta_s: float = 0.5
+    channels = ("elevator", "aileron", "rudder")
+
+    def __post_init__(self):
+        for name in ("n_end", "ramp_s", "start_s", "n_start", "direction", "k_n", "k_ni", "k_phi", "k_p", "k_v",
+                     "k_vi", "k_vd", "tau_v_s", "bank_margin_rad", "k_beta", "k_betai", "tau_beta_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise FlightConditionError(f"WindUpTurnPilot.{name} must be a finite number, got {v!r}")
+        if not self.n_end > self.n_start >= 1.0 or not self.ramp_s > 0 or self.start_s < 0:
+            raise FlightConditionError(
+                f"a wind-up turn winds the load factor up from n_start >= 1 to n_end > n_start over ramp_s > 0 "
+                f"from start_s >= 0; got n_start {self.n_start}, n_end {self.n_end}, ramp_s {self.ramp_s}, "
+                f"start_s {self.start_s}")
+        if self.direction not in (1.0, -1.0):
+            raise FlightConditionError(f"WindUpTurnPilot.direction is +1 (right) or -1 (left), got {self.direction!r}")
+        if not (self.tau_v_s > 0 and self.tau_beta_s > 0 and self.bank_margin_rad >= 0):
+            raise FlightConditionError("WindUpTurnPilot's filter time constants must be > 0 and its bank margin >= 0")
+
+    def load_factor_command(self, t_s):
+        """n_c(t) [g]: the load factor aimed at."""
+        frac = np.clip((np.asarray(t_s, float) - self.start_s) / self.ramp_s, 0.0, 1.0)
+        return self.n_start + (self.n_end - self.n_start) * frac
+
+    def commands(self, m: dict, dt_s: float, st: dict) -> tuple[float, float, float]:
+        """(Δη, Δξ, Δζ) [rad] from the measurements ``m`` (SI: ``t_s``, ``nz``, ``phi_rad``,
+        ``p_rad_s``, ``V_m_s``, ``beta_rad``) and the loop states ``st``."""
+        t = m["t_s"]
+        frac = min(max((t - self.start_s) / self.ramp_s, 0.0), 1.0)
+        n_c = self.n_start + (self.n_end - self.n_start) * frac
+        e = n_c - m["nz"]
+        st["i_n"] = st.get("i_n", 0.0) + e * dt_s
+        d_eta = -(self.k_n * e + self.k_ni * st["i_n"])
+        V = m["V_m_s"]
+        V0 = st.setdefault("V0_m_s", V)
+        Vf = st.get("V_f", V)
+        Vf_new = Vf + (V - Vf) * min(1.0, dt_s / self.tau_v_s)
+        vdot = (Vf_new - Vf) / dt_s
+        st["V_f"] = Vf_new
+        dV = V0 - Vf_new
+        st["i_v"] = st.get("i_v", 0.0) + dV * dt_s
+        corr = self.k_v * dV + self.k_vi * st["i_v"] - self.k_vd * vdot
+        corr = min(self.bank_margin_rad, max(-self.bank_margin_rad, corr))
+        phi_c = self.direction * (math.acos(1.0 / n_c) + corr)
+        d_xi = self.k_phi * (m["phi_rad"] - phi_c) + self.k_p * m["p_rad_s"]
+        b = st.get("beta_f", 0.0)
+        b += (m["beta_rad"] - b) * min(1.0, dt_s / self.tau_beta_s)
+        st["beta_f"] = b
+        st["i_b"] = st.get("i_b", 0.0) + b * dt_s
+        d_zeta = -(self.k_beta * b + self.k_betai * st["i_b"])
+        return d_eta, d_xi, d_zeta
 
 
 #: The longest flight :func:`fly` records [s] (a 4-hour record at 120 Hz is 1.7 M rows per channel).
@@ -319,8 +415,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
         Record length [s].
     rate_hz : float, optional
         Recording rate [Hz]; a divisor of the simulation rate (default: every step, 1/dt).
-    holds : sequence of WingsLevelHold / BankHold / SpeedHold
-        Simple feedback holds for long records (their commands add to the inputs).
+    holds : sequence of WingsLevelHold / BankHold / SpeedHold / WindUpTurnPilot
+        Simple feedback holds for long records (their commands add to the inputs); a
+        WindUpTurnPilot flies the elevator, aileron and rudder of a wind-up turn.
     channels : {"all", "basic"}
         ``"basic"`` records ~20 channels (the benchmark's set).
     turbulence : Turbulence, optional
@@ -553,6 +650,15 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
     (``srf_row``: also read the surfaces every step, for decimated rows)."""
     f = ac.fdm
     phi_n, p_n, v_n = (ac.node(p).get_double_value for p in ("attitude/phi-rad", "velocities/p-rad_sec", "velocities/vt-fps"))
+    pilots = [h for h in holds if hasattr(h, "channels")]
+    holds = [h for h in holds if not hasattr(h, "channels")]
+    if len(pilots) > 1:
+        raise SignalError("one pilot (WindUpTurnPilot) per flight: it flies the elevator, aileron and rudder")
+    pilot = None
+    if pilots:
+        if any(h.channel == "aileron" for h in holds):
+            raise SignalError("a WindUpTurnPilot flies the aileron: it cannot be combined with an aileron hold")
+        pilot = _PilotLoop(ac, pilots[0], commands, n_steps, sm)
     held: dict[str, tuple] = {}  # property -> (hold, state, base history, lo, hi, surface or None)
     for h in holds:
         if h.channel == "aileron":
@@ -567,7 +673,8 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
             if base is None:
                 base = np.full(n_steps, f[prop])
             held[prop] = (h, st, base.tolist(), lo, hi, surf)
-    free = [(ac.node(p).set_double_value, hist.tolist()) for p, hist in commands.items() if p not in held]
+    free = [(ac.node(p).set_double_value, hist.tolist()) for p, hist in commands.items()
+            if p not in held and (pilot is None or p not in pilot.props)]
     hold_set = [(ac.node(p).set_double_value, *v) for p, v in held.items()]
     totals = {s_: total_command(ac, sm, s_) for s_ in ("aileron",)}       # the map's point: the trim
     chunk = max(1, n_steps // 50)
@@ -575,6 +682,8 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
         for setter, hist in free:
             setter(hist[k])
         phi, p, V = phi_n(), p_n(), v_n() * U.FT_TO_M
+        if pilot is not None:
+            pilot.step(k, phi, p, V, dt)
         done = {}
         for setter, h, st, base, lo, hi, surf in hold_set:
             if id(h) not in done:  # a hold on several engines integrates once per step
@@ -589,6 +698,34 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
             record_row(map(operator.call, getters))
         if progress is not None and (k + 1) % chunk == 0:
             progress((k + 1) / n_steps)
+
+
+class _PilotLoop:
+    """A :class:`WindUpTurnPilot` in the step loop: reads the load factor and the sideslip besides the
+    holds' bank, roll rate and airspeed (the one place these JSBSim properties become SI for a
+    pilot), and writes its three surface commands on top of the input histories."""
+
+    def __init__(self, ac, pilot, commands, n_steps, sm):
+        f = ac.fdm
+        self.pilot, self.state = pilot, {}
+        self.fbz = ac.node("forces/fbz-total-lbs").get_double_value
+        self.mass = ac.node("inertia/mass-slugs").get_double_value
+        self.beta = ac.node("aero/beta-rad").get_double_value
+        self.props = [sm.command[c] for c in pilot.channels]
+        self.base = [(commands[p] if p in commands else np.full(n_steps + 1, f[p])).tolist() for p in self.props]
+        self.setters = [ac.node(p).set_double_value for p in self.props]
+        # Cook angle increment -> command increment, per side of trim (angle_to_command, scalar)
+        self.gains = [(sm.sign[c], sm.gain_up_rad[c], sm.gain_down_rad[c]) for c in pilot.channels]
+        self.g_ft_s2 = U.G0_M_S2 / U.FT_TO_M
+
+    def step(self, k, phi, p, V, dt):
+        m = {"t_s": k * dt, "nz": -self.fbz() / (self.mass() * self.g_ft_s2), "phi_rad": phi, "p_rad_s": p,
+             "V_m_s": V, "beta_rad": self.beta()}
+        for d, setter, base, (sign, gu, gd) in zip(self.pilot.commands(m, dt, self.state), self.setters, self.base,
+                                                    self.gains):
+            dj = sign * d
+            du = dj / gu if (dj >= 0) == (gu >= 0) else dj / gd
+            setter(min(1.0, max(-1.0, base[k] + du)))
 
 
 def _meta(ac, tr, ins, duration_s, dt, every, seed, turbulence, holds, freeze_fuel) -> dict:

@@ -24,7 +24,7 @@ from lab.io import atomic_write_text, jsonable, record_outputs  # noqa: E402
 from .static import _DEG, _RC, _cell, _cg_label, _save, _style, plot_slope_vs_h  # noqa: E402
 
 FIGURE_FILES = {"per_g": "per_g.png", "hm_fixed": "manoeuvre_point_fixed.png",
-                "hm_free": "manoeuvre_point_free.png"}
+                "hm_free": "manoeuvre_point_free.png", "windup": "windup_turns.png"}
 
 
 def _f(x, fmt: str = ".4f") -> str:
@@ -36,7 +36,7 @@ def _f(x, fmt: str = ".4f") -> str:
 
 
 def _what(manoeuvre: str) -> str:
-    return "steady turns" if manoeuvre == "turn" else "steady pull-ups"
+    return {"turn": "steady turns", "windup": "wind-up turns"}.get(manoeuvre, "steady pull-ups")
 
 
 def plot_per_g(points: pd.DataFrame, result, path, *, manoeuvre: str = "pullup") -> Path:
@@ -71,6 +71,45 @@ def plot_per_g(points: pd.DataFrame, result, path, *, manoeuvre: str = "pullup")
             ax.set_title(("Elevator angle" if col == "elevator_rad" else "Stick force") + f" in {_what(manoeuvre)}")
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=11, framealpha=0.9)
+        fig.tight_layout()
+        return _save(fig, Path(path))
+
+
+def plot_windup_turns(histories: Sequence[Mapping], path) -> Path:
+    """The wind-up turns as flown, against time: load factor (measured, and the wind-up aimed at),
+    calibrated airspeed, bank, elevator, stick force and height; one colour per cg, solid to the
+    right, dashed to the left."""
+    chans = [("nz", 1.0, "load factor n_z [g]"), ("V_cas_m_s", 1 / 0.514444, "V_cas [kt]"),
+             ("phi_rad", _DEG, "bank φ [deg]"), ("elevator_rad", _DEG, "elevator η [deg]"),
+             ("stick_force_N", 1.0, "stick force F_η [N]"), ("h_m", 1.0, "height [m]")]
+    chans = [c for c in chans if any(c[0] in h for h in histories)]
+    cgs = sorted({round(float(h["cg_h"]), 4) for h in histories})
+    with matplotlib.rc_context(_RC):
+        ncol = 2
+        nrow = -(-len(chans) // ncol)
+        fig = Figure(figsize=(15.0, 3.6 * nrow + 1.2))
+        axes = [fig.add_subplot(nrow, ncol, i + 1) for i in range(len(chans))]
+        for h in histories:
+            i = cgs.index(round(float(h["cg_h"]), 4))
+            color, _ = _style(i)
+            ls = "-" if h.get("turn_direction") != "left" else "--"
+            t = np.asarray(h["t_s"], float)
+            for ax, (ch, sc, _) in zip(axes, chans):
+                if ch not in h:
+                    continue
+                y = np.asarray(h[ch], float) * sc
+                if ch == "phi_rad":
+                    y = np.abs(y)                 # both ways on one axis: the bank's size
+                ax.plot(t, y, color=color, ls=ls, lw=1.6,
+                        label=f"h = {float(h['cg_h']):.3f}, {h.get('turn_direction', '')}")
+                if ch == "nz" and "n_command" in h and i == 0 and h.get("turn_direction") != "left":
+                    ax.plot(t, np.asarray(h["n_command"], float), color="k", ls=":", lw=1.4, label="wound up to")
+        for ax, (_, _, lab) in zip(axes, chans):
+            ax.set_ylabel(lab if lab != "bank φ [deg]" else "bank |φ| [deg]")
+            ax.set_xlabel("time t [s]")
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(fontsize=10, framealpha=0.9, ncol=2)
+        fig.suptitle("Wind-up turns as flown (solid: right, dashed: left)", fontsize=15)
         fig.tight_layout()
         return _save(fig, Path(path))
 
@@ -157,13 +196,20 @@ def manoeuvre_markdown(result, points: pd.DataFrame, *, title: str, conditions: 
                        truth: Mapping | None = None, failures: Sequence | None = None,
                        notes: Sequence[str] = (), figure_files: Mapping | None = None) -> str:
     d = result.to_dict()
-    turn = conditions.get("manoeuvre_kind") == "turn"
+    kind = conditions.get("manoeuvre_kind")
+    turn = kind in ("turn", "windup")
     if turn:
         from lab.static.manoeuvre import turn_damping_factor
 
         k = turn_damping_factor(points["nz"].to_numpy(float)) if "nz" in points.columns else math.nan
+    opening = {"turn": "Level steady turns (each n > 1 to the right and to the left)",
+               "windup": ("Wind-up turns (per cg one continuous turn to the right and one to the left, the load factor "
+                          "wound up steadily at constant speed with the throttle fixed, the nose let down to hold the "
+                          "speed; each window of the record a point, its slopes by instrumental variables with the "
+                          "time since the wind-up began as the instrument, so that the gusts' load factor in each "
+                          "window does not flatten them)")}.get(kind, "Steady symmetric pull-ups")
     L = [f"# {title}", "",
-         ("Level steady turns (each n > 1 to the right and to the left)" if turn else "Steady symmetric pull-ups")
+         opening
          + " at one speed and several load factors, at several cg positions "
          "(Cook, *Flight Dynamics Principles*, Chapter 8: the static balance of §3.3, eqs 3.20 and 3.31, with "
          "the pitch-damping term added; derivation in the lab's docs/manoeuvre.md). The elevator angle per g, normalised "
@@ -225,7 +271,8 @@ def manoeuvre_markdown(result, points: pd.DataFrame, *, title: str, conditions: 
     files = figure_files or {}
     if files:
         L += ["", "## Figures", ""]
-        for key, cap in (("per_g", "Elevator angle and stick force against n per cg"),
+        for key, cap in (("windup", "The wind-up turns as flown: load factor, speed, bank, elevator, stick force, height"),
+                         ("per_g", "Elevator angle and stick force against n per cg"),
                          ("hm_fixed", "Manoeuvre slope against h, controls fixed: h_m"),
                          ("hm_free", "Stick-force slope against h, controls free: h_m'")):
             if key in files:
@@ -248,7 +295,7 @@ def _plural(kind: str) -> str:
 
 def write_manoeuvre_report(result, points: pd.DataFrame, out_dir, *, title: str, conditions: Mapping,
                            truth: Mapping | None = None, failures: Sequence | None = None,
-                           notes: Sequence[str] = ()) -> dict:
+                           notes: Sequence[str] = (), histories: Sequence[Mapping] | None = None) -> dict:
     """Write README.md, results.json, points.csv and the figures into ``out_dir``; the paths.
 
     ``conditions["manoeuvre_kind"]`` (``"pullup"`` or ``"turn"``) names the manoeuvre in the text
@@ -257,6 +304,9 @@ def write_manoeuvre_report(result, points: pd.DataFrame, out_dir, *, title: str,
     kind = conditions.get("manoeuvre_kind", "pullup")
     out.mkdir(parents=True, exist_ok=True)
     files = {}
+    if histories:
+        plot_windup_turns(histories, out / FIGURE_FILES["windup"])
+        files["windup"] = FIGURE_FILES["windup"]
     if len(points) and result.elevator_per_g is not None and len(result.elevator_per_g):
         plot_per_g(points, result, out / FIGURE_FILES["per_g"], manoeuvre=kind)
         files["per_g"] = FIGURE_FILES["per_g"]

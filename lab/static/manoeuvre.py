@@ -69,11 +69,20 @@ __all__ = ["ManoeuvrePlan", "ManoeuvreCampaign", "ManoeuvreResult", "fly_manoeuv
 #: aircraft the lab flies; the trim refuses a stall on its own).
 LOAD_FACTOR_RANGE = (1.0, 4.0)
 
-#: The manoeuvres flown: steady pull-ups through the horizontal, level steady turns.
-MANOEUVRES = ("pullup", "turn")
+#: The manoeuvres flown: steady pull-ups through the horizontal, level steady turns, wind-up turns
+#: (one continuous turn per direction, n wound up at constant speed, throttle fixed).
+MANOEUVRES = ("pullup", "turn", "windup")
 
-#: Default averaging time of a point [s] per manoeuvre (ManoeuvrePlan.average_s).
-DEFAULT_AVERAGE_S = {"pullup": 2.0, "turn": 4.0}
+#: Default averaging time of a point [s] per manoeuvre (ManoeuvrePlan.average_s; a wind-up turn's
+#: record is cut into consecutive windows this long).
+DEFAULT_AVERAGE_S = {"pullup": 2.0, "turn": 4.0, "windup": 2.0}
+
+#: Default rate at which a wind-up turn winds the load factor up [g/s]: 1 to 2 g in 40 s.
+DEFAULT_WINDUP_RATE_G_S = 0.025
+#: Allowed wind-up rates [g/s]: slower than a test pilot holds a turn, or faster than quasi-steady.
+WINDUP_RATE_RANGE_G_S = (0.005, 0.1)
+#: Level flight flown before a wind-up turn's ramp [s] (its first window is the 1-g point).
+WINDUP_LEAD_S = 2.0
 
 #: Channels averaged into each manoeuvre point.
 _CHANNELS = ("V_tas_m_s", "V_eas_m_s", "V_cas_m_s", "rho_kg_m3", "nz", "elevator_rad", "stick_force_N", "tab_rad",
@@ -122,9 +131,16 @@ class ManoeuvrePlan:
     seed : int
     rate_hz : float
         Recording rate of the averaging [Hz].
-    manoeuvre : {"pullup", "turn"}
+    manoeuvre : {"pullup", "turn", "windup"}
         Steady pull-ups through the horizontal (q = g(n − 1)/V, the default) or level steady turns
-        (bank φ = arccos(1/n), q = (g/V)(n − 1/n)), each n > 1 flown to the right and to the left.
+        (bank φ = arccos(1/n), q = (g/V)(n − 1/n)), each n > 1 flown to the right and to the left,
+        or wind-up turns: per cg one continuous turn to the right and one to the left, the load
+        factor wound up from 1 g to the largest of ``load_factors`` at ``windup_rate_g_s`` with the
+        throttle fixed and the speed held by descending (:class:`lab.flight.fly.WindUpTurnPilot`),
+        cut into consecutive ``average_s`` windows, each a point; the other load factors set the
+        truth's line.
+    windup_rate_g_s : float
+        A wind-up turn's rate of winding up the load factor [g/s] (default 0.025: 1 to 2 g in 40 s).
     """
 
     aircraft: str
@@ -141,6 +157,7 @@ class ManoeuvrePlan:
     seed: int = 0
     rate_hz: float = 20.0
     manoeuvre: str = "pullup"
+    windup_rate_g_s: float = DEFAULT_WINDUP_RATE_G_S
 
     def __post_init__(self):
         E = FlightConditionError
@@ -157,8 +174,17 @@ class ManoeuvrePlan:
             raise E(f"manoeuvre must be one of {', '.join(MANOEUVRES)}, got {self.manoeuvre!r}")
         if self.average_s is None:
             set_("average_s", DEFAULT_AVERAGE_S[self.manoeuvre])
-        for k in ("average_s", "rate_hz"):
+        for k in ("average_s", "rate_hz", "windup_rate_g_s"):
             set_(k, finite_number(getattr(self, k), k, E, positive=True))
+        lo_r, hi_r = WINDUP_RATE_RANGE_G_S
+        if self.manoeuvre == "windup" and not lo_r <= self.windup_rate_g_s <= hi_r:
+            raise E(f"wind-up rate {self.windup_rate_g_s:g} g/s is outside {lo_r:g}..{hi_r:g} g/s: slower is a "
+                    "turn no pilot holds, faster is not quasi-steady (the points would carry the pitch "
+                    "acceleration); 0.025 g/s winds 1 to 2 g in 40 s")
+        if self.manoeuvre == "windup" and self.average_s * self.windup_rate_g_s > 0.2:
+            raise E(f"windows of {self.average_s:g} s at {self.windup_rate_g_s:g} g/s each span "
+                    f"{self.average_s * self.windup_rate_g_s:.2f} g: make the windows shorter (average_s) or the "
+                    "wind-up slower, to at most 0.2 g per window")
         lo, hi = LOAD_FACTOR_RANGE
         bad = [n for n in self.load_factors if not lo <= n <= hi]
         if bad:
@@ -191,6 +217,8 @@ class ManoeuvreCampaign:
     points: pd.DataFrame
     truth_per_cg: list = field(default_factory=list)
     failures: list = field(default_factory=list)
+    #: wind-up turns: per cg and direction the flown time history (2 Hz) for the report
+    histories: list = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -373,12 +401,16 @@ def _cg_job(job: _CgJob) -> dict:
     tr1 = trim(ac, cond, tab=tab)
     tab_rad = tr1.controls.get("tab_rad") if tab else None
     try:
-        truth = _manoeuvre_truth(ac, tr1, plan.manoeuvre, plan.load_factors)
+        truth = _manoeuvre_truth(ac, tr1, "turn" if plan.manoeuvre == "windup" else plan.manoeuvre,
+                                 plan.load_factors)
     except FlightLabError as e:          # the truth failed, not the flight: fly the points all the same
         truth = {"cg_h": tr1.cg_h, "error": f"{type(e).__name__}: {e}"}
     turb = None if plan.turbulence == "none" else Turbulence.level(plan.turbulence)
     rows, failures = [], []
-    for k, n in enumerate(plan.load_factors):
+    histories = []
+    if plan.manoeuvre == "windup":
+        rows, failures, histories = _windup_job(ac, cond, tab, plan, job, turb)
+    for k, n in enumerate(plan.load_factors if plan.manoeuvre != "windup" else ()):
         ways = ("right", "left") if plan.manoeuvre == "turn" and n != 1.0 else (None,)
         for j, way in enumerate(ways):
             try:
@@ -411,7 +443,85 @@ def _cg_job(job: _CgJob) -> dict:
             rows.append(row)
     if ac.has_stick_force and plan.aircraft == "jetstream" and plan.power_effects is False and "error" not in truth:
         truth.update(_design_hinge_truth(truth))
-    return {"rows": rows, "failures": failures, "truth": truth}
+    return {"rows": rows, "failures": failures, "truth": truth, "histories": histories}
+
+
+def windup_points(rec, *, start_s: float, ramp_s: float, average_s: float, series: str, cg_h: float,
+                  turn_direction: str | None = None, lead_s: float | None = None) -> pd.DataFrame:
+    """Cut a wind-up turn's record into consecutive ``average_s`` windows over the wind-up (from
+    ``start_s`` for ``ramp_s``), each one manoeuvre point: the channels' means and standard
+    deviations (:data:`_CHANNELS`), the mean load factor as ``load_factor_target``. With
+    ``lead_s`` the level flight before the ramp (its last ``lead_s``) is the first, 1-g point.
+
+    A wind-up turn is quasi-steady: at 0.025 g/s the pitch rate changes by 0.0005 rad/s² on the
+    Jetstream at 160 KCAS, whose M_q moment is 1e-4 of the elevator's over a 2 s window."""
+    t = rec.t_s
+    edges = [start_s + k * average_s for k in range(int(math.floor(ramp_s / average_s + 1e-9)) + 1)]
+    windows = list(zip(edges[:-1], edges[1:]))
+    if lead_s:
+        windows.insert(0, (max(0.0, start_s - lead_s), start_s))
+    rows = []
+    for a, b in windows:
+        sel = (t >= a - 1e-9) & (t < b - 1e-9)
+        if sel.sum() < 2:
+            continue
+        row = {"series": series, "cg_h": cg_h, "window_s": [round(a, 3), round(b, 3)],
+               # the instrument of the reduction's slopes (lab.static.reduction.INSTRUMENT_COLUMN)
+               "windup_time_s": 0.5 * (a + b) - start_s}
+        for ch in _CHANNELS:
+            if ch in rec.channels:
+                x = np.asarray(rec[ch], float)[sel]
+                row[ch] = float(np.mean(x))
+                row[f"{ch}_std"] = float(np.std(x, ddof=1))
+        if "weight_N" in rec.channels:
+            row["weight_N"] = float(np.mean(np.asarray(rec["weight_N"], float)[sel]))
+        if "stick_force_N" not in rec.channels:
+            row["stick_force_N"] = np.nan
+        row["load_factor_target"] = row.get("nz", math.nan)
+        if turn_direction is not None:
+            row["turn_direction"] = turn_direction if a >= start_s - 1e-9 else "level"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+#: Channels of a wind-up turn's time history kept for the report (decimated to 2 Hz).
+_HISTORY_CHANNELS = ("nz", "V_cas_m_s", "phi_rad", "beta_rad", "elevator_rad", "stick_force_N", "h_m")
+
+
+def _windup_job(ac, cond, tab, plan: ManoeuvrePlan, job: _CgJob, turb):
+    """One cg's wind-up turns, right then left, each from the 1-g hands-off trim (tab held there),
+    flown by :class:`lab.flight.fly.WindUpTurnPilot` and cut into windows (:func:`windup_points`)."""
+    from lab.flight.fly import WindUpTurnPilot
+
+    n_top = max(plan.load_factors)
+    ramp_s = (n_top - 1.0) / plan.windup_rate_g_s
+    lead = max(WINDUP_LEAD_S, plan.average_s)
+    rows, failures, histories = [], [], []
+    for j, (way, sign) in enumerate((("right", 1.0), ("left", -1.0))):
+        try:
+            tr = trim(ac, cond, tab=tab)
+            seed = int(np.random.SeedSequence([plan.seed, job.index, 0, j]).generate_state(1)[0])
+            meas = MeasurementModel.preset(plan.noise, seed=seed) if plan.noise != "none" else None
+            pilot = WindUpTurnPilot(n_end=n_top, ramp_s=ramp_s, start_s=lead, direction=sign)
+            rec = fly(ac, tr, [], lead + ramp_s, rate_hz=plan.rate_hz, holds=[pilot], measurement=meas,
+                      turbulence=turb, seed=seed, freeze_fuel=True)
+        except FlightLabError as e:
+            failures.append({"cg_h": job.cg_h, "load_factor": None, "turn_direction": way,
+                             "error": f"{type(e).__name__}: {e}"})
+            continue
+        pts = windup_points(rec, start_s=lead, ramp_s=ramp_s, average_s=plan.average_s,
+                            series=f"h={job.cg_h:.3f}", cg_h=tr.cg_h, turn_direction=way,
+                            lead_s=plan.average_s if j == 0 else None)   # one 1-g point per cg
+        pts["CL_trim"] = tr.CL
+        if "weight_N" not in pts.columns:
+            pts["weight_N"] = tr.weight_N
+        rows += pts.to_dict("records")
+        every = max(1, int(round(plan.rate_hz / 2.0)))
+        histories.append({"cg_h": tr.cg_h, "turn_direction": way, "t_s": rec.t_s[::every].tolist(),
+                          "n_command": pilot.load_factor_command(rec.t_s[::every]).tolist(),
+                          **{ch: np.asarray(rec[ch], float)[::every].tolist()
+                             for ch in _HISTORY_CHANNELS if ch in rec.channels}})
+    return rows, failures, histories
 
 
 def _design_hinge_truth(t: dict) -> dict:
@@ -445,7 +555,7 @@ def fly_manoeuvre_campaign(plan: ManoeuvrePlan, *, workers: int | None = None,
                                    "not apply (controls = fixed)")
     jobs = [_CgJob(plan, h, i) for i, h in enumerate(plan.cg_h)]
     outs = run_batch(jobs, _cg_job, workers=workers, progress=progress)
-    rows, truth, failures = [], [], []
+    rows, truth, failures, histories = [], [], [], []
     for job, o in zip(jobs, outs):
         if not o.ok:
             failures.append({"cg_h": job.cg_h, "load_factor": None, "error": f"{o.error_type}: {o.error}"})
@@ -453,10 +563,11 @@ def fly_manoeuvre_campaign(plan: ManoeuvrePlan, *, workers: int | None = None,
         rows += o.value["rows"]
         truth.append(o.value["truth"])
         failures += o.value["failures"]
+        histories += o.value.get("histories", [])
     points = pd.DataFrame(rows)
     if len(points):
         points = points.sort_values(["cg_h", "load_factor_target"], kind="stable").reset_index(drop=True)
-    return ManoeuvreCampaign(plan, points, truth, failures)
+    return ManoeuvreCampaign(plan, points, truth, failures, histories)
 
 
 def _line_zero(h: np.ndarray, y: np.ndarray) -> float | None:
@@ -478,7 +589,8 @@ def truth_from_campaign(campaign: ManoeuvreCampaign) -> dict:
            "per_cg": [{k: v for k, v in x.items() if k != "hinge_source"} for x in t],
            "source": ("JSBSim linearisation at each cg's 1-g trim (lab.flight.linearise, longitudinal model): the "
                       + ("steady pull-up wdot = qdot = 0 with q = g dn / V" if campaign.plan.manoeuvre == "pullup" else
-                         "level steady turn wdot = qdot = 0 with cos(phi) = 1/n, q = (g/V)(n - 1/n) cos(theta) and the "
+                         ("the wind-up turn's quasi-steady points taken as " if campaign.plan.manoeuvre == "windup"
+                          else "") + "level steady turn wdot = qdot = 0 with cos(phi) = 1/n, q = (g/V)(n - 1/n) cos(theta) and the "
                          "gravity term g cos(theta) cos(phi)")
                       + ", thrust held, FGLinearization's baked-in alpha-dot taken out, solved for alpha and d_eta at "
                         "each n flown; slopes per g by least squares over those n")}
@@ -499,12 +611,25 @@ def per_g_slopes(points: pd.DataFrame, column: str) -> pd.DataFrame:
 
     Returns a frame with ``series``, ``h``, ``slope``, ``se``, ``n`` (rows of series with fewer than
     three finite points are left out)."""
+    from .reduction import INSTRUMENT_COLUMN
+
     rows = []
     for lab, g in points.groupby("series", sort=False):
         g = g[np.isfinite(g[column].to_numpy(float)) & np.isfinite(g["nz"].to_numpy(float))]
         if len(g) < 3:
             continue
         x, y = g["nz"].to_numpy(float), g[column].to_numpy(float)
+        if INSTRUMENT_COLUMN in g.columns and np.isfinite(g[INSTRUMENT_COLUMN].to_numpy(float)).all():
+            # a wind-up turn's windows: instrumental variables on the time since the wind-up began, as
+            # the reduction's slopes (least squares on n would be flattened by the gusts' load factor)
+            z = g[INSTRUMENT_COLUMN].to_numpy(float)
+            zc, xc = z - z.mean(), x - x.mean()
+            slope = float(zc @ (y - y.mean())) / float(zc @ xc)
+            r = y - y.mean() - slope * xc
+            s2 = float(r @ r) / (len(x) - 2)
+            se = math.sqrt(s2 * float(zc @ zc)) / abs(float(zc @ xc))
+            rows.append({"series": lab, "h": float(g["cg_h"].mean()), "slope": slope, "se": se, "n": int(len(x))})
+            continue
         X = np.column_stack([np.ones_like(x), x])
         coef, *_ = np.linalg.lstsq(X, y, rcond=None)
         r = y - X @ coef
@@ -658,6 +783,7 @@ class ManoeuvreOutcome:
     truth: dict | None = None
     failures: list = field(default_factory=list)
     notes: list = field(default_factory=list)
+    histories: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         from lab.io import jsonable
@@ -740,7 +866,7 @@ def pitch_rate_factor(points: pd.DataFrame, manoeuvre: str) -> tuple[float, str]
                 ks.append(float(np.polyfit(x[ok], q[ok], 1)[0]) * float(np.mean(V[ok])) / G0_M_S2)
     if ks and not why:
         return float(np.mean(ks)), f"measured: (V/g) dq/dn from q_rad_s against nz, mean of {len(ks)} series"
-    if manoeuvre == "turn":
+    if manoeuvre in ("turn", "windup"):
         return (turn_damping_factor(points["nz"].to_numpy(float)),
                 "kinematic: slope of n - 1/n over the n flown" + why)
     return 1.0, "kinematic: q = g (n - 1)/V" + why
@@ -749,7 +875,7 @@ def pitch_rate_factor(points: pd.DataFrame, manoeuvre: str) -> tuple[float, str]
 #: Plausible k = (V/g) dq/dn per manoeuvre (pull-ups 1, a few per cent more when the averaging
 #: window lets n fall; turns over 1-2 g about 1.5, over 1-1.5 g 1.67): outside, the pitch rate's
 #: unit or the tables are likely wrong.
-K_PLAUSIBLE = {"pullup": (0.9, 1.2), "turn": (1.2, 2.2)}
+K_PLAUSIBLE = {"pullup": (0.9, 1.2), "turn": (1.2, 2.2), "windup": (1.2, 2.2)}
 
 
 def combination_warnings(pullup_points: pd.DataFrame, k_pullup: tuple[float, str], turn_points: pd.DataFrame,
@@ -880,22 +1006,59 @@ def run_manoeuvre(plan: ManoeuvrePlan, *, workers: int | None = None, progress=N
     truth = truth_from_campaign(camp)
     if plan.manoeuvre == "pullup":
         notes.append(_PER_G_NOTE)
+    if plan.manoeuvre == "windup":
+        notes.append(_windup_note(camp))
     if truth:
         truth["range_note"] = _RANGE_NOTE + (" " + _turn_note(turn_damping_factor(plan.load_factors), True)
-                                             if plan.manoeuvre == "turn" else "")
+                                             if plan.manoeuvre in ("turn", "windup") else "")
     if any(t in ("piston", "electric", "turboprop") for t in ac.engine_types) and plan.power_effects is not False:
         truth["explanation"] = _PROPELLER_NOTE
     conditions = {"aircraft": plan.aircraft, "altitude_ft": round(plan.altitude_m * U.M_TO_FT, 1),
                   "speed_kcas": round(plan.speed_cas_m_s * U.M_S_TO_KT, 2), "cg_h": list(plan.cg_h),
                   "load_factors_g": list(plan.load_factors), "weight_kg": plan.weight_kg,
-                  "manoeuvre": ("steady pull-up through the horizontal, q = g (n - 1)/V" if plan.manoeuvre == "pullup"
-                                else "level steady turn, bank arccos(1/n), q = (g/V)(n - 1/n) cos(theta), each n > 1 "
-                                     "flown to the right and to the left")
-                               + ", tab held at its 1-g setting, throttle re-trimmed for a steady speed",
+                  "manoeuvre": _MANOEUVRE_TEXT[plan.manoeuvre](plan),
                   "manoeuvre_kind": plan.manoeuvre,
                   "power_effects": plan.power_effects, "noise": plan.noise, "turbulence": plan.turbulence,
                   "points_averaged_s": plan.average_s, "seed": plan.seed, "h_reference": ac.geometry.h_reference}
-    return ManoeuvreOutcome(result, camp.points, conditions, truth, camp.failures, notes)
+    if plan.manoeuvre == "windup":
+        conditions["windup_rate_g_s"] = plan.windup_rate_g_s
+    return ManoeuvreOutcome(result, camp.points, conditions, truth, camp.failures, notes, camp.histories)
+
+
+_MANOEUVRE_TEXT = {
+    "pullup": lambda plan: ("steady pull-up through the horizontal, q = g (n - 1)/V, tab held at its 1-g setting, "
+                            "throttle re-trimmed for a steady speed"),
+    "turn": lambda plan: ("level steady turn, bank arccos(1/n), q = (g/V)(n - 1/n) cos(theta), each n > 1 flown to "
+                          "the right and to the left, tab held at its 1-g setting, throttle re-trimmed for a steady "
+                          "speed"),
+    "windup": lambda plan: (f"wind-up turn, one to the right and one to the left per cg: n wound up from 1 to "
+                            f"{max(plan.load_factors):g} g at {plan.windup_rate_g_s:g} g/s, throttle fixed at the "
+                            "1-g trim, speed held by descending (more bank), sideslip held at zero with the rudder, "
+                            f"tab held at its 1-g setting; cut into {plan.average_s:g} s windows, each a point"),
+}
+
+
+def _windup_note(camp: ManoeuvreCampaign) -> str:
+    """What the wind-up turns flew: their speed hold, the height they lost, their sideslip."""
+    if not camp.histories:
+        return "Wind-up turns: none was flown to the end (see the failures)."
+    spread, lost, beta = [], [], []
+    for hst in camp.histories:
+        t, V = np.asarray(hst["t_s"]), np.asarray(hst.get("V_cas_m_s", [math.nan]))
+        ramp = np.asarray(hst["n_command"]) > 1.0 + 1e-6
+        if ramp.sum() > 1 and len(V) == len(t):
+            spread.append(100 * (np.nanmax(V[ramp]) / np.nanmin(V[ramp]) - 1))
+        if "h_m" in hst:
+            lost.append(hst["h_m"][0] - hst["h_m"][-1])
+        if "beta_rad" in hst and ramp.any():
+            beta.append(math.degrees(np.nanmax(np.abs(np.asarray(hst["beta_rad"])[ramp]))))
+    return ("Wind-up turns (throttle fixed, the speed held by descending): the calibrated airspeed varied by "
+            + (f"{max(spread):.1f} % at most over a wind-up" if spread else "(not recorded)")
+            + (f", each turn lost {min(lost):.0f}-{max(lost):.0f} m of height" if lost else "")
+            + (f", sideslip within {max(beta):.1f} deg" if beta else "")
+            + ". Each point is a window of the continuous record, quasi-steady: its C_L and C_W are from its own "
+              "speed, density and weight, and the pitch damping from its measured pitch rate (k = (V/g) dq/dn). The "
+              "truth is the level turn's at the same n (the descent, a few degrees, changes cos(gamma) by under 0.5 %).")
 
 
 def reduce_manoeuvre_data(path, geometry, *, column_map=None, loading=None, controls: str = "both",
@@ -915,6 +1078,15 @@ def reduce_manoeuvre_data(path, geometry, *, column_map=None, loading=None, cont
     pts = pts[np.isfinite(pd.to_numeric(pts["nz"], errors="coerce").to_numpy(float))]   # as reduced (warned)
     conditions = {"data": str(path), "manoeuvre_kind": manoeuvre, "geometry": geo.to_dict(),
                   "column_map": None if column_map is None else str(column_map)}
-    if manoeuvre == "turn":
+    if manoeuvre in ("turn", "windup"):
         notes.append(_turn_note(turn_damping_factor(pts["nz"].to_numpy(float)), False))
+    if manoeuvre == "windup":
+        from .reduction import INSTRUMENT_COLUMN
+
+        notes.append(f"Wind-up turn windows: the slopes are by instrumental variables on {INSTRUMENT_COLUMN} (the time "
+                     "since each wind-up began)" if INSTRUMENT_COLUMN in pts.columns else
+                     f"Wind-up turn windows without a {INSTRUMENT_COLUMN} column (the time since each wind-up began): "
+                     "the slopes are least squares of η and C_H on C_L, which the gusts' load factor in each window "
+                     "flattens in turbulence (on the lab's Jetstream h_m read 0.01-0.02 c̄ forward in light "
+                     "turbulence); add the column to the table to have them read by instrumental variables")
     return ManoeuvreOutcome(result, pts, conditions, None, [], notes)

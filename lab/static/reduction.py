@@ -277,13 +277,24 @@ def _wls_poly(x: np.ndarray, y: np.ndarray, w: np.ndarray, degree: int) -> tuple
 
 
 def _fit_series(label: str, which: str, y: str, h: np.ndarray, CL: np.ndarray, values: np.ndarray, w: np.ndarray,
-                n_dropped: int, local_degree: int, y_std: np.ndarray | None) -> SeriesFit:
+                n_dropped: int, local_degree: int, y_std: np.ndarray | None, z: np.ndarray | None = None) -> SeriesFit:
     n = len(CL)
     c = float(np.sum(w * CL) / np.sum(w))
     x = CL - c
     Sxx = float(np.sum(w * x * x))
     mean_y = float(np.sum(w * values) / np.sum(w))
     slope = float(np.sum(w * x * (values - mean_y))) / Sxx
+    var_unit = 1.0 / Sxx
+    if z is not None:
+        # instrumental variables (a wind-up turn: the time since the wind-up began): the slope is
+        # cov(y, z)/cov(C_L, z). Each point's C_L carries the gusts' load factor, which least squares
+        # of y on C_L would take as signal and flatten the slope by, the more the weaker the pitch
+        # stiffness (review of the wind-up turns: h_m 0.009-0.024 c̄ forward in light turbulence);
+        # the wind-up's time is exact and moves C_L and y together
+        zc = z - float(np.sum(w * z) / np.sum(w))
+        Szx = float(np.sum(w * zc * x))
+        slope = float(np.sum(w * zc * (values - mean_y))) / Szx
+        var_unit = float(np.sum(w * zc * zc)) / Szx ** 2
     r = values - (mean_y + slope * x)
     s = math.sqrt(float(np.sum(w * r * r)) / (n - 2))
     intercept = mean_y - slope * c
@@ -292,8 +303,9 @@ def _fit_series(label: str, which: str, y: str, h: np.ndarray, CL: np.ndarray, v
     coef, cov_unit, s2_local = _wls_poly(x / scale, values, w, degree)
     return SeriesFit(
         series=label, which=which, y=y, h=float(np.mean(h)), h_min=float(np.min(h)), h_max=float(np.max(h)), n=n,
-        n_dropped=n_dropped, slope=slope, slope_se=s / math.sqrt(Sxx), intercept=intercept,
-        intercept_se=s * math.sqrt(1.0 / float(np.sum(w)) + c * c / Sxx), residual_std=s, slope_var_unit=1.0 / Sxx,
+        n_dropped=n_dropped, slope=slope, slope_se=s * math.sqrt(var_unit), intercept=intercept,
+        intercept_se=s * math.sqrt(1.0 / float(np.sum(w)) + c * c * var_unit), residual_std=s,
+        slope_var_unit=var_unit,
         CL_min=float(CL.min()), CL_max=float(CL.max()), CL=CL.copy(), values=values.copy(), weights=w.copy(),
         local_coef=coef, local_cov_unit=cov_unit, local_residual_std=math.sqrt(s2_local), local_center=c,
         local_scale=scale,
@@ -373,6 +385,11 @@ def fit_trim_slopes(points: pd.DataFrame, geometry: StaticGeometry, y: str = "el
     return _fit_prepared(prepare_points(points), geometry, yname, min_points, local_degree)
 
 
+#: A point-table column that, when present, is the instrument of every series' slope (the time since
+#: a wind-up turn began, :func:`lab.static.manoeuvre.windup_points`): see :func:`_fit_series`.
+INSTRUMENT_COLUMN = "windup_time_s"
+
+
 def _fit_prepared(pts: pd.DataFrame, geometry: StaticGeometry, yname: str, min_points: int,
                   local_degree: int) -> list[SeriesFit]:
     """:func:`fit_trim_slopes` on a table :func:`prepare_points` has already checked."""
@@ -395,9 +412,11 @@ def _fit_prepared(pts: pd.DataFrame, geometry: StaticGeometry, yname: str, min_p
         vals = pts[yname].to_numpy(float)
         y_std = pts[f"{yname}_std"].to_numpy(float) if f"{yname}_std" in pts.columns else None
     h_all = pts["cg_h"].to_numpy(float)
+    z_all = (pd.to_numeric(pts[INSTRUMENT_COLUMN], errors="coerce").to_numpy(float)
+             if INSTRUMENT_COLUMN in pts.columns else None)
     fits = []
     for label, idx in pts.groupby("series", sort=False).indices.items():
-        ok = np.isfinite(CL[idx]) & np.isfinite(vals[idx])
+        ok = np.isfinite(CL[idx]) & np.isfinite(vals[idx]) & (np.isfinite(z_all[idx]) if z_all is not None else True)
         use = idx[ok]
         desc = f"series {label!r} (h = {np.mean(h_all[idx]):.3f})"
         if len(use) < min_points:
@@ -414,7 +433,8 @@ def _fit_prepared(pts: pd.DataFrame, geometry: StaticGeometry, yname: str, min_p
                 "re-trimmed to zero stick force at each speed in that test); reduce the elevator angle instead")
         fits.append(_fit_series(str(label), which, yname, h_all[use], CL[use], vals[use], weights[use],
                                 int(len(idx) - len(use)),
-                                local_degree, None if y_std is None else y_std[use]))
+                                local_degree, None if y_std is None else y_std[use],
+                                None if z_all is None else z_all[use]))
     return sorted(fits, key=lambda f: f.h)
 
 
