@@ -405,9 +405,9 @@ def test_the_combination_s_standard_errors_match_its_scatter():
 def test_windup_turns_are_flown_reduced_and_reported(tmp_path):
     """Wind-up turns (docs/manoeuvre.md, "Wind-up turns"): the lab Jetstream at 10 000 ft, 160 KCAS, power
     effects off, 1 to 1.5 g at 0.025 g/s, one turn each way per cg, 2 s windows. Noise-free, measured: h_m
-    +0.0036 and h_m' +0.0039 c̄ from the linearisation's truth (the stabilised turns over the same n: +0.0012
-    and +0.0012; the wind-up's n lags what the pilot aims at by 0.03-0.05 g, which is its quasi-steady
-    residue); band 0.006 c̄. The pilot held the speed within 1.7 %: band 3 %."""
+    +0.0032 and h_m' +0.0035 c̄ from the linearisation's truth at the n flown (the stabilised turns over the
+    same n: +0.0012 and +0.0012: the wind-up's quasi-steady residue); band 0.006 c̄. The pilot reached
+    1.49-1.50 g of the 1.5 aimed at (band: 0.05 g) and held the speed's 2 s means within 2.9 % (band 4 %)."""
     import json as _json
 
     out = subprocess.run([sys.executable, "-m", "lab.cli", "manoeuvre", "--aircraft", "jetstream", "--altitude-ft",
@@ -421,7 +421,9 @@ def test_windup_turns_are_flown_reduced_and_reported(tmp_path):
     assert d["conditions"]["manoeuvre_kind"] == "windup" and d["conditions"]["windup_rate_g_s"] == 0.025
     note = next(n for n in d["notes"] if n.startswith("Wind-up turns"))
     spread = float(note.split("varied by ")[1].split(" %")[0])
-    assert spread < 3.0, note
+    reached = float(note.split("reached ")[1].split("-")[0])
+    assert spread < 4.0 and reached > 1.45, note
+    assert not d["failures"]                       # no turn cut short (stop or stall)
     files = {p.name for p in (tmp_path / "wut").iterdir()}
     assert {"README.md", "results.json", "points.csv", "windup_turns.png", "per_g.png"} <= files
     readme = (tmp_path / "wut" / "README.md").read_text()
@@ -447,3 +449,30 @@ def test_the_windup_slopes_are_not_flattened_by_a_noisy_load_factor():
     ols = per_g_slopes(frame.drop(columns="windup_time_s"), "elevator_rad")["slope"].iloc[0]
     assert iv == pytest.approx(-0.1, rel=0.03)
     assert ols > -0.093                       # flattened by the scatter in n
+
+
+def test_windup_windows_reduce_by_instrumental_variables_through_the_reduction():
+    """The reduction's own slopes (not only the per-g gradients): wind-up windows from Cook's relation (h_m
+    0.45), 200 windows per cg, their n measured with the gusts' scatter, larger aft where the weaker pitch
+    stiffness brings the gust's α back less (0.06, 0.10, 0.14 g). Measured over seeds 3-12: instrumental
+    variables read h_m 0.4496 ± 0.0084 (standard error 0.0074), least squares (the table without
+    windup_time_s) 0.4226 ± 0.0041, flattened most aft. Seed 3: 0.4404 and 0.4188. Bands: within 0.02 (2.4 of
+    the spread) for instrumental variables; least squares more than 0.015 forward (its bias 0.027, three of
+    its spreads beyond the band). A window without the time is left out and said."""
+    rng = np.random.default_rng(3)
+    t = np.tile(np.arange(1.0, 41.0, 2.0), 10)
+    n_true = 1.0 + 0.025 * t
+    frames = []
+    for h, sd in ((0.20, 0.06), (0.27, 0.10), (0.34, 0.14)):
+        tab, CW, VTa2 = _table(h_m=0.45, cgs=(h,), ns=tuple(n_true))
+        tab["nz"] = n_true + rng.normal(0, sd, len(t))   # the elevator flew the true n; the measured n scatters
+        tab["windup_time_s"] = t
+        tab["series"] = f"h={h:.2f}"
+        frames.append(tab)
+    pts = pd.concat(frames, ignore_index=True)
+    iv = reduce_manoeuvre(pts, GEO, controls="fixed")
+    ols = reduce_manoeuvre(pts.drop(columns="windup_time_s"), GEO, controls="fixed")
+    assert abs(iv.fixed.h_n - 0.45) < 0.02, iv.fixed.h_n
+    assert ols.fixed.h_n < 0.45 - 0.015, ols.fixed.h_n
+    pts.loc[0, "windup_time_s"] = np.nan
+    assert any("1 point(s) without windup_time_s" in w for w in reduce_manoeuvre(pts, GEO, controls="fixed").warnings)

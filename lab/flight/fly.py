@@ -123,8 +123,9 @@ class WindUpTurnPilot:
     From ``start_s`` the load factor aimed at rises linearly from ``n_start`` to ``n_end`` [g] over
     ``ramp_s`` and is held there. Three loops, increments from trim in Cook's signs [rad]:
 
-    * elevator, PI on the load factor: Δη = −(k_n e + k_ni ∫e dt), e = n_c − n_z [g] (pull for
-      more n: trailing edge up, negative η);
+    * elevator, the expected elevator per g as feed-forward and PI on the load factor:
+      Δη = g_η (n_c − n_start) − (k_n e + k_ni ∫e dt), e = n_c − n_z [g] (pull for more n: trailing
+      edge up, negative η);
     * aileron, the bank: Δξ = k_phi (φ − φ_c) + k_p p, φ_c = s (arccos(1/n_c) + c), the level turn's
       bank for the n aimed at plus a speed correction c = k_v ΔV + k_vi ∫ΔV dt − k_vd V̇ held within
       ±``bank_margin_rad`` (ΔV = V_0 − V [m/s], V through a ``tau_v_s`` filter: a pilot does not
@@ -145,6 +146,9 @@ class WindUpTurnPilot:
     start_s: float = 2.0
     n_start: float = 1.0
     direction: float = 1.0
+    #: feed-forward [rad/g]: the elevator per g the pilot expects (e.g. the linearisation's), so the
+    #: PI only trims the rest (review: without it the pa28's n lagged the wind-up by 0.1-0.25 g)
+    elevator_per_g_rad: float = 0.0
     k_n: float = 0.02
     k_ni: float = 0.06
     k_phi: float = 0.5
@@ -160,8 +164,9 @@ class WindUpTurnPilot:
     channels = ("elevator", "aileron", "rudder")
 
     def __post_init__(self):
-        for name in ("n_end", "ramp_s", "start_s", "n_start", "direction", "k_n", "k_ni", "k_phi", "k_p", "k_v",
-                     "k_vi", "k_vd", "tau_v_s", "bank_margin_rad", "k_beta", "k_betai", "tau_beta_s"):
+        for name in ("n_end", "ramp_s", "start_s", "n_start", "direction", "elevator_per_g_rad", "k_n", "k_ni",
+                     "k_phi", "k_p", "k_v", "k_vi", "k_vd", "tau_v_s", "bank_margin_rad", "k_beta", "k_betai",
+                     "tau_beta_s"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise FlightConditionError(f"WindUpTurnPilot.{name} must be a finite number, got {v!r}")
@@ -188,7 +193,7 @@ class WindUpTurnPilot:
         n_c = self.n_start + (self.n_end - self.n_start) * frac
         e = n_c - m["nz"]
         st["i_n"] = st.get("i_n", 0.0) + e * dt_s
-        d_eta = -(self.k_n * e + self.k_ni * st["i_n"])
+        d_eta = self.elevator_per_g_rad * (n_c - self.n_start) - (self.k_n * e + self.k_ni * st["i_n"])
         V = m["V_m_s"]
         V0 = st.setdefault("V0_m_s", V)
         Vf = st.get("V_f", V)

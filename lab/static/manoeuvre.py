@@ -409,7 +409,18 @@ def _cg_job(job: _CgJob) -> dict:
     rows, failures = [], []
     histories = []
     if plan.manoeuvre == "windup":
-        rows, failures, histories = _windup_job(ac, cond, tab, plan, job, turb)
+        rows, failures, histories = _windup_job(ac, cond, tab, plan, job, turb, truth)
+        # the truth over the load factors the wind-up reached, not the plan's (review: a plan of
+        # 1.3-1.6 g and one of 1-1.6 g fly the same wind-up; their truths had differed by 0.012 c̄)
+        n_flown = [r["nz"] for r in rows if np.isfinite(r.get("nz", np.nan))]
+        if n_flown and "error" not in truth:
+            n_hi = max(float(np.percentile(n_flown, 95)), 1.0 + MIN_LOAD_FACTOR_SPAN_G)
+            try:
+                tr_1g = trim(ac, cond, tab=tab)
+                truth = _manoeuvre_truth(ac, tr_1g, "turn", tuple(np.linspace(1.0, n_hi, 5)))
+                truth["load_factors_flown_g"] = [1.0, round(n_hi, 3)]
+            except FlightLabError as e:
+                truth = {"cg_h": tr1.cg_h, "error": f"{type(e).__name__}: {e}"}
     for k, n in enumerate(plan.load_factors if plan.manoeuvre != "windup" else ()):
         ways = ("right", "left") if plan.manoeuvre == "turn" and n != 1.0 else (None,)
         for j, way in enumerate(ways):
@@ -488,9 +499,39 @@ def windup_points(rec, *, start_s: float, ramp_s: float, average_s: float, serie
 _HISTORY_CHANNELS = ("nz", "V_cas_m_s", "phi_rad", "beta_rad", "elevator_rad", "stick_force_N", "h_m")
 
 
-def _windup_job(ac, cond, tab, plan: ManoeuvrePlan, job: _CgJob, turb):
+#: A wind-up is cut where it stops being one: the elevator within this of its stop [rad], or the load
+#: factor this far behind what the pilot aims at [g], over a 2 s mean (the stall, or no more elevator).
+WINDUP_STOP_MARGIN_RAD = 0.0035
+WINDUP_MAX_LAG_G = 0.3
+
+
+def _windup_usable_end(rec, pilot, ac, start_s: float) -> tuple[float, str | None]:
+    """The time the wind-up's record stops being a wind-up [s], and why (None: it ran to the end)."""
+    from lab.flight.controls import surface_map, surface_reach_rad
+
+    t = np.asarray(rec.t_s, float)
+    eta = np.asarray(rec["elevator_rad"], float)
+    lo, _ = surface_reach_rad(surface_map(ac), "elevator")
+    n = np.asarray(rec["nz"], float)
+    lag = pilot.load_factor_command(t) - n
+    k = max(1, int(round(2.0 / max(float(np.median(np.diff(t))), 1e-9))))
+    lag_mean = np.convolve(lag, np.ones(k) / k, mode="same")
+    at_stop = np.isfinite(lo) & (eta - eta[0] <= lo + WINDUP_STOP_MARGIN_RAD)
+    behind = lag_mean > WINDUP_MAX_LAG_G
+    bad = (t >= start_s) & (at_stop | behind)
+    if not bad.any():
+        return float(t[-1]), None
+    i = int(np.argmax(bad))
+    why = ("the elevator reached its stop" if at_stop[i] else
+           f"the load factor fell {WINDUP_MAX_LAG_G:g} g behind the wind-up (the stall, or no more elevator)")
+    return float(t[i]), f"{why} at t = {t[i]:.1f} s, n = {n[i]:.2f} g"
+
+
+def _windup_job(ac, cond, tab, plan: ManoeuvrePlan, job: _CgJob, turb, truth: dict | None = None):
     """One cg's wind-up turns, right then left, each from the 1-g hands-off trim (tab held there),
-    flown by :class:`lab.flight.fly.WindUpTurnPilot` and cut into windows (:func:`windup_points`)."""
+    flown by :class:`lab.flight.fly.WindUpTurnPilot` (its feed-forward the linearisation's elevator
+    per g, where the truth has it) and cut into windows (:func:`windup_points`) up to where the record
+    stops being a wind-up (:func:`_windup_usable_end`; said in the failures)."""
     from lab.flight.fly import WindUpTurnPilot
 
     n_top = max(plan.load_factors)
@@ -502,16 +543,22 @@ def _windup_job(ac, cond, tab, plan: ManoeuvrePlan, job: _CgJob, turb):
             tr = trim(ac, cond, tab=tab)
             seed = int(np.random.SeedSequence([plan.seed, job.index, 0, j]).generate_state(1)[0])
             meas = MeasurementModel.preset(plan.noise, seed=seed) if plan.noise != "none" else None
-            pilot = WindUpTurnPilot(n_end=n_top, ramp_s=ramp_s, start_s=lead, direction=sign)
+            ff = float((truth or {}).get("d_eta_dn_rad_per_g") or 0.0)
+            pilot = WindUpTurnPilot(n_end=n_top, ramp_s=ramp_s, start_s=lead, direction=sign,
+                                    elevator_per_g_rad=ff if np.isfinite(ff) else 0.0)
             rec = fly(ac, tr, [], lead + ramp_s, rate_hz=plan.rate_hz, holds=[pilot], measurement=meas,
                       turbulence=turb, seed=seed, freeze_fuel=True)
         except FlightLabError as e:
             failures.append({"cg_h": job.cg_h, "load_factor": None, "turn_direction": way,
                              "error": f"{type(e).__name__}: {e}"})
             continue
-        pts = windup_points(rec, start_s=lead, ramp_s=ramp_s, average_s=plan.average_s,
+        end_s, why = _windup_usable_end(rec, pilot, ac, lead)
+        if why:
+            failures.append({"cg_h": job.cg_h, "load_factor": None, "turn_direction": way,
+                             "error": f"wind-up cut: {why}; the windows after it are left out"})
+        pts = windup_points(rec, start_s=lead, ramp_s=min(ramp_s, end_s - lead), average_s=plan.average_s,
                             series=f"h={job.cg_h:.3f}", cg_h=tr.cg_h, turn_direction=way,
-                            lead_s=plan.average_s if j == 0 else None)   # one 1-g point per cg
+                            lead_s=plan.average_s if not rows else None)   # one 1-g point per cg
         pts["CL_trim"] = tr.CL
         if "weight_N" not in pts.columns:
             pts["weight_N"] = tr.weight_N
@@ -589,7 +636,7 @@ def truth_from_campaign(campaign: ManoeuvreCampaign) -> dict:
            "per_cg": [{k: v for k, v in x.items() if k != "hinge_source"} for x in t],
            "source": ("JSBSim linearisation at each cg's 1-g trim (lab.flight.linearise, longitudinal model): the "
                       + ("steady pull-up wdot = qdot = 0 with q = g dn / V" if campaign.plan.manoeuvre == "pullup" else
-                         ("the wind-up turn's quasi-steady points taken as " if campaign.plan.manoeuvre == "windup"
+                         ("wind-up turn's quasi-steady points taken as a " if campaign.plan.manoeuvre == "windup"
                           else "") + "level steady turn wdot = qdot = 0 with cos(phi) = 1/n, q = (g/V)(n - 1/n) cos(theta) and the "
                          "gravity term g cos(theta) cos(phi)")
                       + ", thrust held, FGLinearization's baked-in alpha-dot taken out, solved for alpha and d_eta at "
@@ -618,11 +665,16 @@ def per_g_slopes(points: pd.DataFrame, column: str) -> pd.DataFrame:
         g = g[np.isfinite(g[column].to_numpy(float)) & np.isfinite(g["nz"].to_numpy(float))]
         if len(g) < 3:
             continue
-        x, y = g["nz"].to_numpy(float), g[column].to_numpy(float)
-        if INSTRUMENT_COLUMN in g.columns and np.isfinite(g[INSTRUMENT_COLUMN].to_numpy(float)).all():
+        if INSTRUMENT_COLUMN in g.columns:
             # a wind-up turn's windows: instrumental variables on the time since the wind-up began, as
-            # the reduction's slopes (least squares on n would be flattened by the gusts' load factor)
-            z = g[INSTRUMENT_COLUMN].to_numpy(float)
+            # the reduction's slopes (least squares on n would be flattened by the gusts' load factor);
+            # windows without the time are left out, as the reduction leaves them (and warns)
+            g = g[np.isfinite(pd.to_numeric(g[INSTRUMENT_COLUMN], errors="coerce").to_numpy(float))]
+            if len(g) < 3:
+                continue
+        x, y = g["nz"].to_numpy(float), g[column].to_numpy(float)
+        if INSTRUMENT_COLUMN in g.columns:
+            z = pd.to_numeric(g[INSTRUMENT_COLUMN], errors="coerce").to_numpy(float)
             zc, xc = z - z.mean(), x - x.mean()
             slope = float(zc @ (y - y.mean())) / float(zc @ xc)
             r = y - y.mean() - slope * xc
@@ -732,6 +784,13 @@ def reduce_manoeuvre(points: pd.DataFrame, geometry: StaticGeometry, *, controls
     # (review: dropped first, later points had been numbered from after the drop)
     pts = prepare_points(points, blank_nz_is_level=False)
     pts = pts[np.isfinite(pd.to_numeric(pts["nz"], errors="coerce").to_numpy(float))]
+    from .reduction import INSTRUMENT_COLUMN
+
+    if INSTRUMENT_COLUMN in pts.columns:
+        z = pd.to_numeric(pts[INSTRUMENT_COLUMN], errors="coerce").to_numpy(float)
+        if not np.isfinite(z).all():
+            warn.append(f"{int((~np.isfinite(z)).sum())} point(s) without {INSTRUMENT_COLUMN} (the time since their "
+                        "wind-up began, the instrument of the slopes) left out of the slopes")
     pts = pts[~pts["tab_variant"]] if "tab_variant" in pts.columns else pts
     for lab, g in pts.groupby("series", sort=False):
         nz = g["nz"].to_numpy(float)
@@ -798,6 +857,13 @@ _PROPELLER_NOTE = (
     "propeller wash over the tail, so the elevator gains power with n and the elevator per g falls: the "
     "flight test's h_m lies aft of the thrust-held one. A genuine power effect, as in the static test, not an "
     "error of the reduction.")
+
+
+_PROPELLER_WINDUP_NOTE = (
+    "Propeller aircraft: the truth holds the thrust and so does the wind-up (throttle fixed), but the slipstream "
+    "over the tail still changes with the speed and α flown, and the linearised truth has no engine-speed state; "
+    "a difference of a few hundredths of c̄ between the flight test and the truth is that power effect, not an "
+    "error of the reduction (the stabilised turns, whose throttle is re-trimmed at each n, differ more).")
 
 
 def turn_damping_factor(load_factors) -> float:
@@ -1009,10 +1075,12 @@ def run_manoeuvre(plan: ManoeuvrePlan, *, workers: int | None = None, progress=N
     if plan.manoeuvre == "windup":
         notes.append(_windup_note(camp))
     if truth:
-        truth["range_note"] = _RANGE_NOTE + (" " + _turn_note(turn_damping_factor(plan.load_factors), True)
+        n_for_k = (camp.points["nz"].to_numpy(float) if plan.manoeuvre == "windup" and len(camp.points)
+                   else plan.load_factors)
+        truth["range_note"] = _RANGE_NOTE + (" " + _turn_note(turn_damping_factor(n_for_k), True)
                                              if plan.manoeuvre in ("turn", "windup") else "")
     if any(t in ("piston", "electric", "turboprop") for t in ac.engine_types) and plan.power_effects is not False:
-        truth["explanation"] = _PROPELLER_NOTE
+        truth["explanation"] = _PROPELLER_NOTE if plan.manoeuvre != "windup" else _PROPELLER_WINDUP_NOTE
     conditions = {"aircraft": plan.aircraft, "altitude_ft": round(plan.altitude_m * U.M_TO_FT, 1),
                   "speed_kcas": round(plan.speed_cas_m_s * U.M_S_TO_KT, 2), "cg_h": list(plan.cg_h),
                   "load_factors_g": list(plan.load_factors), "weight_kg": plan.weight_kg,
@@ -1042,17 +1110,25 @@ def _windup_note(camp: ManoeuvreCampaign) -> str:
     """What the wind-up turns flew: their speed hold, the height they lost, their sideslip."""
     if not camp.histories:
         return "Wind-up turns: none was flown to the end (see the failures)."
-    spread, lost, beta = [], [], []
+    spread, lost, beta, reached = [], [], [], []
     for hst in camp.histories:
+        nz = np.asarray(hst.get("nz", []), float)
+        if len(nz) > 4:
+            reached.append(float(np.max(np.convolve(nz, np.ones(4) / 4, mode="valid"))))   # 2 s means at 2 Hz
         t, V = np.asarray(hst["t_s"]), np.asarray(hst.get("V_cas_m_s", [math.nan]))
         ramp = np.asarray(hst["n_command"]) > 1.0 + 1e-6
-        if ramp.sum() > 1 and len(V) == len(t):
-            spread.append(100 * (np.nanmax(V[ramp]) / np.nanmin(V[ramp]) - 1))
+        if ramp.sum() > 4 and len(V) == len(t):
+            Vm = np.convolve(V[ramp], np.ones(4) / 4, mode="valid")       # 2 s means at 2 Hz, as the windows
+            spread.append(100 * (np.nanmax(Vm) / np.nanmin(Vm) - 1))
         if "h_m" in hst:
             lost.append(hst["h_m"][0] - hst["h_m"][-1])
         if "beta_rad" in hst and ramp.any():
             beta.append(math.degrees(np.nanmax(np.abs(np.asarray(hst["beta_rad"])[ramp]))))
-    return ("Wind-up turns (throttle fixed, the speed held by descending): the calibrated airspeed varied by "
+    aimed = max(camp.plan.load_factors)
+    return ("Wind-up turns (throttle fixed, the speed held by descending): "
+            + (f"the load factor reached {min(reached):.2f}-{max(reached):.2f} g over 2 s (aimed at {aimed:g} g); "
+               if reached else "")
+            + "the calibrated airspeed (2 s means) varied by "
             + (f"{max(spread):.1f} % at most over a wind-up" if spread else "(not recorded)")
             + (f", each turn lost {min(lost):.0f}-{max(lost):.0f} m of height" if lost else "")
             + (f", sideslip within {max(beta):.1f} deg" if beta else "")
