@@ -1443,6 +1443,34 @@ def _condition_rows(outcome) -> list[str]:
     return ["| condition | value |", "| --- | --- |"] + [f"| {_cell(k)} | {_cell(v)} |" for k, v in rows]
 
 
+#: The report's terms of art, in plain words (review: a flight-test engineer would not follow them unexplained).
+MODES_TERMS = (
+    ("modal (free response)", "a sum of damped oscillations and decays fitted to the motion after the input "
+     "ends (matrix pencil); it sees the mode, not the derivatives behind it"),
+    ("equation error (least squares)", "the state derivatives regressed on the states and inputs, row by row: "
+     "fast, but biased when the regressors carry noise or gusts"),
+    ("instrumental variables (IV)", "the same regression with each regressor paired with an instrument "
+     "correlated with it but not with the noise or gusts (here the regressors of the identified model simulated "
+     "from the measured inputs alone), which removes that bias"),
+    ("output error", "the linear model's simulated response fitted to the measured one by maximum likelihood; "
+     "the still-air reference"),
+    ("frequency domain", "the frequency response from a sweep (with its coherence, how much of the output the "
+     "input explains, 0-1) fitted by a low-order transfer function"),
+    ("95 % interval", "the estimate ± its standard error times a critical value; with residuals that are "
+     "coloured (correlated in time, as the gusts make them) the standard error is a sandwich estimate over a lag "
+     "window and the critical value the fixed-b one of that window (2.2-2.7 instead of 1.96), so that the "
+     "interval holds the truth 95 % of the time"),
+    ("truth", "JSBSim's linearisation at the same trim as flown at the simulator's step (the as-flown step map), "
+     "decoupled into the mode's axis; for the lab's Jetstream also its design model"),
+    ("facet", "the stretch of α between two breakpoints of the aircraft's aerodynamic tables, over which the "
+     "tables are linear: the truth's derivatives are that facet's, and a record that flies off it sees others"),
+    ("spiral as a gust-driven process", "in turbulence the bank's 3 s means after each release are fitted as a "
+     "first-order autoregression, whose coefficient is e^(λΔt): the gusts' wander decays at the spiral's rate too"),
+    ("uncertainty budget", "which derivatives an estimate's variance comes from, by their entries of the "
+     "identified model's matrices (A[q,u] is the q row's u column, Cook's concise m_u) and their share of it"),
+)
+
+
 def modes_markdown(outcome, *, title: str | None = None, figures: Mapping | None = None,
                    skipped: Mapping | None = None) -> str:
     """The whole report as Markdown (see :func:`write_modes_report`)."""
@@ -1476,6 +1504,7 @@ def modes_markdown(outcome, *, title: str | None = None, figures: Mapping | None
     if outcome.notes:
         L += ["## Notes", ""] + [f"- {_cell(n)}" for n in outcome.notes] + [""]
     tm = outcome.timing_s or {}
+    L += ["## Terms used", ""] + [f"- **{k}**: {v}" for k, v in MODES_TERMS] + [""]
     L += ["## Files", "", "`results.json` holds every number of this report (`outcome.to_dict()`); the figures are "
           "PNG beside this file; `records/` holds each flight's record (`<mode>.csv`, a sweep's `<mode>-sweep.csv`, "
           "each with its `.json` sidecar), which `flightlab identify records/<mode>.csv --mode <mode>` reads "
