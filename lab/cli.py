@@ -1241,10 +1241,7 @@ def main(argv=None) -> int:
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     # --verbose is the program's flag; accept it after the subcommand too (review)
-    verbose = "--verbose" in argv
-    argv = [a for a in argv if a != "--verbose"] + (["--verbose"] if verbose else [])
-    if verbose:
-        argv = ["--verbose"] + argv[:-1]
+    argv = (["--verbose"] if "--verbose" in argv else []) + [a for a in argv if a != "--verbose"]
     _Parser.argv = argv
     args = parser.parse_args(argv)
     from .flight import jsbsim_io

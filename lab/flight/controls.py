@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["SurfaceMap", "surface_map", "surface_angles_rad", "angle_to_command", "aileron_weights",
-           "surface_reach_rad", "total_command", "trim_offset", "TRIM_COMMAND"]
+           "surface_reach_rad", "total_command", "trim_offset", "TRIM_COMMAND", "gain_command_increment"]
 
 _DELTA_CMD = 0.05
 #: Command offsets about trim at which the command-to-surface map is measured (clipped to ±1).
@@ -302,9 +302,20 @@ def angle_to_command(sm: SurfaceMap, surface: str, delta_rad, total_now: float |
             out = np.where(d_jsb < a[0], c_rel[0] + (0.0 if stop_lo else (d_jsb - a[0]) * lo_g), out)
             out = np.where(d_jsb > a[-1], c_rel[-1] + (0.0 if stop_hi else (d_jsb - a[-1]) * hi_g), out)
             return out
+    return gain_command_increment(sm, surface, delta_rad)
+
+
+def gain_command_increment(sm: SurfaceMap, surface: str, delta_rad):
+    """Command increment [-] for ``delta_rad`` (Cook sign) from the gains measured at the first trim
+    on the side the increment goes to: :func:`angle_to_command` without the measured map, and the
+    feedback loops' fast scalar form (a float in, a float out)."""
     gu, gd = sm.gain_up_rad[surface], sm.gain_down_rad[surface]
     if not (math.isfinite(gu) and math.isfinite(gd)) or gu == 0 or gd == 0:
         raise ValueError(f"the {surface} does not respond to its command on this aircraft")
+    if isinstance(delta_rad, float):
+        d = sm.sign[surface] * delta_rad
+        return d / gu if (d >= 0) == (gu >= 0) else d / gd
+    d_jsb = sm.sign[surface] * np.asarray(delta_rad, dtype=float)
     # an increasing command moves the JSBSim angle by gu per unit (gu may be negative)
     up = np.sign(d_jsb) == np.sign(gu)
     return np.where(up, d_jsb / gu, d_jsb / gd)

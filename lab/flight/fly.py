@@ -28,7 +28,8 @@ from ..errors import FlightConditionError, SignalError
 from ..records import MAX_PROPELLER_CHANNELS, FlightRecord
 from ..signals import INPUT_CHANNELS, Signal
 from .aircraft import Aircraft
-from .controls import aileron_weights, angle_to_command, surface_map, surface_reach_rad, total_command
+from .controls import (aileron_weights, angle_to_command, gain_command_increment, surface_map,
+                       surface_reach_rad, total_command)
 from .trim import TrimResult
 
 __all__ = ["Input", "WingsLevelHold", "BankHold", "SpeedHold", "WindUpTurnPilot", "Turbulence", "fly",
@@ -719,17 +720,15 @@ class _PilotLoop:
         self.props = [sm.command[c] for c in pilot.channels]
         self.base = [(commands[p] if p in commands else np.full(n_steps + 1, f[p])).tolist() for p in self.props]
         self.setters = [ac.node(p).set_double_value for p in self.props]
-        # Cook angle increment -> command increment, per side of trim (angle_to_command, scalar)
-        self.gains = [(sm.sign[c], sm.gain_up_rad[c], sm.gain_down_rad[c]) for c in pilot.channels]
+        self.sm = sm
         self.g_ft_s2 = U.G0_M_S2 / U.FT_TO_M
 
     def step(self, k, phi, p, V, dt):
         m = {"t_s": k * dt, "nz": -self.fbz() / (self.mass() * self.g_ft_s2), "phi_rad": phi, "p_rad_s": p,
              "V_m_s": V, "beta_rad": self.beta()}
-        for d, setter, base, (sign, gu, gd) in zip(self.pilot.commands(m, dt, self.state), self.setters, self.base,
-                                                    self.gains):
-            dj = sign * d
-            du = dj / gu if (dj >= 0) == (gu >= 0) else dj / gd
+        for c, d, setter, base in zip(self.pilot.channels, self.pilot.commands(m, dt, self.state), self.setters,
+                                      self.base):
+            du = gain_command_increment(self.sm, c, float(d))      # a feedback loop: the gains suffice
             setter(min(1.0, max(-1.0, base[k] + du)))
 
 

@@ -356,11 +356,9 @@ def _report_warnings(result: StaticResult, points) -> list[str]:
     neutral point then depends on C_L), and a noise-free record's interval (it holds the lines'
     misfit, not scatter)."""
     out = []
-    noise_free = False
     try:
-        noise_free = bool(len(points)) and all(
-            (f"{c}_std" not in points.columns) or float(np.nanmax(points[f"{c}_std"])) < 1e-9
-            for c in ("elevator_rad",)) and "elevator_rad_std" in points.columns
+        noise_free = ("elevator_rad_std" in points.columns and len(points) > 0
+                      and float(np.nanmax(points["elevator_rad_std"].to_numpy(float))) < 1e-9)
     except (TypeError, ValueError):
         noise_free = False
     for which, r, fits in (("fixed", result.fixed, result.fits_fixed), ("free", result.free, result.fits_free)):
