@@ -6,7 +6,9 @@
                 "time_constant_s", ...}],
      "transfer_functions": [{"output", "input", "gain", "zeros_re_im_1_s", "poles_re_im_1_s", "units",
                              "cancelled_re_im_1_s", "text"}],
-     "models": [...], "source": ...}
+     "models": [...], "approximations": [{"mode", "label", "formula", "wn_rad_s", "zeta",
+                                          "eigenvalue_1_s", "time_constant_s", "full", "error",
+                                          "model"}], "source": ...}
 
 with ``gain`` the book's k (leading numerator over leading denominator coefficient) and one
 transfer-function entry per output/input pair. :func:`format_linear_text` renders it as the
@@ -22,6 +24,7 @@ from lab.errors import FlightLabError
 from lab.linear.book import reproduce_book
 from lab.linear.modelfile import read_model_file
 from lab.linear.modes import analyse
+from lab.linear.reduced import approximations, format_approximations
 from lab.linear.tf import transfer_functions
 
 __all__ = ["linear_command", "book_command", "format_linear_text", "model_summary"]
@@ -40,7 +43,11 @@ def model_summary(model) -> dict:
         d = t.to_dict()
         d["model"] = model.name
         tfs.append(d)
-    return dict(modes=modes, transfer_functions=tfs,
+    try:
+        aps = [dict(a.to_dict(), model=model.name) for a in approximations(model)]
+    except FlightLabError:
+        aps = []        # states the approximations do not know (e.g. alpha in place of w)
+    return dict(modes=modes, transfer_functions=tfs, approximations=aps,
                 model=dict(name=model.name, axes=model.axes, frame=model.frame,
                            A=np.asarray(model.A, float).tolist(), B=np.asarray(model.B, float).tolist(),
                            states=list(model.states), state_units=list(model.state_units),
@@ -78,18 +85,20 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
         model, meta = read_model_file(model_path, source=source)
         s = model_summary(model)
         return dict(modes=s["modes"], transfer_functions=s["transfer_functions"],
-                    models=[s["model"]], source=f"model file {meta['path']} ({meta['source']})")
+                    approximations=s["approximations"], models=[s["model"]],
+                    source=f"model file {meta['path']} ({meta['source']})")
     from lab.flight.linearise import linearise
 
     if model not in ("continuous", "as-flown"):
         raise FlightLabError(f"model must be 'continuous' or 'as-flown', got {model!r}")
     lin = linearise(fdm, as_flown=(model == "as-flown"))
     ms = lin.continuous if model == "continuous" else lin._set("flown")
-    out_modes, out_tfs, models = [], [], []
+    out_modes, out_tfs, models, aps = [], [], [], []
     for m in (ms.longitudinal, ms.lateral):
         s = model_summary(m)
         out_modes += s["modes"]
         out_tfs += s["transfer_functions"]
+        aps += s["approximations"]
         models.append(s["model"])
     # the phugoid from the model that keeps the height (the density gradient: the 737 at 30 000 ft
     # read ω_n 0.0536 rad/s from [u, w, q, θ] against 0.0629 with h, which is the full model's)
@@ -113,7 +122,8 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
                   f"dt = {lin.dt_s:.4g} s, made continuous: the truth of identification from flown records; its "
                   f"transfer functions carry far zeros near 2/dt = {2 / lin.dt_s:.0f} rad/s from the step)")
     full = [m.to_dict() for m in ms.full_modes().modes]
-    return dict(modes=out_modes, transfer_functions=out_tfs, models=models, source=source,
+    return dict(modes=out_modes, transfer_functions=out_tfs, approximations=aps, models=models,
+                source=source,
                 full_model_modes=full, cross_check=ms.cross_check(),
                 control_gains={k: dict(rad_per_cmd=g.gain_rad_per_cmd, jsbsim_input=g.jsbsim_input,
                                        property=g.property, note=g.note)
@@ -137,6 +147,8 @@ def format_linear_text(result: dict, *, matrices: bool = False) -> str:
         lines.append(f"{m['name']:<14}{ev:>24}{_f(m['wn_rad_s']):>12}{_f(m['zeta'], '{:.3f}'):>9}"
                      f"{_f(m['wd_rad_s']):>12}{_f(m['time_constant_s']):>10}{_f(th):>11}  "
                      f"{m.get('model', '')}")
+    if result.get("approximations"):
+        lines += [""] + format_approximations(result["approximations"])
     lines += ["", "Transfer functions (k (s + 1/T)(s^2 + 2 zeta w s + w^2) / Delta(s)):"]
     for t in result["transfer_functions"]:
         lines.append("  " + t["text"])

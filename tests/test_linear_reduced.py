@@ -1,0 +1,178 @@
+"""Reduced-order approximations of the modes (``lab.linear.reduced``, Cook §6.3, §7.3).
+
+Each approximation is checked against its closed form written out from the derivatives by name
+(so a wrong row or column, or a truncation in place of a residualisation, fails), against the full
+model in the limit where the modes separate exactly (the approximation error must vanish with the
+coupling), and, on a JSBSim linearisation, the rotation into stability axes against the kinematics
+it must produce.
+"""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from lab import units as U
+from lab.errors import LinearModelError
+from lab.linear.book import book_dir
+from lab.linear.model import from_matrices
+from lab.linear.modelfile import read_model_file
+from lab.linear.reduced import approximations, held, quasi_steady, to_stability_axes
+
+
+def _by(aps, mode, word):
+    return next(a for a in aps if a.mode == mode and word in a.label)
+
+
+@pytest.fixture(scope="module")
+def f104():
+    m, _ = read_model_file(book_dir() / "f104_sea_level_longitudinal.toml", source="dimensional")
+    return m
+
+
+def _lateral(U0=100.0, g=9.81, eps=1.0, psi_column=0.0):
+    """A wind-axis lateral model of a light aircraft's size; ``eps`` scales the roll-yaw coupling."""
+    yv, lv, nv = -0.25, -0.30 * eps, 0.09
+    lp, lr, np_, nr = -6.7, 1.4 * eps, -0.23 * eps, -0.78
+    A = [[yv, 0.0, -U0, g, psi_column], [lv, lp, lr, 0, 0], [nv, np_, nr, 0, 0], [0, 1, 0, 0, 0],
+         [0, 0, 1, 0, 0]]
+    B = [[0.0, 1.0], [-30.0, 3.0], [0.2, -4.4], [0, 0], [0, 0]]
+    return from_matrices(A, B, states=["v", "p", "r", "phi", "psi"], inputs=["xi", "zeta"],
+                         frame="wind", flight_condition=dict(V0=U0, U_e=U0, W_e=0.0, g=g, theta_e=0.0))
+
+
+def test_the_longitudinal_approximations_are_their_closed_forms(f104):
+    """F-104 (Ex 5.2, wind axes). Short period: ω² = m_q z_w − m_w z_q, 2ζω = −(m_q + z_w); the
+    phugoid with the short period settled: ω_p² = g (m_w z_u − m_u z_w) / (m_q z_w − m_w z_q), and
+    with the incidence held: ω_p² = −g z_u / U_e, 2ζω = −x_u. Tolerance 1e-9 relative: the same
+    arithmetic in another order."""
+    A = f104.A
+    i = {s: k for k, s in enumerate(f104.states)}
+    x_u, z_u, m_u = A[i["u"], i["u"]], A[i["w"], i["u"]], A[i["q"], i["u"]]
+    z_w, m_w, z_q, m_q = A[i["w"], i["w"]], A[i["q"], i["w"]], A[i["w"], i["q"]], A[i["q"], i["q"]]
+    g, U0 = f104.flight_condition["g"], f104.flight_condition["U_e"]
+    aps = approximations(f104)
+    sp = _by(aps, "short_period", "held")
+    assert sp.wn_rad_s == pytest.approx(math.sqrt(m_q * z_w - m_w * z_q), rel=1e-9)
+    assert 2 * sp.zeta * sp.wn_rad_s == pytest.approx(-(m_q + z_w), rel=1e-9)
+    ph = _by(aps, "phugoid", "quasi-steady")
+    assert ph.wn_rad_s ** 2 == pytest.approx(g * (m_w * z_u - m_u * z_w) / (m_q * z_w - m_w * z_q), rel=1e-9)
+    ph0 = _by(aps, "phugoid", "incidence held")
+    assert ph0.wn_rad_s ** 2 == pytest.approx(-g * z_u / z_q, rel=1e-9)
+    assert z_q == pytest.approx(U0, rel=0.01)             # the F-104's Z_q is small beside m U_e
+    assert 2 * ph0.zeta * ph0.wn_rad_s == pytest.approx(-x_u, rel=1e-9)
+    la = _by(aps, "phugoid", "Lanchester")
+    assert la.wn_rad_s == pytest.approx(math.sqrt(2) * g / U0, rel=1e-12)
+    # beside the full model: the F-104's short period and phugoid are far apart (2.2 against
+    # 0.148 rad/s), so both approximations land within 0.5 % in frequency (measured 0.0 % and
+    # 0.0 %); the damping of the settled phugoid is the classic overestimate (+0.011)
+    assert abs(sp.error["wn_rel"]) < 0.005 and abs(sp.error["zeta_abs"]) < 0.005
+    assert abs(ph.error["wn_rel"]) < 0.005 and 0.0 < ph.error["zeta_abs"] < 0.03
+
+
+def test_the_lateral_approximations_are_their_closed_forms():
+    """Roll T = −1/l_p; spiral λ = g (l_v n_r − l_r n_v) / det([y; l; n] over v, p, r); Dutch roll
+    held: ω² = y_v n_r − y_r n_v, 2ζω = −(y_v + n_r). Tolerance 1e-9 relative."""
+    m = _lateral()
+    A = m.A
+    (yv, _, yr), (lv, lp, lr), (nv, _, nr) = A[0, :3], A[1, :3], A[2, :3]
+    aps = approximations(m)
+    assert _by(aps, "roll", "held").time_constant_s == pytest.approx(-1 / lp, rel=1e-9)
+    lam = _by(aps, "spiral", "quasi").eigenvalue_1_s
+    assert lam == pytest.approx(9.81 * (lv * nr - lr * nv) / np.linalg.det(A[:3, :3]), rel=1e-9)
+    dr = _by(aps, "dutch_roll", "p and φ held")
+    assert dr.wn_rad_s ** 2 == pytest.approx(yv * nr - yr * nv, rel=1e-9)
+    assert 2 * dr.zeta * dr.wn_rad_s == pytest.approx(-(yv + nr), rel=1e-9)
+
+
+def test_the_approximations_become_exact_as_the_modes_separate():
+    """With the roll-yaw coupling scaled by ε (l_v, l_r, n_p), the roll, spiral and Dutch-roll
+    approximations' errors vanish with it (measured: in proportion to ε below 0.3; at ε = 1 they are
+    2.3 %, 3.8 % and 6.0 %). Tenfold less coupling (0.1 → 0.01), at least fivefold less error, and
+    below 0.1 % at ε = 0.01. A match with the wrong full mode, or an approximation that does not
+    converge, fails."""
+    def errs(eps):
+        aps = approximations(_lateral(eps=eps))
+        return (abs(_by(aps, "roll", "held").error["time_constant_rel"]),
+                abs(_by(aps, "spiral", "quasi").error["time_constant_rel"]),
+                abs(_by(aps, "dutch_roll", "p and φ held").error["wn_rel"]),
+                abs(_by(aps, "dutch_roll", "p and φ held").error["zeta_abs"]))
+    big, small = errs(0.1), errs(0.01)
+    for b, s in zip(big, small):
+        assert s < b / 5, (big, small)
+    assert max(small) < 1e-3, small
+
+
+def test_helpers_and_errors():
+    A = np.array([[-1.0, 2.0], [0.5, -3.0]])
+    assert held(A, [1])[0, 0] == -3.0
+    assert quasi_steady(A, [0], [1])[0, 0] == pytest.approx(-1.0 - 2.0 * 0.5 / -3.0)
+    with pytest.raises(LinearModelError, match="cannot settle"):
+        quasi_steady(np.array([[0.0, 1.0], [1.0, 0.0]]), [0], [1])
+    body = from_matrices(np.eye(4) * -1, np.zeros((4, 1)), states=["u", "w", "q", "theta"],
+                         inputs=["eta"], frame="body")
+    with pytest.raises(LinearModelError, match="without its trim incidence"):
+        approximations(body)
+    odd = from_matrices(-np.eye(2), np.zeros((2, 1)), states=["alpha", "q"], inputs=["eta"], frame="wind")
+    with pytest.raises(LinearModelError, match="no reduced-order approximation"):
+        approximations(odd)
+
+
+@pytest.fixture(scope="module")
+def slow_c172p():
+    """The c172p slow (65 KCAS at 4000 ft): a trim incidence of several degrees, so the rotation
+    into stability axes is visible."""
+    from lab.flight.aircraft import Aircraft
+    from lab.flight.linearise import linearise
+    from lab.flight.trim import FlightCondition, trim
+
+    ac = Aircraft.load("c172p")
+    trim(ac, FlightCondition(altitude_m=4000 * U.FT_TO_M, V_cas_m_s=65 * U.KT_TO_M_S))
+    return linearise(ac.fdm, as_flown=False).continuous
+
+
+def test_a_jsbsim_model_rotated_into_stability_axes_has_their_kinematics(slow_c172p):
+    """JSBSim's body-axis model at α_e ≈ 5°: in stability axes, level flight, gravity acts on u
+    alone (A[w, θ] = −g sin γ_e ≈ 0 against −g sin θ_e in body axes) and the bank rate has no
+    yaw-rate part (φ̇ = p_s / cos α_e: A[φ, r] ≈ 0 against tan θ_e in body axes). Tolerances: 2 % of
+    the body-axis values (the trim's γ_e is within 0.1°, its residual)."""
+    lon, lat = slow_c172p.longitudinal, slow_c172p.lateral
+    a = lon.flight_condition["alpha_e"]
+    assert math.degrees(a) > 3.0
+    s_lon, s_lat = to_stability_axes(lon), to_stability_axes(lat)
+    i = lon.states.index
+    assert abs(lon.A[i("w"), i("theta")]) > 0.5                # body axes: −g sin θ_e
+    assert abs(s_lon.A[i("w"), i("theta")]) < 0.02 * abs(lon.A[i("w"), i("theta")])
+    g_local = math.hypot(lon.A[i("u"), i("theta")], lon.A[i("w"), i("theta")])   # JSBSim's, 9.78 here
+    assert s_lon.A[i("u"), i("theta")] == pytest.approx(-g_local, rel=1e-3)
+    j = lat.states.index
+    assert abs(lat.A[j("phi"), j("r")]) == pytest.approx(math.tan(lat.flight_condition["theta_e"]), rel=0.01)
+    assert abs(s_lat.A[j("phi"), j("r")]) < 0.02 * abs(lat.A[j("phi"), j("r")])
+    for m, s in ((lon, s_lon), (lat, s_lat)):                 # a similarity: the same roots
+        assert np.sort_complex(np.linalg.eigvals(s.A)) == pytest.approx(
+            np.sort_complex(np.linalg.eigvals(m.A)), abs=1e-9)
+    # on a light aircraft with well-separated modes the short period and roll approximations are
+    # within 2 % and 5 % (Cook's remark that they are good; measured at 100 KCAS 0.0 % and 1.5 %)
+    aps = approximations(lon) + approximations(lat)
+    assert abs(_by(aps, "short_period", "held").error["wn_rel"]) < 0.02
+    assert abs(_by(aps, "roll", "held").error["time_constant_rel"]) < 0.05
+
+
+def test_flightlab_linear_prints_and_returns_the_approximations():
+    out = subprocess.run([sys.executable, "-m", "lab.cli", "linear",
+                          str(book_dir() / "f4c_m06_35kft_lateral.toml"), "--json"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    modes = sorted({a["mode"] for a in d["approximations"]})
+    assert modes == ["dutch_roll", "roll", "spiral"]
+    roll = next(a for a in d["approximations"] if a["mode"] == "roll")
+    assert roll["time_constant_s"] > 0 and "time_constant_rel" in roll["error"]
+    txt = subprocess.run([sys.executable, "-m", "lab.cli", "linear",
+                          str(book_dir() / "f4c_m06_35kft_lateral.toml")], capture_output=True, text=True,
+                         timeout=120)
+    assert txt.returncode == 0 and "Reduced-order approximations" in txt.stdout
