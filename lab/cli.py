@@ -229,17 +229,23 @@ def cmd_linear(args) -> int:
         if given:
             raise FlightLabError(f"{', '.join(given)} {'applies' if len(given) == 1 else 'apply'} to --aircraft, not "
                                  "to a model file: the file's [flight_condition] sets its condition")
-        res = linear_command(args.model)
+        if args.out:
+            _writable_dir(args.out, "--out")
+        res = linear_command(args.model, out_dir=args.out)
     else:
         if args.aircraft is None or args.altitude_ft is None:
             raise FlightLabError("flightlab linear needs MODEL.toml, or --aircraft A --altitude-ft H --speed-kcas V")
+        if args.out:
+            _writable_dir(args.out, "--out")        # before the trim
         ac, tr = _trim_from_args(args)
-        res = linear_command(fdm=ac.fdm, model=args.model_kind)
-        res["trim"] = tr.to_dict()
+        res = linear_command(fdm=ac.fdm, model=args.model_kind, out_dir=args.out, trim=tr.to_dict())
     if args.json:
         _print_json(res)
     else:
         print(format_linear_text(res, matrices=args.matrices))
+        if res.get("written"):
+            w = res["written"]
+            print(f"wrote {w['report']}, {Path(w['results']).name} and {len(w['figures'])} figures")
     return 0
 
 
@@ -1369,6 +1375,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "functions carry far zeros near 2/dt)")
     li.add_argument("--matrices", action="store_true",
                     help="also print each model's A and B (SI for an aircraft; a model file's in its own units)")
+    li.add_argument("--out", help="also write a report there: README.md, results.json, pole maps with the "
+                                  "reduced-order approximations, elevator/aileron/rudder step responses, mode "
+                                  "content phasors, Bode plots")
     li.add_argument("--json", action="store_true", help="print one JSON object (the models' A and B included)")
     li.set_defaults(func=cmd_linear)
 

@@ -176,3 +176,42 @@ def test_flightlab_linear_prints_and_returns_the_approximations():
                           str(book_dir() / "f4c_m06_35kft_lateral.toml")], capture_output=True, text=True,
                          timeout=120)
     assert txt.returncode == 0 and "Reduced-order approximations" in txt.stdout
+
+
+def test_the_linear_report_draws_modes_content_and_responses(tmp_path, f104):
+    """``flightlab linear MODEL --out DIR``: README, results.json and the figures, each a PNG; the
+    mode content says what the modes are (the phugoid an exchange of speed and attitude at nearly
+    constant incidence, |α| < 5 % of |θ|; the short period incidence and attitude at nearly constant
+    speed, |u/V₀| < 5 % of |α|: Cook §6.1); a re-run into the same directory with another model
+    removes the figures it no longer draws."""
+    out = tmp_path / "rep"
+    r = subprocess.run([sys.executable, "-m", "lab.cli", "linear",
+                        str(book_dir() / "f104_sea_level_longitudinal.toml"), "--out", str(out), "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    assert names == ["README.md", "bode.png", "mode-content.png", "poles-longitudinal.png", "results.json",
+                     "step-elevator.png"]
+    for p in out.glob("*.png"):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 20_000
+    res = json.loads((out / "results.json").read_text())
+    content = {c["mode"]: dict(zip(c["states"], c["magnitude"])) for c in res["mode_content"]}
+    ph, sp = content["phugoid"], content["short_period"]
+    assert ph["α = w/V₀"] < 0.05 * ph["θ"] and ph["u/V₀"] > 0.3 * ph["θ"]
+    assert sp["u/V₀"] < 0.05 * sp["α = w/V₀"]
+    # the steady state of an elevator step: no pitch rate, and the incidence and attitude moved
+    ss = res["steady_state"][0]
+    eta = ss["inputs"].index("eta")
+    X = dict(zip(ss["states"], (row[eta] for row in ss["per_unit_input"])))
+    assert X["q"] == 0.0 and abs(X["w"]) > 1.0
+    text = (out / "README.md").read_text()
+    for heading in ("## Modes", "## Reduced-order approximations", "## Mode content", "## Steady state",
+                    "## Transfer functions", "![Elevator step"):
+        assert heading in text, heading
+    r = subprocess.run([sys.executable, "-m", "lab.cli", "linear",
+                        str(book_dir() / "f4c_m06_35kft_lateral.toml"), "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in out.iterdir() if p.suffix == ".png")
+    assert names == ["bode.png", "mode-content.png", "poles-lateral.png", "step-aileron.png", "step-rudder.png"]
+    assert "wrote " in r.stdout and "5 figures" in r.stdout

@@ -58,7 +58,7 @@ def model_summary(model) -> dict:
 
 
 def linear_command(model_path: str | Path | None = None, *, fdm=None, source: str | None = None,
-                   model: str = "continuous") -> dict:
+                   model: str = "continuous", out_dir: str | Path | None = None, trim: dict | None = None) -> dict:
     """``flightlab linear MODEL.toml`` or, for a trimmed aircraft, its JSBSim linearisation.
 
     Parameters
@@ -73,6 +73,12 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
     model : {"continuous", "as-flown"}
         For an aircraft: JSBSim's FGLinearization (continuous time, Cook's form; the default) or the
         lab's as-flown step-map fit (what a flown record at JSBSim's step identifies).
+    out_dir : path, optional
+        Write the report there (:func:`lab.report.linear.write_linear_report`: README.md,
+        results.json, pole maps, step responses, mode content, Bode plots); the paths written are
+        returned under ``"written"``.
+    trim : dict, optional
+        The trim the aircraft was linearised at (``Trim.to_dict()``), kept under ``"trim"``.
 
     Returns
     -------
@@ -84,9 +90,10 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
     if model_path is not None:
         model, meta = read_model_file(model_path, source=source)
         s = model_summary(model)
-        return dict(modes=s["modes"], transfer_functions=s["transfer_functions"],
-                    approximations=s["approximations"], models=[s["model"]],
-                    source=f"model file {meta['path']} ({meta['source']})")
+        res = dict(modes=s["modes"], transfer_functions=s["transfer_functions"],
+                   approximations=s["approximations"], models=[s["model"]],
+                   source=f"model file {meta['path']} ({meta['source']})")
+        return _with_report(res, [model], out_dir)
     from lab.flight.linearise import linearise
 
     if model not in ("continuous", "as-flown"):
@@ -122,13 +129,23 @@ def linear_command(model_path: str | Path | None = None, *, fdm=None, source: st
                   f"dt = {lin.dt_s:.4g} s, made continuous: the truth of identification from flown records; its "
                   f"transfer functions carry far zeros near 2/dt = {2 / lin.dt_s:.0f} rad/s from the step)")
     full = [m.to_dict() for m in ms.full_modes().modes]
-    return dict(modes=out_modes, transfer_functions=out_tfs, approximations=aps, models=models,
-                source=source,
-                full_model_modes=full, cross_check=ms.cross_check(),
-                control_gains={k: dict(rad_per_cmd=g.gain_rad_per_cmd, jsbsim_input=g.jsbsim_input,
-                                       property=g.property, note=g.note)
-                               for k, g in lin.gains.items()},
-                notes=notes + list(lin.notes))
+    res = dict(modes=out_modes, transfer_functions=out_tfs, approximations=aps, models=models,
+               source=source, full_model_modes=full, cross_check=ms.cross_check(),
+               control_gains={k: dict(rad_per_cmd=g.gain_rad_per_cmd, jsbsim_input=g.jsbsim_input,
+                                      property=g.property, note=g.note)
+                              for k, g in lin.gains.items()},
+               notes=notes + list(lin.notes))
+    if trim is not None:
+        res["trim"] = trim
+    return _with_report(res, [ms.longitudinal, ms.lateral], out_dir)
+
+
+def _with_report(res: dict, models, out_dir) -> dict:
+    if out_dir is not None:
+        from lab.report.linear import write_linear_report
+
+        res["written"] = write_linear_report(res, [m for m in models if m.axes != "coupled"], out_dir)
+    return res
 
 
 def _f(x, fmt="{:.4g}"):

@@ -155,6 +155,10 @@ class Approximation:
     error : dict
         ``wn_rel`` (fraction), ``zeta_abs``, ``time_constant_rel``, ``eigenvalue_abs_1_s`` where both
         sides have them.
+    reduced : LinearModel or None
+        The reduced model itself (kept states, the full model's inputs, stability axes), for its
+        responses: held, ``B_k``; quasi-steady, ``B_k − A_kf A_ff⁻¹ B_f``. ``None`` for the
+        closed forms that are not a sub-model (incidence held, Lanchester).
     """
 
     mode: str
@@ -168,6 +172,7 @@ class Approximation:
     eigenvalue_1_s: float | None = None
     full: dict = field(default_factory=dict)
     error: dict = field(default_factory=dict)
+    reduced: object = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return dict(mode=self.mode, label=self.label, formula=self.formula, reference=self.reference,
@@ -176,19 +181,37 @@ class Approximation:
                     eigenvalue_1_s=self.eigenvalue_1_s, full=self.full, error=self.error)
 
 
-def _second_order(mode, label, formula, ref, Ar) -> Approximation:
+def _second_order(mode, label, formula, ref, Ar, reduced=None) -> Approximation:
     ev = np.linalg.eigvals(Ar)
     a1, a0 = -float(np.trace(Ar)), float(np.linalg.det(Ar))
     wn = math.sqrt(a0) if a0 > 0 else None
     zeta = a1 / (2 * wn) if wn else None
     ev = tuple(sorted(ev, key=lambda z: -np.imag(z)))
-    return Approximation(mode, label, formula, ref, ev, wn_rad_s=wn, zeta=zeta)
+    return Approximation(mode, label, formula, ref, ev, wn_rad_s=wn, zeta=zeta, reduced=reduced)
 
 
-def _first_order(mode, label, formula, ref, lam) -> Approximation:
+def _first_order(mode, label, formula, ref, lam, reduced=None) -> Approximation:
     lam = float(np.real(lam))
     return Approximation(mode, label, formula, ref, (complex(lam),), eigenvalue_1_s=lam,
-                         time_constant_s=(-1.0 / lam) if lam < 0 else None)
+                         time_constant_s=(-1.0 / lam) if lam < 0 else None, reduced=reduced)
+
+
+def _sub_model(m, keep, settle=(), label=""):
+    """The reduced model over ``keep`` (indices), ``settle`` quasi-steady, the rest held."""
+    from lab.linear.model import from_matrices
+
+    A, B = np.asarray(m.A, float), np.asarray(m.B, float)
+    k, f = list(keep), list(settle)
+    if f:
+        Ar = quasi_steady(A, k, f)
+        Br = B[k] - A[np.ix_(k, f)] @ np.linalg.solve(A[np.ix_(f, f)], B[f])
+    else:
+        Ar, Br = held(A, k), B[k]
+    return from_matrices(Ar, Br, states=[m.states[i] for i in k], inputs=list(m.inputs),
+                         state_units=[m.state_units[i] for i in k], input_units=m.input_units,
+                         name=f"{m.name}: {label}", axes=m.axes, frame=m.frame,
+                         length_unit=m.length_unit, flight_condition=m.flight_condition,
+                         source="reduced order")
 
 
 def _compare(ap: Approximation, full_modes) -> Approximation:
@@ -244,11 +267,12 @@ def approximations(model) -> list[Approximation]:
         iu, iw, iq, ith = _indices(st, _LON, "longitudinal")
         out.append(_second_order(
             "short_period", "[w, q]; u and θ held", "s² − (m_q + z_w) s + (m_q z_w − m_w z_q) = 0",
-            "Cook §6.3", held(A, [iw, iq])))
+            "Cook §6.3", held(A, [iw, iq]), _sub_model(m, [iw, iq], label="short period, [w, q]")))
         out.append(_second_order(
             "phugoid", "[u, θ]; w and q quasi-steady (ẇ = q̇ = 0)",
             "A_kk − A_kf A_ff⁻¹ A_fk over k = [u, θ], f = [w, q]", "Cook §6.3",
-            quasi_steady(A, [iu, ith], [iw, iq])))
+            quasi_steady(A, [iu, ith], [iw, iq]),
+            _sub_model(m, [iu, ith], [iw, iq], label="phugoid, [u, θ] with w, q settled")))
         Ar = np.array([[A[iu, iu], A[iu, ith]], [-A[iw, iu] / A[iw, iq], 0.0]])
         out.append(_second_order(
             "phugoid", "[u, θ]; incidence held (w = 0), pitching moment dropped",
@@ -263,7 +287,7 @@ def approximations(model) -> list[Approximation]:
     if model.axes in ("lateral", "coupled") and all(x in st for x in _LAT):
         iv, ip, ir, iph = _indices(st, _LAT, "lateral")
         out.append(_first_order("roll", "[p]; the rest held", "T_r = −1 / l_p", "Cook §7.3",
-                                A[ip, ip]))
+                                A[ip, ip], _sub_model(m, [ip], label="roll, [p]")))
         # the attitudes kept: φ, and ψ where the model has it (in Cook's body-axis equations, ψ
         # feeds the side force through g sin θ_e, and the heading root is a mix of φ and ψ); the
         # reduced model's roots are then the heading's zero and the spiral's
@@ -271,13 +295,15 @@ def approximations(model) -> list[Approximation]:
         roots = np.linalg.eigvals(quasi_steady(A, keep, [iv, ip, ir]))
         out.append(_first_order("spiral", "[φ(, ψ)]; v, p, r quasi-steady (v̇ = ṗ = ṙ = 0)",
                                 "A_kk − A_kf A_ff⁻¹ A_fk over k = [φ, ψ], f = [v, p, r] (its "
-                                "non-zero root)", "Cook §7.3", roots[np.argmax(np.abs(roots))]))
+                                "non-zero root)", "Cook §7.3", roots[np.argmax(np.abs(roots))],
+                                _sub_model(m, keep, [iv, ip, ir], label="spiral, [φ, ψ] with v, p, r settled")))
         out.append(_second_order("dutch_roll", "[v, r]; p and φ held",
                                  "s² − (y_v + n_r) s + (y_v n_r − y_r n_v) = 0", "Cook §7.3",
-                                 held(A, [iv, ir])))
+                                 held(A, [iv, ir]), _sub_model(m, [iv, ir], label="Dutch roll, [v, r]")))
         out.append(_second_order("dutch_roll", "[v, r]; p quasi-steady (ṗ = 0), φ held",
                                  "A_kk − A_kp A_pp⁻¹ A_pk over k = [v, r]", "Cook §7.3",
-                                 quasi_steady(A, [iv, ir], [ip])))
+                                 quasi_steady(A, [iv, ir], [ip]),
+                                 _sub_model(m, [iv, ir], [ip], label="Dutch roll, [v, r] with p settled")))
     if not out:
         raise LinearModelError(f"{model.name}: no reduced-order approximation applies to states "
                                f"{list(model.states)} (need u, w, q, theta or v, p, r, phi)")
