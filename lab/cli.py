@@ -779,6 +779,18 @@ def cmd_replay(args) -> int:
                                            "(light noise and turbulence)"))
         side_d = sout.to_dict()
         index += "\n".join(["", "## Steady-heading sideslips", "", _replay_sideslip_text(side_d), ""])
+    lin_d, lin_written = None, None
+    if not args.no_linear:
+        from .flight.aircraft import Aircraft
+        from .flight.trim import FlightCondition, trim as _trim
+        from .linear.cli_commands import linear_command
+
+        lac = Aircraft.load("jetstream")
+        ltr = _trim(lac, FlightCondition(REPLAY_MODES_ALTITUDE_FT * U.FT_TO_M, V_cas_m_s=REPLAY_MODES_KCAS * U.KT_TO_M_S),
+                    tab="hands_off" if (lac.has_tab and lac.has_stick_force) else None)
+        lin_d = linear_command(fdm=lac.fdm, out_dir=out / "linear", trim=ltr.to_dict())
+        lin_written = lin_d["written"]
+        index += "\n".join(["", "## The linear model", "", _replay_linear_text(lin_d), ""])
     modes_d, modes_written, modes_rows = None, None, []
     if not args.no_modes:
         from .modes import ModesPlan, run_modes
@@ -831,18 +843,20 @@ def cmd_replay(args) -> int:
                             f"{level_text(r.get('truth_level')) if r.get('truth_level') is not None else '—'})"
                             for r in fq["modes"]) + ".", ""])
     atomic_write_text(out / "README.md", index)
-    # a part left out this time (--no-modes, --no-manoeuvre, --no-sideslip) leaves no earlier run's report behind
+    # a part left out this time (--no-modes, --no-manoeuvre, --no-sideslip, --no-linear) leaves no earlier run's
+    # report behind
     from .io import OUTPUTS_MANIFEST, record_outputs
 
     parts = [(out / sub, w) for sub, w in (("static", written), ("manoeuvre", man_written),
-                                           ("sideslip", side_written), ("modes", modes_written)) if w is not None]
+                                           ("sideslip", side_written), ("linear", lin_written),
+                                           ("modes", modes_written)) if w is not None]
     record_outputs(out, [str(out / "README.md")] + [
         [w, str(d_ / OUTPUTS_MANIFEST)] + ([[p + ".json" for p in w.get("records", {}).values()]]
                                           if isinstance(w, dict) else []) for d_, w in parts], writer="replay")
     if args.json:
-        _print_json({"static": d, "manoeuvre": man_d, "sideslip": side_d, "modes": modes_d,
+        _print_json({"static": d, "manoeuvre": man_d, "sideslip": side_d, "linear": lin_d, "modes": modes_d,
                      "report": str(out / "README.md"), "static_report": written, "manoeuvre_report": man_written,
-                     "sideslip_report": side_written, "modes_report": modes_written})
+                     "sideslip_report": side_written, "linear_report": lin_written, "modes_report": modes_written})
     else:
         print(f"h_n = {np_text(fixed)} (book 0.37), h_n' = {np_text(free)} (book 0.44)")
         if man_d:
@@ -881,6 +895,47 @@ def _replay_sideslip_text(d: dict) -> str:
             f"turbulence: {cell('d_rudder_d_beta', 'rudder per sideslip')}, "
             f"{cell('d_aileron_d_beta', 'aileron per sideslip')}; 14 CFR 25.177(c) "
             f"{verdict} ([sideslip/README.md](sideslip/README.md), docs/sideslip.md).")
+
+
+def _replay_linear_text(d: dict) -> str:
+    """The replay index's paragraph on the Jetstream's linear model and its approximations."""
+    def full_text(m):
+        if m.get("wn_rad_s") is not None:
+            return f"ω_n {m['wn_rad_s']:.4g} rad/s, ζ {m['zeta']:.3f}"
+        lam = m["eigenvalue_re_im_1_s"][0]
+        return f"λ {lam:+.4g} 1/s" + (f" (T {m['time_constant_s']:.3g} s)" if lam < 0 and m.get("time_constant_s")
+                                      else "")
+
+    rows = []
+    for m in d["modes"]:
+        if m["name"] in ("heading", "other"):
+            continue
+        aps = []
+        for a in d.get("approximations") or []:
+            if a["mode"] != m["name"]:
+                continue
+            e = a.get("error") or {}
+            if "wn_rel" in e:
+                err = f"{100 * e['wn_rel']:+.1f} %" + (f", ζ {e['zeta_abs']:+.3f}" if "zeta_abs" in e else "")
+            elif "time_constant_rel" in e:
+                err = f"T {100 * e['time_constant_rel']:+.1f} %"
+            elif "eigenvalue_abs_1_s" in e:
+                err = f"λ {e['eigenvalue_abs_1_s']:+.2g} 1/s"
+            else:
+                continue
+            aps.append(f"{a['label']}: {err}")
+        full = full_text(m)
+        four = next((a["full"] for a in d.get("approximations") or [] if a["mode"] == m["name"] and a.get("full")),
+                    None)
+        if four and "with height" in str(m.get("model", "")):
+            full = f"{full_text(four)} (with height: {full})"
+        rows.append(f"| {m['name'].replace('_', ' ')} | {full} | {'; '.join(aps) or '—'} |")
+    return "\n".join([
+        f"JSBSim's linearisation of the Jetstream at {REPLAY_MODES_ALTITUDE_FT:.0f} ft and {REPLAY_MODES_KCAS:.0f} "
+        "KCAS (the mode tests' truth), in Cook's form, beside each mode's reduced-order approximation (Cook §6.3, §7.3; "
+        "docs/reduced-order.md); pole maps, step responses, mode content and Bode plots in "
+        "[linear/README.md](linear/README.md).", "",
+        "| mode | full model | reduced-order approximations (error) |", "| --- | --- | --- |", *rows])
 
 
 #: The replay's mode-identification test point (the Jetstream's mid-envelope cruise).
@@ -1362,6 +1417,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--no-modes", action="store_true", help="only the static exercises (skip the mode tests)")
     rp.add_argument("--no-manoeuvre", action="store_true", help="skip the manoeuvre-point pull-ups")
     rp.add_argument("--no-sideslip", action="store_true", help="skip the steady-heading sideslips")
+    rp.add_argument("--no-linear", action="store_true", help="skip the linear-model report")
     rp.add_argument("--json", action="store_true")
     rp.set_defaults(func=cmd_replay)
 

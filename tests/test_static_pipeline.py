@@ -137,6 +137,17 @@ def test_replay_writes_the_static_manoeuvre_and_modes_reports(tmp_path):
     assert [(r["mode"], r["level"], r["truth_level"]) for r in fq["modes"]] == [(n, 1, 1) for n in names]
     assert "Flying qualities (MIL-F-8785C, Class II-L, Category B" in index
     assert (tmp_path / "replay" / "modes" / "flying_qualities.png").exists()
+    # the linear model the mode tests take as truth, with its reduced-order approximations: the
+    # Jetstream's short period from [w, q] within 1 % (measured −0.1 %), its roll from l_p within 5 %
+    # (+2.0 %), and its Lanchester phugoid far off (+36 %: docs/reduced-order.md)
+    assert "## The linear model" in index and "linear/README.md" in index
+    aps = {(a["mode"], a["label"].split(";")[0]): a["error"] for a in d["linear"]["approximations"]}
+    assert abs(aps[("short_period", "[w, q]")]["wn_rel"]) < 0.01
+    assert abs(aps[("roll", "[p]")]["time_constant_rel"]) < 0.05
+    assert aps[("phugoid", "Lanchester (constant incidence, thrust = drag)")]["wn_rel"] > 0.2
+    assert sorted(p.name for p in (tmp_path / "replay" / "linear").glob("*.png")) == [
+        "bode.png", "mode-content.png", "poles-lateral.png", "poles-longitudinal.png", "step-aileron.png",
+        "step-elevator.png", "step-rudder.png"]
 
 
 def test_example_data_set_regenerates(tmp_path):
