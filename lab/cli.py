@@ -99,6 +99,18 @@ def _condition(args):
                            flaps=args.flaps, gear_down=args.gear_down, **kw)
 
 
+def _seed(text: str) -> int:
+    """A ``--seed``: a non-negative integer (numpy's SeedSequence takes no negative entropy)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"the seed must be a whole number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"the seed must be 0 or more, got {v} (any non-negative integer names "
+                                         "one reproducible draw of noise and turbulence)")
+    return v
+
+
 def _trim_from_args(args):
     from .flight.aircraft import Aircraft
     from .flight.trim import trim
@@ -1300,7 +1312,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--hold", help="comma-separated holds: wings-level, speed")
     f.add_argument("--noise", choices=("none", "light", "moderate"), default="none", help="measurement noise")
     f.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"), default="none")
-    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--seed", type=_seed, default=0)
     f.add_argument("--format", choices=("csv", "parquet"), default="csv")
     f.add_argument("--name", help="file stem (default AIRCRAFT-record)")
     f.add_argument("--out", required=True, help="output directory")
@@ -1336,7 +1348,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--vsw-kcas", type=float, help="14 CFR 25.175(c)/(d): the stall-warning speed V_SW [kt]")
     st.add_argument("--vmax-kcas", type=float, help="14 CFR 25.175(b): the top of the cruise range (V_FC/M_FC, or "
                     "V_LE with the gear down) [kt]")
-    st.add_argument("--seed", type=int, default=0)
+    st.add_argument("--seed", type=_seed, default=0)
     st.add_argument("--tab-variant", action="store_true", help="also re-trim the tab to zero force at each speed")
     st.add_argument("--compare-glide", action="store_true", help="also fly the plan at idle and compare")
     st.add_argument("--data", help="reduce a table of measured points instead (CSV)")
@@ -1376,7 +1388,7 @@ def build_parser() -> argparse.ArgumentParser:
     mn.add_argument("--power-effects", choices=("on", "off"), help="lab aircraft: thrust-line and slipstream effects")
     mn.add_argument("--noise", action="store_true", help="light measurement noise")
     mn.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none")
-    mn.add_argument("--seed", type=int, default=0)
+    mn.add_argument("--seed", type=_seed, default=0)
     mn.add_argument("--data", help="reduce a table of measured pull-up points instead (CSV, docs/static-data-format.md)")
     mn.add_argument("--turn-data", help="with --manoeuvre both --data PULLUPS.csv: the turns' table (same format)")
     mn.add_argument("--aircraft-geometry", help="with --data: geometry TOML")
@@ -1399,7 +1411,7 @@ def build_parser() -> argparse.ArgumentParser:
     ss.add_argument("--weight-kg", type=float)
     ss.add_argument("--noise", action="store_true", help="light measurement noise")
     ss.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none")
-    ss.add_argument("--seed", type=int, default=None, help="noise and turbulence seed (default 0)")
+    ss.add_argument("--seed", type=_seed, default=None, help="noise and turbulence seed (default 0)")
     ss.add_argument("--data", help="reduce a table of measured sideslip points instead (CSV: beta_rad, rudder_rad, "
                                    "aileron_rad, phi_rad, V_cas_m_s; Cook's signs)")
     ss.add_argument("--column-map", help="with --data: column map TOML (foreign names and units)")
@@ -1413,7 +1425,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("replay", help="the book's Jetstream static exercises, replayed, then the Jetstream's "
                                        "manoeuvre points and mode tests; writes reports/replay/")
     rp.add_argument("--out", default="reports/replay")
-    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--seed", type=_seed, default=0)
     rp.add_argument("--no-modes", action="store_true", help="only the static exercises (skip the mode tests)")
     rp.add_argument("--no-manoeuvre", action="store_true", help="skip the manoeuvre-point pull-ups")
     rp.add_argument("--no-sideslip", action="store_true", help="skip the steady-heading sideslips")
@@ -1452,7 +1464,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--noise", choices=("none", "calm", "light", "moderate"), default="none",
                     help="none; calm (light instrumentation noise, still air); light or moderate (instrumentation "
                          "noise and MIL-F-8785C turbulence of that level). Default none")
-    mo.add_argument("--seed", type=int, default=0)
+    mo.add_argument("--seed", type=_seed, default=0)
     mo.add_argument("--no-sweeps", action="store_true", help="skip the frequency sweeps (and the frequency method)")
     mo.add_argument("--weight-kg", type=float, help="total mass [kg]")
     mo.add_argument("--cg-h", type=float, help="cg position as a fraction of the mean chord")

@@ -480,6 +480,15 @@ class Aircraft:
         return dict(self.meta.get("flying_qualities", {}))
 
     @property
+    def max_mach(self) -> tuple[float, str] | None:
+        """The Mach number beyond which the model's aerodynamics are not valid (``lab.toml``
+        ``[envelope] max_mach`` and its reason), or ``None`` where the aircraft does not say."""
+        env = self.meta.get("envelope", {})
+        if "max_mach" not in env:
+            return None
+        return float(env["max_mach"]), str(env.get("reason", "the model's stated envelope"))
+
+    @property
     def has_tab(self) -> bool:
         return self.has("fcs/tab-cmd-rad")
 

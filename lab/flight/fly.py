@@ -470,6 +470,9 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
     if rate_hz is None:
         every = 1
     else:
+        if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and rate_hz > 0):
+            raise FlightConditionError(f"recording rate must be a positive number of Hz, got {rate_hz!r} "
+                                       f"(e.g. {sim_rate:.0f}, {sim_rate / 2:.0f}, {sim_rate / 4:.0f} Hz)")
         every = int(round(sim_rate / rate_hz))
         if every < 1 or abs(sim_rate / every - rate_hz) > 1e-6 * rate_hz:
             raise FlightConditionError(

@@ -568,6 +568,14 @@ def trim(ac: Aircraft, condition: FlightCondition, *, mode: str = "level", throt
     try:
         W = ac.mass_properties().weight_N
         prob.apply(np.array([u.guess for u in prob.unknowns]))
+        limit = ac.max_mach
+        if limit is not None and f["ic/mach"] > limit[0]:
+            # a model flown past its data trims to numbers that mean nothing (review: the lab's
+            # Jetstream "trimmed" at Mach 47)
+            _recover(ac)
+            raise FlightConditionError(
+                f"{condition.describe()} is Mach {f['ic/mach']:.3f}, beyond {ac.name}'s modelled envelope "
+                f"(Mach {limit[0]:g}: {limit[1]}); fly slower")
         rho = f["atmosphere/rho-slugs_ft3"] * U.SLUG_FT3_TO_KG_M3
         V = f["ic/vt-fps"] * U.FT_TO_M
         CL_req = 2.0 * load_factor * W / (rho * V**2 * ac.geometry.S_m2)

@@ -104,6 +104,8 @@ class StaticPlan:
         set_("speeds_cas_m_s", tuple(finite_number(v, "speed [m/s CAS]", E, positive=True)
                                      for v in self.speeds_cas_m_s))
         set_("altitude_m", finite_number(self.altitude_m, "altitude_m", E))
+        FlightCondition(self.altitude_m, V_cas_m_s=self.speeds_cas_m_s[0] if self.speeds_cas_m_s else 50.0)
+        # (the condition's own checks, the altitude's range among them, before any point is flown)
         if self.reference_speed_cas_m_s is not None:
             set_("reference_speed_cas_m_s", finite_number(self.reference_speed_cas_m_s, "reference speed", E,
                                                           positive=True))

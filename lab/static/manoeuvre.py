@@ -177,6 +177,7 @@ class ManoeuvrePlan:
         set_("load_factors", tuple(sorted(finite_number(n, "load factor [g]", E) for n in self.load_factors)))
         set_("altitude_m", finite_number(self.altitude_m, "altitude_m", E))
         set_("speed_cas_m_s", finite_number(self.speed_cas_m_s, "speed [m/s CAS]", E, positive=True))
+        FlightCondition(self.altitude_m, V_cas_m_s=self.speed_cas_m_s)   # its checks before any flight
         if self.manoeuvre not in MANOEUVRES:
             raise E(f"manoeuvre must be one of {', '.join(MANOEUVRES)}, got {self.manoeuvre!r}")
         if self.average_s is None:
@@ -1098,6 +1099,11 @@ def run_manoeuvre(plan: ManoeuvrePlan, *, workers: int | None = None, progress=N
 
         stick_force_per_g_limits(controller, 1.0, n_limit)      # the aircraft's lab.toml too, before flying
     camp = fly_manoeuvre_campaign(plan, workers=workers, progress=progress)
+    if len(camp.points) == 0 and camp.failures:
+        # no point flew: say why they failed, not what the empty table lacks (review: "no nz column")
+        cgs = ", ".join(sorted({f"{f['cg_h']:.3f}" for f in camp.failures}))
+        raise InsufficientDataError(f"no manoeuvre point flew: all {len(camp.failures)} failed (cg h = {cgs}); the "
+                                    f"first: {camp.failures[0]['error']}")
     try:
         result = reduce_manoeuvre(camp.points, geometry, controls=controls)
     except InsufficientDataError as e:
