@@ -108,6 +108,11 @@ def test_holds_keep_wings_level_and_speed(c172p_trimmed):
     late = t > 25
     assert np.max(np.abs(np.degrees(rec["phi_rad"][late]))) < 0.1
     assert np.max(np.abs(rec["V_tas_m_s"][late] - tr.state["V_tas_m_s"])) < 0.3
+    # the record's throttle is the one the speed hold flew (it was the trim's, constant): it moves,
+    # stays in 0..1, and starts at the trim's
+    thr = rec["throttle"]
+    assert np.ptp(thr) > 0.01 and 0.0 <= thr.min() and thr.max() <= 1.0
+    assert thr[0] == pytest.approx(tr.controls["throttle"], abs=0.01)
 
 
 def test_turbulence_and_noise_are_seeded(c172p):

@@ -635,7 +635,8 @@ def fly(ac: Aircraft, trim_result: TrimResult, inputs: Sequence[Input] | Iterabl
             raw[k] = means[:, j]
     raw["mass"] = np.interp(t, mass_t, mass_v)
     data = _convert(ac, raw, sm)
-    # the commands in force at each recorded instant (Cook signs; holds not included)
+    # the commands in force at each recorded instant (Cook signs; a speed hold's throttle as flown, the
+    # surface holds' and pilot's in the surfaces' own channels, not in the *_cmd_rad ones)
     thr = commands.get("fcs/throttle-cmd-norm[0]")
     data["throttle"] = thr[::every] if thr is not None else np.full(len(t), trim_controls["throttle"])
     for channel, delta in deltas.items():
@@ -685,6 +686,10 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
     free = [(ac.node(p).set_double_value, hist.tolist()) for p, hist in commands.items()
             if p not in held and (pilot is None or p not in pilot.props)]
     hold_set = [(ac.node(p).set_double_value, *v) for p, v in held.items()]
+    # the throttle a speed hold flies is recorded as flown (review: the record's throttle was the
+    # trim's while the hold moved it); each held property's applied command, step by step
+    flown = {p: [] for p in held if p.startswith("fcs/throttle-cmd-norm")}
+    flown_set = [flown.get(p) for p in held]
     totals = {s_: total_command(ac, sm, s_) for s_ in ("aileron",)}       # the map's point: the trim
     chunk = max(1, n_steps // 50)
     for k in range(n_steps):
@@ -694,12 +699,15 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
         if pilot is not None:
             pilot.step(k, phi, p, V, dt)
         done = {}
-        for setter, h, st, base, lo, hi, surf in hold_set:
+        for (setter, h, st, base, lo, hi, surf), log in zip(hold_set, flown_set):
             if id(h) not in done:  # a hold on several engines integrates once per step
                 done[id(h)] = h.command(phi, p, V, dt, st)
             u = done[id(h)]
             du = float(angle_to_command(sm, surf, u, totals.get(surf))) if surf else u
-            setter(min(hi, max(lo, base[k] + du)))
+            cmd = min(hi, max(lo, base[k] + du))
+            setter(cmd)
+            if log is not None:
+                log.append(cmd)
         f.run()
         if srf_row is not None:
             srf_row(map(operator.call, srf_getters))
@@ -707,6 +715,9 @@ def _fly_with_holds(ac, holds, commands, getters, record_row, n_steps, every, dt
             record_row(map(operator.call, getters))
         if progress is not None and (k + 1) % chunk == 0:
             progress((k + 1) / n_steps)
+    for prop, log in flown.items():
+        if log:     # n_steps + 1 values like every command history: the last one held
+            commands[prop] = np.asarray(log + [log[-1]], float)
 
 
 class _PilotLoop:
