@@ -404,12 +404,41 @@ def cmd_static(args) -> int:
                 lo, hi = npd["ci95"]
                 print(f"{label} = {npd['h']:.4f} c̄  (95% CI {lo if lo is None else round(lo, 4)} .. "
                       f"{hi if hi is None else round(hi, 4)}; fractions of the mean chord aft of its leading edge)")
-        for w in d.get("warnings", []):
+        from .report.static import report_warnings
+
+        # what the report's Warnings and Failures say, on the console too (review: a campaign with six
+        # points below the stall, or h_n extrapolated 3.3 cg spans, printed only its neutral points)
+        for w in dict.fromkeys([*d.get("warnings", []), *report_warnings(outcome.result, outcome.points)]):
             print(f"warning: {w}")
+        _print_failures(d.get("failures") or [], "test point")
         for n in d.get("notes", []):
             print(f"note: {n}")
         print(f"report: {written['report']}")
     return 0
+
+
+def _print_failures(failures: list, what: str) -> None:
+    """One console line per distinct failure reason (the speeds or cgs it hit), the rest in the report."""
+    if not failures:
+        return
+    by_reason: dict[str, list] = {}     # head of the reason -> [its first full text, where]
+    for f in failures:
+        err = str(f.get("error", "?"))
+        reason = err.split("Likely reason: ", 1)[-1].rstrip(".") if "Likely reason: " in err else err
+        where = []
+        if f.get("speed_cas_m_s") is not None:
+            where.append(f"{f['speed_cas_m_s'] / U.KT_TO_M_S:.0f} KCAS")
+        if f.get("cg_h") is not None:
+            where.append(f"h {f['cg_h']:.3f}")
+        if f.get("load_factor") is not None:
+            where.append(f"n {f['load_factor']:g}")
+        # grouped by the reason's head ("below stall speed"), its first full text as the example
+        key = reason.split(":", 1)[0]
+        first, places = by_reason.setdefault(key, [reason, []])
+        places.append(", ".join(where))
+    print(f"warning: {len(failures)} {what}(s) failed and are not in the reduction:")
+    for first, where in by_reason.values():
+        print(f"  {len(where)} at {'; '.join(where[:6])}{' …' if len(where) > 6 else ''}: {first}")
 
 
 def _load_factors(text: str) -> list[float]:
@@ -673,6 +702,7 @@ def cmd_manoeuvre(args) -> int:
         print(line)
     for w in d.get("warnings", []):
         print(f"warning: {w}")
+    _print_failures(d.get("failures") or [], "point")
     for n in outcome.notes:
         print(f"note: {n}")
     print(f"report: {written['report']}")

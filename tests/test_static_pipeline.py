@@ -323,3 +323,19 @@ def test_calibrated_airspeed_and_a_loading_sheet_per_series(tmp_path):
     from lab.errors import ColumnMapError
     with pytest.raises(ColumnMapError, match="no \\[loading.series.<name>\\] for series MID"):
         prepare_points(pd.DataFrame({**pts.to_dict("list"), "series": ["FWD", "MID", "AFT"]}), loading=sheets)
+
+
+def test_failed_points_are_said_on_the_console_grouped_by_reason(capsys):
+    """A campaign's failed points reach the console, not only the report (review: six points below the
+    stall printed nothing): one line per reason's head, with where it struck and its first full text."""
+    from lab.cli import _print_failures
+
+    fails = [{"cg_h": h, "speed_cas_m_s": 80 * 0.514444, "error": f"TrimError: trim failed ... Likely reason: below "
+              f"stall speed: the trim needs C_L = 2.45 but the aircraft gives at most {m} (at alpha 19 deg)."}
+             for h, m in ((0.2, 1.78), (0.27, 1.82))]
+    fails.append({"cg_h": 0.34, "load_factor": 2.0, "error": "FlightConditionError: altitude out of range"})
+    _print_failures(fails, "test point")
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "warning: 3 test point(s) failed and are not in the reduction:"
+    assert out[1].startswith("  2 at 80 KCAS, h 0.200; 80 KCAS, h 0.270: below stall speed: the trim needs C_L = 2.45")
+    assert out[2] == "  1 at h 0.340, n 2: FlightConditionError: altitude out of range"

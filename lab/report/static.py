@@ -29,6 +29,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from ..errors import FlightLabError
 from ..io import atomic_path, atomic_write_text, record_outputs
 from ..io import jsonable as _jsonable
 from ..static.points import StaticGeometry, dynamic_pressure_Pa, prepare_points
@@ -613,7 +614,7 @@ def _curvature(fits) -> list[str]:
 EXTRAPOLATION_WARN_SPANS = 1.0
 
 
-def _report_warnings(result: StaticResult, points) -> list[str]:
+def report_warnings(result: StaticResult, points) -> list[str]:
     """What the reading says that a reader of the warnings should not miss (review: the warnings read
     "None" beside an extrapolation of 1.16 cg spans and trim curves curved by 44 %): a neutral point
     more than :data:`EXTRAPOLATION_WARN_SPANS` past the tested cgs, measurably curved trim curves (the
@@ -765,7 +766,7 @@ _POINT_COLUMNS = (("V_cas_m_s", "V_cas [kt]", 1 / 0.514444, ".1f"), ("h_m", "alt
                   ("tab_rad", "tab [deg]", _DEG, "+.2f"), ("throttle", "throttle", 1.0, ".3f"))
 
 
-def _points_table(points) -> list[str]:
+def _points_table(points, geometry: StaticGeometry | None = None) -> list[str]:
     """The stabilised test points as flown (review: only in points.csv): per point the speed, height,
     weight, load factor, C_L, elevator, stick force, tab and throttle, with ± the standard deviation
     over the point's averaging window where the table has it."""
@@ -773,6 +774,14 @@ def _points_table(points) -> list[str]:
         return []
     try:
         pts = points.copy()
+        if "CL" not in pts.columns and geometry is not None:
+            # the C_L the reduction used, from the point's measured n_z, weight and airspeed (review: the
+            # table showed the trim's target CL_trim, 1.093 against the reduced 1.071)
+            try:
+                pts = prepare_points(points)
+                pts["CL"] = lift_coefficient(pts, geometry)
+            except FlightLabError:
+                pts = points.copy()
         if "CL" not in pts.columns and "CL_trim" in pts.columns:
             pts["CL"] = pts["CL_trim"]
         cols = [c for c in _POINT_COLUMNS if c[0] in pts.columns and np.isfinite(
@@ -946,7 +955,7 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
             L += [(f"**Controls {'free' if which == 'free' else 'fixed'}: not reduced.** {why[0].upper()}{why[1:]} "
                    f"Figures {figs} are not drawn."), ""]
 
-    L += _points_table(points)
+    L += _points_table(points, geometry)
     L += ["## Trim slopes and static margins per cg", "",
           ("Slopes ± the standard errors the neutral-point fit weighs them with (the trim curves' residual scatter "
            "pooled over the series, as Fig 3.11's bars; results.json also gives each series' own-scatter one); "
@@ -961,7 +970,7 @@ def static_markdown(result: StaticResult, points: pd.DataFrame, geometry: Static
         L += [para, ""]
 
     L += ["## Warnings", ""]
-    warns = list(dict.fromkeys(result.warnings)) + _report_warnings(result, points)
+    warns = list(dict.fromkeys(result.warnings)) + report_warnings(result, points)
     L += [f"- {_cell(w)}" for w in warns] if warns else ["None: every check of the reduction passed."]
     L.append("")
     L += ["## Failures", ""]
