@@ -265,9 +265,13 @@ def test_parse_multisine_band():
     ("doublet:elevator:amplitude=abc", "not a number"),
     ("doublet:elevator:amplitude", "not key=value"),
     ("doublet", "must look like kind:channel"),
-    ("doublet:elevator:amplitude=1,width_s=-1", "width_s must be > 0"),
-    ("sweep:elevator:amplitude=1,kind=cubic", "'linear' or 'log'"),
-    ("multisine:elevator:amplitude=1,f_min_hz=0.11,f_max_hz=0.12,duration_s=10", "no harmonic"),
+    ("doublet:elevator:amplitude=0.1,width_s=-1", "width_s must be > 0"),
+    ("sweep:elevator:amplitude=0.1,kind=cubic", "'linear' or 'log'"),
+    ("multisine:elevator:amplitude=0.1,f_min_hz=0.11,f_max_hz=0.12,duration_s=10", "no harmonic"),
+    # a surface moved by more than 0.8 rad (46 deg) is a unit slip; a bare amplitude is radians
+    ("doublet:elevator:amplitude=2", r"beyond any control surface's travel.*did you mean amplitude_deg=2"),
+    ("doublet:rudder:amplitude_deg=60", r"1.0472 rad \(60 deg\).*beyond any control surface's travel"),
+    ("step:throttle:amplitude=1.5", r"more than its full travel"),
 ])
 def test_parse_errors(spec, message):
     with pytest.raises(SignalError, match=message):

@@ -149,7 +149,7 @@ def test_beyond_power_available_fails_with_reason(c172p):
     assert "beyond power available" in str(e.value)
 
 
-def test_a_lab_aircraft_is_not_trimmed_past_its_modelled_envelope():
+def test_a_lab_aircraft_is_not_trimmed_past_its_modelled_envelope_or_its_tab_stop():
     """The lab Jetstream's aerodynamics are low-Mach (lab.toml [envelope] max_mach 0.55): Mach 0.94
     "trimmed" before (throttle 0.57, and Mach 47 too); now one FlightConditionError naming the limit,
     and the simulator still trims inside it."""
@@ -158,6 +158,9 @@ def test_a_lab_aircraft_is_not_trimmed_past_its_modelled_envelope():
         trim(ac, FlightCondition(3048.0, V_tas_m_s=600 * U.KT_TO_M_S), tab="hands_off")
     tr = trim(ac, FlightCondition(3048.0, V_cas_m_s=160 * U.KT_TO_M_S), tab="hands_off")
     assert tr.max_residual < 1e-6 and tr.state["mach"] < 0.55
+    # a tab asked beyond its stop is refused (it was flown at the stop, 15 deg, without a word)
+    with pytest.raises(FlightConditionError, match=r"beyond jetstream's tab travel: it stops at 0\.262 rad"):
+        trim(ac, FlightCondition(3048.0, V_cas_m_s=160 * U.KT_TO_M_S), tab=5.0)
 
 
 def test_bad_conditions_are_refused():

@@ -640,6 +640,14 @@ def trim(ac: Aircraft, condition: FlightCondition, *, mode: str = "level", throt
     finally:
         f.set_trim_status(False)
     controls = read_controls(ac)
+    if prob.fixed_tab is not None and controls.get("tab_rad") is not None and \
+            abs(controls["tab_rad"] - prob.fixed_tab) > 1e-4:
+        # the model's tab stops short of the angle asked (review: --tab-rad 5 was flown at its 15 deg stop
+        # without a word, and the trim's stick force was that of another tab)
+        raise FlightConditionError(
+            f"tab {prob.fixed_tab:.4g} rad ({math.degrees(prob.fixed_tab):.1f} deg) is beyond {ac.name}'s tab "
+            f"travel: it stops at {controls['tab_rad']:.4g} rad ({math.degrees(controls['tab_rad']):.1f} deg); "
+            "give a tab angle inside its travel (in radians)")
     mp = ac.mass_properties()
     CL = 2.0 * load_factor * mp.weight_N / (state["rho_kg_m3"] * state["V_tas_m_s"]**2 * ac.geometry.S_m2)
     return TrimResult(
