@@ -386,7 +386,7 @@ def cmd_static(args) -> int:
                 reference_speed_cas_m_s=None if args.reference_kcas is None else args.reference_kcas * U.KT_TO_M_S,
                 weight_kg=args.weight_kg, controls=args.controls, power=args.power,
                 power_effects=None if args.power_effects is None else args.power_effects == "on",
-                friction_band_N=args.friction_n, noise="light" if args.noise else "none",
+                friction_band_N=args.friction_n, noise=args.noise,
                 turbulence=args.turbulence, tab_variant=args.tab_variant, seed=args.seed)
         outcome = run_static(plan, progress=_counter_bar("flying test points"), compare_glide=args.compare_glide,
                              flight_phase=_FLIGHT_PHASE[args.flight_phase], speed_limits_kt=_speed_limits(args))
@@ -585,7 +585,7 @@ def cmd_sideslip(args) -> int:
     if args.data:
         given = [f for f, v in (("--aircraft", args.aircraft), ("--altitude-ft", args.altitude_ft),
                                 ("--speed-kcas", args.speed_kcas), ("--cg-h", args.cg_h),
-                                ("--weight-kg", args.weight_kg), ("--noise", args.noise or None),
+                                ("--weight-kg", args.weight_kg), ("--noise", None if args.noise == "none" else args.noise),
                                 ("--sideslips-deg", args.sideslips_deg), ("--seed", args.seed),
                                 ("--turbulence", args.turbulence != "none" or None)) if v is not None]
         if given:
@@ -609,7 +609,7 @@ def cmd_sideslip(args) -> int:
                  else None)                        # None: planned from the aircraft (planned_sideslips_deg)
         plan = SideslipPlan(args.aircraft, args.altitude_ft * U.FT_TO_M, args.speed_kcas * U.KT_TO_M_S,
                             betas, cg_h=args.cg_h,
-                            weight_kg=args.weight_kg, noise="light" if args.noise else "none",
+                            weight_kg=args.weight_kg, noise=args.noise,
                             turbulence=args.turbulence, seed=args.seed or 0)
         outcome = run_sideslips(plan, progress=_counter_bar("flying sideslips"))
         title = f"Steady-heading sideslips: {plan.aircraft}"
@@ -667,7 +667,7 @@ def cmd_manoeuvre(args) -> int:
                              tuple(args.cg_h), tuple(_load_factors(args.load_factors)), weight_kg=args.weight_kg,
                              controls=args.controls,
                              power_effects=None if args.power_effects is None else args.power_effects == "on",
-                             noise="light" if args.noise else "none", turbulence=args.turbulence,
+                             noise=args.noise, turbulence=args.turbulence,
                              average_s=args.average_s, seed=args.seed,
                              manoeuvre="pullup" if args.manoeuvre == "both" else args.manoeuvre,
                              controller=args.controller, limit_load_factor_g=args.limit_load_factor_g,
@@ -1363,7 +1363,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--power", choices=("level", "glide"), default="level",
                     help="throttle held at level-flight power for the reference speed (the book's test), or idle")
     st.add_argument("--power-effects", choices=("on", "off"), help="lab aircraft: thrust-line and slipstream effects")
-    st.add_argument("--noise", action="store_true", help="light measurement noise")
+    st.add_argument("--noise", nargs="?", const="light", default="none", choices=("none", "light", "moderate"),
+                    help="measurement noise: --noise alone is light (as `fly --noise light`)")
     st.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none")
     st.add_argument("--friction-n", type=float, default=0.0,
                     help="lab aircraft: control-circuit friction band [N]; with --data, the band of the aircraft "
@@ -1416,7 +1417,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the limit load factor n_L [g] of that rating (default: the aircraft's lab.toml; the lab "
                          "Jetstream: 3.05, FAR 23.337 at its maximum take-off mass)")
     mn.add_argument("--power-effects", choices=("on", "off"), help="lab aircraft: thrust-line and slipstream effects")
-    mn.add_argument("--noise", action="store_true", help="light measurement noise")
+    mn.add_argument("--noise", nargs="?", const="light", default="none", choices=("none", "light", "moderate"),
+                    help="measurement noise: --noise alone is light (as `fly --noise light`)")
     mn.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none")
     mn.add_argument("--seed", type=_seed, default=0)
     mn.add_argument("--data", help="reduce a table of measured pull-up points instead (CSV, docs/static-data-format.md)")
@@ -1439,7 +1441,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "most 15 deg, and that of half the rudder's travel, as the linearisation predicts it)")
     ss.add_argument("--cg-h", type=float, help="cg position, fraction of the mean chord (default: as loaded)")
     ss.add_argument("--weight-kg", type=float)
-    ss.add_argument("--noise", action="store_true", help="light measurement noise")
+    ss.add_argument("--noise", nargs="?", const="light", default="none", choices=("none", "light", "moderate"),
+                    help="measurement noise: --noise alone is light (as `fly --noise light`)")
     ss.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none")
     ss.add_argument("--seed", type=_seed, default=None, help="noise and turbulence seed (default 0)")
     ss.add_argument("--data", help="reduce a table of measured sideslip points instead (CSV: beta_rad, rudder_rad, "

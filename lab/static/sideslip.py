@@ -143,8 +143,8 @@ class SideslipPlan:
         if not (min(b) < 0.0 < max(b)):
             raise SettingsError("fly sideslips on both sides of zero (left and right): the gradient is read through "
                                 "the trim, and a one-sided test mixes an asymmetry into it")
-        if self.noise not in ("none", "light"):
-            raise SettingsError(f"noise {self.noise!r}: 'none' or 'light'")
+        if self.noise not in ("none", "light", "moderate"):
+            raise SettingsError(f"noise {self.noise!r}: 'none', 'light' or 'moderate'")
         if self.turbulence not in ("none", "light", "moderate"):
             raise SettingsError(f"turbulence {self.turbulence!r}: 'none', 'light' or 'moderate'")
         if not (self.settle_s >= 0 and self.average_s > 0 and self.rate_hz > 0):
