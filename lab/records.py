@@ -86,7 +86,8 @@ CHANNELS: dict[str, tuple[str, str]] = {
     # attitude and flight path
     "phi_rad": ("rad", "bank angle, positive right wing down"),
     "theta_rad": ("rad", "pitch attitude, positive nose up"),
-    "psi_rad": ("rad", "heading, positive nose right (clockwise from north seen from above)"),
+    "psi_rad": ("rad", "heading, positive nose right (clockwise from north seen from above); continuous through "
+                        "north in a simulated record (unwrapped, not reset at 2π)"),
     "gamma_rad": ("rad", "flight-path angle, positive climbing"),
     "h_m": ("m", "altitude above mean sea level, positive up"),
     "hdot_m_s": ("m/s", "rate of climb, positive up"),

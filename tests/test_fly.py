@@ -14,7 +14,7 @@ from lab.flight.fly import Input, SpeedHold, Turbulence, WingsLevelHold, fly
 from lab.flight.trim import FlightCondition, trim
 from lab.records import FlightRecord, read_foreign, write_foreign
 from lab.sensors import MeasurementModel
-from lab.signals import Doublet, Step
+from lab.signals import Doublet, Pulse, Step
 
 from conftest import C172_COND
 
@@ -330,3 +330,16 @@ def test_a_sweep_past_half_the_simulation_rate_is_refused(c172p_trimmed):
     ac, tr = c172p_trimmed
     with pytest.raises(SignalError, match="half the simulation rate"):
         fly(ac, tr, [Input("elevator", Sweep(0.01, 0.1, 200.0, 0.5))], 1.0)
+
+
+def test_a_heading_flown_through_north_is_recorded_continuous(c172p):
+    """JSBSim's ψ wraps at 0/2π; a record's heading does not (review: 6.283 rad jumps between samples).
+    Flown at heading 359.5° with a small right turn, it passes north: no step larger than the turn
+    makes in a sample (a tenth of a degree at 20 Hz), and it ends past 2π."""
+    ac = c172p
+    cond = FlightCondition(C172_COND.altitude_m, V_cas_m_s=C172_COND.V_cas_m_s, psi_rad=math.radians(359.5))
+    tr = trim(ac, cond)
+    rec = fly(ac, tr, [Input("aileron", Pulse(-math.radians(2.0), start_s=0.5, width_s=1.0))], 8.0, rate_hz=20)
+    psi = rec["psi_rad"]
+    assert np.max(np.abs(np.diff(psi))) < math.radians(1.0)
+    assert psi[-1] > 2 * math.pi

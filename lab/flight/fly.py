@@ -360,6 +360,10 @@ def _convert(ac: Aircraft, raw: dict, sm) -> dict:
     for k, (name, fac) in simple.items():
         if k in raw:
             ch[name] = raw[k] * fac
+    if "psi_rad" in ch and len(ch["psi_rad"]) > 1:
+        # JSBSim's heading wraps at 0/2π: a record flown about north jumped by 6.283 rad between
+        # samples (review). Recorded continuous instead, from the first sample's [0, 2π) value
+        ch["psi_rad"] = np.unwrap(ch["psi_rad"])
     if "vt" not in raw and {"u", "v", "w"} <= raw.keys():
         vt = np.sqrt(raw["u"] ** 2 + raw["v"] ** 2 + raw["w"] ** 2)
         raw = {**raw, "vt": vt, "alpha": np.arctan2(raw["w"], raw["u"]),
