@@ -883,10 +883,23 @@ class ManoeuvreOutcome:
 
 _PROPELLER_NOTE = (
     "Propeller aircraft: the truth holds the thrust (the reduced linear model has no engine-speed state), "
-    "while each point is trimmed with the throttle re-solved for a steady speed. The added power raises the "
-    "propeller wash over the tail, so the elevator gains power with n and the elevator per g falls: the "
-    "flight test's h_m lies aft of the thrust-held one. A genuine power effect, as in the static test, not an "
-    "error of the reduction.")
+    "while each point is trimmed with the throttle re-solved for a steady speed. The added power with n "
+    "changes the propeller wash over the tail and the thrust line's moment, which the thrust-held truth "
+    "leaves out{measured}. A genuine power effect, as in the static test, not an error of the reduction "
+    "(with --power-effects off the flight test reads within a few thousandths of c̄ of the truth).")
+
+
+def _propeller_note(result, truth: dict) -> str:
+    """The propeller note with the side and size of this test's difference from the truth (review: it
+    said 'aft' where the flight test read 0.011 c̄ forward)."""
+    parts = []
+    for r, key, name in ((result.fixed, "h_m", "h_m"), (result.free, "h_m_free", "h_m'")):
+        t = truth.get(key) if truth else None
+        if r is None or t is None or not math.isfinite(r.h_n):
+            continue
+        d = r.h_n - float(t)
+        parts.append(f"{name} lies {abs(d):.4f} c̄ {'aft' if d > 0 else 'forward'} of it")
+    return _PROPELLER_NOTE.format(measured=(": here the flight test's " + " and ".join(parts)) if parts else "")
 
 
 _PROPELLER_WINDUP_NOTE = (
@@ -1122,13 +1135,17 @@ def run_manoeuvre(plan: ManoeuvrePlan, *, workers: int | None = None, progress=N
         truth["range_note"] = _RANGE_NOTE + (" " + _turn_note(turn_damping_factor(n_for_k), True)
                                              if plan.manoeuvre in ("turn", "windup") else "")
     if any(t in ("piston", "electric", "turboprop") for t in ac.engine_types) and plan.power_effects is not False:
-        truth["explanation"] = _PROPELLER_NOTE if plan.manoeuvre != "windup" else _PROPELLER_WINDUP_NOTE
+        truth["explanation"] = (_propeller_note(result, truth) if plan.manoeuvre != "windup"
+                                else _PROPELLER_WINDUP_NOTE)
+    from .pipeline import as_flown_loading
+
+    weight_text, power_text = as_flown_loading(ac, plan.weight_kg, plan.power_effects, camp.points)
     conditions = {"aircraft": plan.aircraft, "altitude_ft": round(plan.altitude_m * U.M_TO_FT, 1),
                   "speed_kcas": round(plan.speed_cas_m_s * U.M_S_TO_KT, 2), "cg_h": list(plan.cg_h),
-                  "load_factors_g": list(plan.load_factors), "weight_kg": plan.weight_kg,
+                  "load_factors_g": list(plan.load_factors), "weight_kg": weight_text,
                   "manoeuvre": _MANOEUVRE_TEXT[plan.manoeuvre](plan),
                   "manoeuvre_kind": plan.manoeuvre,
-                  "power_effects": plan.power_effects, "noise": plan.noise, "turbulence": plan.turbulence,
+                  "power_effects": power_text, "noise": plan.noise, "turbulence": plan.turbulence,
                   "points_averaged_s": plan.average_s, "seed": plan.seed, "h_reference": ac.geometry.h_reference}
     if plan.manoeuvre == "windup":
         conditions["windup_rate_g_s"] = plan.windup_rate_g_s

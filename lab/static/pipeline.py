@@ -195,20 +195,7 @@ def run_static(plan: StaticPlan, *, workers: int | None = None, progress=None, w
                                "glide_free": g.free.h_n if g.free else None}
         except FlightLabError as e:
             notes.append(f"glide comparison not reduced: {e}")
-    # what was flown, not the plan's "as loaded" None (review: the report read weight "—" and power
-    # effects "—" while every point had its weight and the lab model its power effects on)
-    if plan.weight_kg is not None:
-        weight_text = plan.weight_kg
-    elif len(camp.points) and "weight_N" in camp.points.columns:
-        weight_text = f"{float(np.nanmean(camp.points['weight_N'])) / U.G0_M_S2:.1f} (as loaded)"
-    else:
-        weight_text = "as loaded"
-    if plan.power_effects is not None:
-        power_effects_text = "on" if plan.power_effects else "off"
-    elif ac.has("aero/power-effects-on"):
-        power_effects_text = ("on" if ac.fdm["aero/power-effects-on"] else "off") + " (the model's default)"
-    else:
-        power_effects_text = "as modelled (no switch)"
+    weight_text, power_effects_text = as_flown_loading(ac, plan.weight_kg, plan.power_effects, camp.points)
     conditions = {
         "aircraft": plan.aircraft, "altitude_m": plan.altitude_m, "altitude_ft": plan.altitude_m * U.M_TO_FT,
         "weight_kg": weight_text, "cg_h": list(plan.cg_h),
@@ -328,6 +315,25 @@ def reduce_data(path, geometry: StaticGeometry | str | Path, *, column_map=None,
         conditions["loading"] = (", ".join(loading) if isinstance(loading, dict)
                                  else str(getattr(loading, "name", None) or "given"))
     return StaticOutcome(result, pts, geo, conditions, None, [], notes, extras)
+
+
+def as_flown_loading(ac, weight_kg, power_effects, points) -> tuple:
+    """The test mass and power effects as flown, for a report's conditions, not a plan's "as loaded"
+    ``None`` (review: reports read weight "—" and power effects "as loaded" while every point had its
+    weight and the lab model its power effects on)."""
+    if weight_kg is not None:
+        weight_text = weight_kg
+    elif points is not None and len(points) and "weight_N" in points.columns:
+        weight_text = f"{float(np.nanmean(points['weight_N'])) / U.G0_M_S2:.1f} (as loaded)"
+    else:
+        weight_text = "as loaded"
+    if power_effects is not None:
+        power_text = "on" if power_effects else "off"
+    elif ac.has("aero/power-effects-on"):
+        power_text = ("on" if ac.fdm["aero/power-effects-on"] else "off") + " (the model's default)"
+    else:
+        power_text = "as modelled (no switch)"
+    return weight_text, power_text
 
 
 def write_outcome(outcome: StaticOutcome, out_dir, *, title: str) -> dict:
