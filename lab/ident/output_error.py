@@ -393,7 +393,7 @@ def output_error(record, initial_model: LinearModel, *, outputs: Sequence[str] |
                  free_parameters: Sequence[str] | None = None, estimate_initial_state: bool = True,
                  estimate_bias: bool | Sequence[str] = True, channels: Mapping[str, str] | None = None,
                  trim_window_s: float | None = None, trim: Mapping[str, float] | None = None,
-                 input_hold: str = "zoh", max_relaxations: int = 10, tol: float = 1e-3,
+                 input_hold: str = "zoh", max_relaxations: int = 25, tol: float = 1e-3,
                  max_iterations: int = 100,
                  n_samples: int = 2000, confidence: float = 0.95, seed: int | None = 0,
                  name: str | None = None, input_noise: bool = True) -> OutputErrorResult:

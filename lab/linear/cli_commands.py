@@ -156,14 +156,16 @@ def format_linear_text(result: dict, *, matrices: bool = False) -> str:
     """The modes table and the factored transfer functions, as plain text for the terminal."""
     lines = [result.get("source", ""), ""]
     lines.append(f"{'mode':<14}{'eigenvalue [1/s]':>24}{'wn [rad/s]':>12}{'zeta':>9}"
-                 f"{'wd [rad/s]':>12}{'T [s]':>10}{'t½/t2 [s]':>11}  model")
+                 f"{'wd [rad/s]':>12}{'period [s]':>12}{'T [s]':>10}{'t½/t2 [s]':>11}  model")
     for m in result["modes"]:
         re, im = m["eigenvalue_re_im_1_s"]
         ev = f"{re:.5g}" + (f" ± {im:.5g}j" if im else "")
         th = m.get("time_to_half_s") or m.get("time_to_double_s")
         lines.append(f"{m['name']:<14}{ev:>24}{_f(m['wn_rad_s']):>12}{_f(m['zeta'], '{:.3f}'):>9}"
-                     f"{_f(m['wd_rad_s']):>12}{_f(m['time_constant_s']):>10}{_f(th):>11}  "
+                     f"{_f(m['wd_rad_s']):>12}{_f(m.get('period_s')):>12}{_f(m['time_constant_s']):>10}{_f(th):>11}  "
                      f"{m.get('model', '')}")
+    lines.append("(T: a real root's time constant 1/|λ|; period 2π/ω_d of an oscillatory one; t½ the time to half "
+                 "amplitude, t2 to double when unstable)")
     if result.get("approximations"):
         lines += [""] + format_approximations(result["approximations"])
     lines += ["", "Transfer functions (k (s + 1/T)(s^2 + 2 zeta w s + w^2) / Delta(s)):"]

@@ -182,7 +182,7 @@ class FactoredTF:
         txt = f"{self.output}/{self.input} = {_fmt(self.gain, digits)} {num} / [{den}]  {self.units}"
         if len(self.cancelled):
             c = ", ".join(_fmt_root(z, digits) for z in self.cancelled)
-            txt += f"   (cancelled: {c})"
+            txt += f"   (pole-zero pair{'s' if len(self.cancelled) > 1 else ''} cancelled at s = {c})"
         return txt
 
     def to_dict(self) -> dict:
@@ -314,7 +314,10 @@ def transfer_function(model, output: str, input: str, **kw) -> FactoredTF:
     """The factored transfer function ``output/input`` of a :class:`LinearModel`."""
     i = model.input_index(input)
     o = model.output_index(output)
-    units = f"{model.output_units[o]}/{model.input_units[i]}"
+    iu = model.input_units[i]
+    # per unit of a dimensionless input (a throttle's 0..1), not "m/s/1"
+    units = f"{model.output_units[o]} per unit {model.inputs[i]}" if iu in ("1", "-", "") else \
+        f"{model.output_units[o]}/{iu}"
     return factored_tf(model.A, model.B[:, i], model.C[o, :], model.D[o, i], output=output,
                        input=input, units=units, **kw)
 

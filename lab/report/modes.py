@@ -1423,6 +1423,13 @@ def _condition_rows(outcome) -> list[str]:
     for k, lab, unit in (("alpha_rad", "trim angle of attack", "deg"), ("elevator_rad", "trim elevator η", "deg")):
         if _float(c.get(k)) is not None:
             rows.append((lab, f"{float(c[k]) * _DEG:.3f} {unit}"))
+    # how the elevator was trimmed (review: a stick-fixed trim holding 63.5 N read like the hands-off one)
+    if _float(c.get("tab_rad")) is not None:
+        rows.append(("trim tab", f"{float(c['tab_rad']) * _DEG:.3f} deg"))
+    if _float(c.get("stick_force_N")) is not None:
+        F = float(c["stick_force_N"])
+        rows.append(("stick force at trim", f"{F:+.1f} N, stick held (positive a pull)" if abs(F) >= 0.5 else
+                     f"{F:+.2f} N (hands off: the tab trims the force out)"))
     facet = c.get("alpha_facet_rad")
     if isinstance(facet, (list, tuple)) and len(facet) == 2 and any(_float(b) is not None for b in facet):
         lo, hi = (_float(b) for b in facet)
