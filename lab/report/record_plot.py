@@ -69,13 +69,19 @@ def plot_record(record, path: str | Path, *, title: str | None = None) -> Path:
         ax.set_title(ptitle, fontsize=10, loc="left")
         ax.set_ylabel(unit)
         ax.grid(True, alpha=0.3)
-        if drawn and len(ax.lines) > 1:
+        # the controls' legend always (review: with one surface moving, which one it was went unsaid)
+        if drawn and (len(ax.lines) > 1 or ptitle.startswith("Controls")):
             ax.legend(fontsize=8, loc="best", ncol=len(ax.lines))
         ax.ticklabel_format(axis="y", useOffset=False)
     for ax in axes.flat[n:]:
         ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+    # the lowest panel drawn in each column carries the time axis (review: with an odd number of panels
+    # the right column's bottom slot is empty, and its last panel had no time labels)
+    for col in range(ncols):
+        shown = [axes[r, col] for r in range(nrows) if r * ncols + col < n]
+        if shown:
+            shown[-1].set_xlabel("time [s]")
+            shown[-1].xaxis.set_tick_params(labelbottom=True)
     meta = record.meta
     sup = title or (f"{meta.get('aircraft', '')} — {meta.get('condition_text', '')}, "
                     f"h = {meta.get('cg_h', float('nan')):.3f} c̄, W = {meta.get('weight_N', float('nan')) / 1000:.1f} kN")
