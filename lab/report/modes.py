@@ -406,6 +406,29 @@ def _legend_above_data(ax, *, ncol: int = 1, fontsize=None, headroom: float = 0.
     ax.legend(loc="upper right", framealpha=0.9, ncol=ncol, fontsize=fontsize)
 
 
+def _time_window(t, rec, inputs, seg) -> tuple[float, float]:
+    """The time axis's span: the whole record, or, when the identification used well under it (a
+    user's long record: review, a 2 s short period squashed into the first sixth of 30 s), the input
+    and the segment with a margin each side."""
+    t0, t1 = float(t[0]), float(t[-1])
+    lo = seg.get("start_s")
+    hi = seg.get("end_s")
+    if seg.get("windows_s"):
+        lo, hi = seg["windows_s"][0][0], seg["windows_s"][-1][1]
+    if lo is None or hi is None:
+        return t0, t1
+    lo, hi = float(lo), float(hi)
+    for ch in inputs:
+        x = np.asarray(rec[ch], float)
+        moved = np.flatnonzero(np.abs(x - x[0]) > 1e-3 * max(1e-9, float(np.nanmax(np.abs(x - x[0])))))
+        if moved.size:
+            lo = min(lo, float(t[moved[0]]))
+    span = hi - lo
+    if span <= 0 or span > 0.6 * (t1 - t0):
+        return t0, t1
+    return max(t0, lo - 0.15 * span), min(t1, hi + 0.15 * span)
+
+
 def plot_time_history(mt, path, *, title: str | None = None) -> Path:
     """One mode's record: input, measured characteristic channels with the modal fit and the
     output-error model response overlaid (modal segment shaded), and the residuals below. In
@@ -519,7 +542,7 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             ax.tick_params(labelbottom=False)
         if axes:
             axes[-1].set_xlabel("time t [s]")
-            axes[0].set_xlim(t[0], t[-1])
+            axes[0].set_xlim(*_time_window(t, rec, inputs, seg))
         name = MODE_TITLES.get(mt.mode, mt.mode)
         head = title or f"{name}: {(mt.manoeuvre or {}).get('description', 'record')}"
         if ident is None:
