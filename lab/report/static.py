@@ -292,9 +292,22 @@ def plot_slope_vs_h(np_result, path, *, which: str = "fixed", truth: Mapping | N
             ax.errorbar([row.h], [row.slope * scale], yerr=[row.slope_se * scale], ls="none", marker=marker,
                         color=color, mec="k", mew=0.6, ms=9, capsize=5, elinewidth=1.6, zorder=5,
                         label=f"{_cg_label(row.h, str(row.series))} (± 1 se)")
-        for k, (lab, v) in enumerate(truths):
+        # truths within 0.002 c̄ of one another are one line on the chart: drawn once, named together
+        # (review: the design's 0.3986 and the frozen state's 0.3985 overlapped into one line of two entries)
+        groups: list[list] = []
+        for lab, v in truths:
+            for g in groups:
+                if abs(g[0][1] - v) < 0.002:
+                    g.append((lab, v))
+                    break
+            else:
+                groups.append([(lab, v)])
+        for k, g in enumerate(groups):
             ls, col = _TRUTH_STYLE[k % len(_TRUTH_STYLE)]
-            ax.axvline(v, color=col, ls=ls, lw=1.6, label=f"truth ({lab}): {name} = {v:.4f}")
+            text = (f"truth ({g[0][0]}): {name} = {g[0][1]:.4f}" if len(g) == 1 else
+                    "truths (" + ", ".join(lab for lab, _ in g) + f"): {name} = " +
+                    ", ".join(f"{v:.4f}" for _, v in g))
+            ax.axvline(g[0][1], color=col, ls=ls, lw=1.6, label=text)
         if math.isfinite(r.h_n):
             if len(ci) == 2:
                 # max(0, ...): exact data gives a zero-width interval whose ends round past h_n
@@ -398,7 +411,11 @@ def plot_stick_force_vs_speed(points: pd.DataFrame, ss: Mapping, path) -> Path:
         ax.set_ylabel("stick force F_η [N] (pull +)")
         add_lbf_axis(ax, "[lbf]")
         ax.set_title("Stick force against speed, tab and throttle held (14 CFR 25.173)")
-        ax.legend(fontsize=10, framealpha=0.92)
+        # the cgs' entries first, then the trim speeds and the references (review: a trim speed's entry sat
+        # between the cgs')
+        hs_, ls_ = ax.get_legend_handles_labels()
+        order = sorted(range(len(ls_)), key=lambda i: (not ls_[i].startswith("h = "), i))
+        ax.legend([hs_[i] for i in order], [ls_[i] for i in order], fontsize=10, framealpha=0.92)
         h = np.array([r["h"] for r in lrows])
         G = np.array([r["sides"]["below"]["average_gradient_N_per_kt"] for r in lrows])
         ci = np.array([r["sides"]["below"]["ci95_N_per_kt"] for r in lrows], dtype=float)
