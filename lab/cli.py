@@ -904,6 +904,19 @@ def cmd_replay(args) -> int:
         if man_d:
             print(f"h_m = {np_text(man_d.get('manoeuvre_point_fixed'))}, "
                   f"h_m' = {np_text(man_d.get('manoeuvre_point_free'))}")
+        if side_d:
+            g = side_d["gradients"]
+            parts = [f"{what} {g[k]['gradient']:+.3f} deg/deg ({g[k]['verdict']})"
+                     for k, what in (("d_rudder_d_beta", "rudder per sideslip"), ("d_aileron_d_beta", "aileron per sideslip"))
+                     if g.get(k)]
+            from .static.sideslip import rule_text
+
+            print("sideslips: " + ", ".join(parts) + f"; 14 CFR 25.177(c) {rule_text(side_d['rule'])}")
+        if lin_d:
+            sp = next((a for a in lin_d.get("approximations") or [] if a["mode"] == "short_period"), None)
+            if sp and sp.get("error", {}).get("wn_rel") is not None:
+                print(f"linear model: short-period approximation [w, q] {100 * sp['error']['wn_rel']:+.1f} % in ω_n "
+                      "(the reduced-order approximations in linear/README.md)")
         if modes_d:
             for m in modes_d["modes"]:
                 print(f"{m['name']:>12}: {_estimate_text(m['name'], m.get('identified'))}; truth "

@@ -698,7 +698,9 @@ class Aircraft:
                     f"cg h = {cg_h:.3f} is outside what {self.name} can reach at {W:.0f} kg by moving its "
                     f"{'/'.join(it.name for it in self._ballast_items) or 'ballast (it has none)'}: "
                     f"reachable h = {lo:.3f} to {hi:.3f} (c̄ = {self.geometry.cbar_m:.3f} m; "
-                    f"{self.geometry.h_reference}). Choose a cg in that range.")
+                    f"{self.geometry.h_reference}). Choose a cg in that range"
+                    + (f" (h is a fraction of c̄: {cg_h:g} % MAC is h = {cg_h / 100:.3f})." if 1.5 < cg_h <= 150
+                       else "."))
             # the common ballast station that puts the cg at h
             x_b = (self.geometry.x_of_h(cg_h) * bal["mass_kg"] - bal["rest_moment_kg_m"]) / bal["ballast_kg"]
         for it in self._items:

@@ -457,8 +457,15 @@ def _diagnose(prob: _Problem, x: np.ndarray, CL_req: float) -> str:
         xx[prob.names.index("throttle")] = 1.0
         prob.apply(xx)
         if _total_thrust_N(ac) <= 1.0:
-            reasons.append("beyond power available: at full throttle the engines give no thrust at this speed "
-                           "(a fixed-pitch propeller windmills); fly slower")
+            if ac.engine_count == 0:
+                reasons.append("the aircraft has no engine: level or climbing flight needs thrust; trim a glide "
+                               "(a negative flight-path angle) or a throttle-fixed descent instead")
+            elif any(t in ("piston", "turboprop", "electric") for t in ac.engine_types):
+                reasons.append("beyond power available: at full throttle the engines give no thrust at this speed "
+                               "(a fixed-pitch propeller windmills); fly slower")
+            else:
+                reasons.append("beyond power available: at full throttle the engines give no thrust at this "
+                               f"speed and altitude (engine types: {', '.join(sorted(set(ac.engine_types))) or '?'})")
     clmax, a_max = _cl_max(prob, x)
     if CL_req > clmax:
         reasons.append(f"below stall speed: the trim needs C_L = {CL_req:.2f} but the aircraft gives at most "
@@ -475,6 +482,10 @@ def _diagnose(prob: _Problem, x: np.ndarray, CL_req: float) -> str:
         if u.name.endswith("cmd_norm") and abs(v[u.name]) >= 0.999:
             reasons.append(f"{u.name.replace('_cmd_norm', '')} saturated at {v[u.name]:+.2f}: the control cannot "
                            "trim this condition/cg")
+    known = ac.fleet_entry if isinstance(getattr(ac, "fleet_entry", None), dict) else {}
+    if known.get("trims") is False and known.get("note"):
+        # the lab's fleet list knows this model (`flightlab aircraft` flags it)
+        reasons.append(f"the lab's fleet list says {ac.name} {known['note']}")
     if not reasons:
         reasons.append("no single cause found; the residuals above say which axis would not balance")
     return "; ".join(reasons)
