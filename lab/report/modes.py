@@ -1100,7 +1100,25 @@ def _truth_line(mt) -> str:
             text += f" {label}: ω_n = {_f(other['wn_rad_s'])} rad/s, ζ = {_f(other.get('zeta'))}."
         elif other.get("eigenvalue_1_s") is not None:
             text += f" {label}: λ = {_f(other['eigenvalue_1_s'])} 1/s."
+        if key == "fglinearization":
+            text += _step_effect_note(tr, other)
     return text
+
+
+def _step_effect_note(tr, cont) -> str:
+    """Said when the as-flown truth and the continuous one differ past 1 % in ω_n or 0.01 in ζ (review: at
+    100 Hz the Jetstream's short-period ζ read 0.469 against 0.490 at 480 Hz, unflagged)."""
+    w, wc = _float(tr.get("wn_rad_s")), _float(cont.get("wn_rad_s"))
+    z, zc = _float(tr.get("zeta")), _float(cont.get("zeta"))
+    if w is None or wc is None or not wc:
+        return ""
+    dw = w / wc - 1.0
+    dz = (z - zc) if z is not None and zc is not None else 0.0
+    if abs(dw) <= 0.01 and abs(dz) <= 0.01:
+        return ""
+    return (f" The as-flown truth is {100 * dw:+.1f} % in ω_n and {dz:+.3f} in ζ from the continuous one: the "
+            "simulation's time step changes the dynamics the records fly (the records are compared with the "
+            "as-flown truth; a finer --sim-rate-hz brings the two together).")
 
 
 def _time_span(t0_s: float, t1_s: float) -> str:
