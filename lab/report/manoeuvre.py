@@ -146,7 +146,7 @@ def plot_stick_force_per_g(rating: Mapping, path) -> Path:
     pad = 0.08 * (hi_x - lo_x + 1e-3)
     hh = np.linspace(lo_x - pad, hi_x + pad, 200)
     with matplotlib.rc_context(_RC):
-        fig = Figure(figsize=(14.0, 7.0))
+        fig = Figure(figsize=(12.0, 8.5))
         ax = fig.add_subplot(1, 1, 1)
         na = rating.get("n_alpha_mean_g_rad")
         from lab.static.force_gradient import bands_N_per_g
@@ -159,7 +159,7 @@ def plot_stick_force_per_g(rating: Mapping, path) -> Path:
             ax.axhspan(lo, min(hi, y_top), color=_LEVEL_FILL[lv], zorder=0,
                        label=(f"Level {lv}: {lo:.0f}-{hi:.0f} N/g" if math.isfinite(hi) else
                               f"Level {lv}: from {lo:.0f} N/g (maximum not rated)")
-                       + (" (its better levels inside)" if lv > 1 else ""))
+                       + (f" (Level{'s 1-2' if lv == 3 else ' 1'} inside it)" if lv > 1 else ""))
         draw_cg_line(ax, line, hh, h, F, ci, unit="N/g", fmt=".0f")
         for k, ls, text in (("aft_level1", "--", "aft limit (Level 1 minimum)"),
                             ("forward_level1", ":", "forward limit (Level 1 maximum)")):
@@ -182,8 +182,10 @@ def plot_stick_force_per_g(rating: Mapping, path) -> Path:
         ctl = {"wheel": "wheel", "centerstick": "centre stick"}.get(rating["controller"], rating["controller"])
         ax.set_title(f"Stick force per g against cg: MIL-F-8785C 3.2.2.2.1, {ctl}, n_L = "
                      f"{rating['limit_load_factor_g']:g} g" + (f", n/α = {na:.1f} g/rad" if na else ""))
-        ax.legend(fontsize=10, framealpha=0.95, loc="upper left", bbox_to_anchor=(1.14, 1.0), borderaxespad=0.0)
-        fig.tight_layout()
+        # the legend under the chart in three columns (review: beside it, it took 40 % of the width)
+        n_entries = len(ax.get_legend_handles_labels()[0])
+        fig.legend(*ax.get_legend_handles_labels(), fontsize=10, framealpha=0.95, loc="lower center", ncol=3)
+        fig.tight_layout(rect=(0, 0.031 * math.ceil(n_entries / 3) + 0.01, 1, 1))
         return _save(fig, Path(path))
 
 
