@@ -1031,6 +1031,10 @@ def cmd_modes(args) -> int:
 
     if args.speed_kcas is None:
         raise FlightLabError("flightlab modes needs --speed-kcas (calibrated airspeed of the test point, kt)")
+    if args.turbulence is not None:
+        raise FlightLabError(f"flightlab modes sets the turbulence with --noise: --noise light (or moderate) flies "
+                             f"instrumentation noise and MIL-F-8785C turbulence of that level, --noise calm the noise "
+                             f"in still air; drop --turbulence {args.turbulence}")
     if args.out:
         _writable_dir(args.out, "--out")        # before the flights
     plan = ModesPlan(args.aircraft, args.altitude_ft * U.FT_TO_M, args.speed_kcas * U.KT_TO_M_S,
@@ -1510,6 +1514,8 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--noise", choices=("none", "calm", "light", "moderate"), default="none",
                     help="none; calm (light instrumentation noise, still air); light or moderate (instrumentation "
                          "noise and MIL-F-8785C turbulence of that level). Default none")
+    # the other flight tests take --turbulence beside --noise; here one level sets both: said, not "unrecognized"
+    mo.add_argument("--turbulence", default=None, help=argparse.SUPPRESS)
     mo.add_argument("--seed", type=_seed, default=0)
     mo.add_argument("--no-sweeps", action="store_true", help="skip the frequency sweeps (and the frequency method)")
     mo.add_argument("--weight-kg", type=float, help="total mass [kg]")
