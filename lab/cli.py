@@ -1167,6 +1167,33 @@ def _identify_figures(identified, record, path: Path, out_dir: Path, fq: dict | 
     return written
 
 
+def _identify_models(identified, out_dir: Path) -> dict:
+    """``flightlab identify --out``: each mode's identified model (the reported method's, where it is a
+    model: equation or output error, instrumental variables) as a linear-model file,
+    ``<mode>_model.toml``, for ``flightlab linear`` (its modes, reduced-order approximations and
+    responses); ``{mode: file name}``."""
+    from .ident.pipeline import primary_method
+    from .linear.modelfile import write_model_file
+
+    out = {}
+    for mode, mi in identified:
+        method = primary_method(mi.estimates, mode=mode, turbulent=mi.turbulent)
+        model = getattr(mi.results.get(method), "model", None)
+        if model is None:
+            continue
+        if "g" not in model.flight_condition and model.length_unit == "m":
+            from dataclasses import replace
+
+            model = replace(model, flight_condition={**model.flight_condition, "g": U.G0_M_S2})
+        name = f"{mode}_model.toml"
+        try:
+            write_model_file(model, out_dir / name)
+            out[mode] = name
+        except (OSError, FlightLabError) as e:
+            print(f"flightlab identify: {name} not written: {e}", file=sys.stderr)
+    return out
+
+
 #: The sample intervals [s] `flightlab identify` takes a record at: a data system's 10 kHz to 0.5 Hz
 #: (a time column in the wrong unit reads a 60 Hz log at 0.06 Hz or 60 kHz).
 IDENTIFY_SAMPLE_INTERVAL_S = (1e-4, 2.0)
@@ -1290,12 +1317,13 @@ def cmd_identify(args) -> int:
         from .io import atomic_write_text
 
         d["figures"] = _identify_figures(identified, record, path, out_dir, d.get("flying_qualities"))
+        d["models"] = _identify_models(identified, out_dir)
         try:
             atomic_write_text(out_dir / "identify.json", json.dumps(d, indent=2, default=_json_default))
             from .io import record_outputs
 
-            record_outputs(out_dir, [str(out_dir / "identify.json")] + [str(out_dir / n) for n in d["figures"]],
-                           writer="identify")
+            record_outputs(out_dir, [str(out_dir / "identify.json")] + [str(out_dir / n) for n in d["figures"]]
+                           + [str(out_dir / n) for n in d["models"].values()], writer="identify")
         except OSError as e:
             raise FlightLabError(f"could not write {out_dir / 'identify.json'}: {e.strerror or e}. Give --out a "
                                  "directory you can write to") from None
@@ -1576,7 +1604,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "error; default: the record's sidecar trim, else the pre-input means, which in turbulence "
                           "carry that second's gust)")
     idn.add_argument("--out", help="also write identify.json here, with each mode's time history (the fits overlaid) "
-                                  "and the pole map as PNGs")
+                                  "and the pole map as PNGs, and each identified model as <mode>_model.toml "
+                                  "(for flightlab linear)")
     idn.add_argument("--json", action="store_true", help="print one JSON object")
     idn.set_defaults(func=cmd_identify)
     # --verbose is the program's flag, taken after the subcommand too: an option of every subcommand

@@ -995,3 +995,30 @@ def test_an_oscillatory_fit_that_resolves_nothing_is_a_failure_not_an_estimate()
     # a resolved estimate, and the first-order modes, pass
     _refuse_unresolved_fit("dutch_roll", {"wn_rad_s": 2.44, "zeta": 0.18, "wn_ci95": [2.40, 2.48]}, "the fit")
     _refuse_unresolved_fit("roll", {"time_constant_s": 0.15}, "the fit")
+
+
+def test_identify_writes_the_identified_model_for_flightlab_linear(dutch_roll_flight, tmp_path):
+    """``identify --out`` writes the reported method's model as a linear-model file: read back by
+    ``flightlab linear``, its Dutch roll is the one identify reported (to 1e-6: the same matrix), with
+    the reduced-order approximations beside it. The modal method, which has no model, writes none."""
+    from lab.linear.modelfile import read_model_file
+    from lab.linear.modes import analyse
+    from lab.linear.reduced import approximations
+
+    _, rec = dutch_roll_flight
+    path = tmp_path / "dr.csv"
+    rec.save(path)
+    out = tmp_path / "out"
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "equation_error,output_error",
+                 "--out", str(out)]) == 0
+    d = json.loads((out / "identify.json").read_text())
+    assert d["models"] == {"dutch_roll": "dutch_roll_model.toml"}
+    model, _ = read_model_file(out / "dutch_roll_model.toml")
+    dr = analyse(model).mode("dutch_roll")
+    est = d["modes"][0]["identified"]
+    assert dr.wn_rad_s == pytest.approx(est["wn_rad_s"], rel=1e-6) and dr.zeta == pytest.approx(est["zeta"], abs=1e-6)
+    assert {a.mode for a in approximations(model)} == {"roll", "spiral", "dutch_roll"}
+    assert model.flight_condition["alpha_e"] != 0.0           # the trim incidence kept, for the stability axes
+    out2 = tmp_path / "out-modal"
+    assert main(["identify", str(path), "--mode", "dutch_roll", "--methods", "modal", "--out", str(out2)]) == 0
+    assert json.loads((out2 / "identify.json").read_text())["models"] == {}

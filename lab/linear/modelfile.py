@@ -325,7 +325,10 @@ def write_model_file(model, path) -> Path:
         lines.append("[flight_condition]")
         lines.append(f"V0_{suffix} = {_toml_value(fc['V0'])}")
         lines.append(f"theta_e_rad = {_toml_value(fc.get('theta_e', 0.0))}")
-        lines.append(f"alpha_e_rad = {_toml_value(fc.get('alpha_e', 0.0))}")
+        alpha = fc.get("alpha_e")
+        if alpha is None and "U_e" in fc and "W_e" in fc:
+            alpha = math.atan2(float(fc["W_e"]), float(fc["U_e"]))    # an identified model's trim
+        lines.append(f"alpha_e_rad = {_toml_value(float(alpha or 0.0))}")
         if "g" in fc:
             lines.append(f"g_{'m_s2' if L == 'm' else 'ft_s2'} = {_toml_value(fc['g'])}")
         lines.append("")
