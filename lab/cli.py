@@ -965,20 +965,10 @@ def _replay_linear_text(d: dict) -> str:
     for m in d["modes"]:
         if m["name"] in ("heading", "other"):
             continue
-        aps = []
-        for a in d.get("approximations") or []:
-            if a["mode"] != m["name"]:
-                continue
-            e = a.get("error") or {}
-            if "wn_rel" in e:
-                err = f"{100 * e['wn_rel']:+.1f} %" + (f", ζ {e['zeta_abs']:+.3f}" if "zeta_abs" in e else "")
-            elif "time_constant_rel" in e:
-                err = f"T {100 * e['time_constant_rel']:+.1f} %"
-            elif "eigenvalue_abs_1_s" in e:
-                err = f"λ {e['eigenvalue_abs_1_s']:+.2g} 1/s"
-            else:
-                continue
-            aps.append(f"{a['label']}: {err}")
+        from .linear.reduced import approximation_texts
+
+        aps = [f"{a['label']}: {approximation_texts(a)[2]}" for a in d.get("approximations") or []
+               if a["mode"] == m["name"] and approximation_texts(a)[2]]
         full = full_text(m)
         four = next((a["full"] for a in d.get("approximations") or [] if a["mode"] == m["name"] and a.get("full")),
                     None)

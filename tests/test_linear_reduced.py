@@ -34,11 +34,11 @@ def f104():
     return m
 
 
-def _lateral(U0=100.0, g=9.81, eps=1.0, psi_column=0.0):
+def _lateral(U0=100.0, g=9.81, eps=1.0, psi_column=0.0, yp=0.0):
     """A wind-axis lateral model of a light aircraft's size; ``eps`` scales the roll-yaw coupling."""
     yv, lv, nv = -0.25, -0.30 * eps, 0.09
     lp, lr, np_, nr = -6.7, 1.4 * eps, -0.23 * eps, -0.78
-    A = [[yv, 0.0, -U0, g, psi_column], [lv, lp, lr, 0, 0], [nv, np_, nr, 0, 0], [0, 1, 0, 0, 0],
+    A = [[yv, yp, -U0, g, psi_column], [lv, lp, lr, 0, 0], [nv, np_, nr, 0, 0], [0, 1, 0, 0, 0],
          [0, 0, 1, 0, 0]]
     B = [[0.0, 1.0], [-30.0, 3.0], [0.2, -4.4], [0, 0], [0, 0]]
     return from_matrices(A, B, states=["v", "p", "r", "phi", "psi"], inputs=["xi", "zeta"],
@@ -87,6 +87,98 @@ def test_the_lateral_approximations_are_their_closed_forms():
     dr = _by(aps, "dutch_roll", "p and φ held")
     assert dr.wn_rad_s ** 2 == pytest.approx(yv * nr - yr * nv, rel=1e-9)
     assert 2 * dr.zeta * dr.wn_rad_s == pytest.approx(-(yv + nr), rel=1e-9)
+
+
+def test_the_dutch_roll_with_the_roll_settled_is_its_closed_form():
+    """[v, r] with ṗ = 0: y' = y − y_p l/l_p, n' = n − n_p l/l_p over v and r (a side force from p,
+    y_p = 0.3 m/s per rad/s, so that settling p is not holding it); ω² = y'_v n'_r − y'_r n'_v,
+    2ζω = −(y'_v + n'_r). Tolerance 1e-9 relative."""
+    m = _lateral(yp=0.3)
+    A = m.A
+    (yv, yp, yr), (lv, lp, lr), (nv, np_, nr) = A[0, :3], A[1, :3], A[2, :3]
+    yv_, yr_ = yv - yp * lv / lp, yr - yp * lr / lp
+    nv_, nr_ = nv - np_ * lv / lp, nr - np_ * lr / lp
+    dr = _by(approximations(m), "dutch_roll", "p quasi-steady")
+    assert dr.wn_rad_s ** 2 == pytest.approx(yv_ * nr_ - yr_ * nv_, rel=1e-9)
+    assert 2 * dr.zeta * dr.wn_rad_s == pytest.approx(-(yv_ + nr_), rel=1e-9)
+    held_ = _by(approximations(m), "dutch_roll", "p and φ held")
+    assert abs(held_.wn_rad_s - dr.wn_rad_s) > 1e-3          # the two are different approximations
+
+
+@pytest.fixture(scope="module")
+def f4c_lateral():
+    m, _ = read_model_file(book_dir() / "f4c_m06_35kft_lateral.toml", source="dimensionless")
+    return m
+
+
+def test_cooks_body_axis_f4c_rotated_into_stability_axes(f4c_lateral):
+    """Cook's body-axis lateral equations (the F-4C at α_e = θ_e = 9.4°): φ̇ = p, ψ̇ = r and a side
+    force g cos θ_e φ + g sin θ_e ψ. In stability axes, level flight: φ̇_s = p_s, ψ̇_s = r_s, the
+    side force g φ_s alone (review: ψ's g sin θ_e had stayed), the rates and B rotated by α_e, the
+    outputs unchanged; and the spiral approximation is its closed form in the rotated derivatives,
+    g (l_v n_r − l_r n_v) / det[y; l; n] (−0.02246 1/s, a reviewer's own derivation). Tolerances:
+    1e-12 absolute on the kinematics (exact arithmetic), 1e-9 relative on the rest."""
+    m = f4c_lateral
+    a = m.flight_condition["alpha_e"]
+    assert math.degrees(a) == pytest.approx(9.4, abs=0.01)
+    s_ = to_stability_axes(m)
+    i = {n: k for k, n in enumerate(m.states)}
+    As, Bs = s_.A, s_.B
+    assert As[i["phi"]] == pytest.approx([0, 1, 0, 0, 0], abs=1e-12)
+    assert As[i["psi"]] == pytest.approx([0, 0, 1, 0, 0], abs=1e-12)
+    assert abs(As[i["v"], i["psi"]]) < 1e-12
+    assert As[i["v"], i["phi"]] == pytest.approx(m.flight_condition["g"], rel=1e-9)
+    c, sn = math.cos(a), math.sin(a)
+    for col in range(Bs.shape[1]):
+        assert Bs[i["p"], col] == pytest.approx(c * m.B[i["p"], col] + sn * m.B[i["r"], col], rel=1e-9, abs=1e-12)
+        assert Bs[i["r"], col] == pytest.approx(-sn * m.B[i["p"], col] + c * m.B[i["r"], col], rel=1e-9, abs=1e-12)
+    from lab.linear.responses import step
+
+    t = np.linspace(0.0, 20.0, 401)                           # the outputs are the body-axis ones still
+    y_b, y_s = step(m, "zeta", t), step(s_, "zeta", t)
+    for o in m.outputs:
+        assert y_s.outputs[o] == pytest.approx(y_b.outputs[o], rel=1e-9, abs=1e-12), o
+    lam = _by(approximations(m), "spiral", "quasi").eigenvalue_1_s
+    (lv, lr), (nv, nr) = (As[i["p"], i["v"]], As[i["p"], i["r"]]), (As[i["r"], i["v"]], As[i["r"], i["r"]])
+    F = As[np.ix_([i["v"], i["p"], i["r"]], [i["v"], i["p"], i["r"]])]
+    assert lam == pytest.approx(As[i["v"], i["phi"]] * (lv * nr - lr * nv) / np.linalg.det(F), rel=1e-9)
+    assert lam == pytest.approx(-0.02246, abs=2e-5)
+
+
+def test_the_steady_state_of_a_lateral_step_is_the_steady_turn(f4c_lateral):
+    """The report's steady state after an aileron or rudder step (−A⁻¹B without the heading, which
+    ramps) is the limit the model reaches: the response at 3000 s (50 spiral time constants, by the
+    matrix exponential) within 1e-3, and no roll rate in the steady turn (review: the unrotated
+    attitudes read p = 1.53 per rad of aileron)."""
+    from scipy.linalg import expm
+
+    from lab.report.linear import _steady_state
+
+    s_ = to_stability_axes(f4c_lateral.to_si())
+    ss = _steady_state(s_)
+    assert ss["left_out"] == ["psi"]
+    A, B = s_.A, s_.B
+    n = A.shape[0]
+    M = expm(np.block([[A, B], [np.zeros((B.shape[1], n + B.shape[1]))]]) * 3000.0)
+    X = M[:n, n:]                                              # ∫0^T e^{Aτ} dτ B: the unit-step response at T
+    for k, st in enumerate(ss["states"]):
+        j = s_.states.index(st)
+        for col in range(B.shape[1]):
+            assert ss["per_unit_input"][k][col] == pytest.approx(X[j, col], rel=1e-3, abs=1e-9), (st, col)
+    assert all(v == 0.0 for v in ss["per_unit_input"][ss["states"].index("p")])
+
+
+def test_a_step_says_which_way_the_data_roll_and_yaw():
+    """The step titles read the direction from B: the lab's synthetic model (Cook's signs, L_ξ < 0)
+    rolls right for ξ = −1°; the F-4C's data (L_ξ > 0) roll left, said as against Cook's signs."""
+    from lab.report.linear import step_direction
+
+    m = _lateral()
+    assert step_direction(m, "xi", -math.radians(1.0)) == "rolls right at first"
+    assert step_direction(m, "zeta", -math.radians(1.0)) == "yaws right at first"
+    f4c, _ = read_model_file(book_dir() / "f4c_m06_35kft_lateral.toml", source="dimensionless")
+    assert step_direction(to_stability_axes(f4c), "xi", -math.radians(1.0)) == (
+        "rolls left at first: against Cook's signs, the data's own")
 
 
 def test_the_approximations_become_exact_as_the_modes_separate():

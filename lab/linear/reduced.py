@@ -49,8 +49,8 @@ import numpy as np
 from lab.errors import LinearModelError
 from lab.linear.modes import analyse
 
-__all__ = ["Approximation", "approximations", "format_approximations", "to_stability_axes", "held",
-           "quasi_steady"]
+__all__ = ["Approximation", "approximations", "approximation_texts", "format_approximations", "to_stability_axes",
+           "held", "quasi_steady"]
 
 _LON = ("u", "w", "q", "theta")
 _LAT = ("v", "p", "r", "phi")
@@ -79,16 +79,24 @@ def quasi_steady(A, keep, settle) -> np.ndarray:
 
 
 def to_stability_axes(model):
-    """The model with its velocity and angular-rate perturbations in stability axes (``W_e = 0``).
+    """The model in stability axes (``W_e = 0``): velocities, angular rates and attitudes rotated.
 
     Body axes are rotated by the trim incidence α_e (``flight_condition["alpha_e"]``, or
-    ``atan2(W_e, U_e)``) about the y axis: ``[u_s, w_s] = R(α_e) [u, w]`` and ``[p_s, r_s] =
-    R(α_e) [p, r]``, with ``R(α) = [[cos α, sin α], [−sin α, cos α]]``; ``A_s = T A T⁻¹``,
-    ``B_s = T B``, the outputs kept as they were (``C_s = C T⁻¹``). The eigenvalues are the
-    model's. The attitude states (θ, φ, ψ) are left as the model defines them: the approximations
-    that keep one (the phugoid's θ, the spiral's φ) settle or hold only velocities and rates,
-    and a rescaling of the kept attitude does not change their roots. A wind-axis model, or one
-    with α_e = 0, is returned as it is.
+    ``atan2(W_e, U_e)``) about the y axis, with ``R(α) = [[cos α, sin α], [−sin α, cos α]]``:
+
+    * ``[u_s, w_s] = R(α_e) [u, w]``, ``[p_s, r_s] = R(α_e) [p, r]``; θ is unchanged;
+    * the bank and heading as the small rotation about the stability axes,
+      ``[φ_s, ψ_s] = R(α_e) K⁻¹ [φ, ψ]``, where ``K`` is the model's own kinematic block
+      (``[φ̇, ψ̇] = K [p, r]``, read from A): the identity in Cook's body-axis equations, whose φ
+      and ψ are the small rotations about the body x and z axes (the F-4C's), and
+      ``[[1, tan θ_e], [0, sec θ_e]]`` for Euler angles (JSBSim's). Then ``φ̇_s = p_s`` and
+      ``ψ̇_s = r_s``, and gravity acts on the side force through ``g cos γ_e φ_s + g sin γ_e ψ_s``,
+      as Cook's equations in wind axes have it (review: with the attitudes left unrotated the
+      F-4C's side force kept ``g sin θ_e ψ``, and its steady turn read a roll rate).
+
+    ``A_s = T A T⁻¹``, ``B_s = T B``, the outputs kept as they were (``C_s = C T⁻¹``): the
+    eigenvalues are the model's. A lateral model without ψ has its φ left as it is. A wind-axis
+    model, or one with α_e = 0, is returned as it is.
 
     Raises :class:`LinearModelError` for a body-axis model without its trim incidence.
     """
@@ -108,14 +116,20 @@ def to_stability_axes(model):
     if a == 0.0:
         return model
     st = [x.lower() for x in model.states]
+    A0 = np.asarray(model.A, float)
     T = np.eye(len(st))
-    c, s = math.cos(a), math.sin(a)
+    R = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
     for x, z in (("u", "w"), ("p", "r")):
         if x in st and z in st:
-            ix, iz = st.index(x), st.index(z)
-            T[ix, ix], T[ix, iz], T[iz, ix], T[iz, iz] = c, s, -s, c
+            ix = [st.index(x), st.index(z)]
+            T[np.ix_(ix, ix)] = R
+    if all(x in st for x in ("p", "r", "phi", "psi")):
+        ia, ir_ = [st.index("phi"), st.index("psi")], [st.index("p"), st.index("r")]
+        K = A0[np.ix_(ia, ir_)]
+        if abs(np.linalg.det(K)) > 1e-6:
+            T[np.ix_(ia, ia)] = R @ np.linalg.inv(K)
     Ti = np.linalg.inv(T)
-    A = T @ np.asarray(model.A, float) @ Ti
+    A = T @ A0 @ Ti
     B = T @ np.asarray(model.B, float)
     C = np.asarray(model.C, float) @ Ti     # the outputs stay what they were (body quantities)
     V0 = float(fc.get("V0", math.hypot(fc.get("U_e", 0.0), fc.get("W_e", 0.0))))
@@ -276,7 +290,7 @@ def approximations(model) -> list[Approximation]:
         Ar = np.array([[A[iu, iu], A[iu, ith]], [-A[iw, iu] / A[iw, iq], 0.0]])
         out.append(_second_order(
             "phugoid", "[u, θ]; incidence held (w = 0), pitching moment dropped",
-            "s² − x_u s + x_θ z_u / z_q = 0 (level: ω_p² = −g z_u / U_e, 2ζ_p ω_p = −x_u)",
+            "s² − x_u s + x_θ z_u / z_q = 0 (level: ω_p² = −g z_u / U_e, 2ζ_p ω_p = −x_u; x_q and z_θ dropped)",
             "Cook §6.3", Ar))
         g, V0 = fc.get("g"), fc.get("V0")
         if g and V0:
@@ -288,12 +302,13 @@ def approximations(model) -> list[Approximation]:
         iv, ip, ir, iph = _indices(st, _LAT, "lateral")
         out.append(_first_order("roll", "[p]; the rest held", "T_r = −1 / l_p", "Cook §7.3",
                                 A[ip, ip], _sub_model(m, [ip], label="roll, [p]")))
-        # the attitudes kept: φ, and ψ where the model has it (in Cook's body-axis equations, ψ
-        # feeds the side force through g sin θ_e, and the heading root is a mix of φ and ψ); the
-        # reduced model's roots are then the heading's zero and the spiral's
+        # the attitudes kept: φ, and ψ where the model has it (in stability axes ψ feeds the side force
+        # through g sin γ_e, zero in level flight; a climb's or a wind-axis model's ψ column is not);
+        # the reduced model's roots are then the heading's zero and the spiral's
         keep = [iph] + ([st.index("psi")] if "psi" in st else [])
         roots = np.linalg.eigvals(quasi_steady(A, keep, [iv, ip, ir]))
-        out.append(_first_order("spiral", "[φ(, ψ)]; v, p, r quasi-steady (v̇ = ṗ = ṙ = 0)",
+        out.append(_first_order("spiral", f"[{'φ, ψ' if len(keep) == 2 else 'φ'}]; v, p, r quasi-steady "
+                                "(v̇ = ṗ = ṙ = 0)",
                                 "A_kk − A_kf A_ff⁻¹ A_fk over k = [φ, ψ], f = [v, p, r] (its "
                                 "non-zero root)", "Cook §7.3", roots[np.argmax(np.abs(roots))],
                                 _sub_model(m, keep, [iv, ip, ir], label="spiral, [φ, ψ] with v, p, r settled")))
@@ -310,31 +325,40 @@ def approximations(model) -> list[Approximation]:
     return [_compare(a, full) for a in out]
 
 
+def approximation_texts(a) -> tuple[str, str, str]:
+    """(value, the full model's value, error) of one approximation (object or dict), as text with units:
+    one wording for the terminal, the linear report and the replay's index."""
+    a = a.to_dict() if isinstance(a, Approximation) else a
+    e, full = a.get("error") or {}, a.get("full") or {}
+    val = ref = err = ""
+    if a.get("wn_rad_s") is not None:
+        val = f"ω_n {a['wn_rad_s']:.4g} rad/s" + (f", ζ {a['zeta']:.3f}" if a.get("zeta") is not None else "")
+        if full.get("wn_rad_s") is not None:
+            ref = f"ω_n {full['wn_rad_s']:.4g} rad/s, ζ {full['zeta']:.3f}"
+        if "wn_rel" in e:
+            err = f"{100 * e['wn_rel']:+.1f} %" + (f", ζ {e['zeta_abs']:+.3f}" if "zeta_abs" in e else "")
+    elif a.get("eigenvalue_1_s") is not None:
+        val = f"λ {a['eigenvalue_1_s']:+.4g} 1/s"
+        if a.get("time_constant_s") is not None:
+            val += f" (T {a['time_constant_s']:.4g} s)"
+        if full.get("eigenvalue_re_im_1_s") is not None:
+            ref = f"λ {full['eigenvalue_re_im_1_s'][0]:+.4g} 1/s"
+        if "time_constant_rel" in e:
+            err = f"T {100 * e['time_constant_rel']:+.1f} %"
+        elif "eigenvalue_abs_1_s" in e:
+            err = f"λ {e['eigenvalue_abs_1_s']:+.3g} 1/s"
+    else:
+        val = "no frequency (a₀ ≤ 0: real roots of both signs)"
+    return val, ref, err
+
+
 def format_approximations(aps) -> list[str]:
     """The approximations (objects or their dicts) as text lines: value, the full model's, error."""
     lines = ["Reduced-order approximations (Cook §6.3, §7.3; in stability axes), beside the full decoupled "
              "model's modes (the phugoid's: the [u, w, q, θ] model's, without height):"]
     for a in aps:
-        a = a.to_dict() if isinstance(a, Approximation) else a
-        e, full = a.get("error") or {}, a.get("full") or {}
-        val = ref = err = ""
-        if a.get("wn_rad_s") is not None:
-            val = f"ω_n {a['wn_rad_s']:.4g} rad/s" + (f", ζ {a['zeta']:.3f}" if a.get("zeta") is not None else "")
-            if full.get("wn_rad_s") is not None:
-                ref = f"full {full['wn_rad_s']:.4g} rad/s, {full['zeta']:.3f}"
-            if "wn_rel" in e:
-                err = f"{100 * e['wn_rel']:+.1f} %" + (f", ζ {e['zeta_abs']:+.3f}" if "zeta_abs" in e else "")
-        elif a.get("eigenvalue_1_s") is not None:
-            val = f"λ {a['eigenvalue_1_s']:+.4g} 1/s"
-            if a.get("time_constant_s") is not None:
-                val += f" (T {a['time_constant_s']:.4g} s)"
-            if full.get("eigenvalue_re_im_1_s") is not None:
-                ref = f"full {full['eigenvalue_re_im_1_s'][0]:+.4g} 1/s"
-            if "time_constant_rel" in e:
-                err = f"T {100 * e['time_constant_rel']:+.1f} %"
-            elif "eigenvalue_abs_1_s" in e:
-                err = f"λ {e['eigenvalue_abs_1_s']:+.3g} 1/s"
-        else:
-            val = "no frequency (a₀ ≤ 0: real roots of both signs)"
-        lines.append(f"  {a['mode']:<12} {a['label']:<56} {val:<30} {ref:<26} {err}".rstrip())
+        d = a.to_dict() if isinstance(a, Approximation) else a
+        val, ref, err = approximation_texts(d)
+        lines.append(f"  {d['mode']:<12} {d['label']:<56} {val:<30} {('full ' + ref) if ref else '':<32} "
+                     f"{err}".rstrip())
     return lines

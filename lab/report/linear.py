@@ -7,15 +7,17 @@ What a flight-dynamics course draws from a small-perturbation model (Cook chapte
   panel zoomed on the slow roots (phugoid, spiral) that the first cannot show;
 * ``step-elevator.png`` — a 1° elevator step, trailing edge up: incidence and pitch rate over the
   short period's time, speed and pitch attitude over the phugoid's, each with its approximation;
-* ``step-aileron.png``, ``step-rudder.png`` — 1° aileron and rudder steps (right roll, right yaw):
-  roll rate with the roll-subsidence approximation, sideslip and yaw rate with the Dutch roll's;
+* ``step-aileron.png``, ``step-rudder.png`` — −1° aileron and rudder steps, the direction they roll
+  or yaw the model read from its B (:func:`step_direction`): roll rate with the roll-subsidence
+  approximation, sideslip and yaw rate with the Dutch roll's;
 * ``mode-content.png`` — each oscillatory mode's eigenvector as phasors (Examples 5.7, 6.1), the
   velocities as angles (``u/V₀``, ``α = w/V₀``, ``β = v/V₀``) so that they compare with θ, φ, ψ;
 * ``bode.png`` — q/η and r/ζ, the mode frequencies marked;
 * ``README.md`` (every number with its unit) and ``results.json``.
 
-The responses and mode content are drawn from the models rotated into stability axes (``u`` the
-speed, ``w/V₀`` the incidence perturbation), in SI. Headless (matplotlib Agg); every file is
+The responses, mode content and steady states are drawn from the models rotated into stability
+axes (``u`` the speed, ``w/V₀`` the incidence perturbation, ``p_s``, ``r_s`` and the bank about the
+velocity vector; :func:`lab.linear.reduced.to_stability_axes`), in SI; steady states per degree. Headless (matplotlib Agg); every file is
 written atomically and a re-run into the same directory removes what it no longer writes.
 """
 from __future__ import annotations
@@ -33,7 +35,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from ..io import atomic_write_text, jsonable, record_outputs  # noqa: E402
 from ..linear.modes import analyse  # noqa: E402
-from ..linear.reduced import approximations, to_stability_axes  # noqa: E402
+from ..linear.reduced import approximation_texts, approximations, to_stability_axes  # noqa: E402
 from .modes import _MODE_COLORS, _RC, MODE_TITLES, _cell, _f, _save  # noqa: E402
 
 __all__ = ["write_linear_report", "linear_markdown"]
@@ -192,11 +194,12 @@ def plot_lateral_step(m, an, aps, inp, amp_rad):
     if inp == "xi":
         T = np.linspace(0, max(_window(an, ["roll"], 4.0, 4.0, 30.0), _window(an, ["dutch_roll"], 2.0, 4.0, 30.0)),
                         1500)
-        what = f"Aileron step ξ = {amp_rad * _DEG:+.0f}° (Cook's signs: rolls right)"
+        what = f"Aileron step ξ = {amp_rad * _DEG:+.0f}°"
     else:
         T = np.linspace(0, _window(an, ["dutch_roll"], 4.0, 8.0, 40.0), 1500)
-        what = f"Rudder step ζ = {amp_rad * _DEG:+.0f}° (Cook's signs: yaws right)"
+        what = f"Rudder step ζ = {amp_rad * _DEG:+.0f}°"
     X = _simulate(m.A, m.B[:, k], T, amp_rad)
+    what += f" ({step_direction(m, inp, amp_rad)})"
     full = ("full model", "-", "k")
     # each input's overlay is the approximation of the mode it is flown to excite
     roll = _approx_series(aps, "roll", "p", _DEG, T, amp_rad, inp) if inp == "xi" else []
@@ -207,13 +210,23 @@ def plot_lateral_step(m, an, aps, inp, amp_rad):
     with matplotlib.rc_context(_RC):
         fig = Figure(figsize=(13, 8.5))
         ax = fig.subplots(2, 2)
-        _panel(ax[0, 0], T, [(X[ip] * _DEG, *full)] + roll, "roll rate p [deg/s]", "roll rate")
-        _panel(ax[0, 1], T, [(X[iph] * _DEG, *full)], "bank angle φ [deg]", "bank angle")
+        _panel(ax[0, 0], T, [(X[ip] * _DEG, *full)] + roll, "roll rate p_s [deg/s]", "roll rate (stability axes)")
+        _panel(ax[0, 1], T, [(X[iph] * _DEG, *full)], "bank angle φ_s [deg]", "bank about the velocity vector")
         _panel(ax[1, 0], T, [(X[iv] / V0 * _DEG, *full)] + dr_v, "sideslip β = v/V₀ [deg]", "sideslip")
-        _panel(ax[1, 1], T, [(X[ir] * _DEG, *full)] + dr_r, "yaw rate r [deg/s]", "yaw rate")
+        _panel(ax[1, 1], T, [(X[ir] * _DEG, *full)] + dr_r, "yaw rate r_s [deg/s]", "yaw rate (stability axes)")
         fig.suptitle(f"{what}, perturbations from trim\n{sub}", fontsize=13)
         fig.tight_layout(rect=(0, 0, 1, 0.93))
     return fig
+
+
+def step_direction(m, inp: str, amp_rad: float) -> str:
+    """Which way a step of ``amp_rad`` in ``inp`` rolls or yaws the model at first, read from its B
+    (review: "rolls right" was written on the F-4C's, whose data roll left for a negative ξ: its
+    L_ξ is positive, against the sign convention the lab states, Cook's)."""
+    row, turn = ("p", ("rolls right", "rolls left")) if inp == "xi" else ("r", ("yaws right", "yaws left"))
+    b = float(m.B[[s.lower() for s in m.states].index(row), m.inputs.index(inp)]) * amp_rad
+    return f"{turn[0] if b > 0 else turn[1]} at first" + ("" if (b > 0) == (amp_rad < 0) else
+                                                          ": against Cook's signs, the data's own")
 
 
 def mode_content(m, an) -> list[dict]:
@@ -256,10 +269,13 @@ def plot_mode_content(content):
                 th = math.radians(ph)
                 ax.annotate("", xy=(th, mag), xytext=(0, 0),
                             arrowprops=dict(arrowstyle="-|>", lw=2.2, color=_COLORS.get(c["mode"], "k")))
-                # a small phasor's label sits out along its direction, clear of the others at the centre
-                ax.annotate(f"{s}\n{mag:.3g}", xy=(th, max(mag, 0.3) + 0.08), fontsize=11, ha="center",
+                # a small phasor's label sits out along its direction, clear of the others at the centre; a
+                # phasor along the real axis has its label above the arrowhead, not on it
+                r_lab = max(mag, 0.3) + 0.12
+                th_lab = th + (0.12 if abs(math.sin(th)) < 0.2 else 0.0)
+                ax.annotate(f"{s}\n{mag:.3g}", xy=(th_lab, r_lab), fontsize=11, ha="center",
                             va="center", bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
-            ax.set_ylim(0, 1.3)
+            ax.set_ylim(0, 1.35)
             ax.set_yticklabels([])
             ax.set_title(f"{_TITLES.get(c['mode'], c['mode'])}\n(relative to {c['reference']})", fontsize=12.5,
                          pad=18)
@@ -302,14 +318,20 @@ def plot_bode(pairs):
 def _steady_state(m):
     """−A⁻¹B per input (the Final Value Theorem, 5.33), or None where A is singular."""
     keep = [i for i, s in enumerate(m.states) if s.lower() not in ("psi", "h")]
-    A = np.asarray(m.A, float)[np.ix_(keep, keep)]
+    drop = [i for i in range(len(m.states)) if i not in keep]
+    A_all = np.asarray(m.A, float)
+    A = A_all[np.ix_(keep, keep)]
     if abs(np.linalg.det(A)) < 1e-12 * max(1.0, np.abs(A).max()) ** len(keep):
         return None
+    if drop and np.abs(A_all[np.ix_(keep, drop)]).max() > 1e-9 * max(1.0, np.abs(A).max()):
+        return None         # the heading (or height) feeds back (a climb's g sin γ ψ): no steady state
+    dropped = [m.states[i] for i in drop]
     X = -np.linalg.solve(A, np.asarray(m.B, float)[keep])
     # round-off of a zero (the roll rate in a steady turn) shown as the zero it is
     X[np.abs(X) < 1e-9 * max(1.0, float(np.abs(X).max()))] = 0.0
     return dict(states=[m.states[i] for i in keep], units=[m.state_units[i] for i in keep],
-                inputs=list(m.inputs), input_units=list(m.input_units), per_unit_input=X.tolist())
+                inputs=list(m.inputs), input_units=list(m.input_units), per_unit_input=X.tolist(),
+                left_out=dropped)
 
 
 def linear_markdown(result: dict, content: list[dict], steady: list[dict], figures: dict) -> str:
@@ -344,23 +366,9 @@ def linear_markdown(result: dict, content: list[dict], steady: list[dict], figur
               "| mode | approximation | equals | approximation | full model | error |",
               "| --- | --- | --- | --- | --- | --- |"]
         for a in aps:
-            e, full = a.get("error") or {}, a.get("full") or {}
-            if a.get("wn_rad_s") is not None:
-                val = f"ω_n {_f(a['wn_rad_s'])} rad/s" + (f", ζ {_f(a['zeta'], '.3f')}" if a.get("zeta") is not None
-                                                         else "")
-                ref = (f"ω_n {_f(full.get('wn_rad_s'))} rad/s, ζ {_f(full.get('zeta'), '.3f')}"
-                       if full.get("wn_rad_s") is not None else "—")
-                err = (f"{100 * e['wn_rel']:+.1f} %" if "wn_rel" in e else "—") + (
-                    f", ζ {e['zeta_abs']:+.3f}" if "zeta_abs" in e else "")
-            else:
-                val = f"λ {_f(a.get('eigenvalue_1_s'))} 1/s" + (
-                    f" (T {_f(a['time_constant_s'])} s)" if a.get("time_constant_s") is not None else "")
-                fl = full.get("eigenvalue_re_im_1_s")
-                ref = f"λ {_f(fl[0])} 1/s" if fl else "—"
-                err = (f"T {100 * e['time_constant_rel']:+.1f} %" if "time_constant_rel" in e else
-                       (f"λ {e['eigenvalue_abs_1_s']:+.3g} 1/s" if "eigenvalue_abs_1_s" in e else "—"))
+            val, ref, err = approximation_texts(a)
             L.append(f"| {_TITLES.get(a['mode'], a['mode'])} | {_cell(a['label'])} | {_cell(a['formula'])} | {val} | "
-                     f"{ref} | {err} |")
+                     f"{ref or '—'} | {err or '—'} |")
     if content:
         L += ["", "## Mode content (eigenvectors; Examples 5.7, 6.1)", "",
               "Magnitude and phase of each state relative to the mode's largest angle (velocities as angles, "
@@ -370,13 +378,20 @@ def linear_markdown(result: dict, content: list[dict], steady: list[dict], figur
                   ", ".join(f"{s} {mag:.3g} ∠{ph:+.0f}°" for s, mag, ph in
                             zip(c["states"], c["magnitude"], c["phase_deg"])), ""]
     if steady:
-        L += ["## Steady state after a unit step (Final Value Theorem, 5.33)", ""]
+        L += ["## Steady state after a step (Final Value Theorem, 5.33): per degree of a surface", ""]
         for s in steady:
-            L += [f"{_cell(s['model'])}, in stability axes (heading and height left out: they ramp):", "",
-                  "| state | " + " | ".join(f"per {i} [{u}]" for i, u in zip(s["inputs"], s["input_units"])) + " |",
-                  "| --- |" + " --- |" * len(s["inputs"])]
+            out = {"psi": "the heading", "h": "the height"}
+            left = " and ".join(out.get(x, x) for x in s.get("left_out") or [])
+            # per degree of a surface (per unit of a throttle): the numbers a reader compares with a test
+            per = [(math.pi / 180.0, f"per 1° of {i}") if u == "rad" else (1.0, f"per unit {i} [{u}]")
+                   for i, u in zip(s["inputs"], s["input_units"])]
+            n_left = len(s.get("left_out") or [])
+            note = f" ({left} left out: {'it ramps' if n_left == 1 else 'they ramp'})" if left else ""
+            L += [f"{_cell(s['model'])}, in stability axes{note}:", "",
+                  "| state | " + " | ".join(p[1] for p in per) + " |", "| --- |" + " --- |" * len(per)]
             for k, (st, u) in enumerate(zip(s["states"], s["units"])):
-                L.append(f"| {st} [{u}] | " + " | ".join(_f(row) for row in s["per_unit_input"][k]) + " |")
+                L.append(f"| {st} [{u}] | " + " | ".join(_f(row * f) for row, (f, _) in zip(s["per_unit_input"][k], per))
+                         + " |")
             L.append("")
     L += ["## Transfer functions (factored; k (s + 1/T)(s² + 2ζωs + ω²) / Δ(s))", ""]
     L += [f"- `{t['text']}`" for t in result.get("transfer_functions", [])]
