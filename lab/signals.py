@@ -937,8 +937,7 @@ def parse_input_spec(spec: str) -> tuple[str, Signal]:
     if channel == "throttle" and amp_key != "amplitude":
         raise SignalError(f"the throttle amplitude is a fraction of full travel: use amplitude=..., not {amp_key} "
                           f"(in {spec!r})")
-    given_amp = given.pop(amp_key)
-    amplitude = _number(spec, amp_key, given_amp)
+    amplitude = _number(spec, amp_key, given.pop(amp_key))
     if amp_key == "amplitude_deg":
         amplitude *= DEG_TO_RAD
     if channel == "throttle" and abs(amplitude) > 1.0:
@@ -946,8 +945,7 @@ def parse_input_spec(spec: str) -> tuple[str, Signal]:
     if channel != "throttle" and abs(amplitude) > 0.8:
         # a control surface moved by more than 46 deg is a unit slip, not a test input (review:
         # amplitude=2 was flown as 2 rad, 115 deg); the static data path refuses the same
-        hint = (f"; amplitude= is in radians: did you mean amplitude_deg={_number(spec, amp_key, given_amp)}?"
-                if amp_key == "amplitude" else "")
+        hint = f"; amplitude= is in radians: did you mean amplitude_deg={amplitude:g}?" if amp_key == "amplitude" else ""
         raise SignalError(f"the {channel} amplitude of {amplitude:g} rad ({amplitude / DEG_TO_RAD:.0f} deg) in {spec!r} "
                           f"is beyond any control surface's travel (at most 0.8 rad){hint}")
 

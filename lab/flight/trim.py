@@ -482,7 +482,7 @@ def _diagnose(prob: _Problem, x: np.ndarray, CL_req: float) -> str:
         if u.name.endswith("cmd_norm") and abs(v[u.name]) >= 0.999:
             reasons.append(f"{u.name.replace('_cmd_norm', '')} saturated at {v[u.name]:+.2f}: the control cannot "
                            "trim this condition/cg")
-    known = ac.fleet_entry if isinstance(getattr(ac, "fleet_entry", None), dict) else {}
+    known = ac.fleet_entry
     if known.get("trims") is False and known.get("note"):
         # the lab's fleet list knows this model (`flightlab aircraft` flags it)
         reasons.append(f"the lab's fleet list says {ac.name} {known['note']}")
