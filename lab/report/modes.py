@@ -526,15 +526,28 @@ def plot_time_history(mt, path, *, title: str | None = None) -> Path:
             ax = new_ax()
             label, sc, unit = _display(char)
             shade(ax)
+            # a long noisy record's residuals of two methods are the same noise drawn twice (review: red and
+            # blue could not be told apart): each drawn faint as sampled, and its moving mean over a hundredth of
+            # the record bold, which shows a misfit that the noise hides
+            def resid(tr, r, color, name):
+                r = np.asarray(r, float)
+                n = max(1, len(r) // 100)
+                rms = f"rms {np.sqrt(np.nanmean(r * r)):.3g} {unit}"
+                if n < 5:
+                    ax.plot(tr, r, color=color, lw=1.3, alpha=0.9, label=f"{name} ({rms})")
+                    return
+                ax.plot(tr, r, color=color, lw=0.8, alpha=0.3)
+                k = np.ones(n) / n
+                ax.plot(tr, np.convolve(np.nan_to_num(r), k, mode="same"), color=color, lw=2.2,
+                        label=f"{name} ({rms}; bold: {n * float(np.median(np.diff(tr))):.2g} s mean)")
+
             if modal is not None and char in getattr(modal, "y_fit", {}) and char in getattr(modal, "y", {}):
                 tm = np.asarray(modal.t_s, float)
-                r = (np.asarray(modal.y[char], float) - np.asarray(modal.y_fit[char], float)) * sc
-                ax.plot(tm, r, color="#d62728", lw=1.4, label=f"modal (rms {np.sqrt(np.nanmean(r * r)):.3g} {unit})")
+                resid(tm, (np.asarray(modal.y[char], float) - np.asarray(modal.y_fit[char], float)) * sc, "#d62728",
+                      "modal")
             s = series(char)
             if s is not None:
-                r = s[2] * sc
-                ax.plot(s[0], r, color="#1f77b4", lw=1.2, alpha=0.85,
-                        label=f"{model_resid} (rms {np.sqrt(np.nanmean(r * r)):.3g} {unit})")
+                resid(np.asarray(s[0], float), s[2] * sc, "#1f77b4", model_resid)
             ax.axhline(0.0, color="k", lw=0.8)
             ax.set_ylabel(f"residual {_SYMBOL.get(char, label)}\n[{unit}]")
             _legend_above_data(ax, ncol=2)
