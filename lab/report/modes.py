@@ -731,11 +731,12 @@ def plot_pole_map(outcome, path, *, title: str | None = None) -> Path:
         if "truth" in used:
             handles.append(Line2D([], [], ls="none", marker="*", ms=17, mfc="none", mec="k", mew=1.6,
                                   label="truth (JSBSim linearisation)"))
-        fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5 if ncol > 1 else 3),
-                   framealpha=0.95, fontsize=11.5)
+        # two columns on a one-panel map (review: three clipped "truth (JSBSim linearisation)" at the right edge)
+        lcols = min(len(handles), 5 if ncol > 1 else 2)
+        fig.legend(handles=handles, loc="lower center", ncol=lcols, framealpha=0.95, fontsize=11.5)
         fig.suptitle(textwrap.fill(title or "Pole map (s-plane, upper half; conjugates not drawn): identified roots with "
                                    "95 % intervals, and the truth", 60 if ncol == 1 else 120), fontsize=14.5)
-        rows_legend = math.ceil(len(handles) / min(len(handles), 5 if ncol > 1 else 3))
+        rows_legend = math.ceil(len(handles) / lcols)
         fig.subplots_adjust(left=0.08 if ncol > 1 else 0.14, right=0.98, top=1 - 1.0 / fig.get_figheight(),
                             bottom=(0.55 + 0.32 * rows_legend + 0.55) / fig.get_figheight(),
                             hspace=0.32, wspace=0.22)
