@@ -702,6 +702,9 @@ def cmd_manoeuvre(args) -> int:
         print(line)
     for w in d.get("warnings", []):
         print(f"warning: {w}")
+    for n in (outcome.force_gradient or {}).get("notes", []):
+        if n.startswith("n/α reads"):            # an incidence in the wrong unit: on the console too
+            print(f"warning: {n}")
     _print_failures(d.get("failures") or [], "point")
     for n in outcome.notes:
         print(f"note: {n}")

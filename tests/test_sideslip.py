@@ -128,6 +128,19 @@ def test_the_command_line_reduces_a_measured_table_through_a_column_map(tmp_path
     assert main(["sideslip", "--data", str(tmp_path / "ss.csv"), "--sideslips-deg", "-6:6:3"]) == 2
     err = capsys.readouterr().err
     assert "--sideslips-deg would do nothing" in err and "expected one argument" not in err
+    # a rudder positive the other way (right pedal) reads unstable: the result says to check the sign
+    # convention first (review: 'unstable' and 25.177(c) not met, without a word)
+    foreign.assign(RUD_deg=-foreign["RUD_deg"]).to_csv(tmp_path / "flip.csv", index=False)
+    assert main(["sideslip", "--data", str(tmp_path / "flip.csv"), "--column-map", str(tmp_path / "map.toml"),
+                 "--out", str(tmp_path / "f"), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["gradients"]["d_rudder_d_beta"]["verdict"] == "unstable"
+    assert any("check the data system's sign convention" in n and "scale = -1 on rudder_rad" in n for n in d["notes"])
+    # degrees read as radians (the map's unit dropped) is one clear error, not a gradient of 1.1 rad per rad
+    (tmp_path / "bad.toml").write_text((tmp_path / "map.toml").read_text().replace(
+        'rudder_rad = { column = "RUD_deg", unit = "deg" }', 'rudder_rad = { column = "RUD_deg", unit = "rad" }'))
+    assert main(["sideslip", "--data", str(tmp_path / "ss.csv"), "--column-map", str(tmp_path / "bad.toml")]) == 2
+    assert "looks like degrees read as radians" in capsys.readouterr().err
     from lab.cli import _sideslips_deg
     assert _sideslips_deg("-6:6:3") == [-6.0, -3.0, 0.0, 3.0, 6.0] and _sideslips_deg("-4,0,4") == [-4.0, 0.0, 4.0]
 

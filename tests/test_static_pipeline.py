@@ -339,3 +339,52 @@ def test_failed_points_are_said_on_the_console_grouped_by_reason(capsys):
     assert out[0] == "warning: 3 test point(s) failed and are not in the reduction:"
     assert out[1].startswith("  2 at 80 KCAS, h 0.200; 80 KCAS, h 0.270: below stall speed: the trim needs C_L = 2.45")
     assert out[2] == "  1 at h 0.340, n 2: FlightConditionError: altitude out of range"
+
+
+def test_a_measured_table_in_the_wrong_units_is_refused_or_read(tmp_path, capsys):
+    """Measured static tables as data systems give them (review of the --data paths):
+    - a CAS log with one blank pressure altitude reduces, the point left out (it crashed drawing the
+      stick-force curve: a finite speed with a NaN dynamic pressure);
+    - a cg already a fraction but mapped as % is refused (it read h_n = 0.0037 with exit 0)."""
+    import numpy as np
+    import pandas as pd
+    from scipy.optimize import brentq
+
+    from lab.cli import main
+    from lab.static.points import eas_from_cas_m_s
+
+    d = pd.read_csv(EX / "jetstream_static_points.csv", comment="#")
+    mp = (EX / "jetstream_static_points.map.toml").read_text()
+    kt = 1852.0 / 3600.0
+    h = d["Alt_ft"] * 0.3048
+    d["CAS_kt"] = [brentq(lambda vc: eas_from_cas_m_s([vc], [hh])[0] - ve * kt, 10, 300) / kt
+                   for ve, hh in zip(d["EAS_kt"], h)]
+    cas = d.drop(columns="EAS_kt")
+    cas.loc[4, "Alt_ft"] = np.nan
+    cas.to_csv(tmp_path / "cas.csv", index=False)
+    (tmp_path / "cas.toml").write_text(mp.replace('V_eas_m_s = { column = "EAS_kt", unit = "kt" }',
+                                                  'V_cas_m_s = { column = "CAS_kt", unit = "kt" }'))
+    geo = str(EX / "jetstream_geometry.toml")
+    assert main(["static", "--data", str(tmp_path / "cas.csv"), "--aircraft-geometry", geo, "--column-map",
+                 str(tmp_path / "cas.toml"), "--out", str(tmp_path / "r1")]) == 0
+    out = capsys.readouterr().out
+    assert "1 of 27 points have no C_L" in out and (tmp_path / "r1" / "stick_force_vs_speed.png").exists()
+    frac = d.assign(CG_pctMAC=d["CG_pctMAC"] / 100.0)
+    frac.to_csv(tmp_path / "frac.csv", index=False)
+    assert main(["static", "--data", str(tmp_path / "frac.csv"), "--aircraft-geometry", geo, "--column-map",
+                 str(EX / "jetstream_static_points.map.toml"), "--out", str(tmp_path / "r2")]) == 2
+    assert "a fraction read as % MAC" in capsys.readouterr().err
+
+
+
+def test_an_incidence_in_degrees_read_as_radians_is_refused():
+    """A manoeuvre table's α in degrees mapped as radians (4-10 'rad') gave n/α 0.148 g/rad and moved the
+    MIL-F-8785C cg limits without a word; past 0.8 rad it is one clear error now."""
+    import pandas as pd
+
+    from lab.errors import RecordError
+    from lab.static.points import _check_plausible_units
+
+    with pytest.raises(RecordError, match="alpha_rad reaches 10.26 rad .*degrees read as radians"):
+        _check_plausible_units(pd.DataFrame({"alpha_rad": [4.1, 10.26]}))
+    _check_plausible_units(pd.DataFrame({"alpha_rad": [0.07, 0.18]}))       # radians: accepted

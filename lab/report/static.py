@@ -389,13 +389,17 @@ def plot_stick_force_vs_speed(points: pd.DataFrame, ss: Mapping, path) -> Path:
             ax.plot(V[ok], F[ok], ls="none", marker=marker, color=color, mec="k", mew=0.6, ms=9,
                     label=f"{_cg_label(r['h'], r['series'])}: {r['average_gradient_N_per_kt']:.2f} N/kt "
                           f"(worse side, {r.get('judged_side', '')} trim)")
-            if ok.sum() >= 3:
-                from lab.static.points import dynamic_pressure_Pa
+            from lab.static.points import dynamic_pressure_Pa
 
-                q = dynamic_pressure_Pa(g)[ok]
-                cq = np.polyfit(q, F[ok], 1)                  # Cook's F = A + B ½ρV², drawn smooth in V
-                vg = np.linspace(V[ok].min(), V[ok].max(), 60)
-                qg = np.polyval(np.polyfit(V[ok], q, 2 if ok.sum() >= 4 else 1), vg)
+            # the smooth curve through the points that have a dynamic pressure too (review: a CAS log with one
+            # blank pressure altitude had a finite speed and a NaN q, and polyfit crashed)
+            qa = np.asarray(dynamic_pressure_Pa(g), float)
+            okq = ok & np.isfinite(qa)
+            if okq.sum() >= 3:
+                q = qa[okq]
+                cq = np.polyfit(q, F[okq], 1)                  # Cook's F = A + B ½ρV², drawn smooth in V
+                vg = np.linspace(V[okq].min(), V[okq].max(), 60)
+                qg = np.polyval(np.polyfit(V[okq], q, 2 if okq.sum() >= 4 else 1), vg)
                 ax.plot(vg, np.polyval(cq, qg), color=color, lw=1.8)
             vt = r.get("trim_speed_kt")
             if vt and i == 0:

@@ -47,6 +47,10 @@ PROVENANCE_NOTE = ("MIL-F-8785C Table V as widely quoted, not confirmed against 
                    "lab holds no readable copy; Level 1 is the best-attested, Levels 2-3 less so): check the limits "
                    "before quoting a rating")
 
+#: n/α of aeroplanes [g/rad]: light aircraft at low speed about 3-5, transports at cruise 15-30, fighters
+#: at high dynamic pressure up to about 60; outside this a table's incidence is in another unit.
+N_ALPHA_PLAUSIBLE_G_RAD = (1.0, 100.0)
+
 
 def n_alpha_by_cg(points: pd.DataFrame) -> pd.DataFrame:
     """n/α [g/rad] per series: the reciprocal of the angle of attack per g (``alpha_rad`` against
@@ -315,6 +319,12 @@ def assess_stick_force_per_g(result, points: pd.DataFrame, *, controller: str, l
            "n_alpha_mean_g_rad": na_mean if math.isfinite(na_mean) else None,
            "n_alpha_method": na.attrs.get("method"), "cg": rows,
            "level_worse_than_3": LEVEL_WORSE_THAN_3, "provenance": PROVENANCE_NOTE, "notes": notes}
+    if math.isfinite(na_mean) and not (N_ALPHA_PLAUSIBLE_G_RAD[0] <= na_mean <= N_ALPHA_PLAUSIBLE_G_RAD[1]):
+        # (review: radians mapped as degrees read n/α 487 g/rad, degrees as radians 0.148, and the maxima and
+        # the forward cg limits they set moved without a word)
+        notes.append(f"n/α reads {na_mean:.3g} g/rad, outside the {N_ALPHA_PLAUSIBLE_G_RAD[0]:g}-"
+                     f"{N_ALPHA_PLAUSIBLE_G_RAD[1]:g} g/rad of any aeroplane's: check the incidence column's unit "
+                     "(degrees read as radians, or radians as degrees); the maxima and the forward cg limits hang on it")
     if len(rows) >= 3 and len({round(r["h"], 4) for r in rows}) < 3:
         notes.append("fewer than three distinct cg positions: no line against the cg, no cg limits")
     elif len(rows) >= 3:

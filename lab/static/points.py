@@ -484,6 +484,15 @@ def _check_plausible_units(pts: pd.DataFrame, stabilised: bool = True) -> None:
                                   f"{SURFACE_PLAUSIBLE_RAD:g} rad ({math.degrees(SURFACE_PLAUSIBLE_RAD):.0f} deg) no "
                                   "control surface deflects: the column looks like degrees read as radians; give "
                                   "its unit = \"deg\" in the column map")
+    if "alpha_rad" in pts.columns:
+        # an incidence past 0.8 rad (46 deg) is no stabilised or manoeuvre point either (review: α in degrees
+        # mapped as radians gave n/α 0.148 g/rad and moved the MIL-F-8785C cg limits without a word)
+        x = np.abs(pts["alpha_rad"].to_numpy(float))
+        x = x[np.isfinite(x)]
+        if x.size and x.max() > SURFACE_PLAUSIBLE_RAD:
+            raise RecordError(f"alpha_rad reaches {x.max():.4g} rad ({math.degrees(x.max()):.0f} deg): no test point "
+                              f"is flown past {SURFACE_PLAUSIBLE_RAD:g} rad of incidence; the column looks like degrees "
+                              "read as radians: give its unit = \"deg\" in the column map")
 
 
 def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
@@ -608,6 +617,13 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
             + ("; it looks like % MAC: give the column unit = \"%\" in the column map" if pct else
                "; check the column's unit and reference (an arm from a datum needs the MAC's leading edge and chord: "
                "scale and offset in the column map)"))
+    if len(h) > 1 and np.ptp(h) > 0 and np.ptp(h) < 0.005 and np.all(np.abs(h) < 0.015):
+        # every cg within 0.5 % of the chord, and all at the leading edge: a fraction read as % (review: cgs
+        # of 0.20-0.34 with unit = "%" reduced to h_n = 0.0037 with exit 0); no test brackets its cgs so tightly
+        raise CgOutOfRangeError(
+            f"the cg positions span {np.ptp(h):.4f} c̄ ({h.min():.4f} .. {h.max():.4f}), all within 1.5 % of the "
+            "chord of its leading edge: no static test brackets its cgs that tightly. It looks like a fraction read "
+            "as % MAC: drop unit = \"%\" from the cg column in the column map (or give the column in % MAC)")
     if (pts["weight_N"] <= 0).any():
         raise InsufficientDataError(f"weight_N must be positive; got {pts['weight_N'].min():g} N")
     if "series" not in pts.columns:

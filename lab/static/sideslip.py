@@ -40,7 +40,7 @@ import pandas as pd
 from scipy import stats
 
 from .. import units as U
-from ..errors import InsufficientDataError, MissingChannelsError, SettingsError, TrimError, finite_number
+from ..errors import InsufficientDataError, MissingChannelsError, RecordError, SettingsError, TrimError, finite_number
 from ..flight.aircraft import Aircraft
 from ..flight.batch import run_batch
 from ..flight.fly import Turbulence, fly
@@ -645,9 +645,9 @@ def rule_text(rule: dict) -> str:
                 "available rudder")
     if rule["meets"] is False:
         bad = [k for k, r in rule["controls"].items() if r["meets"] is False]
-        how = ["its gradient is not on the stable side" if rule["controls"][k]["stable_sense"] == "unstable"
-               else "not substantially proportional" for k in bad]
-        return "not met: " + "; ".join(f"the {names[k]} {h}" for k, h in zip(bad, how))
+        how = ["gradient is not on the stable side" if rule["controls"][k]["stable_sense"] == "unstable"
+               else "movement is not substantially proportional" for k in bad]
+        return "not met: " + "; ".join(f"the {names[k]}'s {h}" for k, h in zip(bad, how))
     if rule.get("meets_over_sideslips_flown"):
         return ("undecided: the control movements meet it over the sideslips flown, but the rule's range is not shown ("
                 + "; ".join(n for n in rule.get("notes") or [] if "reach" in n or "short" in n or "not known" in n
@@ -739,7 +739,28 @@ def reduce_sideslip_data(path, *, column_map=None, rudder_travel_rad: float | No
         raise SettingsError(f"rudder travel {math.degrees(rudder_travel_rad):g} deg: give the rudder's travel from the "
                             "trim each way, 2 to 60 deg (in degrees: a value below 2 is likely radians)")
     pts = read_point_columns(path, column_map)
+    for col, what in (("rudder_rad", "rudder"), ("aileron_rad", "aileron"), ("beta_rad", "sideslip"),
+                      ("phi_rad", "bank")):
+        if col in pts.columns:
+            x = np.abs(pd.to_numeric(pts[col], errors="coerce").to_numpy(float))
+            x = x[np.isfinite(x)]
+            if x.size and x.max() > 0.8:
+                raise RecordError(f"{col} reaches {x.max():.4g} rad ({math.degrees(x.max()):.0f} deg): no steady-heading "
+                                  f"sideslip point holds that much {what}; the column looks like degrees read as "
+                                  "radians: give its unit = \"deg\" in the column map")
     reduced = reduce_sideslips(pts)
+    # a measured table whose control reads unstable is more often a sign convention than an aeroplane (review:
+    # a right-pedal-positive rudder read dζ/dβ −1.10, 'unstable', and 25.177(c) not met, without a word)
+    for key, col, what, conv in (("d_rudder_d_beta", "rudder_rad", "rudder",
+                                  "positive rudder trailing edge left, yawing the nose left"),
+                                 ("d_aileron_d_beta", "aileron_rad", "aileron",
+                                  "positive aileron right aileron down, rolling left")):
+        g = (reduced.get("gradients") or {}).get(key) or {}
+        if g.get("verdict") == "unstable":
+            reduced.setdefault("notes", []).append(
+                f"the {what} reads unstable ({key} {g['gradient']:+.3f} deg/deg): check the data system's sign "
+                f"convention first (the lab's is Cook's: {conv}, sideslip positive with the wind from the right); "
+                f"a {what} positive the other way needs scale = -1 on {col} in the column map")
     reach = (-rudder_travel_rad, rudder_travel_rad) if rudder_travel_rad else None
     cond = {"data": str(path), "column_map": None if column_map is None else str(column_map)}
     if reach:
