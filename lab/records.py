@@ -891,11 +891,11 @@ class ColumnMap:
             if spec.get("file") is None and any(k in spec for k in ("time_column", "time_unit", "sample_rate_hz")):
                 raise ColumnMapError(f"[channels] {name}: time_column, time_unit and sample_rate_hz go with a file "
                                      f"of its own (file = ...){where}")
-            mapped[name] = ChannelMapping(name, str(spec["column"]), unit, scale, offset, spec.get("file"),
+            mapped[name] = ChannelMapping(name, str(spec["column"]).strip(), unit, scale, offset, spec.get("file"),
                                           spec.get("time_column"), ch_time_unit, ch_rate)
         if "format" in source and source["format"] not in ("csv", "parquet"):
             raise ColumnMapError(f"[source] format must be 'csv' or 'parquet', got {source['format']!r}{where}")
-        return cls(mapped, time_column=None if time_column is None else str(time_column), time_unit=time_unit,
+        return cls(mapped, time_column=None if time_column is None else str(time_column).strip(), time_unit=time_unit,
                    sample_rate_hz=rate, start_s=start_s, source=source, meta=meta, origin=origin)
 
     def _where(self) -> str:
@@ -988,9 +988,12 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
                 warnings.simplefilter("error", pd.errors.ParserWarning)
                 frame = pd.read_csv(path, index_col=False, **kwargs)
         except pd.errors.ParserWarning:
+            lines_before = ("" if "skiprows" in src or "comment" in src else
+                            "; or lines before the header, a title or an export note, read as the header: skip them "
+                            "with [source] skiprows = N, or comment = \"#\" for commented ones")
             raise ColumnMapError(f"{path.name}: a row has more fields than the header (a stray delimiter, or a decimal "
-                                 "comma in a comma-separated file: give [source] decimal = \",\" and delimiter = \";\")"
-                                 f"{cmap._where()}") from None
+                                 "comma in a comma-separated file: give [source] decimal = \",\" and delimiter = \";\""
+                                 f"{lines_before}){cmap._where()}") from None
         except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as exc:
             hint = ""
             if isinstance(exc, pd.errors.ParserError) and "skiprows" not in src and "comment" not in src:
@@ -999,7 +1002,8 @@ def _read_table(path: Path, cmap: ColumnMap) -> pd.DataFrame:
             elif isinstance(exc, UnicodeDecodeError) and "encoding" not in src:
                 hint = " (give the file's encoding: [source] encoding = \"latin-1\", say)"
             raise ColumnMapError(f"cannot read {path} as CSV with {kwargs}: {str(exc).strip()}{hint}{cmap._where()}") from None
-    frame.columns = [str(c).strip() for c in frame.columns]
+    # a spreadsheet's byte-order mark survives a non-UTF-8 encoding as 'ï»¿' (or '\ufeff'): not part of a name
+    frame.columns = [str(c).lstrip("\ufeff").removeprefix("ï»¿").strip() for c in frame.columns]
     # trailing rows with no value at all (an export's blank last lines) hold nothing: dropped. Not a
     # blank row inside the table: with a sample rate for the time it is a sample's place (review:
     # dropping it had moved every later sample a step earlier)

@@ -388,3 +388,20 @@ def test_an_incidence_in_degrees_read_as_radians_is_refused():
     with pytest.raises(RecordError, match="alpha_rad reaches 10.26 rad .*degrees read as radians"):
         _check_plausible_units(pd.DataFrame({"alpha_rad": [4.1, 10.26]}))
     _check_plausible_units(pd.DataFrame({"alpha_rad": [0.07, 0.18]}))       # radians: accepted
+
+
+def test_a_column_map_gives_the_tab_test_flag(tmp_path):
+    """tab_variant, a documented point-table column, maps through a column map as a true/false text column
+    (it was refused as 'unknown canonical channel'); "yes"/"no" text is read as the flag, not as True for any
+    non-empty string (pandas 3 reads text as its str dtype)."""
+    import pandas as pd
+
+    from lab.static.points import read_points
+
+    d = pd.read_csv(EX / "jetstream_static_points.csv", comment="#")
+    d["Retrim"] = ["no"] * (len(d) - 3) + ["yes"] * 3
+    d.to_csv(tmp_path / "tv.csv", index=False)
+    (tmp_path / "tv.toml").write_text((EX / "jetstream_static_points.map.toml").read_text()
+                                      + '\ntab_variant = { column = "Retrim" }\n')
+    pts = read_points(tmp_path / "tv.csv", tmp_path / "tv.toml")
+    assert pts["tab_variant"].dtype == bool and list(pts["tab_variant"]) == [False] * (len(d) - 3) + [True] * 3

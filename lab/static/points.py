@@ -649,8 +649,8 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
         pts["tab_variant"] = False
     else:
         tv = pts["tab_variant"]
-        if tv.dtype == object:                     # "True"/"False" text from a CSV
-            tv = tv.map(lambda v: str(v).strip().lower() in ("true", "1", "yes", "1.0") if pd.notna(v) else False)
+        if tv.dtype == object or pd.api.types.is_string_dtype(tv):    # "True"/"False", "yes"/"no" text from a CSV
+            tv = tv.map(lambda v: str(v).strip().lower() in ("true", "t", "1", "yes", "y", "1.0") if pd.notna(v) else False)
         pts["tab_variant"] = tv.fillna(False).astype(bool)
     return pts
 
@@ -666,6 +666,7 @@ class _PointMap:
     std: dict[str, ChannelMapping]           # "<column>_std" -> mapping of <column> (factor and scale; no offset)
     series_column: str | None
     cmap: ColumnMap                          # the lab.records map (its [source] options, origin, meta)
+    tab_variant_column: str | None = None    # a true/false column: the tab-angle-to-trim test's points
 
 
 def point_column_map(column_map) -> _PointMap:
@@ -708,13 +709,19 @@ def point_column_map(column_map) -> _PointMap:
     if not isinstance(channels, Mapping):
         raise ColumnMapError(f"[channels] must be a table{where}")
     base = {k: v for k, v in data.items() if k not in ("time", "channels")}
-    glossary, extras, stds, series_column = {}, {}, {}, None
+    glossary, extras, stds, series_column, tab_column = {}, {}, {}, None, None
     for name, spec in channels.items():
-        if name == "series":
+        if name in ("series", "tab_variant"):
+            # text columns, no unit: a cg configuration's label, and a point's tab-test flag (review: the
+            # documented tab_variant column could not be mapped, "unknown canonical channel")
             spec = {"column": spec} if isinstance(spec, str) else spec
             if not isinstance(spec, Mapping) or set(spec) - {"column"} or "column" not in spec:
-                raise ColumnMapError(f"[channels] series is a text label: series = {{ column = \"...\" }} (no unit){where}")
-            series_column = str(spec["column"])
+                what = "a text label" if name == "series" else "a true/false flag"
+                raise ColumnMapError(f"[channels] {name} is {what}: {name} = {{ column = \"...\" }} (no unit){where}")
+            if name == "series":
+                series_column = str(spec["column"]).strip()
+            else:
+                tab_column = str(spec["column"]).strip()
         elif name.endswith("_std"):
             stds[name] = spec
         elif name in _EXTRA_AS_CHANNEL:
@@ -746,7 +753,7 @@ def point_column_map(column_map) -> _PointMap:
         if "offset" in spec:
             raise ColumnMapError(f"[channels] {name}: a standard deviation takes no offset{where}")
         std_maps[name] = ColumnMap.from_dict({"time": dummy_time, "channels": {twin: spec}}, origin=origin).channels[twin]
-    return _PointMap(mapped, std_maps, series_column, cmap)
+    return _PointMap(mapped, std_maps, series_column, cmap, tab_column)
 
 
 def read_points(path: str | os.PathLike, column_map=None, geometry: StaticGeometry | None = None,
@@ -840,5 +847,10 @@ def read_point_columns(path: str | os.PathLike, column_map=None) -> pd.DataFrame
                 raise ColumnMapError(f"column {pm.series_column!r} (for series) is not in {p.name}; its columns are: "
                                      f"{', '.join(raw.columns)}{pm.cmap._where()}")
             cols["series"] = raw[pm.series_column].astype(str).str.strip().to_numpy()
+        if pm.tab_variant_column is not None:
+            if pm.tab_variant_column not in raw.columns:
+                raise ColumnMapError(f"column {pm.tab_variant_column!r} (for tab_variant) is not in {p.name}; its columns "
+                                     f"are: {', '.join(raw.columns)}{pm.cmap._where()}")
+            cols["tab_variant"] = raw[pm.tab_variant_column].to_numpy(object)   # read as true/false below
         frame = pd.DataFrame(cols)
     return frame
