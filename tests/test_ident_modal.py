@@ -349,3 +349,25 @@ def test_spiral_interval_holds_the_trim_windows_own_error():
     assert 0.8 <= np.std(errs) / np.mean(ses) <= 1.25, (np.std(errs), np.mean(ses))
     # the trim window holds 10 samples (t = 0 … 0.9 s): 0.002/√10 = 0.00063 rad
     assert np.median(trim_se) == pytest.approx(0.002 / math.sqrt(10), rel=0.2)
+
+
+def test_whole_millisecond_stamps_are_read_on_their_uniform_grid():
+    """A 60 Hz (or 120 Hz) logger stamping whole milliseconds writes intervals of 16/17 (8/9) ms: the
+    modal fit reads the same samples on their uniform grid, so it gives what the exact stamps give (to
+    1e-5: the grid's interval is the least-squares slope of the rounded stamps, within 1e-6 of the
+    logger's; review: 7.398 ± 0.42 rad/s against 7.257 ± 0.004 on the rounded stamps), and equation error's
+    grid test takes the 120 Hz logger too (it was refused: 1 ms is 12 % of its interval)."""
+    from lab.ident.equation_error import quantised_uniform_dt
+
+    for rate in (60.0, 120.0):
+        t = np.arange(int(6 * rate)) / rate
+        lam = complex(-4.3, 5.5)
+        rng = np.random.default_rng(3)
+        y = np.exp(lam.real * t) * np.sin(lam.imag * t) + 1e-3 * rng.standard_normal(t.size)
+        exact = identify_modal((t, {"q_rad_s": y}), mode="short_period", start_s=0.0)
+        t_ms = np.round(t * 1000.0) / 1000.0
+        assert quantised_uniform_dt(t_ms) == pytest.approx(1.0 / rate, rel=1e-4)
+        rounded = identify_modal((t_ms, {"q_rad_s": y}), mode="short_period", start_s=0.0)
+        assert rounded.wn_rad_s == pytest.approx(exact.wn_rad_s, rel=1e-5)
+        assert rounded.zeta == pytest.approx(exact.zeta, abs=1e-5)
+        assert exact.wn_rad_s == pytest.approx(abs(lam), rel=0.01)

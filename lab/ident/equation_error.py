@@ -421,7 +421,7 @@ def quantised_uniform_dt(t: np.ndarray) -> float | None:
     """The sample interval [s] of a uniformly sampled record whose time stamps were rounded (a
     60 Hz logger stamping whole milliseconds writes intervals of 16 and 17 ms): the least-squares
     slope of t on the sample number, when every stamp is within 0.75 of the stamps' resolution
-    (the step between the distinct intervals, at most a tenth of the interval; at most three
+    (the step between the distinct intervals, at most a fifth of the interval; at most three
     distinct intervals) of that grid. None for a record that is not so (gaps, jitter)."""
     if t.size < 3:
         return None
@@ -433,7 +433,9 @@ def quantised_uniform_dt(t: np.ndarray) -> float | None:
     res = float(np.min(np.diff(uniq)))
     k = np.arange(t.size, dtype=float)
     slope, icpt = np.polyfit(k, t, 1)
-    if not (slope > 0 and res <= 0.1 * slope):
+    # a resolution of up to a fifth of the interval: whole milliseconds at 120 Hz (8 and 9 ms) are 12 % of it
+    # (review: refused at the tenth this had been, while the same logger at 60 Hz was read)
+    if not (slope > 0 and res <= 0.2 * slope):
         return None
     if np.max(np.abs(t - (icpt + slope * k))) > 0.75 * res:
         return None

@@ -837,6 +837,14 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
         raise ValueError(f"max_order must be >= 1, got {max_order!r}")
 
     t_all, arrays, meta = _gather(record_or_arrays, channels)
+    # a uniform record whose stamps were rounded (whole milliseconds at 60 or 120 Hz: intervals of 16 and
+    # 17 ms) is read on its uniform grid, as equation error reads it (review: fitted on the rounded stamps
+    # the modal short period read 7.398 ± 0.42 rad/s against the same samples' 7.257 ± 0.004)
+    from lab.ident.equation_error import quantised_uniform_dt
+
+    q_dt = quantised_uniform_dt(np.asarray(t_all, float))
+    if q_dt is not None:
+        t_all = t_all[0] + q_dt * np.round((t_all - t_all[0]) / q_dt)
     Y_all = np.column_stack([arrays[c] for c in channels])
     try:
         window = _input_times(meta.get("inputs"))
