@@ -405,3 +405,18 @@ def test_a_column_map_gives_the_tab_test_flag(tmp_path):
                                       + '\ntab_variant = { column = "Retrim" }\n')
     pts = read_points(tmp_path / "tv.csv", tmp_path / "tv.toml")
     assert pts["tab_variant"].dtype == bool and list(pts["tab_variant"]) == [False] * (len(d) - 3) + [True] * 3
+
+
+def test_a_blank_series_label_among_named_ones_is_said_as_such(tmp_path):
+    """A blank cell in the series column names the point, not a series 'h=0.200' of one point (which was
+    then refused as 'fly more test speeds at this cg')."""
+    import pandas as pd
+
+    from lab.errors import InsufficientDataError
+    from lab.static.points import read_points
+
+    d = pd.read_csv(EX / "jetstream_static_points.csv", comment="#")
+    d.loc[2, "Config"] = None
+    d.to_csv(tmp_path / "b.csv", index=False)
+    with pytest.raises(InsufficientDataError, match=r"point\(s\) \[3\] .* have no series label while the others"):
+        read_points(tmp_path / "b.csv", EX / "jetstream_static_points.map.toml")

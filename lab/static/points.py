@@ -629,7 +629,14 @@ def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,
     if "series" not in pts.columns:
         pts["series"] = _series_labels(pts["cg_h"])
     else:
-        missing = pts["series"].isna()
+        missing = pts["series"].isna() | pts["series"].astype(str).str.strip().isin(["", "nan", "None"])
+        if missing.any() and not missing.all():
+            # a blank label among named series is a slip of the table, not a series of its own (review: it made
+            # an 'h=0.200' series of one point, then refused that as too few points)
+            rows = [int(i) + 1 for i in np.flatnonzero(missing.to_numpy())[:10]]
+            raise InsufficientDataError(f"point(s) {rows} (1 = the table's first) have no series label while the "
+                                        "others have one: label them, or leave the series column out (the series are "
+                                        "then made from cg_h)")
         pts["series"] = pts["series"].astype(object)
         pts.loc[missing, "series"] = _series_labels(pts.loc[missing, "cg_h"])
         pts["series"] = pts["series"].astype(str)
