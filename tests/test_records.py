@@ -542,3 +542,27 @@ def test_record_outputs_removes_only_the_labs_own_unchanged_files(tmp_path):
         assert (d / n).exists(), n
     assert (d / "b.png").is_symlink() and (tmp_path / "outside.txt").exists()
     assert set(__import__("json").loads((d / OUTPUTS_MANIFEST).read_text())) == {"w", "other"}
+
+
+def test_a_channel_file_on_another_time_unit_is_said_so(tmp_path):
+    """A channel from its own file whose time column is in seconds while the main file's is in ms (the file
+    then takes the main unit) meets the record in a sliver: one ColumnMapError naming the spans and the
+    time_unit, not 'no samples in the segment' from every method (review)."""
+    import numpy as np
+    import pandas as pd
+
+    from lab.errors import ColumnMapError
+    from lab.records import read_foreign
+
+    t_ms = np.arange(0, 20000, 50)
+    pd.DataFrame({"Time_ms": t_ms, "Q": np.sin(t_ms / 1000.0)}).to_csv(tmp_path / "main.csv", index=False)
+    t_s = np.arange(0, 20, 0.05)
+    pd.DataFrame({"t": t_s, "AOA": np.cos(t_s)}).to_csv(tmp_path / "aoa.csv", index=False)
+    base = ('[time]\ncolumn = "Time_ms"\nunit = "ms"\n[channels]\nq_rad_s = { column = "Q", unit = "rad/s" }\n'
+            'alpha_rad = { column = "AOA", unit = "rad", file = "aoa.csv", time_column = "t"')
+    (tmp_path / "bad.toml").write_text(base + " }\n")
+    with pytest.raises(ColumnMapError, match=r"alpha_rad from aoa.csv covers t = 0 \.\. 0\.01995 s .*read as ms"):
+        read_foreign(tmp_path / "main.csv", tmp_path / "bad.toml")
+    (tmp_path / "good.toml").write_text(base + ', time_unit = "s" }\n')
+    rec = read_foreign(tmp_path / "main.csv", tmp_path / "good.toml")
+    assert np.allclose(rec["alpha_rad"], np.cos(t_ms / 1000.0), atol=2e-3)
