@@ -111,6 +111,25 @@ def _seed(text: str) -> int:
     return v
 
 
+def _record_time(text: str) -> float:
+    """A time on a record's clock [s]: seconds, or ``hh:mm:ss[.fff]`` (a clock-time record runs in seconds
+    since midnight: review, a user had to work out that 12:34:56 is t = 45296 s)."""
+    t = text.strip()
+    if ":" in t:
+        parts = t.split(":")
+        try:
+            if len(parts) != 3:
+                raise ValueError
+            h, m, sec = int(parts[0]), int(parts[1]), float(parts[2].replace(",", "."))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: give seconds, or a clock time hh:mm:ss[.fff]") from None
+        return 3600.0 * h + 60.0 * m + sec
+    try:
+        return float(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give seconds, or a clock time hh:mm:ss[.fff]") from None
+
+
 def _trim_from_args(args):
     from .flight.aircraft import Aircraft
     from .flight.trim import trim
@@ -1560,8 +1579,10 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("--mode", required=True, help="mode(s), comma list: short_period, phugoid, dutch_roll, roll, spiral")
     idn.add_argument("--methods", help="comma list (default all that apply)")
     idn.add_argument("--column-map", help="column map TOML: which foreign column is which channel, in what unit")
-    idn.add_argument("--start-s", type=float, help="start of the segment to use [s] (before the input: every method uses the segment; after it: the free response, for the modal method)")
-    idn.add_argument("--end-s", type=float, help="end of the segment [s]")
+    idn.add_argument("--start-s", type=_record_time, help="start of the segment to use [s], or hh:mm:ss[.fff] on a record "
+                     "whose time is a clock (before the input: every method uses the segment; after it: the free "
+                     "response, for the modal method)")
+    idn.add_argument("--end-s", type=_record_time, help="end of the segment [s], or hh:mm:ss[.fff]")
     idn.add_argument("--mil-class", choices=("I", "II-L", "II-C", "III", "IV"), default=None,
                      help="assess the identified modes' MIL-F-8785C flying-qualities levels for this class")
     idn.add_argument("--flight-phase", choices=("A", "B", "C"), default=None,

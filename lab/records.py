@@ -926,11 +926,15 @@ _CLOCK = re.compile(r"^\s*(\d{1,2}):(\d{2}):(\d{2}(?:\.\d*)?)\s*$")
 def _clock_seconds(values, name: str, path: Path, cmap) -> np.ndarray:
     """Seconds since midnight of a column of ``hh:mm:ss[.fff]`` strings (a midnight passed adds a day)."""
     out = np.empty(len(values))
+    comma = cmap.source.get("decimal") == ","        # a decimal-comma export writes 12:34:56,250
     for i, v in enumerate(values):
-        m = _CLOCK.match(str(v))
+        text = str(v).strip()
+        m = _CLOCK.match(text.replace(",", ".") if comma else text)
         if not m:
-            raise ColumnMapError(f"time column {name!r} in {path.name} is declared {CLOCK_TIME_UNIT!r}, but row {i} "
-                                 f"holds {v!r} (expected hh:mm:ss or hh:mm:ss.fff){cmap._where()}")
+            raise ColumnMapError(f"time column {name!r} in {path.name} is declared {CLOCK_TIME_UNIT!r}, but data row "
+                                 f"{i + 1} holds {v!r} (expected hh:mm:ss or hh:mm:ss.fff"
+                                 + (", or hh:mm:ss,fff with [source] decimal = \",\"" if "," in text and not comma
+                                    else "") + f"){cmap._where()}")
         out[i] = 3600.0 * int(m.group(1)) + 60.0 * int(m.group(2)) + float(m.group(3))
     day = np.concatenate([[0.0], np.cumsum(np.diff(out) < -43200.0)]) * 86400.0
     return out + day

@@ -566,3 +566,22 @@ def test_a_channel_file_on_another_time_unit_is_said_so(tmp_path):
     (tmp_path / "good.toml").write_text(base + ', time_unit = "s" }\n')
     rec = read_foreign(tmp_path / "main.csv", tmp_path / "good.toml")
     assert np.allclose(rec["alpha_rad"], np.cos(t_ms / 1000.0), atol=2e-3)
+
+
+def test_clock_times_with_a_decimal_comma_and_clock_segment_bounds(tmp_path):
+    """A decimal-comma export writes its clock as 12:34:56,250: read with [source] decimal = "," (it was
+    refused), and `identify --start-s` takes the same clock (hh:mm:ss[.fff]), in seconds since midnight."""
+    import numpy as np
+
+    from lab.cli import _record_time
+    from lab.records import read_foreign
+
+    (tmp_path / "c.csv").write_text("UTC;Q\n12:34:56,000;0,5\n12:34:56,250;0,25\n12:34:56,500;0,125\n")
+    (tmp_path / "c.toml").write_text('[source]\ndelimiter = ";"\ndecimal = ","\n[time]\ncolumn = "UTC"\n'
+                                     'unit = "hh:mm:ss"\n[channels]\nq_rad_s = { column = "Q", unit = "rad/s" }\n')
+    rec = read_foreign(tmp_path / "c.csv", tmp_path / "c.toml")
+    assert np.allclose(rec.t_s, [45296.0, 45296.25, 45296.5]) and np.allclose(rec["q_rad_s"], [0.5, 0.25, 0.125])
+    assert _record_time("12:34:56.25") == 45296.25 and _record_time("12:34:56,25") == 45296.25
+    assert _record_time("3.5") == 3.5
+    with pytest.raises(Exception, match="give seconds, or a clock time"):
+        _record_time("12:34")
