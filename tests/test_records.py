@@ -514,7 +514,7 @@ def test_clock_time_stamps(tmp_path):
     with pytest.raises(ColumnMapError, match="holds clock times .* declare its unit as 'hh:mm:ss'"):
         read_foreign(tmp_path / "clock.csv", {**cmap, "time": {"column": "UTC", "unit": "s"}})
     pd.DataFrame({"UTC": ["10:00:00", "ten past"], "Q": [0.0, 1.0]}).to_csv(tmp_path / "bad.csv", index=False)
-    with pytest.raises(ColumnMapError, match="row 1 holds 'ten past'"):
+    with pytest.raises(ColumnMapError, match="data row 2 holds 'ten past'"):   # counted from 1, as every message
         read_foreign(tmp_path / "bad.csv", cmap)
 
 
