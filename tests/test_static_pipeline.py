@@ -420,3 +420,24 @@ def test_a_blank_series_label_among_named_ones_is_said_as_such(tmp_path):
     d.to_csv(tmp_path / "b.csv", index=False)
     with pytest.raises(InsufficientDataError, match=r"point\(s\) \[3\] .* have no series label while the others"):
         read_points(tmp_path / "b.csv", EX / "jetstream_static_points.map.toml")
+
+
+def test_a_column_map_gives_the_windup_instrument(tmp_path):
+    """windup_time_s, the documented instrument column of a wind-up table, maps through a column map with a
+    time unit (it was refused as an unknown channel); a unit that is not a time is one clear error."""
+    import numpy as np
+    import pandas as pd
+
+    from lab.errors import ColumnMapError
+    from lab.static.points import read_point_columns
+
+    d = pd.read_csv(EX / "jetstream_static_points.csv", comment="#")
+    d["T_ms"] = np.arange(len(d)) * 1500.0
+    d.to_csv(tmp_path / "w.csv", index=False)
+    base = (EX / "jetstream_static_points.map.toml").read_text()
+    (tmp_path / "w.toml").write_text(base + '\nwindup_time_s = { column = "T_ms", unit = "ms" }\n')
+    f = read_point_columns(tmp_path / "w.csv", tmp_path / "w.toml")
+    assert f["windup_time_s"].to_numpy() == pytest.approx(1.5 * np.arange(len(d)))
+    (tmp_path / "bad.toml").write_text(base + '\nwindup_time_s = { column = "T_ms", unit = "deg" }\n')
+    with pytest.raises(ColumnMapError, match="not a time unit"):
+        read_point_columns(tmp_path / "w.csv", tmp_path / "bad.toml")

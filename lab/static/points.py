@@ -45,7 +45,7 @@ from lab.records import (
 from lab.records import (
     _read_table as _records_read_table,  # ... and its CSV/Parquet reader ([source] options)
 )
-from lab.units import G0_M_S2
+from lab.units import G0_M_S2, UNIT_DIMENSIONS
 
 __all__ = [
     "RHO0_KG_M3", "POINT_COLUMNS", "REQUIRED_COLUMNS", "CG_H_PLAUSIBLE", "isa_pressure_Pa", "eas_from_cas_m_s",
@@ -716,7 +716,7 @@ def point_column_map(column_map) -> _PointMap:
     if not isinstance(channels, Mapping):
         raise ColumnMapError(f"[channels] must be a table{where}")
     base = {k: v for k, v in data.items() if k not in ("time", "channels")}
-    glossary, extras, stds, series_column, tab_column = {}, {}, {}, None, None
+    glossary, extras, stds, series_column, tab_column, time_maps = {}, {}, {}, None, None, {}
     for name, spec in channels.items():
         if name in ("series", "tab_variant"):
             # text columns, no unit: a cg configuration's label, and a point's tab-test flag (review: the
@@ -729,6 +729,18 @@ def point_column_map(column_map) -> _PointMap:
                 series_column = str(spec["column"]).strip()
             else:
                 tab_column = str(spec["column"]).strip()
+        elif name == "windup_time_s":
+            # a point's time into its wind-up turn, the instrument of its window (lab.static.reduction.
+            # INSTRUMENT_COLUMN); a time unit, no glossary twin (review: refused as an unknown channel)
+            spec = {"column": spec} if isinstance(spec, str) else dict(spec)
+            if "column" not in spec or set(spec) - {"column", "unit", "scale", "offset"}:
+                raise ColumnMapError(f"[channels] windup_time_s = {{ column = \"...\", unit = \"s\" }} (a time unit; "
+                                     f"scale and offset optional){where}")
+            unit = str(spec.get("unit", "s"))
+            if UNIT_DIMENSIONS.get(unit) != "time":
+                raise ColumnMapError(f"[channels] windup_time_s: {unit!r} is not a time unit (s, ms, min){where}")
+            time_maps[name] = ChannelMapping("t_s", str(spec["column"]).strip(), unit,
+                                             float(spec.get("scale", 1.0)), float(spec.get("offset", 0.0)))
         elif name.endswith("_std"):
             stds[name] = spec
         elif name in _EXTRA_AS_CHANNEL:
@@ -743,6 +755,7 @@ def point_column_map(column_map) -> _PointMap:
     cmap = ColumnMap.from_dict({**base, "time": dummy_time, "channels": glossary or
                                 {_EXTRA_AS_CHANNEL[next(iter(extras))]: next(iter(extras.values()))}}, origin=origin)
     mapped: dict[str, ChannelMapping] = dict(cmap.channels) if glossary else {}
+    mapped.update(time_maps)
     for name, spec in extras.items():
         twin = _EXTRA_AS_CHANNEL[name]
         m = ColumnMap.from_dict({"time": dummy_time, "channels": {twin: spec}}, origin=origin).channels[twin]
