@@ -989,8 +989,8 @@ def _replay_linear_text(d: dict) -> str:
             continue
         from .linear.reduced import approximation_texts
 
-        aps = [f"{a['label']}: {approximation_texts(a)[2]}" for a in d.get("approximations") or []
-               if a["mode"] == m["name"] and approximation_texts(a)[2]]
+        errs = [(a["label"], approximation_texts(a)[2]) for a in d.get("approximations") or [] if a["mode"] == m["name"]]
+        aps = [f"{label}: {err}" for label, err in errs if err]
         full = full_text(m)
         four = next((a["full"] for a in d.get("approximations") or [] if a["mode"] == m["name"] and a.get("full")),
                     None)

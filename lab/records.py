@@ -1173,16 +1173,15 @@ def read_foreign(path: str | os.PathLike, column_map, *, require: Iterable[str] 
             t_ch = _time_of(frame, p, cmap, column=tc, unit=unit, rate=rate)
             raw_ch = _column(frame, m.column, what, p, cmap)
             order = np.argsort(t_ch, kind="stable")
-            span, main_span = (float(np.nanmax(t_ch) - np.nanmin(t_ch)) if t_ch.size else 0.0,
-                               float(t[-1] - t[0]) if t.size else 0.0)
-            overlap = (min(float(np.nanmax(t_ch)), float(t[-1])) - max(float(np.nanmin(t_ch)), float(t[0]))
-                       if t_ch.size and t.size else 0.0)
+            lo, hi = (float(np.nanmin(t_ch)), float(np.nanmax(t_ch))) if t_ch.size else (0.0, 0.0)
+            main_span = float(t[-1] - t[0]) if t.size else 0.0
+            overlap = min(hi, float(t[-1])) - max(lo, float(t[0])) if t_ch.size and t.size else 0.0
             if main_span > 0 and overlap < 0.1 * main_span:
                 # a file on another clock or in another time unit meets the main record in a sliver, and every
                 # method then found 'no samples' or NaN (review: a file in seconds read with the default ms)
                 raise ColumnMapError(
-                    f"{name} from {p.name} covers t = {float(np.nanmin(t_ch)):.6g} .. {float(np.nanmax(t_ch)):.6g} s "
-                    f"({span:.3g} s), which meets the main file's t = {float(t[0]):.6g} .. {float(t[-1]):.6g} s in "
+                    f"{name} from {p.name} covers t = {lo:.6g} .. {hi:.6g} s "
+                    f"({hi - lo:.3g} s), which meets the main file's t = {float(t[0]):.6g} .. {float(t[-1]):.6g} s in "
                     f"{max(overlap, 0.0):.3g} s: check that file's time column and its time_unit (read as "
                     f"{(unit or cmap.time_unit or 's') if tc else 'a sample rate of ' + str(rate) + ' Hz'}; a "
                     f"file's time column takes the main one's unit unless it gives its own){cmap._where()}")

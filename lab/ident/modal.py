@@ -95,6 +95,7 @@ from scipy import optimize
 from scipy.signal import fftconvolve, lfilter
 from scipy.stats import t as student_t
 
+from lab.ident.equation_error import quantised_uniform_dt
 from lab.errors import (
     InsufficientDataError,
     MissingChannelsError,
@@ -840,8 +841,6 @@ def identify_modal(record_or_arrays, *, mode: str, channels: list[str] | None = 
     # a uniform record whose stamps were rounded (whole milliseconds at 60 or 120 Hz: intervals of 16 and
     # 17 ms) is read on its uniform grid, as equation error reads it (review: fitted on the rounded stamps
     # the modal short period read 7.398 ± 0.42 rad/s against the same samples' 7.257 ± 0.004)
-    from lab.ident.equation_error import quantised_uniform_dt
-
     q_dt = quantised_uniform_dt(np.asarray(t_all, float))
     if q_dt is not None:
         t_all = t_all[0] + q_dt * np.round((t_all - t_all[0]) / q_dt)

@@ -50,7 +50,7 @@ from lab.units import G0_M_S2, UNIT_DIMENSIONS
 __all__ = [
     "RHO0_KG_M3", "POINT_COLUMNS", "REQUIRED_COLUMNS", "CG_H_PLAUSIBLE", "isa_pressure_Pa", "eas_from_cas_m_s",
     "StaticGeometry", "LoadingSheet", "read_loading", "read_points",
-    "prepare_points", "require_columns", "dynamic_pressure_Pa", "point_column_map",
+    "prepare_points", "require_columns", "dynamic_pressure_Pa", "point_column_map", "check_angles_in_radians",
 ]
 
 #: Sea-level ISA density rho_0 [kg/m^3], the reference of equivalent airspeed (V_E = V sqrt(rho/rho_0)).
@@ -475,24 +475,26 @@ def _check_plausible_units(pts: pd.DataFrame, stabilised: bool = True) -> None:
                                   "a stabilised table's points negative"))
                               + ", where the lab's nz is positive up, +1 in level flight: the axis looks flipped "
                               "(scale = -1 in the column map)")
-    for col in ("elevator_rad", "tab_rad"):
-        if col in pts.columns:
-            x = np.abs(pts[col].to_numpy(float))
-            x = x[np.isfinite(x)]
-            if x.size and x.max() > SURFACE_PLAUSIBLE_RAD:
-                raise RecordError(f"{col} reaches {x.max():.4g} rad ({math.degrees(x.max()):.0f} deg), past the "
-                                  f"{SURFACE_PLAUSIBLE_RAD:g} rad ({math.degrees(SURFACE_PLAUSIBLE_RAD):.0f} deg) no "
-                                  "control surface deflects: the column looks like degrees read as radians; give "
-                                  "its unit = \"deg\" in the column map")
-    if "alpha_rad" in pts.columns:
-        # an incidence past 0.8 rad (46 deg) is no stabilised or manoeuvre point either (review: α in degrees
-        # mapped as radians gave n/α 0.148 g/rad and moved the MIL-F-8785C cg limits without a word)
-        x = np.abs(pts["alpha_rad"].to_numpy(float))
+    surface = (f"past the {SURFACE_PLAUSIBLE_RAD:g} rad ({math.degrees(SURFACE_PLAUSIBLE_RAD):.0f} deg) no control "
+               "surface deflects")
+    # an incidence past 0.8 rad (46 deg) is no stabilised or manoeuvre point either (review: α in degrees
+    # mapped as radians gave n/α 0.148 g/rad and moved the MIL-F-8785C cg limits without a word)
+    check_angles_in_radians(pts, {"elevator_rad": surface, "tab_rad": surface,
+                                  "alpha_rad": f"no test point is flown past {SURFACE_PLAUSIBLE_RAD:g} rad of incidence"})
+
+
+def check_angles_in_radians(pts: pd.DataFrame, reasons: Mapping[str, str]) -> None:
+    """One :class:`~lab.errors.RecordError` for the first angle column of ``reasons`` (column -> why no
+    point reaches it) whose largest value passes :data:`SURFACE_PLAUSIBLE_RAD`: degrees read as
+    radians. Columns the table lacks are skipped; cells that are not numbers are ignored."""
+    for col, why in reasons.items():
+        if col not in pts.columns:
+            continue
+        x = np.abs(pd.to_numeric(pts[col], errors="coerce").to_numpy(float))
         x = x[np.isfinite(x)]
         if x.size and x.max() > SURFACE_PLAUSIBLE_RAD:
-            raise RecordError(f"alpha_rad reaches {x.max():.4g} rad ({math.degrees(x.max()):.0f} deg): no test point "
-                              f"is flown past {SURFACE_PLAUSIBLE_RAD:g} rad of incidence; the column looks like degrees "
-                              "read as radians: give its unit = \"deg\" in the column map")
+            raise RecordError(f"{col} reaches {x.max():.4g} rad ({math.degrees(x.max()):.0f} deg), {why}: the column "
+                              "looks like degrees read as radians; give its unit = \"deg\" in the column map")
 
 
 def prepare_points(points: pd.DataFrame, loading: LoadingSheet | None = None, *,

@@ -40,7 +40,7 @@ import pandas as pd
 from scipy import stats
 
 from .. import units as U
-from ..errors import InsufficientDataError, MissingChannelsError, RecordError, SettingsError, TrimError, finite_number
+from ..errors import InsufficientDataError, MissingChannelsError, SettingsError, TrimError, finite_number
 from ..flight.aircraft import Aircraft
 from ..flight.batch import run_batch
 from ..flight.fly import Turbulence, fly
@@ -732,22 +732,16 @@ def reduce_sideslip_data(path, *, column_map=None, rudder_travel_rad: float | No
     column map as for the static points: ``docs/column-map.md``). No simulator, no truth.
     ``rudder_travel_rad``: the rudder's travel from the trim each way [rad], for the rule's
     half-rudder sideslips."""
-    from .points import read_point_columns
+    from .points import check_angles_in_radians, read_point_columns
 
     if rudder_travel_rad is not None and not (math.isfinite(rudder_travel_rad)
                                               and math.radians(2.0) <= rudder_travel_rad <= math.radians(60.0)):
         raise SettingsError(f"rudder travel {math.degrees(rudder_travel_rad):g} deg: give the rudder's travel from the "
                             "trim each way, 2 to 60 deg (in degrees: a value below 2 is likely radians)")
     pts = read_point_columns(path, column_map)
-    for col, what in (("rudder_rad", "rudder"), ("aileron_rad", "aileron"), ("beta_rad", "sideslip"),
-                      ("phi_rad", "bank")):
-        if col in pts.columns:
-            x = np.abs(pd.to_numeric(pts[col], errors="coerce").to_numpy(float))
-            x = x[np.isfinite(x)]
-            if x.size and x.max() > 0.8:
-                raise RecordError(f"{col} reaches {x.max():.4g} rad ({math.degrees(x.max()):.0f} deg): no steady-heading "
-                                  f"sideslip point holds that much {what}; the column looks like degrees read as "
-                                  "radians: give its unit = \"deg\" in the column map")
+    check_angles_in_radians(pts, {col: f"no steady-heading sideslip point holds that much {what}" for col, what in
+                                  (("rudder_rad", "rudder"), ("aileron_rad", "aileron"), ("beta_rad", "sideslip"),
+                                   ("phi_rad", "bank"))})
     reduced = reduce_sideslips(pts)
     # a measured table whose control reads unstable is more often a sign convention than an aeroplane (review:
     # a right-pedal-positive rudder read dζ/dβ −1.10, 'unstable', and 25.177(c) not met, without a word)
